@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(delta-sim VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Closed-loop simulation and identification of a cable-driven modified delta manipulator")
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(DELTA_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(DELTA_BUILD_BENCHMARKS "Build the Google Benchmark programs (if the library is found)" ON)
+option(DELTA_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Boost 1.74 REQUIRED)            # header-only: Boost.Odeint
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(CLI11 REQUIRED)
+
+# Warnings per target, as STYLE.md asks.
+add_library(delta_warnings INTERFACE)
+target_compile_options(delta_warnings INTERFACE -Wall -Wextra -Wpedantic
+  $<$<BOOL:${DELTA_WARNINGS_AS_ERRORS}>:-Werror>)
+
+add_subdirectory(src)
+add_subdirectory(apps)
+
+if(DELTA_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+
+if(DELTA_BUILD_BENCHMARKS)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    message(STATUS "delta-sim: Google Benchmark found, building bench/")
+    add_subdirectory(bench)
+  else()
+    message(STATUS "delta-sim: Google Benchmark not found, benchmarks skipped")
+  endif()
+endif()

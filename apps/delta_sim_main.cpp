@@ -1,0 +1,108 @@
+// delta-sim: the command line (SPEC §4). Parses arguments, calls the library, prints, and maps
+// errors to exit codes: 0 ok, 1 the run failed (after writing what it had), 2 bad usage/input.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "delta/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/run.hpp"
+#include "delta/version.hpp"
+
+namespace {
+
+struct RunOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+  std::string out;
+  bool quiet = false;
+};
+
+std::filesystem::path output_directory(const RunOptions& options, const delta::LoadedConfig& config) {
+  if (!options.out.empty()) return options.out;
+  if (config.output.directory) return *config.output.directory;
+  return std::filesystem::path("out") / std::filesystem::path(options.config).stem();
+}
+
+int run_command(const RunOptions& options) {
+  const delta::LoadedConfig config = delta::load_config(options.config, options.overrides);
+  const std::filesystem::path directory = output_directory(options, config);
+  const auto start = std::chrono::steady_clock::now();
+  auto last_report = start;
+  const double duration = config.scenario.duration_s;
+  auto progress = [&](double t) {
+    if (options.quiet) return;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_report < std::chrono::seconds(1)) return;
+    last_report = now;
+    std::fprintf(stderr, "delta-sim run: t = %.1f of %.1f s (%.0f%%)\n", t, duration, 100.0 * t / duration);
+  };
+  const delta::RunReport report = delta::run_to_directory(config, directory, progress);
+  const delta::RunOutcome& outcome = report.outcome;
+  const delta::TrackingMetrics& m = outcome.metrics;
+  if (!options.quiet) {
+    std::printf("delta-sim run: %s, %.3g s simulated in %.3g s wall (%.0fx real time)\n",
+                outcome.ok ? "ok" : "FAILED", outcome.simulated_s, report.wall_time_s,
+                report.wall_time_s > 0 ? outcome.simulated_s / report.wall_time_s : 0.0);
+    std::printf("  tracking error |X - X_d|: rms %.4g mm, max %.4g mm; after t = %g s: rms %.4g mm, max %.4g mm\n",
+                1e3 * m.rms, 1e3 * m.max, config.scenario.settle_time_s, 1e3 * m.settled_rms,
+                1e3 * m.settled_max);
+    std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
+                m.max_abs_torque[2]);
+    std::printf("  wrote %s and %s\n", report.log_file.string().c_str(), report.summary_file.string().c_str());
+  }
+  if (!outcome.ok) {
+    std::fprintf(stderr, "delta-sim run: the run failed: %s (log kept up to the failure)\n",
+                 outcome.error.c_str());
+    return delta::kExitRunFailed;
+  }
+  return delta::kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "delta-sim: closed-loop simulation and identification of the cable-driven, horizontally\n"
+      "mounted modified delta manipulator (SI units throughout).\n"
+      "Exit codes: 0 ok, 1 the run failed after writing what it had, 2 bad usage or input."};
+  app.set_version_flag("--version", std::string("delta-sim ") + delta::kVersion);
+  app.require_subcommand(1);
+
+  RunOptions run;
+  CLI::App* run_app = app.add_subcommand(
+      "run", "Simulate a config: writes log.csv (one row per control tick) and summary.json.");
+  run_app->add_option("CONFIG", run.config, "Config file (JSON), e.g. data/paper.json")->required();
+  run_app->add_option("--set", run.overrides,
+                      "Override a config value by dotted path, VALUE as JSON: --set controller.kp=2500 "
+                      "--set controller.kd=[10,10,12] --set plant.model=lumped (repeatable)");
+  run_app->add_option("--out", run.out,
+                      "Output folder (default: output.directory from the config, else out/<config name>)");
+  run_app->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& error) {
+    if (error.get_exit_code() == 0) return app.exit(error);  // --help, --version
+    std::cerr << "delta-sim: " << error.what() << " (see delta-sim --help)\n";
+    return delta::kExitBadInput;
+  }
+
+  try {
+    if (run_app->parsed()) return run_command(run);
+  } catch (const delta::InputError& error) {
+    std::cerr << "delta-sim: " << error.what() << "\n";
+    return delta::kExitBadInput;
+  } catch (const delta::RunError& error) {
+    std::cerr << "delta-sim: " << error.what() << "\n";
+    return delta::kExitRunFailed;
+  } catch (const std::exception& error) {
+    std::cerr << "delta-sim: internal error: " << error.what() << "\n";
+    return delta::kExitRunFailed;
+  }
+  return delta::kExitOk;
+}

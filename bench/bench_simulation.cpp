@@ -1,0 +1,40 @@
+// Simulated seconds per wall second of the closed loop (controller + plant integration per
+// control tick, no log I/O) on the paper scenario, for the rigid and the lumped plant.
+//   build/release/bench/delta_sim_bench --benchmark_counters_tabular=true
+#include <benchmark/benchmark.h>
+
+#include "delta/config.hpp"
+#include "delta/simulation.hpp"
+
+namespace {
+
+void run_paper(benchmark::State& state, const std::vector<std::string>& overrides) {
+  const delta::LoadedConfig config =
+      delta::load_config(std::string(DELTA_SOURCE_DIR) + "/data/paper.json", overrides);
+  double simulated = 0;
+  long evaluations = 0, steps = 0;
+  for (auto _ : state) {
+    const delta::RunOutcome outcome = delta::simulate(config.scenario, nullptr);
+    if (!outcome.ok) state.SkipWithError(outcome.error.c_str());
+    simulated += outcome.simulated_s;
+    evaluations += outcome.right_hand_side_evaluations;
+    steps += outcome.steps;
+    benchmark::DoNotOptimize(outcome.metrics.rms);
+  }
+  state.counters["sim_s_per_wall_s"] = benchmark::Counter(simulated, benchmark::Counter::kIsRate);
+  state.counters["rhs_per_tick"] = static_cast<double>(evaluations) / static_cast<double>(steps);
+  state.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
+}
+
+void BM_PaperRigidPlant(benchmark::State& state) { run_paper(state, {}); }
+void BM_PaperLumpedPlant(benchmark::State& state) { run_paper(state, {"plant.model=\"lumped\""}); }
+void BM_PaperRigidPlantRk4(benchmark::State& state) {
+  run_paper(state, {"plant.integrator.method=\"rk4\""});
+}
+
+}  // namespace
+
+BENCHMARK(BM_PaperRigidPlant)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperLumpedPlant)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperRigidPlantRk4)->Unit(benchmark::kMillisecond);
+BENCHMARK_MAIN();

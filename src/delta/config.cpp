@@ -1,0 +1,394 @@
+#include "delta/config.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include <Eigen/Cholesky>
+
+#include "delta/csv.hpp"
+#include "delta/errors.hpp"
+#include "delta/json_reader.hpp"
+
+namespace delta {
+
+namespace {
+
+constexpr double kDegree = std::numbers::pi / 180.0;
+
+GeometryParameters read_geometry(JsonReader reader) {
+  GeometryParameters g;
+  g.base_radius = reader.number("base_radius", g.base_radius, Range::positive());
+  g.platform_radius = reader.number("platform_radius", g.platform_radius, Range::positive());
+  g.disk_radius = reader.number("disk_radius", g.disk_radius, Range::positive());
+  g.rod_length = reader.number("rod_length", g.rod_length, Range::positive());
+  g.rod_spacing = reader.number("rod_spacing", g.rod_spacing, Range::positive());
+  const Eigen::Vector3d angles = reader.vector3(
+      "arm_angles_deg", Eigen::Vector3d(g.arm_angles_deg[0], g.arm_angles_deg[1], g.arm_angles_deg[2]),
+      Range::closed(-360.0, 360.0));
+  for (int i = 0; i < 3; ++i) g.arm_angles_deg[i] = angles[i];
+  if (!(g.platform_radius < g.base_radius)) {
+    reader.fail("platform_radius", "= " + std::to_string(g.platform_radius) +
+                                       ": must be smaller than geometry.base_radius = " +
+                                       std::to_string(g.base_radius));
+  }
+  reader.finish();
+  return g;
+}
+
+MassProperties read_masses(JsonReader reader, const MassProperties& fallback) {
+  MassProperties m;
+  m.platform = reader.number("platform", fallback.platform, Range::non_negative());
+  m.long_rod = reader.number("long_rod", fallback.long_rod, Range::non_negative());
+  m.short_rod = reader.number("short_rod", fallback.short_rod, Range::non_negative());
+  m.half_disk = reader.number("half_disk", fallback.half_disk, Range::non_negative());
+  reader.finish();
+  return m;
+}
+
+// `rod_split`: a number α for both splits, or {"inertial": α_I, "gravity": α_G}.
+RodSplit read_rod_split(JsonReader& parent, const RodSplit& fallback) {
+  const Range unit = Range::closed(0.0, 1.0);
+  if (parent.has("rod_split") && !parent.raw("rod_split")->is_object()) {
+    const double alpha = parent.number("rod_split", fallback.inertial, unit);
+    return {alpha, alpha};
+  }
+  JsonReader reader = parent.object("rod_split");
+  RodSplit split;
+  split.inertial = reader.number("inertial", fallback.inertial, unit);
+  split.gravity = reader.number("gravity", fallback.gravity, unit);
+  reader.finish();
+  return split;
+}
+
+DiskOverrides read_disk(JsonReader& reader, const DiskOverrides& fallback) {
+  DiskOverrides disk = fallback;
+  if (auto centroid = reader.optional_number("disk_centroid", Range::non_negative())) disk.centroid = centroid;
+  if (auto inertia = reader.optional_number("disk_inertia", Range::non_negative())) disk.inertia = inertia;
+  return disk;
+}
+
+struct ModelDescription {
+  std::string type;  // "lumped" | "rigid"
+  MassProperties masses;
+  RodSplit split;
+  DiskOverrides disk;
+};
+
+DynamicModel build_model(const Geometry& geometry, double gravity, const ModelDescription& d) {
+  DynamicModel model;
+  model.geometry = geometry;
+  model.gravity = gravity;
+  model.parameters = d.type == "rigid" ? rigid_parameters(geometry, d.masses, d.disk)
+                                       : lumped_parameters(geometry, d.masses, d.split, d.disk);
+  return model;
+}
+
+// Shared by plant and controller.model: masses, rod_split (lumped only), disk overrides.
+ModelDescription read_model_description(JsonReader& reader, const std::string& type,
+                                        const ModelDescription& fallback) {
+  ModelDescription d;
+  d.type = type;
+  d.masses = read_masses(reader.object("masses"), fallback.masses);
+  if (type == "lumped") {
+    d.split = read_rod_split(reader, fallback.split);
+  } else if (reader.has("rod_split")) {
+    reader.fail("rod_split", "only a lumped model has a rod split (" + reader.path() +
+                                 " is " + type + ")");
+  }
+  d.disk = read_disk(reader, fallback.disk);
+  return d;
+}
+
+ActuatorParameters read_actuator(JsonReader reader) {
+  ActuatorParameters a;
+  const Eigen::Vector3d rotor =
+      reader.vector3("rotor_inertia", Eigen::Vector3d::Zero(), Range::non_negative(), true);
+  const Eigen::Vector3d ratio =
+      reader.vector3("gear_ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
+  a.rotor_inertia = rotor.cwiseProduct(ratio.cwiseAbs2());
+  a.viscous_friction =
+      reader.vector3("viscous_friction", Eigen::Vector3d::Zero(), Range::non_negative(), true);
+  a.coulomb_friction =
+      reader.vector3("coulomb_friction", Eigen::Vector3d::Zero(), Range::non_negative(), true);
+  a.coulomb_velocity = reader.number("coulomb_velocity", a.coulomb_velocity, Range::positive());
+  if (reader.has("torque_limit")) {
+    a.torque_limit = reader.vector3("torque_limit", a.torque_limit, Range::positive(), true);
+  } else {
+    reader.raw("torque_limit");
+  }
+  reader.finish();
+  return a;
+}
+
+IntegratorSettings read_integrator(JsonReader reader) {
+  IntegratorSettings s;
+  const std::string method = reader.text("method", "dopri5", {"dopri5", "rkf78", "rk4"});
+  s.method = method == "rk4" ? IntegratorMethod::rk4
+             : method == "rkf78" ? IntegratorMethod::rkf78
+                                 : IntegratorMethod::dopri5;
+  const Range tolerance{0.0, 1e-2, true, false};
+  s.absolute_tolerance = reader.number("abs_tol", s.absolute_tolerance, tolerance);
+  s.relative_tolerance = reader.number("rel_tol", s.relative_tolerance, tolerance);
+  s.substeps = static_cast<int>(reader.integer("substeps", s.substeps, Range::closed(1, 100000)));
+  reader.finish();
+  return s;
+}
+
+std::filesystem::path resolve_file(const std::filesystem::path& base, const std::string& name) {
+  const std::filesystem::path path(name);
+  return path.is_absolute() ? path : base / path;
+}
+
+std::shared_ptr<const Trajectory> read_trajectory(JsonReader reader,
+                                                  const std::filesystem::path& base) {
+  const std::string type =
+      reader.text("type", "sinusoid", {"sinusoid", "point_to_point", "fourier", "csv"});
+  std::shared_ptr<const Trajectory> trajectory;
+  if (type == "sinusoid") {
+    const Eigen::Vector3d center = reader.vector3("center", Eigen::Vector3d(0.2, 0.0, 0.0));
+    const Eigen::Vector3d amplitude = reader.vector3("amplitude", Eigen::Vector3d(0.0, 0.08, 0.08));
+    const Eigen::Vector3d frequency =
+        reader.vector3("frequency_hz", Eigen::Vector3d(0.0, 0.5, 1.0), Range::non_negative());
+    const Eigen::Vector3d phase = reader.vector3("phase_deg", Eigen::Vector3d(0.0, 90.0, 0.0));
+    trajectory = std::make_shared<SinusoidTrajectory>(center, amplitude, frequency, phase);
+  } else if (type == "point_to_point") {
+    std::vector<Eigen::Vector3d> points = reader.vector3_list("points", 2);
+    std::vector<double> durations;
+    if (reader.has("durations") && reader.raw("durations")->is_number()) {
+      durations.assign(points.size() - 1, reader.number("durations", 1.0, Range::positive()));
+    } else {
+      durations = reader.numbers("durations", Range::positive(), 1);
+      if (durations.size() != points.size() - 1) {
+        reader.fail("durations", "expected " + std::to_string(points.size() - 1) +
+                                     " values (one per move between points), got " +
+                                     std::to_string(durations.size()));
+      }
+    }
+    const double start = reader.number("start_time", 0.0, Range::non_negative());
+    trajectory = std::make_shared<PointToPointTrajectory>(std::move(points), std::move(durations), start);
+  } else if (type == "fourier") {
+    const double period = reader.required_number("period", Range::positive());
+    const long harmonics = reader.integer("harmonics", 1, Range::closed(1, 100));
+    const Eigen::Vector3d q0 = reader.vector3("q0", Eigen::Vector3d::Zero());
+    Eigen::MatrixXd a = reader.matrix("a", 3, harmonics);
+    Eigen::MatrixXd b = reader.matrix("b", 3, harmonics);
+    trajectory = std::make_shared<FourierTrajectory>(period, q0, std::move(a), std::move(b));
+  } else {  // csv
+    const auto name = reader.optional_text("file");
+    if (!name) reader.fail("file", "missing (expected the path of a CSV file with columns t,x,y,z)");
+    const std::filesystem::path file = resolve_file(base, *name);
+    const CsvTable table = read_csv(file, {"t", "x", "y", "z"});
+    if (table.rows() < 2) throw InputError(file.string() + ": expected at least 2 samples, got " + std::to_string(table.rows()));
+    require_increasing(table, "t");
+    std::vector<Eigen::Vector3d> positions;
+    for (std::size_t i = 0; i < table.rows(); ++i) {
+      positions.emplace_back(table.column("x")[i], table.column("y")[i], table.column("z")[i]);
+    }
+    trajectory = std::make_shared<SplineTrajectory>(table.column("t"), std::move(positions), file.string());
+  }
+  reader.finish();
+  return trajectory;
+}
+
+TorqueTable read_torque_table(const std::filesystem::path& file, double duration, double period) {
+  const CsvTable table = read_csv(file, {"t", "tau1", "tau2", "tau3"});
+  if (table.rows() < 1) throw InputError(file.string() + ": no torque samples");
+  require_increasing(table, "t");
+  TorqueTable torques;
+  torques.source = file.string();
+  torques.times_s = table.column("t");
+  for (std::size_t i = 0; i < table.rows(); ++i) {
+    torques.torques_Nm.emplace_back(table.column("tau1")[i], table.column("tau2")[i], table.column("tau3")[i]);
+  }
+  const double slack = 1e-9 + 1e-9 * duration;
+  if (torques.times_s.front() > slack || torques.times_s.back() < duration - period - slack) {
+    std::ostringstream message;
+    message << file.string() << ": torques cover t in [" << torques.times_s.front() << ", "
+            << torques.times_s.back() << "] s, the run needs [0, " << duration - period << "] s";
+    throw InputError(message.str());
+  }
+  return torques;
+}
+
+void require_positive_definite(const DynamicModel& model, const std::string& what,
+                               const std::string& source) {
+  ChainState home;
+  try {
+    home = evaluate_chain(model.geometry, Eigen::Vector3d::Zero());
+  } catch (const KinematicError& error) {
+    throw InputError(source + ": geometry: the home pose theta = 0 is not usable: " + error.what());
+  }
+  if (mass_matrix(model, home).llt().info() != Eigen::Success) {
+    throw InputError(source + ": " + what +
+                     ": the mass matrix is not positive definite (are all the masses zero?)");
+  }
+}
+
+}  // namespace
+
+nlohmann::json read_json_file(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open file for reading");
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  try {
+    return nlohmann::json::parse(buffer.str());
+  } catch (const nlohmann::json::parse_error& error) {
+    std::string what = error.what();
+    const auto bracket = what.find("] ");
+    if (what.rfind("[json.exception", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
+    throw InputError(file.string() + ": malformed JSON: " + what);
+  }
+}
+
+void apply_override(nlohmann::json& document, const std::string& assignment) {
+  const auto equals = assignment.find('=');
+  if (equals == std::string::npos || equals == 0) {
+    throw InputError("--set " + assignment + ": expected KEY=VALUE, e.g. controller.kp=2500");
+  }
+  const std::string path = assignment.substr(0, equals);
+  const std::string text = assignment.substr(equals + 1);
+  nlohmann::json value;
+  try {
+    value = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error&) {
+    value = text;  // a bare word: a string
+  }
+  nlohmann::json* node = &document;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t dot = path.find('.', start);
+    const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (key.empty()) throw InputError("--set " + assignment + ": empty key in the path `" + path + "`");
+    if (!node->is_object()) {
+      throw InputError("--set " + assignment + ": `" + path.substr(0, start - 1) +
+                       "` is not an object, so it has no key `" + key + "`");
+    }
+    if (dot == std::string::npos) {
+      (*node)[key] = value;
+      return;
+    }
+    node = &(*node)[key];
+    if (node->is_null()) *node = nlohmann::json::object();
+    start = dot + 1;
+  }
+}
+
+LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
+                         const std::filesystem::path& base_directory) {
+  LoadedConfig config;
+  config.source = source;
+  JsonReader root(document, "", source, config.resolved);
+  root.raw("$schema");
+  root.raw("description");
+
+  const Geometry geometry = make_geometry(read_geometry(root.object("geometry")));
+  const double gravity = root.number("gravity", 9.81, Range::non_negative());
+  Scenario& scenario = config.scenario;
+
+  // Plant.
+  JsonReader plant = root.object("plant");
+  const std::string plant_type = plant.text("model", "rigid", {"rigid", "lumped", "mujoco"});
+  if (plant_type == "mujoco") {
+    plant.fail("model", "= \"mujoco\": this build has no MuJoCo backend (use rigid or lumped)");
+  }
+  const ModelDescription plant_model = read_model_description(plant, plant_type, ModelDescription{});
+  scenario.plant.model = build_model(geometry, gravity, plant_model);
+  scenario.plant.actuator = read_actuator(plant.object("actuator"));
+  scenario.plant.integrator = read_integrator(plant.object("integrator"));
+  plant.finish();
+  require_positive_definite(scenario.plant.model, "plant", source);
+
+  // Controller.
+  JsonReader controller = root.object("controller");
+  ControllerSettings& c = scenario.controller;
+  const std::string type_name = controller.text(
+      "type", "computed_torque",
+      {"computed_torque", "pd", "pd_gravity", "feedforward", "none", "open_loop"});
+  parse_controller_type(type_name, c.type);
+  c.kp = controller.vector3("kp", c.kp, Range::non_negative(), true);
+  c.kd = controller.vector3("kd", c.kd, Range::non_negative(), true);
+  c.period_s = controller.number("period", c.period_s, Range{0.0, 1.0, true, false});
+  {
+    JsonReader model = controller.object("model");
+    const std::string model_type = model.text("type", "lumped", {"lumped", "rigid"});
+    ModelDescription fallback = plant_model;
+    fallback.split = RodSplit{};  // the paper's 2/3 unless the controller's model says otherwise
+    const ModelDescription description = read_model_description(model, model_type, fallback);
+    model.finish();
+    c.model = build_model(geometry, gravity, description);
+    require_positive_definite(c.model, "controller.model", source);
+  }
+  std::optional<std::string> torque_file = controller.optional_text("torque_file");
+
+  // Trajectory, initial state, duration.
+  scenario.trajectory = read_trajectory(root.object("trajectory"), base_directory);
+  {
+    JsonReader initial = root.object("initial");
+    if (initial.has("theta_deg") && initial.has("position")) {
+      initial.fail("position", "give either initial.theta_deg or initial.position, not both");
+    }
+    if (initial.has("position")) {
+      const Eigen::Vector3d position = initial.required_vector3("position");
+      try {
+        scenario.initial.theta = inverse_kinematics(geometry, position);
+      } catch (const KinematicError& error) {
+        initial.fail("position", error.what());
+      }
+    } else {
+      scenario.initial.theta =
+          initial.vector3("theta_deg", Eigen::Vector3d::Zero(), Range::closed(-180.0, 180.0)) * kDegree;
+    }
+    scenario.initial.dtheta = initial.vector3("dtheta", Eigen::Vector3d::Zero());
+    initial.finish();
+  }
+  scenario.duration_s = root.number("duration", 5.0, Range::positive());
+
+  if (c.type == ControllerType::open_loop) {
+    if (!torque_file) controller.fail("torque_file", "missing (open_loop replays joint torques from a CSV t,tau1,tau2,tau3)");
+    c.open_loop = read_torque_table(resolve_file(base_directory, *torque_file), scenario.duration_s, c.period_s);
+  } else if (torque_file) {
+    controller.fail("torque_file", "only the open_loop controller replays a torque file");
+  }
+  controller.finish();
+
+  // Sensors, output, metrics.
+  {
+    JsonReader sensors = root.object("sensors");
+    SensorSettings& s = scenario.sensors;
+    s.theta_noise_std = sensors.number("theta_noise_std", 0.0, Range::non_negative());
+    s.tau_noise_std = sensors.number("tau_noise_std", 0.0, Range::non_negative());
+    s.encoder_counts_per_rev = sensors.integer("encoder_counts_per_rev", 0, Range::closed(0, 1e12));
+    s.seed = static_cast<std::uint64_t>(sensors.integer("seed", 1, Range::closed(0, 9.0e18)));
+    s.velocity = sensors.text("velocity", "plant", {"plant", "difference"}) == "difference"
+                     ? VelocitySource::difference
+                     : VelocitySource::plant;
+    sensors.finish();
+  }
+  {
+    JsonReader output = root.object("output");
+    config.output.directory = output.optional_text("directory");
+    scenario.decimation = output.integer("decimation", 1, Range::closed(1, 1e9));
+    output.finish();
+  }
+  {
+    JsonReader metrics = root.object("metrics");
+    scenario.settle_time_s = metrics.number("settle_time", 2.0, Range::non_negative());
+    metrics.finish();
+  }
+  root.finish();
+  return config;
+}
+
+LoadedConfig load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  nlohmann::json document = read_json_file(file);
+  if (!document.is_object()) {
+    throw InputError(file.string() + ": expected a JSON object at the top level");
+  }
+  for (const std::string& assignment : overrides) apply_override(document, assignment);
+  return read_config(document, file.string(), file.parent_path());
+}
+
+}  // namespace delta

@@ -1,0 +1,43 @@
+#pragma once
+// Loading a run's config (SPEC §4): JSON → Scenario, with `--set` overrides, every value
+// checked (type, range, unknown keys with "did you mean"), and the fully resolved config
+// (defaults filled in) kept for summary.json.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "delta/simulation.hpp"
+
+namespace delta {
+
+struct OutputSettings {
+  std::optional<std::string> directory;  // output.directory (relative to the working directory)
+};
+
+struct LoadedConfig {
+  Scenario scenario;
+  OutputSettings output;
+  nlohmann::json resolved;  // the config as used, defaults included
+  std::string source;       // the config file's name
+};
+
+/// Parses a JSON file; InputError "FILE: malformed JSON at line L, column C: ..." on failure.
+nlohmann::json read_json_file(const std::filesystem::path& file);
+
+/// Applies one "dotted.path=VALUE" override. VALUE is JSON (`2500`, `[1,2,3]`, `"rigid"`) or,
+/// if it does not parse as JSON, a bare string. Missing intermediate objects are created;
+/// whether the key is known is decided when the config is read.
+void apply_override(nlohmann::json& document, const std::string& assignment);
+
+/// Reads a config document. Relative file names inside it resolve against `base_directory`.
+LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
+                         const std::filesystem::path& base_directory);
+
+/// read_json_file + apply_override for each + read_config.
+LoadedConfig load_config(const std::filesystem::path& file,
+                         const std::vector<std::string>& overrides = {});
+
+}  // namespace delta

@@ -1,0 +1,52 @@
+#pragma once
+// Joint-space controllers (SPEC §3), sampled at a fixed period with zero-order hold.
+// Hatted terms (M̂, Ĉ, Ĝ) come from the controller's own model, which may differ from the plant.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "delta/dynamics.hpp"
+#include "delta/trajectory.hpp"
+
+namespace delta {
+
+enum class ControllerType {
+  computed_torque,  // τ = M̂(θ)(θ̈_d + K_p e + K_d ė) + Ĉ θ̇ + Ĝ(θ)   (paper Eq. 22)
+  pd,               // τ = K_p e + K_d ė
+  pd_gravity,       // τ = K_p e + K_d ė + Ĝ(θ)
+  feedforward,      // τ = M̂(θ_d) θ̈_d + Ĉ(θ_d, θ̇_d) θ̇_d + Ĝ(θ_d) + K_p e + K_d ė   (Codourey)
+  none,             // τ = 0
+  open_loop,        // τ replayed from a table (t, tau1..3), zero-order hold
+};
+
+/// Parses "computed_torque", "pd", ...; returns false for an unknown name.
+bool parse_controller_type(const std::string& name, ControllerType& type);
+const char* controller_type_name(ControllerType type);
+
+/// Joint torques against time, held from each row to the next.
+struct TorqueTable {
+  std::vector<double> times_s;             // strictly increasing
+  std::vector<Eigen::Vector3d> torques_Nm;  // τ at times_s[k]
+  std::string source;                       // file name, for messages
+  /// The row in force at t (the last with time <= t); t must not precede the first row.
+  const Eigen::Vector3d& at(double t) const;
+};
+
+struct ControllerSettings {
+  ControllerType type = ControllerType::computed_torque;
+  /// Gains, diagonal. computed_torque: K_p [1/s²], K_d [1/s] (paper: 1900, 10). The other
+  /// feedback laws act on torque directly: K_p [N·m/rad], K_d [N·m·s/rad].
+  Eigen::Vector3d kp = Eigen::Vector3d::Constant(1900.0);
+  Eigen::Vector3d kd = Eigen::Vector3d::Constant(10.0);
+  double period_s = 1e-3;  // control period, zero-order hold
+  DynamicModel model;      // the controller's model (M̂, Ĉ, Ĝ)
+  TorqueTable open_loop;   // open_loop only
+};
+
+/// Torque command [N·m] at time t from the measured state (a chain at θ, θ̇ as sensed) and the
+/// desired motion. Allocation-free.
+Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
+                               const ChainState& measured, const DesiredMotion& desired);
+
+}  // namespace delta

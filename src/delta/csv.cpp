@@ -1,0 +1,202 @@
+#include "delta/csv.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <system_error>
+
+#include "delta/errors.hpp"
+
+namespace delta {
+
+namespace {
+
+std::string trim(std::string_view text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return {};
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return std::string(text.substr(first, last - first + 1));
+}
+
+std::vector<std::string_view> split_fields(std::string_view line) {
+  std::vector<std::string_view> fields;
+  std::size_t start = 0;
+  while (true) {
+    const std::size_t comma = line.find(',', start);
+    fields.push_back(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start));
+    if (comma == std::string_view::npos) break;
+    start = comma + 1;
+  }
+  return fields;
+}
+
+}  // namespace
+
+bool CsvTable::has(const std::string& name) const {
+  return std::find(names.begin(), names.end(), name) != names.end();
+}
+
+const std::vector<double>& CsvTable::column(const std::string& name) const {
+  const auto it = std::find(names.begin(), names.end(), name);
+  if (it == names.end()) throw InputError(source + ": missing column `" + name + "`");
+  return data[static_cast<std::size_t>(it - names.begin())];
+}
+
+std::string CsvTable::where(std::size_t row) const {
+  return source + ":" + std::to_string(lines.at(row));
+}
+
+CsvTable read_csv(const std::filesystem::path& file, const std::vector<std::string>& required,
+                  const std::vector<std::string>& optional) {
+  CsvTable table;
+  table.source = file.string();
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(table.source + ": cannot open file for reading");
+
+  std::string line;
+  long line_number = 0;
+  std::vector<std::string> header;
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 BOM
+    if (trim(line).empty()) continue;
+    for (std::string_view field : split_fields(line)) header.push_back(trim(field));
+    break;
+  }
+  if (header.empty()) throw InputError(table.source + ": empty file (expected a header row)");
+
+  std::vector<std::size_t> field_of;  // field index of each column read
+  std::string missing;
+  auto locate = [&](const std::string& name) -> std::optional<std::size_t> {
+    const auto it = std::find(header.begin(), header.end(), name);
+    if (it == header.end()) return std::nullopt;
+    return static_cast<std::size_t>(it - header.begin());
+  };
+  for (const std::string& name : required) {
+    const auto field = locate(name);
+    if (!field) {
+      missing += (missing.empty() ? "" : ", ") + name;
+      continue;
+    }
+    table.names.push_back(name);
+    field_of.push_back(*field);
+  }
+  if (!missing.empty()) {
+    throw InputError(table.source + ":" + std::to_string(line_number) + ": missing column(s) " +
+                     missing + " in the header");
+  }
+  for (const std::string& name : optional) {
+    if (const auto field = locate(name)) {
+      table.names.push_back(name);
+      field_of.push_back(*field);
+    }
+  }
+  table.data.resize(table.names.size());
+
+  while (std::getline(in, line)) {
+    ++line_number;
+    if (trim(line).empty()) continue;
+    const std::vector<std::string_view> fields = split_fields(line);
+    if (fields.size() != header.size()) {
+      throw InputError(table.source + ":" + std::to_string(line_number) + ": expected " +
+                       std::to_string(header.size()) + " fields, got " + std::to_string(fields.size()));
+    }
+    for (std::size_t c = 0; c < field_of.size(); ++c) {
+      const std::string cell = trim(fields[field_of[c]]);
+      double value = 0.0;
+      const char* begin = cell.data();
+      const char* end = cell.data() + cell.size();
+      const auto [ptr, ec] = std::from_chars(begin, end, value);
+      if (cell.empty() || ec != std::errc() || ptr != end) {
+        throw InputError(table.source + ":" + std::to_string(line_number) + ": column " +
+                         table.names[c] + " = '" + cell + "': expected a number");
+      }
+      if (!std::isfinite(value)) {
+        throw InputError(table.source + ":" + std::to_string(line_number) + ": column " +
+                         table.names[c] + " = " + cell + ": expected a finite number");
+      }
+      table.data[c].push_back(value);
+    }
+    table.lines.push_back(line_number);
+  }
+  return table;
+}
+
+void require_increasing(const CsvTable& table, const std::string& column) {
+  const std::vector<double>& values = table.column(column);
+  for (std::size_t row = 1; row < values.size(); ++row) {
+    if (!(values[row] > values[row - 1])) {
+      std::ostringstream message;
+      message.precision(10);
+      message << table.where(row) << ": column " << column << " = " << values[row]
+              << ": must be greater than the previous row's " << values[row - 1];
+      throw InputError(message.str());
+    }
+  }
+}
+
+void write_file_atomically(const std::filesystem::path& file, const std::string& content) {
+  const std::filesystem::path temporary = file.string() + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError(file.string() + ": cannot open for writing");
+    out << content;
+    out.flush();
+    if (!out) throw InputError(file.string() + ": write failed");
+  }
+  std::error_code error;
+  std::filesystem::rename(temporary, file, error);
+  if (error) throw InputError(file.string() + ": cannot rename into place: " + error.message());
+}
+
+CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header)
+    : file_(file), temporary_(file.string() + ".tmp") {
+  handle_ = std::fopen(temporary_.c_str(), "wb");
+  if (!handle_) throw InputError(file_.string() + ": cannot open for writing");
+  buffer_.reserve(1 << 16);
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    buffer_ += header[i];
+    buffer_ += (i + 1 < header.size()) ? ',' : '\n';
+  }
+}
+
+CsvWriter::~CsvWriter() {
+  if (handle_) {
+    try {
+      commit();
+    } catch (...) {  // a destructor must not throw; the temporary file stays for inspection
+    }
+  }
+}
+
+void CsvWriter::write_row(const double* values, std::size_t count) {
+  char text[32];
+  for (std::size_t i = 0; i < count; ++i) {
+    const auto result = std::to_chars(text, text + sizeof text, values[i]);
+    buffer_.append(text, result.ptr);
+    buffer_ += (i + 1 < count) ? ',' : '\n';
+  }
+  if (buffer_.size() > (1 << 16) - 1024) flush_buffer();
+}
+
+void CsvWriter::flush_buffer() {
+  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), handle_) != buffer_.size()) {
+    throw InputError(file_.string() + ": write failed");
+  }
+  buffer_.clear();
+}
+
+void CsvWriter::commit() {
+  if (!handle_) return;
+  flush_buffer();
+  const bool closed = std::fclose(handle_) == 0;
+  handle_ = nullptr;
+  if (!closed) throw InputError(file_.string() + ": write failed on close");
+  std::error_code error;
+  std::filesystem::rename(temporary_, file_, error);
+  if (error) throw InputError(file_.string() + ": cannot rename into place: " + error.message());
+}
+
+}  // namespace delta

@@ -1,0 +1,38 @@
+#pragma once
+// Typed errors. Each carries the exit code the CLI returns (SPEC §4); only apps/ catches them.
+#include <stdexcept>
+#include <string>
+
+namespace delta {
+
+/// Bad usage or bad input (a file, a config value, a CSV line): exit code 2.
+/// The message names the place (file, JSON path or CSV line) and what was expected.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// The run itself failed (diverged, singular configuration reached, target out of the
+/// workspace) after writing what it had: exit code 1.
+class RunError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+/// A kinematic query that has no regular answer. Callers translate it into an InputError
+/// (a target in the config) or a RunError (a state reached during a run), adding the time.
+class KinematicError : public std::runtime_error {
+ public:
+  enum class Kind { out_of_workspace, serial_singularity, parallel_singularity };
+  KinematicError(Kind kind, const std::string& what) : std::runtime_error(what), kind_(kind) {}
+  Kind kind() const { return kind_; }
+
+ private:
+  Kind kind_;
+};
+
+inline constexpr int kExitOk = 0;
+inline constexpr int kExitRunFailed = 1;
+inline constexpr int kExitBadInput = 2;
+
+}  // namespace delta

@@ -1,0 +1,73 @@
+#pragma once
+// Kinematics of the modified delta (SPEC §1): inverse and forward geometric models, the
+// Jacobian J (Ṗ = J θ̇) and J̇. All positions in the world frame W [m], angles [rad].
+// Singular or unreachable configurations throw KinematicError, never return NaN.
+#include <array>
+
+#include <Eigen/Core>
+
+#include "delta/geometry.hpp"
+
+namespace delta {
+
+/// Below these measures a configuration counts as singular (KinematicError).
+/// Parallel: |det Â|, Â = rows (C_i - B_i)ᵀ / L (unit rows; 1 = orthogonal rods, 0 = coplanar).
+/// Serial: |(C_i - B_i)·d_i'| / L (cosine of the angle between rod i and the arm's tangent;
+/// 0 = rod aligned with the arm, the edge of the workspace).
+inline constexpr double kParallelSingularityTolerance = 1e-3;
+inline constexpr double kSerialSingularityTolerance = 1e-3;
+
+/// Unit vectors of arm i at angle θ_i: d_i = cos θ u_i + sin θ e_x and d_i' = ∂d_i/∂θ_i.
+Eigen::Vector3d arm_direction(const Geometry& geometry, int arm, double theta);
+Eigen::Vector3d arm_tangent(const Geometry& geometry, int arm, double theta);
+
+/// Arm tip B_i = r_b u_i + R d_i(θ_i) [m], W.
+Eigen::Vector3d arm_tip(const Geometry& geometry, int arm, double theta);
+
+/// Everything the dynamics needs at one state (θ, θ̇), computed once.
+struct ChainState {
+  Eigen::Vector3d theta = Eigen::Vector3d::Zero();   // [rad]
+  Eigen::Vector3d dtheta = Eigen::Vector3d::Zero();  // [rad/s]
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // P [m], W
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // Ṗ = J θ̇ [m/s], W
+  Eigen::Matrix3d jacobian = Eigen::Matrix3d::Zero();  // J [m/rad]
+  Eigen::Vector3d jacobian_dot_dtheta = Eigen::Vector3d::Zero();  // J̇ θ̇ [m/s²], W
+  Eigen::Matrix3d rod_rows = Eigen::Matrix3d::Zero();  // A: row i = (C_i - B_i)ᵀ [m]
+  Eigen::Vector3d rod_moment = Eigen::Vector3d::Zero();  // diagonal of B: R (C_i - B_i)·d_i' [m²]
+  Eigen::Matrix3d arm_direction = Eigen::Matrix3d::Zero();  // row i: d_iᵀ
+  Eigen::Matrix3d arm_tangent = Eigen::Matrix3d::Zero();    // row i: d_i'ᵀ
+  double parallel_measure = 0;  // |det Â|, see kParallelSingularityTolerance
+  double serial_measure = 0;    // min_i |(C_i - B_i)·d_i'| / L
+};
+
+/// Position-level quantities at θ (P, J, A, B); velocity terms zero. Throws KinematicError
+/// when the rods cannot close (out of workspace) or the pose is singular.
+ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta);
+
+/// Adds the velocity-level terms (θ̇, Ṗ, J̇ θ̇) to a state from evaluate_chain(geometry, θ).
+void set_chain_velocity(const Geometry& geometry, const Eigen::Vector3d& dtheta, ChainState& chain);
+
+/// evaluate_chain followed by set_chain_velocity.
+ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta,
+                          const Eigen::Vector3d& dtheta);
+
+/// Inverse geometric model P → θ, closed form per arm, the branch continuous with θ = 0 at the
+/// home pose; θ_i in (-π, π]. Throws KinematicError when P is out of reach.
+Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position);
+
+/// Forward geometric model θ → P: intersection of the three spheres |P - (B_i - r_p u_i)| = L,
+/// the assembly mode of the home pose (P on the +x side of the sphere centres' plane).
+/// Throws KinematicError when the rods cannot close.
+Eigen::Vector3d forward_kinematics(const Geometry& geometry, const Eigen::Vector3d& theta);
+
+/// J(θ) = A⁻¹ B, Ṗ = J θ̇. Throws KinematicError at a singularity.
+Eigen::Matrix3d jacobian(const Geometry& geometry, const Eigen::Vector3d& theta);
+
+/// J̇(θ, θ̇) = A⁻¹ (Ḃ - Ȧ J) [m/(rad·s)].
+Eigen::Matrix3d jacobian_derivative(const Geometry& geometry, const Eigen::Vector3d& theta,
+                                    const Eigen::Vector3d& dtheta);
+
+/// θ̇ = J⁻¹ Ṗ = B⁻¹ A Ṗ for a chain from evaluate_chain (cheap: B is diagonal).
+Eigen::Vector3d joint_velocity(const ChainState& chain, const Eigen::Vector3d& cartesian_velocity);
+
+}  // namespace delta

@@ -1,0 +1,71 @@
+#pragma once
+// The simulated plant: a dynamic model (rigid or lumped) plus actuation and losses (SPEC §2b),
+// integrated with Boost.Odeint between control ticks.
+#include <array>
+#include <limits>
+
+#include <Eigen/Core>
+
+#include "delta/dynamics.hpp"
+
+namespace delta {
+
+/// Per-joint actuation and losses; all off by default.
+struct ActuatorParameters {
+  Eigen::Vector3d rotor_inertia = Eigen::Vector3d::Zero();     // n² J_m [kg·m²], reflected to the joint
+  Eigen::Vector3d viscous_friction = Eigen::Vector3d::Zero();  // b [N·m·s/rad]
+  Eigen::Vector3d coulomb_friction = Eigen::Vector3d::Zero();  // f_c [N·m]
+  double coulomb_velocity = 0.01;  // ω_s [rad/s]: Coulomb friction is f_c tanh(θ̇/ω_s)
+  Eigen::Vector3d torque_limit =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());  // τ_max [N·m]
+};
+
+enum class IntegratorMethod {
+  dopri5,  // adaptive Dormand-Prince 5(4), FSAL (default)
+  rkf78,   // adaptive Runge-Kutta-Fehlberg 7(8), for tight reference runs
+  rk4,     // classic fixed-step Runge-Kutta 4, `substeps` steps per control period
+};
+
+struct IntegratorSettings {
+  IntegratorMethod method = IntegratorMethod::dopri5;
+  double absolute_tolerance = 1e-9;  // on θ [rad] and θ̇ [rad/s]
+  double relative_tolerance = 1e-9;
+  int substeps = 1;  // rk4 only
+};
+
+struct Plant {
+  DynamicModel model;
+  ActuatorParameters actuator;
+  IntegratorSettings integrator;
+};
+
+/// Torque the joint limit lets through: each component clamped to ±τ_max [N·m].
+Eigen::Vector3d saturate_torque(const ActuatorParameters& actuator, const Eigen::Vector3d& torque);
+
+/// Friction torque opposing motion: b θ̇ + f_c tanh(θ̇/ω_s) [N·m].
+Eigen::Vector3d friction_torque(const ActuatorParameters& actuator, const Eigen::Vector3d& dtheta);
+
+/// θ̈ [rad/s²] of the plant at the chain's state under the applied joint torque [N·m]:
+/// (M + diag(n² J_m)) θ̈ = τ - friction - C θ̇ - G.
+Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
+                                 const Eigen::Vector3d& applied_torque);
+
+/// ODE state: (θ1, θ2, θ3, θ̇1, θ̇2, θ̇3). A std::array keeps Odeint allocation-free.
+using PlantState = std::array<double, 6>;
+
+/// Advances the plant over control periods with the torque held constant (zero-order hold).
+/// Keeps the adaptive step size from one period to the next. Throws KinematicError if a
+/// stage reaches a singular or unreachable pose, RunError if the step size collapses.
+class PlantIntegrator {
+ public:
+  explicit PlantIntegrator(const Plant& plant);
+  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s);
+  long right_hand_side_evaluations() const { return evaluations_; }
+
+ private:
+  const Plant& plant_;
+  double step_s_ = 0;  // last accepted adaptive step [s], 0 before the first
+  long evaluations_ = 0;
+};
+
+}  // namespace delta

@@ -1,0 +1,220 @@
+#include "delta/simulation.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <sstream>
+
+#include "delta/errors.hpp"
+
+namespace delta {
+
+namespace {
+
+std::string at_time(double t) {
+  std::ostringstream out;
+  out.precision(6);
+  out << "t = " << t << " s: ";
+  return out.str();
+}
+
+long tick_count(const Scenario& scenario) {
+  const double ratio = scenario.duration_s / scenario.controller.period_s;
+  const long n = std::lround(ratio);
+  if (std::abs(ratio - static_cast<double>(n)) > 1e-6 * std::max(1.0, ratio) || n < 1) {
+    std::ostringstream message;
+    message << "duration = " << scenario.duration_s
+            << " s: must be a positive whole number of controller.period = "
+            << scenario.controller.period_s << " s";
+    throw InputError(message.str());
+  }
+  return n;
+}
+
+// Joint-angle sensor with optional noise and encoder quantization.
+class Sensors {
+ public:
+  explicit Sensors(const SensorSettings& settings) : settings_(settings), rng_(settings.seed) {}
+
+  Eigen::Vector3d angle(const Eigen::Vector3d& theta) {
+    Eigen::Vector3d sensed = theta;
+    if (settings_.theta_noise_std > 0) {
+      for (int i = 0; i < 3; ++i) sensed[i] += settings_.theta_noise_std * normal_(rng_);
+    }
+    if (settings_.encoder_counts_per_rev > 0) {
+      const double count = 2.0 * std::numbers::pi / static_cast<double>(settings_.encoder_counts_per_rev);
+      for (int i = 0; i < 3; ++i) sensed[i] = count * std::round(sensed[i] / count);
+    }
+    return sensed;
+  }
+
+  Eigen::Vector3d logged_torque(const Eigen::Vector3d& tau) {
+    Eigen::Vector3d logged = tau;
+    if (settings_.tau_noise_std > 0) {
+      for (int i = 0; i < 3; ++i) logged[i] += settings_.tau_noise_std * normal_(rng_);
+    }
+    return logged;
+  }
+
+ private:
+  const SensorSettings& settings_;
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+void accumulate(TrackingMetrics& metrics, double& sum_squares, double& settled_sum_squares,
+                double error, const Eigen::Vector3d& tau, bool settled) {
+  ++metrics.samples;
+  sum_squares += error * error;
+  metrics.max = std::max(metrics.max, error);
+  metrics.max_abs_torque = metrics.max_abs_torque.cwiseMax(tau.cwiseAbs());
+  if (settled) {
+    ++metrics.settled_samples;
+    settled_sum_squares += error * error;
+    metrics.settled_max = std::max(metrics.settled_max, error);
+    metrics.settled_max_abs_torque = metrics.settled_max_abs_torque.cwiseMax(tau.cwiseAbs());
+  }
+}
+
+bool finite(const PlantState& state) {
+  for (double x : state) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+const std::vector<std::string>& log_columns() {
+  static const std::vector<std::string> columns{
+      "t",        "theta1",   "theta2",   "theta3",   "dtheta1",  "dtheta2",  "dtheta3",  "ddtheta1",
+      "ddtheta2", "ddtheta3", "tau1",     "tau2",     "tau3",     "theta1_d", "theta2_d", "theta3_d",
+      "x",        "y",        "z",        "x_d",      "y_d",      "z_d"};
+  return columns;
+}
+
+void flatten(const LogRow& row, double* values) {
+  values[0] = row.t;
+  const Eigen::Vector3d* groups[] = {&row.theta, &row.dtheta,   &row.ddtheta,   &row.tau,
+                                     &row.theta_d, &row.position, &row.position_d};
+  int k = 1;
+  for (const Eigen::Vector3d* group : groups) {
+    for (int i = 0; i < 3; ++i) values[k++] = (*group)[i];
+  }
+}
+
+void check_scenario(const Scenario& scenario) {
+  const Geometry& geometry = scenario.plant.model.geometry;
+  try {
+    evaluate_chain(geometry, scenario.initial.theta);
+  } catch (const KinematicError& error) {
+    throw InputError(std::string("initial pose is not usable: ") + error.what());
+  }
+  const long ticks = tick_count(scenario);
+  if (scenario.controller.type == ControllerType::open_loop) return;  // the trajectory is only logged
+  for (long k = 0; k <= ticks; ++k) {
+    const double t = static_cast<double>(k) * scenario.controller.period_s;
+    try {
+      scenario.trajectory->at(geometry, t);
+    } catch (const KinematicError& error) {
+      throw InputError("trajectory: " + at_time(t) + error.what());
+    }
+  }
+}
+
+RunOutcome simulate(const Scenario& scenario, LogSink* sink,
+                    const std::function<void(double)>& progress) {
+  const Plant& plant = scenario.plant;
+  const Geometry& geometry = plant.model.geometry;
+  const double period = scenario.controller.period_s;
+  const long ticks = tick_count(scenario);
+  constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
+
+  RunOutcome outcome;
+  PlantIntegrator integrator(plant);
+  Sensors sensors(scenario.sensors);
+  PlantState state{};
+  for (int i = 0; i < 3; ++i) {
+    state[i] = scenario.initial.theta[i];
+    state[i + 3] = scenario.initial.dtheta[i];
+  }
+  Eigen::Vector3d previous_sensed = scenario.initial.theta;
+  bool first_tick = true;
+  double sum_squares = 0, settled_sum_squares = 0;
+  LogRow row;
+  double t = 0.0;
+  try {
+    for (long k = 0; k <= ticks; ++k) {
+      t = static_cast<double>(k) * period;
+      const Eigen::Vector3d theta(state[0], state[1], state[2]);
+      const Eigen::Vector3d dtheta(state[3], state[4], state[5]);
+      const ChainState truth = evaluate_chain(geometry, theta, dtheta);
+
+      // Sense.
+      ChainState sensed_chain;
+      if (scenario.sensors.ideal()) {
+        sensed_chain = truth;
+      } else {
+        const Eigen::Vector3d sensed = sensors.angle(theta);
+        Eigen::Vector3d sensed_rate = dtheta;
+        if (scenario.sensors.velocity == VelocitySource::difference) {
+          sensed_rate = first_tick ? scenario.initial.dtheta : Eigen::Vector3d((sensed - previous_sensed) / period);
+        }
+        previous_sensed = sensed;
+        sensed_chain = evaluate_chain(geometry, sensed, sensed_rate);
+      }
+      first_tick = false;
+
+      // Control, saturation, and the plant's response to the held torque.
+      const DesiredMotion desired = scenario.trajectory->at(geometry, t);
+      const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
+      if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
+      const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
+      const Eigen::Vector3d ddtheta = forward_dynamics(plant, truth, tau);
+
+      const double error = (truth.position - desired.cartesian.position).norm();
+      accumulate(outcome.metrics, sum_squares, settled_sum_squares, error, tau,
+                 t >= scenario.settle_time_s - 1e-12);
+
+      if (sink && k % scenario.decimation == 0) {
+        row.t = t;
+        row.theta = sensed_chain.theta;
+        row.dtheta = sensed_chain.dtheta;
+        row.ddtheta = ddtheta;
+        row.tau = sensors.logged_torque(tau);
+        row.theta_d = desired.joint.theta;
+        row.position = sensed_chain.position;
+        row.position_d = desired.cartesian.position;
+        sink->write(row);
+      }
+      if (k == ticks) break;
+
+      integrator.advance(state, tau, period);
+      ++outcome.steps;
+      if (!finite(state)) throw RunError("diverged: the state is no longer finite");
+      for (int i = 3; i < 6; ++i) {
+        if (std::abs(state[i]) > kDivergedVelocity) {
+          throw RunError("diverged: |dtheta" + std::to_string(i - 2) + "| = " +
+                         std::to_string(std::abs(state[i])) + " rad/s exceeds 1000 rad/s");
+        }
+      }
+      if (progress && (k + 1) % 1000 == 0) progress(t + period);
+    }
+  } catch (const KinematicError& error) {
+    outcome.ok = false;
+    outcome.error = at_time(t) + error.what();
+  } catch (const RunError& error) {
+    outcome.ok = false;
+    outcome.error = at_time(t) + error.what();
+  }
+  outcome.simulated_s = static_cast<double>(outcome.steps) * period;
+  outcome.right_hand_side_evaluations = integrator.right_hand_side_evaluations();
+  TrackingMetrics& m = outcome.metrics;
+  if (m.samples > 0) m.rms = std::sqrt(sum_squares / static_cast<double>(m.samples));
+  if (m.settled_samples > 0) {
+    m.settled_rms = std::sqrt(settled_sum_squares / static_cast<double>(m.settled_samples));
+  }
+  return outcome;
+}
+
+}  // namespace delta

@@ -1,0 +1,102 @@
+#pragma once
+// The closed loop (SPEC §3): at each control tick t_k = k·period the sensors read the plant,
+// the controller computes a torque, the torque is saturated and held while the plant is
+// integrated to t_{k+1}.
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include <Eigen/Core>
+
+#include "delta/controller.hpp"
+#include "delta/plant.hpp"
+#include "delta/trajectory.hpp"
+
+namespace delta {
+
+enum class VelocitySource {
+  plant,       // the plant's joint velocity (like the ADAMS block's dtheta output)
+  difference,  // backward difference of the sensed angle over one period
+};
+
+/// Sensing (SPEC §2b); default ideal.
+struct SensorSettings {
+  double theta_noise_std = 0;       // [rad], Gaussian, added to the sensed angle
+  double tau_noise_std = 0;         // [N·m], Gaussian, on the logged torque only
+  long encoder_counts_per_rev = 0;  // 0: no quantization; else θ is rounded to 2π/counts
+  std::uint64_t seed = 1;           // same seed, same log, bit for bit
+  VelocitySource velocity = VelocitySource::plant;
+  bool ideal() const {
+    return theta_noise_std == 0 && encoder_counts_per_rev == 0 && velocity == VelocitySource::plant;
+  }
+};
+
+struct InitialState {
+  Eigen::Vector3d theta = Eigen::Vector3d::Zero();   // [rad]
+  Eigen::Vector3d dtheta = Eigen::Vector3d::Zero();  // [rad/s]
+};
+
+/// Everything one run needs.
+struct Scenario {
+  Plant plant;
+  ControllerSettings controller;
+  std::shared_ptr<const Trajectory> trajectory;
+  InitialState initial;
+  double duration_s = 5.0;
+  SensorSettings sensors;
+  double settle_time_s = 2.0;  // metrics.settle_time: "settled" metrics use t >= this
+  long decimation = 1;         // log every n-th tick
+};
+
+/// One row of the log (SPEC §4 columns).
+struct LogRow {
+  double t = 0;              // [s]
+  Eigen::Vector3d theta;     // sensed [rad]
+  Eigen::Vector3d dtheta;    // sensed [rad/s]
+  Eigen::Vector3d ddtheta;   // the plant's true acceleration just after τ is applied [rad/s²]
+  Eigen::Vector3d tau;       // applied joint torque (+ measurement noise if any) [N·m]
+  Eigen::Vector3d theta_d;   // desired [rad]
+  Eigen::Vector3d position;  // FK of the sensed θ [m], W
+  Eigen::Vector3d position_d;  // desired [m], W
+};
+
+/// The log's column names, in order (SPEC §4).
+const std::vector<std::string>& log_columns();
+/// Flattens a row into log_columns() order (22 values).
+void flatten(const LogRow& row, double* values);
+
+class LogSink {
+ public:
+  virtual ~LogSink() = default;
+  virtual void write(const LogRow& row) = 0;
+};
+
+/// Tracking error |X - X_d| of the true platform position [m], and torque peaks [N·m].
+struct TrackingMetrics {
+  double rms = 0, max = 0, settled_rms = 0, settled_max = 0;
+  Eigen::Vector3d max_abs_torque = Eigen::Vector3d::Zero();
+  Eigen::Vector3d settled_max_abs_torque = Eigen::Vector3d::Zero();
+  long samples = 0, settled_samples = 0;
+};
+
+struct RunOutcome {
+  bool ok = true;
+  std::string error;  // why it failed, with the time
+  long steps = 0;     // control ticks completed (integration intervals)
+  double simulated_s = 0;
+  TrackingMetrics metrics;
+  long right_hand_side_evaluations = 0;
+};
+
+/// Throws InputError unless the initial pose and the desired motion at every control tick are
+/// reachable and regular (the message names the time and the point).
+void check_scenario(const Scenario& scenario);
+
+/// Runs the closed loop. Failures during the run (singularity, divergence) end it early with
+/// ok = false and the reason; rows computed so far have gone to `sink` (may be null).
+/// `progress`, if set, is called every 1000 ticks with the simulated time [s].
+RunOutcome simulate(const Scenario& scenario, LogSink* sink,
+                    const std::function<void(double)>& progress = {});
+
+}  // namespace delta
