@@ -26,15 +26,21 @@ void run_paper(benchmark::State& state, const std::vector<std::string>& override
   state.counters["ticks_per_s"] = benchmark::Counter(static_cast<double>(steps), benchmark::Counter::kIsRate);
 }
 
+// Default integrator: RK4, one step per 1 ms tick.
 void BM_PaperRigidPlant(benchmark::State& state) { run_paper(state, {}); }
 void BM_PaperLumpedPlant(benchmark::State& state) { run_paper(state, {"plant.model=\"lumped\""}); }
-void BM_PaperRigidPlantRk4(benchmark::State& state) {
-  run_paper(state, {"plant.integrator.method=\"rk4\""});
+// Adaptive Dormand-Prince 5(4) at abs = rel = 1e-9.
+void BM_PaperRigidPlantDopri5(benchmark::State& state) {
+  run_paper(state, {"plant.integrator.method=\"dopri5\""});
+}
+void BM_PaperLumpedPlantDopri5(benchmark::State& state) {
+  run_paper(state, {"plant.model=\"lumped\"", "plant.integrator.method=\"dopri5\""});
 }
 
 }  // namespace
 
 BENCHMARK(BM_PaperRigidPlant)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperLumpedPlant)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_PaperRigidPlantRk4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperRigidPlantDopri5)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PaperLumpedPlantDopri5)->Unit(benchmark::kMillisecond);
 BENCHMARK_MAIN();

@@ -124,7 +124,7 @@ ActuatorParameters read_actuator(JsonReader reader) {
 
 IntegratorSettings read_integrator(JsonReader reader) {
   IntegratorSettings s;
-  const std::string method = reader.text("method", "dopri5", {"dopri5", "rkf78", "rk4"});
+  const std::string method = reader.text("method", "rk4", {"rk4", "dopri5", "rkf78"});
   s.method = method == "rk4" ? IntegratorMethod::rk4
              : method == "rkf78" ? IntegratorMethod::rkf78
                                  : IntegratorMethod::dopri5;

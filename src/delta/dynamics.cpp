@@ -86,8 +86,8 @@ Eigen::Vector3d gravity_torque(const DynamicModel& model, const ChainState& chai
     // g cos φ_i (g_arm cos θ_i + g_disk sin θ_i).
     const double c = model.geometry.cos_arm_angle[arm];
     torque[arm] += g * c *
-                   (-p.arm_gravity_moment * std::sin(chain.theta[arm]) +
-                    p.disk_gravity_moment * std::cos(chain.theta[arm]));
+                   (-p.arm_gravity_moment * chain.sin_theta[arm] +
+                    p.disk_gravity_moment * chain.cos_theta[arm]);
   }
   return torque;
 }
@@ -126,8 +126,8 @@ double potential_energy(const DynamicModel& model, const ChainState& chain) {
   double arms = 0.0;
   for (int arm = 0; arm < 3; ++arm) {
     arms += model.geometry.cos_arm_angle[arm] *
-            (p.arm_gravity_moment * std::cos(chain.theta[arm]) +
-             p.disk_gravity_moment * std::sin(chain.theta[arm]));
+            (p.arm_gravity_moment * chain.cos_theta[arm] +
+             p.disk_gravity_moment * chain.sin_theta[arm]);
   }
   return model.gravity * (p.end_effector_mass_gravity * chain.position.z() + arms);
 }

@@ -25,6 +25,35 @@ Eigen::Vector3d sphere_centre(const Geometry& geometry, int arm, double theta) {
   return arm_tip(geometry, arm, theta) - geometry.platform_radius * geometry.radial[arm];
 }
 
+// Intersection of the spheres |P - S_i| = L. With a = S2 - S1, b = S3 - S1, n = a × b, the
+// circumcentre of the centres is S1 + c, c = (|a|² (b × n) + |b|² (n × a)) / (2|n|²), and
+// P = S1 + c + sqrt((L² - |c|²)/|n|²) n with n turned to +x (assembly mode of the home pose).
+// One division and one square root. θ only names the pose in errors.
+Eigen::Vector3d intersect_spheres(const Geometry& geometry, const std::array<Eigen::Vector3d, 3>& centres,
+                                  const Eigen::Vector3d& theta) {
+  const Eigen::Vector3d a = centres[1] - centres[0];
+  const Eigen::Vector3d b = centres[2] - centres[0];
+  const Eigen::Vector3d n = a.cross(b);
+  const double n_squared = n.squaredNorm();
+  if (!(n_squared > 1e-24)) {
+    throw KinematicError(KinematicError::Kind::parallel_singularity,
+                         "forward kinematics: arm tips are collinear at theta = " +
+                             format_vector(theta, "rad"));
+  }
+  const double inverse_n_squared = 1.0 / n_squared;
+  const Eigen::Vector3d c =
+      (a.squaredNorm() * b.cross(n) + b.squaredNorm() * n.cross(a)) * (0.5 * inverse_n_squared);
+  const double height_squared =
+      (geometry.rod_length * geometry.rod_length - c.squaredNorm()) * inverse_n_squared;
+  if (!(height_squared >= 0.0)) {
+    throw KinematicError(KinematicError::Kind::out_of_workspace,
+                         "forward kinematics: the rods cannot close at theta = " +
+                             format_vector(theta, "rad"));
+  }
+  const double height = n.x() < 0.0 ? -std::sqrt(height_squared) : std::sqrt(height_squared);
+  return centres[0] + c + height * n;
+}
+
 }  // namespace
 
 Eigen::Vector3d arm_direction(const Geometry& geometry, int arm, double theta) {
@@ -41,32 +70,9 @@ Eigen::Vector3d arm_tip(const Geometry& geometry, int arm, double theta) {
 }
 
 Eigen::Vector3d forward_kinematics(const Geometry& geometry, const Eigen::Vector3d& theta) {
-  // Trilateration with equal radii L, in the frame (e1, e2, e3) of the three centres.
-  const Eigen::Vector3d s1 = sphere_centre(geometry, 0, theta[0]);
-  const Eigen::Vector3d s2 = sphere_centre(geometry, 1, theta[1]);
-  const Eigen::Vector3d s3 = sphere_centre(geometry, 2, theta[2]);
-  const double d = (s2 - s1).norm();
-  const Eigen::Vector3d e1 = (s2 - s1) / d;
-  const double i = e1.dot(s3 - s1);
-  const Eigen::Vector3d e2_unnormalized = s3 - s1 - i * e1;
-  const double j = e2_unnormalized.norm();
-  if (!(d > 1e-12) || !(j > 1e-12)) {
-    throw KinematicError(KinematicError::Kind::parallel_singularity,
-                         "forward kinematics: arm tips are collinear at theta = " +
-                             format_vector(theta, "rad"));
-  }
-  const Eigen::Vector3d e2 = e2_unnormalized / j;
-  Eigen::Vector3d e3 = e1.cross(e2);
-  if (e3.x() < 0.0) e3 = -e3;  // assembly mode of the home pose: platform on the +x side
-  const double x = 0.5 * d;
-  const double y = (i * i + j * j) / (2.0 * j) - (i / j) * x;
-  const double z_squared = geometry.rod_length * geometry.rod_length - x * x - y * y;
-  if (!(z_squared >= 0.0)) {
-    throw KinematicError(KinematicError::Kind::out_of_workspace,
-                         "forward kinematics: the rods cannot close at theta = " +
-                             format_vector(theta, "rad"));
-  }
-  return s1 + x * e1 + y * e2 + std::sqrt(z_squared) * e3;
+  std::array<Eigen::Vector3d, 3> centres;
+  for (int arm = 0; arm < 3; ++arm) centres[arm] = sphere_centre(geometry, arm, theta[arm]);
+  return intersect_spheres(geometry, centres, theta);
 }
 
 Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position) {
@@ -96,23 +102,48 @@ Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector
 }
 
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta) {
+  Eigen::Vector3d cos_theta, sin_theta;
+  for (int arm = 0; arm < 3; ++arm) {
+    cos_theta[arm] = std::cos(theta[arm]);
+    sin_theta[arm] = std::sin(theta[arm]);
+  }
+  return evaluate_chain(geometry, theta, cos_theta, sin_theta);
+}
+
+ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta,
+                          const Eigen::Vector3d& cos_theta, const Eigen::Vector3d& sin_theta) {
   ChainState chain;
   chain.theta = theta;
-  chain.position = forward_kinematics(geometry, theta);
   const double r = geometry.disk_radius;
+  std::array<Eigen::Vector3d, 3> centres;
+  for (int arm = 0; arm < 3; ++arm) {
+    const double c = cos_theta[arm];
+    const double s = sin_theta[arm];
+    const Eigen::Vector3d& u = geometry.radial[arm];
+    const Eigen::Vector3d d = c * u + s * kAxialDirection;
+    chain.cos_theta[arm] = c;
+    chain.sin_theta[arm] = s;
+    chain.arm_direction.row(arm) = d.transpose();
+    chain.arm_tangent.row(arm) = (-s * u + c * kAxialDirection).transpose();
+    centres[arm] = (geometry.base_radius - geometry.platform_radius) * u + r * d;
+  }
+  chain.position = intersect_spheres(geometry, centres, theta);
   double serial = 1.0;
   for (int arm = 0; arm < 3; ++arm) {
-    const Eigen::Vector3d d = arm_direction(geometry, arm, theta[arm]);
-    const Eigen::Vector3d d_prime = arm_tangent(geometry, arm, theta[arm]);
-    const Eigen::Vector3d rod = chain.position - sphere_centre(geometry, arm, theta[arm]);
-    chain.arm_direction.row(arm) = d.transpose();
-    chain.arm_tangent.row(arm) = d_prime.transpose();
+    const Eigen::Vector3d rod = chain.position - centres[arm];
+    const double along_tangent = rod.dot(chain.arm_tangent.row(arm).transpose());
     chain.rod_rows.row(arm) = rod.transpose();
-    chain.rod_moment[arm] = r * rod.dot(d_prime);
-    serial = std::min(serial, std::abs(rod.dot(d_prime)) / geometry.rod_length);
+    chain.rod_moment[arm] = r * along_tangent;
+    serial = std::min(serial, std::abs(along_tangent) / geometry.rod_length);
   }
   const double l = geometry.rod_length;
-  chain.parallel_measure = std::abs(chain.rod_rows.determinant()) / (l * l * l);
+  // A⁻¹ by cofactors: columns r2×r3, r3×r1, r1×r2 over det A = r1·(r2×r3).
+  const Eigen::Vector3d r1 = chain.rod_rows.row(0).transpose();
+  const Eigen::Vector3d r2 = chain.rod_rows.row(1).transpose();
+  const Eigen::Vector3d r3 = chain.rod_rows.row(2).transpose();
+  const Eigen::Vector3d c23 = r2.cross(r3);
+  const double determinant = r1.dot(c23);
+  chain.parallel_measure = std::abs(determinant) / (l * l * l);
   chain.serial_measure = serial;
   if (chain.parallel_measure < kParallelSingularityTolerance) {
     throw KinematicError(KinematicError::Kind::parallel_singularity,
@@ -127,8 +158,11 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
                              format_vector(theta, "rad") + ", P = " +
                              format_vector(chain.position, "m"));
   }
-  // J = A⁻¹ B with B diagonal: scale A⁻¹'s columns.
-  chain.jacobian = chain.rod_rows.inverse() * chain.rod_moment.asDiagonal();
+  const double inverse_determinant = 1.0 / determinant;
+  chain.rod_rows_inverse.col(0) = c23 * inverse_determinant;
+  chain.rod_rows_inverse.col(1) = r3.cross(r1) * inverse_determinant;
+  chain.rod_rows_inverse.col(2) = r1.cross(r2) * inverse_determinant;
+  chain.jacobian = chain.rod_rows_inverse * chain.rod_moment.asDiagonal();  // J = A⁻¹ B
   return chain;
 }
 
@@ -146,7 +180,7 @@ void set_chain_velocity(const Geometry& geometry, const Eigen::Vector3d& dtheta,
     w[arm] = -r * rod.dot(chain.arm_direction.row(arm).transpose()) * dtheta[arm] * dtheta[arm] -
              rod_rate.squaredNorm();
   }
-  chain.jacobian_dot_dtheta = chain.rod_rows.partialPivLu().solve(w);
+  chain.jacobian_dot_dtheta = chain.rod_rows_inverse * w;
 }
 
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta,
@@ -176,7 +210,7 @@ Eigen::Matrix3d jacobian_derivative(const Geometry& geometry, const Eigen::Vecto
   }
   const Eigen::Matrix3d rhs =
       Eigen::Matrix3d(rod_moment_rate.asDiagonal()) - rod_rows_rate * chain.jacobian;
-  return chain.rod_rows.partialPivLu().solve(rhs);
+  return chain.rod_rows_inverse * rhs;
 }
 
 Eigen::Vector3d joint_velocity(const ChainState& chain, const Eigen::Vector3d& cartesian_velocity) {

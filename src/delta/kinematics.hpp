@@ -33,9 +33,12 @@ struct ChainState {
   Eigen::Matrix3d jacobian = Eigen::Matrix3d::Zero();  // J [m/rad]
   Eigen::Vector3d jacobian_dot_dtheta = Eigen::Vector3d::Zero();  // J̇ θ̇ [m/s²], W
   Eigen::Matrix3d rod_rows = Eigen::Matrix3d::Zero();  // A: row i = (C_i - B_i)ᵀ [m]
+  Eigen::Matrix3d rod_rows_inverse = Eigen::Matrix3d::Zero();  // A⁻¹ [1/m]
   Eigen::Vector3d rod_moment = Eigen::Vector3d::Zero();  // diagonal of B: R (C_i - B_i)·d_i' [m²]
   Eigen::Matrix3d arm_direction = Eigen::Matrix3d::Zero();  // row i: d_iᵀ
   Eigen::Matrix3d arm_tangent = Eigen::Matrix3d::Zero();    // row i: d_i'ᵀ
+  Eigen::Vector3d cos_theta = Eigen::Vector3d::Ones();      // cos θ_i
+  Eigen::Vector3d sin_theta = Eigen::Vector3d::Zero();      // sin θ_i
   double parallel_measure = 0;  // |det Â|, see kParallelSingularityTolerance
   double serial_measure = 0;    // min_i |(C_i - B_i)·d_i'| / L
 };
@@ -43,6 +46,11 @@ struct ChainState {
 /// Position-level quantities at θ (P, J, A, B); velocity terms zero. Throws KinematicError
 /// when the rods cannot close (out of workspace) or the pose is singular.
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta);
+
+/// The same, with cos θ_i and sin θ_i already known (the integrator's stages get them from
+/// the period's start by the angle-addition formulas, which is cheaper than libm).
+ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta,
+                          const Eigen::Vector3d& cos_theta, const Eigen::Vector3d& sin_theta);
 
 /// Adds the velocity-level terms (θ̇, Ṗ, J̇ θ̇) to a state from evaluate_chain(geometry, θ).
 void set_chain_velocity(const Geometry& geometry, const Eigen::Vector3d& dtheta, ChainState& chain);

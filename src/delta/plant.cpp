@@ -37,21 +37,64 @@ Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
   mass.diagonal() += plant.actuator.rotor_inertia;
   const Eigen::Vector3d net = applied_torque - friction_torque(plant.actuator, chain.dtheta) -
                               bias_torque(plant.model, chain);
-  return mass.llt().solve(net);
+  // 3×3 symmetric solve by cofactors (one division); M is positive definite in the workspace.
+  const Eigen::Vector3d m0 = mass.col(0), m1 = mass.col(1), m2 = mass.col(2);
+  const Eigen::Vector3d c12 = m1.cross(m2), c20 = m2.cross(m0), c01 = m0.cross(m1);
+  const double determinant = m0.dot(c12);
+  if (!(determinant > 0.0)) {
+    throw RunError("the plant's mass matrix is not positive definite (det = " +
+                   std::to_string(determinant) + ")");
+  }
+  return Eigen::Vector3d(c12.dot(net), c20.dot(net), c01.dot(net)) / determinant;
 }
 
 namespace {
+
+// cos and sin of θ = θ_ref + δ from those of θ_ref: Taylor series of cos δ, sin δ for the small
+// δ of one control period (|δ| <= 0.05: truncation < 1e-17), libm otherwise.
+void stage_trig(const Eigen::Vector3d& theta, const Eigen::Vector3d& reference,
+                const Eigen::Vector3d& cos_reference, const Eigen::Vector3d& sin_reference,
+                Eigen::Vector3d& cos_theta, Eigen::Vector3d& sin_theta) {
+  for (int i = 0; i < 3; ++i) {
+    const double d = theta[i] - reference[i];
+    if (std::abs(d) > 0.05) {
+      cos_theta[i] = std::cos(theta[i]);
+      sin_theta[i] = std::sin(theta[i]);
+      continue;
+    }
+    const double d2 = d * d;
+    const double cos_d = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
+    const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
+    cos_theta[i] = cos_reference[i] * cos_d - sin_reference[i] * sin_d;
+    sin_theta[i] = sin_reference[i] * cos_d + cos_reference[i] * sin_d;
+  }
+}
 
 // dx/dt for the ODE state under a held torque.
 struct PlantSystem {
   const Plant& plant;
   const Eigen::Vector3d& torque;
   long& evaluations;
+  Eigen::Vector3d reference, cos_reference, sin_reference;  // θ at the period's start
+
+  PlantSystem(const Plant& plant_, const Eigen::Vector3d& torque_, long& evaluations_,
+              const PlantState& start)
+      : plant(plant_), torque(torque_), evaluations(evaluations_) {
+    for (int i = 0; i < 3; ++i) {
+      reference[i] = start[i];
+      cos_reference[i] = std::cos(start[i]);
+      sin_reference[i] = std::sin(start[i]);
+    }
+  }
+
   void operator()(const PlantState& x, PlantState& dxdt, double /*t*/) const {
     ++evaluations;
     const Eigen::Vector3d theta(x[0], x[1], x[2]);
     const Eigen::Vector3d dtheta(x[3], x[4], x[5]);
-    const ChainState chain = evaluate_chain(plant.model.geometry, theta, dtheta);
+    Eigen::Vector3d cos_theta, sin_theta;
+    stage_trig(theta, reference, cos_reference, sin_reference, cos_theta, sin_theta);
+    ChainState chain = evaluate_chain(plant.model.geometry, theta, cos_theta, sin_theta);
+    set_chain_velocity(plant.model.geometry, dtheta, chain);
     const Eigen::Vector3d ddtheta = forward_dynamics(plant, chain, torque);
     for (int i = 0; i < 3; ++i) {
       dxdt[i] = dtheta[i];
@@ -60,26 +103,25 @@ struct PlantSystem {
   }
 };
 
-template <class Controlled>
-void advance_adaptive(Controlled& stepper, PlantSystem system, PlantState& state, double period_s,
-                      double& step_s) {
+// Adaptive stepping over [0, period] (the held torque makes the system autonomous).
+// `attempt(t, dt)` tries one step and returns true on success, updating t and dt like Odeint.
+template <class Attempt>
+void advance_adaptive(Attempt&& attempt, double period_s, double& step_s) {
   constexpr int kMaxRejections = 10000;
-  const double end = period_s;
   const double end_tolerance = 1e-12 * period_s;
   double t = 0.0;
   double dt = (step_s > 0.0) ? std::min(step_s, period_s) : period_s;
   int rejections = 0;
-  while (end - t > end_tolerance) {
-    const bool clamped = dt > end - t;
-    double attempt = clamped ? end - t : dt;
-    if (stepper.try_step(system, state, t, attempt) == odeint::success) {
-      // `attempt` now holds the proposed next step; keep the natural one across the clamp.
-      dt = clamped ? std::max(dt, attempt) : attempt;
-      dt = std::min(dt, period_s);
+  while (period_s - t > end_tolerance) {
+    const bool clamped = dt > period_s - t;
+    double trial = clamped ? period_s - t : dt;
+    if (attempt(t, trial)) {
+      // `trial` now holds the proposed next step; keep the natural one across the clamp.
+      dt = std::min(clamped ? std::max(dt, trial) : trial, period_s);
     } else {
-      dt = attempt;
-      if (++rejections > kMaxRejections || !(attempt > 1e-14 * period_s)) {
-        throw RunError("integrator: step size collapsed to " + std::to_string(attempt) +
+      dt = trial;
+      if (++rejections > kMaxRejections || !(trial > 1e-14 * period_s)) {
+        throw RunError("integrator: step size collapsed to " + std::to_string(trial) +
                        " s (stiff or diverging dynamics)");
       }
     }
@@ -92,34 +134,62 @@ void advance_adaptive(Controlled& stepper, PlantSystem system, PlantState& state
 PlantIntegrator::PlantIntegrator(const Plant& plant) : plant_(plant) {}
 
 void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_torque,
-                              double period_s) {
+                              double period_s, const Eigen::Vector3d* initial_acceleration) {
   const IntegratorSettings& settings = plant_.integrator;
-  PlantSystem system{plant_, applied_torque, evaluations_};
+  const PlantSystem system(plant_, applied_torque, evaluations_, state);
   switch (settings.method) {
     case IntegratorMethod::dopri5: {
-      // A fresh stepper per period: its first-same-as-last derivative belongs to the old torque.
+      // First same as last, with the derivative passed explicitly: the one at the start of the
+      // period is the tick's own θ̈ (the torque just changed, so the previous one is stale).
       auto stepper = odeint::make_controlled(settings.absolute_tolerance,
                                              settings.relative_tolerance,
                                              odeint::runge_kutta_dopri5<PlantState>());
-      advance_adaptive(stepper, system, state, period_s, step_s_);
+      PlantState derivative;
+      if (initial_acceleration) {
+        for (int i = 0; i < 3; ++i) {
+          derivative[i] = state[i + 3];
+          derivative[i + 3] = (*initial_acceleration)[i];
+        }
+      } else {
+        system(state, derivative, 0.0);
+      }
+      advance_adaptive(
+          [&](double& t, double& dt) {
+            return stepper.try_step(system, state, derivative, t, dt) == odeint::success;
+          },
+          period_s, step_s_);
       return;
     }
     case IntegratorMethod::rkf78: {
       auto stepper = odeint::make_controlled(settings.absolute_tolerance,
                                              settings.relative_tolerance,
                                              odeint::runge_kutta_fehlberg78<PlantState>());
-      advance_adaptive(stepper, system, state, period_s, step_s_);
+      advance_adaptive(
+          [&](double& t, double& dt) {
+            return stepper.try_step(system, state, t, dt) == odeint::success;
+          },
+          period_s, step_s_);
       return;
     }
     case IntegratorMethod::rk4: {
       odeint::runge_kutta4<PlantState> stepper;
       const double dt = period_s / settings.substeps;
-      for (int k = 0; k < settings.substeps; ++k) stepper.do_step(system, state, k * dt, dt);
+      for (int k = 0; k < settings.substeps; ++k) {
+        PlantState derivative;
+        if (k == 0 && initial_acceleration) {  // the first stage is the tick's own θ̈
+          for (int i = 0; i < 3; ++i) {
+            derivative[i] = state[i + 3];
+            derivative[i + 3] = (*initial_acceleration)[i];
+          }
+        } else {
+          system(state, derivative, 0.0);
+        }
+        stepper.do_step(system, state, derivative, k * dt, dt);
+      }
       return;
     }
   }
 }
-
 }  // namespace delta
 
 #pragma GCC diagnostic pop

@@ -21,13 +21,13 @@ struct ActuatorParameters {
 };
 
 enum class IntegratorMethod {
-  dopri5,  // adaptive Dormand-Prince 5(4), FSAL (default)
+  rk4,     // classic Runge-Kutta 4, `substeps` fixed steps per control period (default)
+  dopri5,  // adaptive Dormand-Prince 5(4) with error control: for stiff friction or springs
   rkf78,   // adaptive Runge-Kutta-Fehlberg 7(8), for tight reference runs
-  rk4,     // classic fixed-step Runge-Kutta 4, `substeps` steps per control period
 };
 
 struct IntegratorSettings {
-  IntegratorMethod method = IntegratorMethod::dopri5;
+  IntegratorMethod method = IntegratorMethod::rk4;
   double absolute_tolerance = 1e-9;  // on θ [rad] and θ̇ [rad/s]
   double relative_tolerance = 1e-9;
   int substeps = 1;  // rk4 only
@@ -59,7 +59,10 @@ using PlantState = std::array<double, 6>;
 class PlantIntegrator {
  public:
   explicit PlantIntegrator(const Plant& plant);
-  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s);
+  /// `initial_acceleration`, if given, is θ̈ at `state` under `applied_torque` (saves one
+  /// right-hand side evaluation per period).
+  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+               const Eigen::Vector3d* initial_acceleration = nullptr);
   long right_hand_side_evaluations() const { return evaluations_; }
 
  private:

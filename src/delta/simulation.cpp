@@ -189,7 +189,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       }
       if (k == ticks) break;
 
-      integrator.advance(state, tau, period);
+      integrator.advance(state, tau, period, &ddtheta);
       ++outcome.steps;
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {
