@@ -189,7 +189,15 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       }
       if (k == ticks) break;
 
-      integrator.advance(state, tau, period, &ddtheta);
+      try {
+        integrator.advance(state, tau, period, &ddtheta);
+      } catch (const KinematicError& error) {
+        // Where the rods stop closing, the two assembly modes meet: a parallel singularity.
+        if (error.kind() != KinematicError::Kind::out_of_workspace) throw;
+        throw KinematicError(KinematicError::Kind::parallel_singularity,
+                             std::string("reached a parallel singularity during the step (") +
+                                 error.what() + ")");
+      }
       ++outcome.steps;
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {

@@ -1,0 +1,227 @@
+// The dynamic models against an independent Lagrangian built body by body from positions only
+// (forward kinematics and arm tips, velocities by central differences), plus invariants.
+#include "delta/dynamics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+#include <numbers>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+
+#include "delta/kinematics.hpp"
+#include "test_support.hpp"
+
+namespace delta {
+namespace {
+
+using test::default_geometry;
+using test::workspace_grid;
+
+// Velocity of a point X(θ) along θ̇ by central differences (h = 1e-6: error ~1e-12 relative).
+Eigen::Vector3d point_velocity(const std::function<Eigen::Vector3d(const Eigen::Vector3d&)>& point,
+                               const Eigen::Vector3d& theta, const Eigen::Vector3d& dtheta) {
+  const double h = 1e-6;
+  return (point(theta + h * dtheta) - point(theta - h * dtheta)) / (2 * h);
+}
+
+// SPEC §2b body by body: half disks rotate (I_d), top short rods ride at B_i, each long rod has
+// T = m/6 (|Ḃ|² + Ḃ·Ṗ + |Ṗ|²) and its weight at its midpoint, platform + bottom rods move with P.
+struct IndependentRigidModel {
+  Geometry geometry;
+  MassProperties masses;
+  double gravity = 9.81;
+
+  double disk_inertia() const { return half_ring_inertia(masses.half_disk, geometry.disk_radius); }
+
+  Eigen::Vector3d platform(const Eigen::Vector3d& theta) const { return forward_kinematics(geometry, theta); }
+
+  double kinetic(const Eigen::Vector3d& theta, const Eigen::Vector3d& dtheta) const {
+    const Eigen::Vector3d p_dot =
+        point_velocity([&](const Eigen::Vector3d& q) { return platform(q); }, theta, dtheta);
+    double t = 0.5 * (masses.platform + 3 * masses.short_rod) * p_dot.squaredNorm();
+    for (int arm = 0; arm < 3; ++arm) {
+      const Eigen::Vector3d b_dot = point_velocity(
+          [&](const Eigen::Vector3d& q) { return arm_tip(geometry, arm, q[arm]); }, theta, dtheta);
+      t += 0.5 * disk_inertia() * dtheta[arm] * dtheta[arm];
+      t += 0.5 * masses.short_rod * b_dot.squaredNorm();
+      t += 2 * masses.long_rod / 6 * (b_dot.squaredNorm() + b_dot.dot(p_dot) + p_dot.squaredNorm());
+    }
+    return t;
+  }
+
+  double potential(const Eigen::Vector3d& theta) const {
+    const Eigen::Vector3d p = platform(theta);
+    const double r_c = half_ring_centroid(geometry.disk_radius);
+    double v = (masses.platform + 3 * masses.short_rod) * p.z();
+    for (int arm = 0; arm < 3; ++arm) {
+      const Eigen::Vector3d b = arm_tip(geometry, arm, theta[arm]);
+      const Eigen::Vector3d c = p + geometry.platform_radius * geometry.radial[arm];
+      const Eigen::Vector3d d = arm_direction(geometry, arm, theta[arm]);
+      const Eigen::Vector3d n = geometry.axis[arm].cross(d);
+      const Eigen::Vector3d disk_centroid = geometry.base_radius * geometry.radial[arm] - r_c * n;
+      v += masses.half_disk * disk_centroid.z() + masses.short_rod * b.z() +
+           2 * masses.long_rod * 0.5 * (b.z() + c.z());
+    }
+    return gravity * v;
+  }
+};
+
+DynamicModel rigid_model(const MassProperties& masses = {}) {
+  DynamicModel model;
+  model.geometry = default_geometry();
+  model.parameters = rigid_parameters(model.geometry, masses, {});
+  return model;
+}
+
+TEST(Dynamics, HalfRingConstantsAreTheCorrectedFormulas) {
+  const double r = 0.12;
+  EXPECT_NEAR(half_ring_centroid(r), 2 * r / (std::numbers::pi + 2), 1e-15);
+  // Closed half ring = arc (m_arc R²) + diameter (m_dia (2R)²/12); masses by length πR : 2R.
+  const double m = 0.15;
+  const double m_arc = m * std::numbers::pi / (std::numbers::pi + 2);
+  const double m_dia = m * 2 / (std::numbers::pi + 2);
+  EXPECT_NEAR(half_ring_inertia(m, r), m_arc * r * r + m_dia * 4 * r * r / 12, 1e-15);
+  // Centroid: arc at 2R/π, diameter at 0.
+  EXPECT_NEAR(half_ring_centroid(r), m_arc * 2 * r / std::numbers::pi / m, 1e-15);
+}
+
+TEST(Dynamics, RigidEnergiesMatchTheBodyByBodyModel) {
+  const IndependentRigidModel independent{default_geometry(), MassProperties{}};
+  const DynamicModel model = rigid_model();
+  for (const Eigen::Vector3d& p : workspace_grid()) {
+    const Eigen::Vector3d theta = inverse_kinematics(model.geometry, p);
+    const Eigen::Vector3d dtheta = test::test_rate(p);
+    const ChainState chain = evaluate_chain(model.geometry, theta, dtheta);
+    const double t = independent.kinetic(theta, dtheta);
+    EXPECT_NEAR(kinetic_energy(model, chain), t, 1e-9 * t) << "P = " << p.transpose();
+    EXPECT_NEAR(0.5 * dtheta.dot(mass_matrix(model, chain) * dtheta), t, 1e-9 * t);
+    // Potential up to a constant: compare differences from the home pose.
+    const ChainState home = evaluate_chain(model.geometry, Eigen::Vector3d::Zero());
+    EXPECT_NEAR(potential_energy(model, chain) - potential_energy(model, home),
+                independent.potential(theta) - independent.potential(Eigen::Vector3d::Zero()), 1e-12);
+  }
+}
+
+TEST(Dynamics, GravityTorqueIsTheGradientOfThePotential) {
+  const IndependentRigidModel independent{default_geometry(), MassProperties{}};
+  for (const char* kind : {"rigid", "lumped"}) {
+    DynamicModel model = rigid_model();
+    if (std::string(kind) == "lumped") {
+      model.parameters = lumped_parameters(model.geometry, MassProperties{}, RodSplit{}, {});
+    }
+    for (const Eigen::Vector3d& p : workspace_grid()) {
+      const Eigen::Vector3d theta = inverse_kinematics(model.geometry, p);
+      const double h = 1e-6;
+      Eigen::Vector3d numeric;
+      for (int k = 0; k < 3; ++k) {
+        const Eigen::Vector3d step = h * Eigen::Vector3d::Unit(k);
+        numeric[k] = (potential_energy(model, evaluate_chain(model.geometry, theta + step)) -
+                      potential_energy(model, evaluate_chain(model.geometry, theta - step))) / (2 * h);
+      }
+      const Eigen::Vector3d analytic = gravity_torque(model, evaluate_chain(model.geometry, theta));
+      EXPECT_LT((analytic - numeric).norm(), 1e-8) << kind << " P = " << p.transpose();
+      if (std::string(kind) == "rigid") {
+        Eigen::Vector3d body_by_body;
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3d step = h * Eigen::Vector3d::Unit(k);
+          body_by_body[k] = (independent.potential(theta + step) - independent.potential(theta - step)) / (2 * h);
+        }
+        EXPECT_LT((analytic - body_by_body).norm(), 1e-8) << "P = " << p.transpose();
+      }
+    }
+  }
+}
+
+TEST(Dynamics, RigidInverseDynamicsSatisfiesLagrangesEquations) {
+  // τ = d/dt(∂T/∂θ̇) - ∂T/∂θ + ∂V/∂θ, every term by finite differences of the independent
+  // energies along θ(s) = θ + θ̇ s + ½ θ̈ s². Nested differences: tolerance 1e-6 N·m.
+  const IndependentRigidModel independent{default_geometry(), MassProperties{}};
+  const DynamicModel model = rigid_model();
+  const double h = 1e-4;
+  auto momentum = [&](const Eigen::Vector3d& theta, const Eigen::Vector3d& dtheta) {
+    Eigen::Vector3d p;  // ∂T/∂θ̇ by central differences (T is quadratic in θ̇: exact up to rounding)
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d step = Eigen::Vector3d::Unit(k);
+      p[k] = (independent.kinetic(theta, dtheta + step) - independent.kinetic(theta, dtheta - step)) / 2;
+    }
+    return p;
+  };
+  int checked = 0;
+  for (const Eigen::Vector3d& point : workspace_grid()) {
+    if (++checked % 4 != 0) continue;  // a quarter of the grid keeps this test quick
+    const Eigen::Vector3d theta = inverse_kinematics(model.geometry, point);
+    const Eigen::Vector3d dtheta = test::test_rate(point);
+    const Eigen::Vector3d ddtheta(3.0, -2.0, 1.5);
+    const Eigen::Vector3d p_plus = momentum(theta + h * dtheta + 0.5 * h * h * ddtheta, dtheta + h * ddtheta);
+    const Eigen::Vector3d p_minus = momentum(theta - h * dtheta + 0.5 * h * h * ddtheta, dtheta - h * ddtheta);
+    Eigen::Vector3d lagrange = (p_plus - p_minus) / (2 * h);
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d step = h * Eigen::Vector3d::Unit(k);
+      lagrange[k] -= (independent.kinetic(theta + step, dtheta) - independent.kinetic(theta - step, dtheta)) / (2 * h);
+      lagrange[k] += (independent.potential(theta + step) - independent.potential(theta - step)) / (2 * h);
+    }
+    const Eigen::Vector3d tau =
+        inverse_dynamics(model, evaluate_chain(model.geometry, theta, dtheta), ddtheta);
+    EXPECT_LT((tau - lagrange).norm(), 1e-6) << "P = " << point.transpose() << "\n tau = "
+                                             << tau.transpose() << "\n Lagrange = " << lagrange.transpose();
+  }
+}
+
+TEST(Dynamics, MassMatrixIsSymmetricPositiveDefiniteOverTheWorkspace) {
+  const Geometry geometry = default_geometry();
+  const std::vector<BaseParameters> models{
+      rigid_parameters(geometry, {}, {}), lumped_parameters(geometry, {}, RodSplit{}, {}),
+      lumped_parameters(geometry, {}, RodSplit{0.5, 0.5}, {})};
+  for (const BaseParameters& parameters : models) {
+    const DynamicModel model{geometry, parameters, 9.81};
+    for (const Eigen::Vector3d& p : workspace_grid()) {
+      const Eigen::Matrix3d m = mass_matrix(model, evaluate_chain(geometry, inverse_kinematics(geometry, p)));
+      EXPECT_LT((m - m.transpose()).norm(), 1e-15 * m.norm());
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eigen(m);
+      EXPECT_GT(eigen.eigenvalues().minCoeff(), 0.0) << "P = " << p.transpose();
+    }
+  }
+}
+
+TEST(Dynamics, RigidEqualsLumpedWhenTheLongRodsAreMassless) {
+  MassProperties masses;
+  masses.long_rod = 0.0;
+  const Geometry geometry = default_geometry();
+  const DynamicModel rigid{geometry, rigid_parameters(geometry, masses, {}), 9.81};
+  for (double alpha : {0.0, 0.5, 2.0 / 3.0, 1.0}) {
+    const DynamicModel lumped{geometry, lumped_parameters(geometry, masses, RodSplit{alpha, alpha}, {}), 9.81};
+    for (const Eigen::Vector3d& p : workspace_grid()) {
+      const ChainState chain = evaluate_chain(geometry, inverse_kinematics(geometry, p), test::test_rate(p));
+      const Eigen::Vector3d ddtheta(1.0, -0.5, 2.0);
+      EXPECT_LT((inverse_dynamics(rigid, chain, ddtheta) - inverse_dynamics(lumped, chain, ddtheta)).norm(), 1e-14);
+    }
+  }
+  // With massive rods the models differ, by the cross term and the gravity split.
+  const DynamicModel heavy_rigid{geometry, rigid_parameters(geometry, {}, {}), 9.81};
+  const DynamicModel heavy_lumped{geometry, lumped_parameters(geometry, {}, RodSplit{}, {}), 9.81};
+  const ChainState chain = evaluate_chain(geometry, Eigen::Vector3d(0.2, 0.1, -0.1), Eigen::Vector3d(1, 2, 3));
+  EXPECT_GT((inverse_dynamics(heavy_rigid, chain, Eigen::Vector3d::Ones()) -
+             inverse_dynamics(heavy_lumped, chain, Eigen::Vector3d::Ones())).norm(), 1e-3);
+}
+
+TEST(Dynamics, LumpedParametersFollowThePapersCorrectedEquations) {
+  const Geometry geometry = default_geometry();
+  const MassProperties m;
+  const BaseParameters p = lumped_parameters(geometry, m, RodSplit{}, {});
+  const double r = geometry.disk_radius;
+  EXPECT_NEAR(p.end_effector_mass, m.platform + 3 * (2.0 / 3.0 * m.long_rod + m.short_rod), 1e-15);  // Eq. 2
+  const double m_p = 2.0 / 3.0 * 2 * m.long_rod + m.short_rod;  // Eq. 13
+  EXPECT_NEAR(p.arm_inertia, half_ring_inertia(m.half_disk, r) + m_p * r * r, 1e-15);  // Eqs. 14-15 corrected
+  EXPECT_NEAR(p.arm_gravity_moment, m_p * r, 1e-15);
+  EXPECT_NEAR(p.disk_gravity_moment, m.half_disk * 2 * r / (std::numbers::pi + 2), 1e-15);
+  // Overrides replace the half-ring formulas.
+  const BaseParameters literal = lumped_parameters(geometry, m, RodSplit{}, DiskOverrides{0.05, 0.002});
+  EXPECT_EQ(literal.disk_gravity_moment, m.half_disk * 0.05);
+  EXPECT_EQ(literal.arm_inertia, 0.002 + m_p * r * r);
+}
+
+}  // namespace
+}  // namespace delta
