@@ -189,15 +189,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       }
       if (k == ticks) break;
 
-      try {
-        integrator.advance(state, tau, period, &ddtheta);
-      } catch (const KinematicError& error) {
-        // Where the rods stop closing, the two assembly modes meet: a parallel singularity.
-        if (error.kind() != KinematicError::Kind::out_of_workspace) throw;
-        throw KinematicError(KinematicError::Kind::parallel_singularity,
-                             std::string("reached a parallel singularity during the step (") +
-                                 error.what() + ")");
-      }
+      integrator.advance(state, tau, period, &ddtheta);
       ++outcome.steps;
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {
@@ -210,7 +202,10 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
     }
   } catch (const KinematicError& error) {
     outcome.ok = false;
-    outcome.error = at_time(t) + error.what();
+    // The plant started inside the workspace; where the rods stop closing the two assembly
+    // modes meet, so a state the integrator reached there has crossed a parallel singularity.
+    const bool crossed = error.kind() == KinematicError::Kind::out_of_workspace && t > 0.0;
+    outcome.error = at_time(t) + (crossed ? "reached a parallel singularity: " : "") + error.what();
   } catch (const RunError& error) {
     outcome.ok = false;
     outcome.error = at_time(t) + error.what();
