@@ -1,4 +1,6 @@
 add_executable(delta_sim_tests
+  allocation_test.cpp
+  cli_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp
   simulation_test.cpp

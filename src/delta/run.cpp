@@ -53,7 +53,11 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
 
 RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::path& directory,
                            const std::function<void(double)>& progress) {
-  check_scenario(config.scenario);
+  try {
+    check_scenario(config.scenario);
+  } catch (const InputError& error) {
+    throw InputError(config.source + ": " + error.what());
+  }
   std::error_code error;
   std::filesystem::create_directories(directory, error);
   if (error) throw InputError(directory.string() + ": cannot create the output folder: " + error.message());

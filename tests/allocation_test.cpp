@@ -1,0 +1,62 @@
+// No heap allocation in the control tick or the ODE right-hand side (STYLE.md): the number of
+// allocations made by simulate() must not grow with the number of ticks.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "delta/config.hpp"
+#include "delta/simulation.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+void* operator new(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace delta {
+namespace {
+
+struct CountingSink final : LogSink {
+  long rows = 0;
+  void write(const LogRow&) override { ++rows; }
+};
+
+long allocations_during_run(const std::vector<std::string>& overrides) {
+  const LoadedConfig config = load_config(std::string(DELTA_SOURCE_DIR) + "/data/paper.json", overrides);
+  CountingSink sink;
+  const long before = g_allocations.load();
+  const RunOutcome outcome = simulate(config.scenario, &sink);
+  const long after = g_allocations.load();
+  EXPECT_TRUE(outcome.ok) << outcome.error;
+  return after - before;
+}
+
+TEST(Allocation, TheControlLoopDoesNotAllocate) {
+  for (const std::string plant : {"\"rigid\"", "\"lumped\""}) {
+    for (const std::string method : {"\"rk4\"", "\"dopri5\""}) {
+      const std::vector<std::string> common{"plant.model=" + plant, "plant.integrator.method=" + method};
+      std::vector<std::string> short_run = common, long_run = common;
+      short_run.push_back("duration=0.1");
+      long_run.push_back("duration=2");
+      EXPECT_EQ(allocations_during_run(short_run), 0) << plant << " " << method;
+      EXPECT_EQ(allocations_during_run(long_run), 0) << plant << " " << method;
+    }
+  }
+  // The counter is live: loading a config allocates.
+  const long before = g_allocations.load();
+  load_config(std::string(DELTA_SOURCE_DIR) + "/data/paper.json");
+  EXPECT_GT(g_allocations.load(), before);
+  // Noisy sensors with a differenced velocity too.
+  EXPECT_EQ(allocations_during_run({"duration=1", "sensors.theta_noise_std=1e-5", "sensors.velocity=\"difference\""}), 0);
+}
+
+}  // namespace
+}  // namespace delta

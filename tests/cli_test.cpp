@@ -1,0 +1,166 @@
+// End-to-end: the delta-sim executable, its files, exit codes and one-line error messages.
+#include <gtest/gtest.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kExe = DELTA_SIM_EXE;
+const std::string kPaper = std::string(DELTA_SOURCE_DIR) + "/data/paper.json";
+
+struct Result {
+  int exit_code;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& file) {
+  std::ifstream in(file);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return buffer.str();
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / ("delta_sim_cli_test_" + name);
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+Result run(const std::string& arguments, const fs::path& dir) {
+  const std::string command = kExe + " " + arguments + " >" + (dir / "stdout").string() + " 2>" +
+                              (dir / "stderr").string();
+  const int status = std::system(command.c_str());
+  return {WEXITSTATUS(status), slurp(dir / "stdout"), slurp(dir / "stderr")};
+}
+
+fs::path write(const fs::path& dir, const std::string& name, const std::string& content) {
+  std::ofstream(dir / name) << content;
+  return dir / name;
+}
+
+TEST(Cli, RunsThePaperScenarioAndWritesLogAndSummary) {
+  const fs::path dir = scratch("paper");
+  const Result r = run("run " + kPaper + " --out " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("tracking error"), std::string::npos);
+  std::ifstream log(dir / "out" / "log.csv");
+  std::string header;
+  std::getline(log, header);
+  EXPECT_EQ(header,
+            "t,theta1,theta2,theta3,dtheta1,dtheta2,dtheta3,ddtheta1,ddtheta2,ddtheta3,tau1,tau2,tau3,"
+            "theta1_d,theta2_d,theta3_d,x,y,z,x_d,y_d,z_d");
+  long rows = 0;
+  for (std::string line; std::getline(log, line);) ++rows;
+  EXPECT_EQ(rows, 5001);  // t = 0, 1 ms, ..., 5 s
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["status"], "ok");
+  EXPECT_EQ(summary["steps"], 5000);
+  EXPECT_LT(summary["tracking_error_m"]["settled_max"].get<double>(), 3e-3);
+  for (const char* key : {"duration", "wall_time_s", "max_abs_torque_Nm", "settled_max_abs_torque_Nm", "config", "version"}) {
+    EXPECT_TRUE(summary.contains(key)) << key;
+  }
+  EXPECT_EQ(summary["config"]["controller"]["kp"], nlohmann::json({1900.0, 1900.0, 1900.0}));
+  EXPECT_FALSE(fs::exists(dir / "out" / "log.csv.tmp"));
+}
+
+TEST(Cli, SetOverridesByDottedPath) {
+  const fs::path dir = scratch("set");
+  const Result r = run("run " + kPaper + " -q --set controller.kp=2500 --set duration=0.5 --set "
+                       "controller.kd=[10,11,12] --out " + (dir / "out").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.out.empty());  // --quiet
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["config"]["controller"]["kp"], nlohmann::json({2500.0, 2500.0, 2500.0}));
+  EXPECT_EQ(summary["config"]["controller"]["kd"], nlohmann::json({10.0, 11.0, 12.0}));
+  EXPECT_EQ(summary["steps"], 500);
+}
+
+TEST(Cli, ASingularityStopsTheRunWithExitOneAndKeepsTheLog) {
+  const fs::path dir = scratch("singular");
+  const Result r = run("run " + kPaper + " -q --set controller.type=none --set duration=1 --out " +
+                       (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("parallel singularity"), std::string::npos) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
+  EXPECT_EQ(summary["status"], "failed");
+  EXPECT_NE(summary["error"].get<std::string>().find("singularity"), std::string::npos);
+  std::ifstream log(dir / "out" / "log.csv");
+  long rows = 0;
+  for (std::string line; std::getline(log, line);) ++rows;
+  EXPECT_GT(rows, 300);  // ~0.41 s of 1 ms rows before the failure
+  EXPECT_LT(rows, 500);
+}
+
+TEST(Cli, HelpAndVersionExitZero) {
+  const fs::path dir = scratch("help");
+  Result r = run("--help", dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("run"), std::string::npos);
+  r = run("run --help", dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("--set"), std::string::npos);
+  r = run("--version", dir);
+  EXPECT_EQ(r.exit_code, 0);
+  EXPECT_NE(r.out.find("delta-sim"), std::string::npos);
+}
+
+struct BadInput {
+  std::string name;
+  std::string arguments;  // after "run", {dir} replaced by the scratch folder
+  std::string fragment;   // expected in the one-line message
+};
+
+TEST(Cli, BadInputGetsExitTwoAndOneLineNamingThePlace) {
+  const fs::path dir = scratch("bad");
+  write(dir, "truncated.json", "{\"plant\": {\"model\": \"rigid\"");
+  write(dir, "empty.json", "");
+  write(dir, "array.json", "[1, 2, 3]");
+  write(dir, "p2p.json", R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.5,0]], "durations": 1}, "duration": 1})");
+  write(dir, "traj.csv", "t,x,y\n0,0.2,0\n");
+  write(dir, "csvtraj.json", R"({"trajectory": {"type": "csv", "file": "traj.csv"}})");
+  write(dir, "nan.csv", "t,x,y,z\n0,0.2,0,0\n1,nan,0,0\n");
+  write(dir, "nantraj.json", R"({"trajectory": {"type": "csv", "file": "nan.csv"}})");
+  const std::vector<BadInput> cases{
+      {"missing file", "run {dir}/nope.json", "nope.json: cannot open"},
+      {"truncated JSON", "run {dir}/truncated.json", "truncated.json: malformed JSON"},
+      {"empty file", "run {dir}/empty.json", "empty.json: malformed JSON"},
+      {"not an object", "run {dir}/array.json", "expected a JSON object"},
+      {"unknown key", "run " + kPaper + " --set plant.masses.long_rodd=0.1", "plant.masses.long_rodd: unknown key (did you mean `long_rod`?)"},
+      {"unknown top-level key", "run " + kPaper + " --set durations=1", "durations: unknown key (did you mean `duration`?)"},
+      {"wrong type", "run " + kPaper + " --set plant.masses.long_rod=\\\"heavy\\\"", "plant.masses.long_rod = \"heavy\": expected a number"},
+      {"negative mass", "run " + kPaper + " --set plant.masses.long_rod=-0.03", "plant.masses.long_rod = -0.03: must be >= 0"},
+      {"bad enum", "run " + kPaper + " --set controller.type=computed_torq", "did you mean `computed_torque`?"},
+      {"wrong size", "run " + kPaper + " --set controller.kp=[1,2]", "controller.kp = [1,2]: expected a number or an array of 3 numbers"},
+      {"zero period", "run " + kPaper + " --set controller.period=0", "controller.period = 0: must be > 0"},
+      {"impossible geometry", "run " + kPaper + " --set geometry.platform_radius=0.2", "geometry.platform_radius"},
+      {"rods too short", "run " + kPaper + " --set geometry.rod_length=0.1", "rods cannot close"},
+      {"unreachable sinusoid", "run " + kPaper + " --set trajectory.amplitude=[0,0.3,0.3]", "trajectory: t = 0 s: inverse kinematics: position (0.2, 0.3, 0) m is out of reach"},
+      {"unreachable point", "run {dir}/p2p.json", "p2p.json: trajectory: t = 0.476 s: inverse kinematics: position (0.2, 0.227535, 0) m is out of reach"},
+      {"missing CSV column", "run {dir}/csvtraj.json", "traj.csv:1: missing column(s) z"},
+      {"NaN in CSV", "run {dir}/nantraj.json", "nan.csv:3: column x = nan: expected a finite number"},
+      {"bad --set", "run " + kPaper + " --set controller.kp", "expected KEY=VALUE"},
+      {"no subcommand", "", "A subcommand is required"},
+      {"unknown option", "run " + kPaper + " --sett x=1", "--sett"},
+      {"open_loop without file", "run " + kPaper + " --set controller.type=open_loop", "controller.torque_file: missing"},
+      {"rod split on a rigid plant", "run " + kPaper + " --set plant.rod_split=0.5", "only a lumped model has a rod split"},
+  };
+  for (const BadInput& c : cases) {
+    std::string arguments = c.arguments;
+    const auto at = arguments.find("{dir}");
+    if (at != std::string::npos) arguments.replace(at, 5, dir.string());
+    const Result r = run(arguments, dir);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.name << ": got " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+  }
+}
+
+}  // namespace
