@@ -3,6 +3,7 @@ add_executable(delta_sim_tests
   cli_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp
+  trajectory_test.cpp
   simulation_test.cpp
 )
 target_link_libraries(delta_sim_tests PRIVATE delta_sim GTest::gtest_main delta_warnings)
