@@ -13,6 +13,9 @@ namespace {
 std::atomic<long> g_allocations{0};
 }  // namespace
 
+// GCC cannot see that these replace the global pair, and warns about free() on new's memory.
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+
 void* operator new(std::size_t size) {
   g_allocations.fetch_add(1, std::memory_order_relaxed);
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;

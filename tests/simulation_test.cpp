@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -77,7 +78,10 @@ TEST(Simulation, ComputedTorqueBeatsPdWithTheSameNominalBandwidth) {
   const ChainState home = evaluate_chain(ct.scenario.controller.model.geometry, Eigen::Vector3d::Zero());
   const Eigen::Vector3d inertia = mass_matrix(ct.scenario.controller.model, home).diagonal();
   auto list = [](const Eigen::Vector3d& v) {
-    return "[" + std::to_string(v[0]) + "," + std::to_string(v[1]) + "," + std::to_string(v[2]) + "]";
+    std::ostringstream out;
+    out.precision(17);
+    out << '[' << v[0] << ',' << v[1] << ',' << v[2] << ']';
+    return out.str();
   };
   const LoadedConfig pd = load_config(kPaper, {"controller.type=\"pd\"", "controller.kp=" + list(1900 * inertia),
                                                "controller.kd=" + list(10 * inertia)});
