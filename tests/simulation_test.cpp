@@ -242,3 +242,54 @@ TEST(Simulation, FrictionDissipatesEnergy) {
 
 }  // namespace
 }  // namespace delta
+
+namespace delta {
+namespace {
+
+TEST(Controllers, FeedforwardWithAPerfectModelTracksFromAMatchedStart) {
+  // Codourey's feedforward on a plant equal to its model, started on the trajectory: the
+  // feedforward does the work, the weak PD only fights the 1 ms hold.
+  const std::vector<std::string> common{"plant.model=\"lumped\"", "initial.theta_deg=null", "initial.position=[0.2,0.08,0]",
+                                        "controller.kp=0.5", "controller.kd=0.01", "duration=2"};
+  std::vector<std::string> feedforward = common, pd = common;
+  feedforward.push_back("controller.type=\"feedforward\"");
+  pd.push_back("controller.type=\"pd\"");
+  auto matched_start = [](LoadedConfig config) {  // at rest is not on the trajectory: ż_d(0) = 0.5 m/s
+    const DesiredMotion start = config.scenario.trajectory->at(config.scenario.plant.model.geometry, 0.0);
+    config.scenario.initial.theta = start.joint.theta;
+    config.scenario.initial.dtheta = start.joint.dtheta;
+    return config.scenario;
+  };
+  const RunOutcome ff_outcome = simulate(matched_start(load_config(kPaper, feedforward)), nullptr);
+  const RunOutcome pd_outcome = simulate(matched_start(load_config(kPaper, pd)), nullptr);
+  std::printf("matched start, weak PD: feedforward max %.3g mm, pd max %.3g mm\n",
+              1e3 * ff_outcome.metrics.max, 1e3 * pd_outcome.metrics.max);
+  ASSERT_TRUE(ff_outcome.ok) << ff_outcome.error;
+  EXPECT_LT(ff_outcome.metrics.max, 1e-3);
+  EXPECT_GT(pd_outcome.metrics.max, 10 * ff_outcome.metrics.max);
+}
+
+TEST(Controllers, GravityCompensationRemovesTheStaticSag) {
+  // Hold a point: pd sags under gravity, pd_gravity (with the plant's own model) does not.
+  const std::vector<std::string> common{
+      "plant.model=\"lumped\"", "trajectory.type=\"point_to_point\"",
+      "trajectory.points=[[0.2,0.02,0.03],[0.2,0.02,0.03]]", "trajectory.durations=1",
+      "trajectory.center=null", "trajectory.amplitude=null", "trajectory.frequency_hz=null",
+      "trajectory.phase_deg=null", "initial.theta_deg=null", "initial.position=[0.2,0.02,0.03]", "controller.kp=5",
+      "controller.kd=0.1", "duration=3"};
+  auto settled = [&](const std::string& type) {
+    std::vector<std::string> overrides = common;
+    overrides.push_back("controller.type=\"" + type + "\"");
+    const RunOutcome outcome = simulate(load_config(kPaper, overrides).scenario, nullptr);
+    EXPECT_TRUE(outcome.ok) << outcome.error;
+    return outcome.metrics.settled_max;
+  };
+  const double sag = settled("pd");
+  const double compensated = settled("pd_gravity");
+  std::printf("static error: pd %.3f mm, pd_gravity %.2g mm\n", 1e3 * sag, 1e3 * compensated);
+  EXPECT_GT(sag, 1e-3);
+  EXPECT_LT(compensated, 1e-6);
+}
+
+}  // namespace
+}  // namespace delta

@@ -95,14 +95,16 @@ void JsonReader::fail_value(const std::string& key, const nlohmann::json& value,
 }
 
 bool JsonReader::has(const std::string& key) const {
-  return node_.is_object() && node_.contains(key);
+  if (!node_.is_object()) return false;
+  const auto it = node_.find(key);
+  return it != node_.end() && !it->is_null();
 }
 
 const nlohmann::json* JsonReader::find(const std::string& key) {
   known_.insert(key);
   if (!node_.is_object()) return nullptr;
   const auto it = node_.find(key);
-  return it == node_.end() ? nullptr : &*it;
+  return (it == node_.end() || it->is_null()) ? nullptr : &*it;  // null = not given
 }
 
 double JsonReader::as_number(const std::string& key, const nlohmann::json& value,
@@ -295,7 +297,7 @@ void JsonReader::finish() const {
   if (!node_.is_object()) return;
   const std::vector<std::string> candidates(known_.begin(), known_.end());
   for (const auto& [key, value] : node_.items()) {
-    if (known_.count(key)) continue;
+    if (known_.count(key) || value.is_null()) continue;
     const std::string near = nearest_word(key, candidates);
     fail(key, "unknown key" + (near.empty() ? std::string() : " (did you mean `" + near + "`?)"));
   }

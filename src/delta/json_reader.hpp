@@ -1,7 +1,7 @@
 #pragma once
 // Reads a JSON object key by key, checking type and range, recording the value used (given
 // or default) into a "resolved" document, and rejecting keys nobody asked for with the nearest
-// known key. Every error is an InputError "SOURCE: PATH = VALUE: expectation".
+// known key. A null value means "not given" (so `--set key=null` removes a key). Every error is an InputError "SOURCE: PATH = VALUE: expectation".
 #include <limits>
 #include <optional>
 #include <set>
