@@ -45,6 +45,14 @@ double relative_energy_drift(const Scenario& scenario, const std::vector<LogRow>
   return drift / max_kinetic;  // SPEC §1: relative to the largest kinetic energy of the run
 }
 
+// The mechanism coasting without gravity or torque from an initial velocity, on top of `extra`.
+std::vector<std::string> coasting(const std::string& duration, std::vector<std::string> extra) {
+  std::vector<std::string> overrides{"gravity=0", "controller.type=\"none\"", "duration=" + duration,
+                                     "initial.dtheta=[1.5,-1.0,0.8]", "plant.integrator.method=\"dopri5\""};
+  overrides.insert(overrides.end(), extra.begin(), extra.end());
+  return overrides;
+}
+
 TEST(Simulation, PaperScenarioSettlesBelowThreeMillimetres) {
   const LoadedConfig config = load_config(kPaper);
   check_scenario(config.scenario);
@@ -100,9 +108,7 @@ TEST(Simulation, EnergyIsConservedWithoutGravityTorqueOrFriction) {
   // Zero gravity, no torque, an initial velocity: T is constant. Tight tolerance (SPEC: drift
   // < 1e-6 relative over 1 s).
   const LoadedConfig config = load_config(
-      kPaper, {"gravity=0", "controller.type=\"none\"", "duration=1", "initial.dtheta=[1.5,-1.0,0.8]",
-               "plant.integrator.method=\"dopri5\"", "plant.integrator.abs_tol=1e-12",
-               "plant.integrator.rel_tol=1e-12"});
+      kPaper, coasting("1", {"plant.integrator.abs_tol=1e-12", "plant.integrator.rel_tol=1e-12"}));
   RecordingSink sink;
   const RunOutcome outcome = simulate(config.scenario, &sink);
   ASSERT_TRUE(outcome.ok) << outcome.error;
@@ -230,9 +236,7 @@ TEST(Simulation, TorqueLimitSaturatesTheAppliedTorque) {
 
 TEST(Simulation, FrictionDissipatesEnergy) {
   const LoadedConfig config = load_config(
-      kPaper, {"gravity=0", "controller.type=\"none\"", "duration=0.5", "initial.dtheta=[1.5,-1.0,0.8]",
-               "plant.actuator.viscous_friction=0.002", "plant.actuator.coulomb_friction=0.001",
-               "plant.integrator.method=\"dopri5\""});
+      kPaper, coasting("0.5", {"plant.actuator.viscous_friction=0.002", "plant.actuator.coulomb_friction=0.001"}));
   RecordingSink sink;
   ASSERT_TRUE(simulate(config.scenario, &sink).ok);
   const std::vector<double> e = energies(config.scenario, sink.rows);

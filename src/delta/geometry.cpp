@@ -28,7 +28,6 @@ Geometry make_geometry(const GeometryParameters& parameters) {
                      ": must be < geometry.base_radius = " + std::to_string(parameters.base_radius));
   }
   Geometry geometry;
-  geometry.parameters = parameters;
   geometry.base_radius = parameters.base_radius;
   geometry.platform_radius = parameters.platform_radius;
   geometry.disk_radius = parameters.disk_radius;

@@ -22,7 +22,6 @@ struct GeometryParameters {
 /// The constant geometry: dimensions plus the unit vectors they imply (all in W).
 /// Build with make_geometry(), which checks the dimensions.
 struct Geometry {
-  GeometryParameters parameters;
   double base_radius = 0;      // r_b [m]
   double platform_radius = 0;  // r_p [m]
   double disk_radius = 0;      // R [m]
