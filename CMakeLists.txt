@@ -14,6 +14,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)            # header-only: Boost.Odeint
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
+find_package(Ceres 2.1 REQUIRED)             # identify: bounded least squares, covariance
 
 # Warnings per target, as STYLE.md asks.
 add_library(delta_warnings INTERFACE)

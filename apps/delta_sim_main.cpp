@@ -1,6 +1,8 @@
 // delta-sim: the command line (SPEC §4). Parses arguments, calls the library, prints, and maps
 // errors to exit codes: 0 ok, 1 the run failed (after writing what it had), 2 bad usage/input.
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <iostream>
 #include <string>
@@ -9,7 +11,9 @@
 #include <CLI/CLI.hpp>
 
 #include "delta/config.hpp"
+#include "delta/csv.hpp"
 #include "delta/errors.hpp"
+#include "delta/identify_command.hpp"
 #include "delta/run.hpp"
 #include "delta/version.hpp"
 
@@ -63,6 +67,40 @@ int run_command(const RunOptions& options) {
   return delta::kExitOk;
 }
 
+struct IdentifyCliOptions {
+  std::string log, config, validate, out, loss = "none";
+  double from = std::numeric_limits<double>::quiet_NaN();
+  double to = std::numeric_limits<double>::quiet_NaN();
+  double coulomb_velocity = std::numeric_limits<double>::quiet_NaN();
+  bool quiet = false;
+  delta::IdentifyRequest request;
+};
+
+std::filesystem::path report_path(const IdentifyCliOptions& cli) {
+  if (!cli.out.empty()) return cli.out;
+  const std::filesystem::path log(cli.log);
+  return log.parent_path() / (log.stem().string() + "-identify.json");
+}
+
+int identify_command(IdentifyCliOptions& cli) {
+  delta::IdentifyRequest& request = cli.request;
+  request.log = cli.log;
+  if (!cli.config.empty()) request.config = cli.config;
+  if (!cli.validate.empty()) request.validate = cli.validate;
+  if (!std::isnan(cli.from)) request.read.from_s = cli.from;
+  if (!std::isnan(cli.to)) request.read.to_s = cli.to;
+  if (!std::isnan(cli.coulomb_velocity)) request.coulomb_velocity = cli.coulomb_velocity;
+  request.options.loss = delta::parse_loss(cli.loss);
+  const delta::IdentifyOutcome outcome = delta::run_identification(request);
+  const std::filesystem::path file = report_path(cli);
+  delta::write_file_atomically(file, outcome.report.dump(2) + "\n");
+  if (!cli.quiet) {
+    std::fputs(delta::identify_summary_text(outcome).c_str(), stdout);
+    std::printf("  wrote %s\n", file.string().c_str());
+  }
+  return delta::kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -84,6 +122,47 @@ int main(int argc, char** argv) {
                       "Output folder (default: output.directory from the config, else out/<config name>)");
   run_app->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
 
+  IdentifyCliOptions identify;
+  CLI::App* identify_app = app.add_subcommand(
+      "identify",
+      "Fit the lumped model's masses and inertias to a log (Ceres least squares) and test the\n"
+      "paper's 2/3-1/3 rod split; writes a report JSON (SPEC 4, 5).");
+  identify_app->add_option("LOG", identify.log,
+                           "Log CSV with a header: needs t, theta1..3, tau1..3; dtheta1..3 and ddtheta1..3 "
+                           "are used when present, else estimated")
+      ->required();
+  identify_app->add_option("--config", identify.config,
+                           "Config of the mechanism (geometry, gravity, plant masses): needed for the split "
+                           "test; default SPEC 1's mechanism");
+  identify_app->add_option("--validate", identify.validate,
+                           "A second log, not used in the fit: report each model's torque error on it "
+                           "(same window and differentiator)");
+  identify_app->add_flag("--friction", identify.request.options.friction,
+                         "Also fit viscous b_i and Coulomb f_c,i per joint");
+  identify_app->add_option("--from", identify.from, "Use samples with t >= FROM [s] (skip a start-up transient)");
+  identify_app->add_option("--to", identify.to, "Use samples with t <= TO [s]");
+  identify_app->add_option("--split-tolerance", identify.request.options.split_tolerance,
+                           "A split within max(1.96 sigma, TOL) of 2/3 is 'consistent'")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  identify_app->add_option("--loss", identify.loss,
+                           "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m)")
+      ->capture_default_str();
+  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)");
+  identify_app->add_flag("--estimate-derivatives", identify.request.read.estimate_derivatives,
+                         "Estimate dtheta/ddtheta with the differentiator even if the log has them");
+  identify_app->add_option("--sg-half-width", identify.request.read.differentiator.half_width,
+                           "Savitzky-Golay half window M [samples] (window 2M+1); larger M = lower cut-off")
+      ->capture_default_str();
+  identify_app->add_option("--sg-order", identify.request.read.differentiator.order,
+                           "Savitzky-Golay polynomial degree (2 to 10); higher = higher cut-off")
+      ->capture_default_str();
+  identify_app->add_option("--coulomb-velocity", identify.coulomb_velocity,
+                           "omega_s [rad/s] of the Coulomb columns f_c tanh(dtheta/omega_s) "
+                           "(default: the config's plant.actuator.coulomb_velocity, else 0.01)")
+      ->check(CLI::PositiveNumber);
+  identify_app->add_flag("--quiet,-q", identify.quiet, "Print nothing but errors");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -94,6 +173,7 @@ int main(int argc, char** argv) {
 
   try {
     if (run_app->parsed()) return run_command(run);
+    if (identify_app->parsed()) return identify_command(identify);
   } catch (const delta::InputError& error) {
     std::cerr << "delta-sim: " << error.what() << "\n";
     return delta::kExitBadInput;

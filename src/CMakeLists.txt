@@ -6,10 +6,16 @@ add_library(delta_sim STATIC
   delta/csv.cpp
   delta/dynamics.cpp
   delta/geometry.cpp
+  delta/identification_data.cpp
+  delta/identify.cpp
+  delta/identify_command.cpp
   delta/json_reader.cpp
   delta/kinematics.cpp
+  delta/linear_fit.cpp
   delta/plant.cpp
+  delta/regressor.cpp
   delta/run.cpp
+  delta/savitzky_golay.cpp
   delta/simulation.cpp
   delta/trajectory.cpp
 )
@@ -19,4 +25,4 @@ target_include_directories(delta_sim PUBLIC
 target_compile_features(delta_sim PUBLIC cxx_std_20)
 target_link_libraries(delta_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Boost::headers delta_warnings)
+  PRIVATE Boost::headers Ceres::ceres delta_warnings)

@@ -296,6 +296,8 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   }
   const ModelDescription plant_model = read_model_description(plant, plant_type, ModelDescription{});
   scenario.plant.model = build_model(geometry, gravity, plant_model);
+  config.plant_masses = plant_model.masses;
+  config.plant_disk = plant_model.disk;
   scenario.plant.actuator = read_actuator(plant.object("actuator"));
   scenario.plant.integrator = read_integrator(plant.object("integrator"));
   plant.finish();

@@ -20,6 +20,8 @@ struct OutputSettings {
 struct LoadedConfig {
   Scenario scenario;
   OutputSettings output;
+  MassProperties plant_masses;  // plant.masses, as resolved (identify's split test needs them)
+  DiskOverrides plant_disk;     // plant.disk_centroid / disk_inertia, if given
   nlohmann::json resolved;  // the config as used, defaults included
   std::string source;       // the config file's name
 };

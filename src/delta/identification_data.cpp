@@ -1,0 +1,152 @@
+#include "delta/identification_data.hpp"
+
+#include <cmath>
+#include <sstream>
+
+#include "delta/csv.hpp"
+#include "delta/errors.hpp"
+
+namespace delta {
+
+namespace {
+
+const std::vector<std::string> kRequired = {"t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"};
+const std::vector<std::string> kDerivatives = {"dtheta1", "dtheta2", "dtheta3",
+                                               "ddtheta1", "ddtheta2", "ddtheta3"};
+
+// Relative deviation from the mean spacing beyond which the differentiator refuses a log.
+constexpr double kSpacingTolerance = 1e-3;
+
+Eigen::Vector3d row3(const CsvTable& table, const std::string& prefix, std::size_t row) {
+  return {table.column(prefix + "1")[row], table.column(prefix + "2")[row],
+          table.column(prefix + "3")[row]};
+}
+
+std::string format(double value) {
+  std::ostringstream out;
+  out.precision(10);
+  out << value;
+  return out.str();
+}
+
+double check_uniform_spacing(const CsvTable& table) {
+  const std::vector<double>& t = table.column("t");
+  const double period = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+  for (std::size_t row = 1; row < t.size(); ++row) {
+    const double spacing = t[row] - t[row - 1];
+    if (std::abs(spacing - period) > kSpacingTolerance * period) {
+      throw InputError(table.where(row) + ": column t = " + format(t[row]) + ": spacing " +
+                       format(spacing) + " s differs from the log's mean " + format(period) +
+                       " s by more than 0.1%; estimating dtheta/ddtheta needs uniform sampling "
+                       "(or log the dtheta1..3 and ddtheta1..3 columns)");
+    }
+  }
+  return period;
+}
+
+bool in_window(double t, const LogReadOptions& options) {
+  return (!options.from_s || t >= *options.from_s) && (!options.to_s || t <= *options.to_s);
+}
+
+}  // namespace
+
+void IdentificationSamples::reserve(std::size_t n) {
+  t.reserve(n);
+  theta.reserve(n);
+  dtheta.reserve(n);
+  ddtheta.reserve(n);
+  tau.reserve(n);
+  lines.reserve(n);
+}
+
+void IdentificationSamples::push_back(double time, const Eigen::Vector3d& theta_k,
+                                      const Eigen::Vector3d& dtheta_k,
+                                      const Eigen::Vector3d& ddtheta_k,
+                                      const Eigen::Vector3d& tau_k, long line) {
+  t.push_back(time);
+  theta.push_back(theta_k);
+  dtheta.push_back(dtheta_k);
+  ddtheta.push_back(ddtheta_k);
+  tau.push_back(tau_k);
+  lines.push_back(line);
+}
+
+IdentificationSamples read_identification_log(const std::filesystem::path& file,
+                                              const LogReadOptions& options) {
+  if (options.from_s && options.to_s && !(*options.from_s < *options.to_s)) {
+    throw InputError("--from " + format(*options.from_s) + " must be less than --to " +
+                     format(*options.to_s));
+  }
+  const CsvTable table = read_csv(file, kRequired, kDerivatives);
+  if (table.rows() < 2) {
+    throw InputError(table.source + ": " + std::to_string(table.rows()) +
+                     " data row(s): expected at least " + std::to_string(options.minimum_samples));
+  }
+  require_increasing(table, "t");
+
+  bool logged = !options.estimate_derivatives;
+  for (const std::string& name : kDerivatives) logged = logged && table.has(name);
+
+  IdentificationSamples samples;
+  samples.source = table.source;
+  const std::vector<double>& t = table.column("t");
+  samples.sample_period_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+  if (logged) {
+    samples.derivatives = DerivativeSource::logged;
+    for (std::size_t row = 0; row < table.rows(); ++row) {
+      if (!in_window(t[row], options)) continue;
+      samples.push_back(t[row], row3(table, "theta", row), row3(table, "dtheta", row),
+                        row3(table, "ddtheta", row), row3(table, "tau", row), table.lines[row]);
+    }
+  } else {
+    samples.derivatives = DerivativeSource::estimated;
+    samples.differentiator = options.differentiator;
+    const SavitzkyGolay filter(options.differentiator);
+    const double dt = check_uniform_spacing(table);
+    samples.cutoff_hz = filter.cutoff_hz(dt);
+    const long m = filter.half_width();
+    const long n = static_cast<long>(table.rows());
+    if (n < 2 * m + 1 + options.minimum_samples) {
+      throw InputError(table.source + ": " + std::to_string(n) + " data rows: the differentiator (" +
+                       std::to_string(2 * m + 1) + "-sample window) needs at least " +
+                       std::to_string(2 * m + 1 + options.minimum_samples));
+    }
+    // Torque at the sample instants: the mean of the values held on either side of t_k.
+    std::vector<double> tau_at_samples(3 * static_cast<std::size_t>(n));
+    for (long k = 0; k < n; ++k) {
+      const auto row = static_cast<std::size_t>(k);
+      const Eigen::Vector3d tau = row3(table, "tau", row);
+      const Eigen::Vector3d before = k > 0 ? row3(table, "tau", row - 1) : tau;
+      for (int j = 0; j < 3; ++j) tau_at_samples[3 * row + j] = 0.5 * (before[j] + tau[j]);
+    }
+    std::vector<const double*> theta_columns = {table.column("theta1").data(),
+                                                table.column("theta2").data(),
+                                                table.column("theta3").data()};
+    samples.reserve(static_cast<std::size_t>(n - 2 * m));
+    for (long k = m; k < n - m; ++k) {
+      const auto row = static_cast<std::size_t>(k);
+      if (!in_window(t[row], options)) continue;
+      Eigen::Vector3d theta, dtheta, ddtheta, tau;
+      for (int j = 0; j < 3; ++j) {
+        theta[j] = filter.apply(theta_columns[j], k, 0, dt);
+        dtheta[j] = filter.apply(theta_columns[j], k, 1, dt);
+        ddtheta[j] = filter.apply(theta_columns[j], k, 2, dt);
+        tau[j] = filter.apply(tau_at_samples.data() + j, k, 0, dt, 3);
+      }
+      samples.push_back(t[row], theta, dtheta, ddtheta, tau, table.lines[row]);
+    }
+  }
+
+  if (static_cast<long>(samples.size()) < options.minimum_samples) {
+    std::string window;
+    if (options.from_s || options.to_s) {
+      window = " in the window [" + (options.from_s ? format(*options.from_s) : "start") + ", " +
+               (options.to_s ? format(*options.to_s) : "end") + "] s";
+    }
+    throw InputError(table.source + ": " + std::to_string(samples.size()) + " usable sample(s)" +
+                     window + ": expected at least " + std::to_string(options.minimum_samples));
+  }
+  return samples;
+}
+
+}  // namespace delta

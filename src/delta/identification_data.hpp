@@ -1,0 +1,58 @@
+#pragma once
+// Samples for identification (SPEC §4 log CSV, §5): read from a log, with θ̇ and θ̈ either as
+// logged or estimated by a Savitzky–Golay differentiator, and the time window selected.
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "delta/savitzky_golay.hpp"
+
+namespace delta {
+
+enum class DerivativeSource {
+  logged,     // the log's dtheta1..3, ddtheta1..3 columns, paired with tau as logged
+  estimated,  // Savitzky–Golay from theta; tau filtered with the same smoothing filter
+};
+
+struct IdentificationSamples {
+  std::string source;  // file name, for messages and the report
+  std::vector<double> t;                 // [s]
+  std::vector<Eigen::Vector3d> theta;    // [rad]
+  std::vector<Eigen::Vector3d> dtheta;   // [rad/s]
+  std::vector<Eigen::Vector3d> ddtheta;  // [rad/s²]
+  std::vector<Eigen::Vector3d> tau;      // [N·m]
+  std::vector<long> lines;               // line in the file of each sample
+  DerivativeSource derivatives = DerivativeSource::logged;
+  SavitzkyGolaySettings differentiator;  // used when derivatives == estimated
+  double sample_period_s = 0;            // mean spacing of the samples read
+  double cutoff_hz = 0;                  // the differentiator's -3 dB frequency, if estimated
+
+  std::size_t size() const { return t.size(); }
+  void reserve(std::size_t n);
+  void push_back(double time, const Eigen::Vector3d& theta_k, const Eigen::Vector3d& dtheta_k,
+                 const Eigen::Vector3d& ddtheta_k, const Eigen::Vector3d& tau_k, long line);
+};
+
+struct LogReadOptions {
+  std::optional<double> from_s;  // keep samples with t >= from (after differentiation)
+  std::optional<double> to_s;    // keep samples with t <= to
+  bool estimate_derivatives = false;  // even when the log has dtheta/ddtheta columns
+  SavitzkyGolaySettings differentiator;
+  long minimum_samples = 20;  // fewer in the window is an InputError
+};
+
+/// Reads a log CSV: header-named columns in any order, extra columns ignored; needs t,
+/// theta1..3, tau1..3. When any of dtheta1..3 / ddtheta1..3 is missing (or
+/// estimate_derivatives), θ̇ and θ̈ come from the Savitzky–Golay differentiator, which needs
+/// uniform sampling, and the torque is put on the same footing: τ at t_k is taken as
+/// (τ_{k-1} + τ_k)/2 (τ_k is held over [t_k, t_{k+1})) and smoothed by the same filter.
+/// The M samples at each end that have no centred window are dropped.
+/// Throws InputError naming file:line and column for NaN/inf, non-increasing or unevenly
+/// spaced time, missing columns, or too few samples in the window.
+IdentificationSamples read_identification_log(const std::filesystem::path& file,
+                                              const LogReadOptions& options);
+
+}  // namespace delta

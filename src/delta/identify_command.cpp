@@ -1,0 +1,212 @@
+#include "delta/identify_command.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <sstream>
+
+#include "delta/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/version.hpp"
+
+namespace delta {
+
+namespace {
+
+nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
+
+nlohmann::json split_json(const SplitEstimate& split) {
+  nlohmann::json out;
+  out["verdict"] = split.verdict;
+  if (split.identifiable) {
+    out["value"] = split.value;
+    out["std"] = split.std;
+    out["ci95"] = {split.ci95_low, split.ci95_high};
+  } else {
+    out["value"] = nullptr;
+    out["std"] = nullptr;
+    out["ci95"] = nullptr;
+    out["reason"] = split.reason;
+  }
+  return out;
+}
+
+nlohmann::json models_json(const std::vector<ModelFit>& models, bool with_parameters) {
+  nlohmann::json out = nlohmann::json::object();
+  const auto& info = parameter_info();
+  for (const ModelFit& model : models) {
+    nlohmann::json m;
+    m["description"] = model.description;
+    m["fitted_parameters"] = model.fitted_parameters;
+    m["torque_rms_Nm"] = vector_json(model.torque_rms);
+    m["relative_rms"] = model.relative_rms;
+    if (with_parameters) {
+      nlohmann::json p;
+      for (int j = 0; j < kParameterCount; ++j) p[std::string(info[static_cast<std::size_t>(j)].name)] = model.parameters[j];
+      p["k"] = model.rod_coupling;
+      m["parameters"] = p;
+    }
+    out[model.name] = m;
+  }
+  return out;
+}
+
+std::string format(double value, int precision) {
+  std::ostringstream out;
+  out.precision(precision);
+  out << value;
+  return out.str();
+}
+
+}  // namespace
+
+Mechanism load_mechanism(const std::optional<std::filesystem::path>& config) {
+  Mechanism mechanism;
+  if (!config) {
+    mechanism.geometry = make_geometry(GeometryParameters{});
+    mechanism.source = "default mechanism (SPEC 1): no --config given";
+    return mechanism;
+  }
+  const LoadedConfig loaded = load_config(*config);
+  const Plant& plant = loaded.scenario.plant;
+  mechanism.geometry = plant.model.geometry;
+  mechanism.gravity = plant.model.gravity;
+  mechanism.masses = loaded.plant_masses;
+  mechanism.disk = loaded.plant_disk;
+  mechanism.rotor_inertia = plant.actuator.rotor_inertia.mean();
+  mechanism.coulomb_velocity = plant.actuator.coulomb_velocity;
+  mechanism.source = config->string();
+  return mechanism;
+}
+
+nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechanism& mechanism,
+                                    const IdentificationSamples& samples, const IdentifyOutcome& outcome) {
+  const IdentificationResult& r = outcome.result;
+  const auto& info = parameter_info();
+  nlohmann::json report;
+  report["version"] = kVersion;
+  report["log"] = samples.source;
+  report["samples"] = r.samples;
+  report["window"] = {r.t_from, r.t_to};
+  nlohmann::json derivatives;
+  if (samples.derivatives == DerivativeSource::logged) {
+    derivatives["source"] = "logged";
+  } else {
+    derivatives["source"] = "savitzky_golay";
+    derivatives["order"] = samples.differentiator.order;
+    derivatives["half_width"] = samples.differentiator.half_width;
+    derivatives["window_s"] = (2 * samples.differentiator.half_width + 1) * samples.sample_period_s;
+    derivatives["cutoff_hz"] = samples.cutoff_hz;
+  }
+  derivatives["sample_period_s"] = samples.sample_period_s;
+  report["derivatives"] = derivatives;
+  report["mechanism"] = {{"source", mechanism.source},
+                         {"gravity", mechanism.gravity},
+                         {"masses",
+                          {{"platform", mechanism.masses.platform},
+                           {"long_rod", mechanism.masses.long_rod},
+                           {"short_rod", mechanism.masses.short_rod},
+                           {"half_disk", mechanism.masses.half_disk}}},
+                         {"rotor_inertia", mechanism.rotor_inertia},
+                         {"coulomb_velocity", mechanism.coulomb_velocity}};
+  report["loss"] = {{"type", loss_name(request.options.loss)}, {"scale", request.options.loss.scale}};
+  report["friction"] = request.options.friction;
+
+  nlohmann::json parameters = nlohmann::json::object();
+  nlohmann::json not_identifiable = nlohmann::json::array();
+  for (int j = 0; j < kParameterCount; ++j) {
+    const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(j)];
+    if (!p.fitted) continue;
+    const std::string name(info[static_cast<std::size_t>(j)].name);
+    nlohmann::json entry;
+    entry["unit"] = info[static_cast<std::size_t>(j)].unit;
+    entry["identifiable"] = p.identifiable;
+    if (p.identifiable) {
+      entry["value"] = p.value;
+      entry["std"] = p.std;
+      entry["at_bound"] = p.at_bound;
+    } else {
+      entry["value"] = nullptr;
+      entry["std"] = nullptr;
+      entry["reason"] = p.reason;
+      not_identifiable.push_back(name);
+    }
+    parameters[name] = entry;
+  }
+  report["parameters"] = parameters;
+  report["not_identifiable"] = not_identifiable;
+  report["condition_number"] = std::isfinite(r.condition_number) ? nlohmann::json(r.condition_number) : nlohmann::json(nullptr);
+  report["residual_rms_Nm"] = vector_json(r.residual_rms);
+  report["torque_rms_Nm"] = vector_json(r.torque_rms);
+  report["rod_split"] = {{"paper", kPaperRodSplit},
+                         {"tolerance", request.options.split_tolerance},
+                         {"joint", split_json(r.joint)},
+                         {"inertial", split_json(r.inertial)},
+                         {"gravity", split_json(r.gravity)},
+                         {"verdict", r.joint.verdict},
+                         {"statement", r.split_statement}};
+  report["models"] = models_json(r.models, true);
+  report["statements"] = r.statements;
+  if (outcome.validation) {
+    report["validation"] = {{"log", request.validate->string()},
+                            {"samples", outcome.validation_samples},
+                            {"models", models_json(*outcome.validation, false)}};
+  }
+  report["ceres_iterations"] = r.ceres_iterations;
+  report["wall_time_s"] = outcome.wall_time_s;
+  return report;
+}
+
+IdentifyOutcome run_identification(const IdentifyRequest& request) {
+  const auto start = std::chrono::steady_clock::now();
+  Mechanism mechanism = load_mechanism(request.config);
+  if (request.coulomb_velocity) mechanism.coulomb_velocity = *request.coulomb_velocity;
+  const IdentificationSamples samples = read_identification_log(request.log, request.read);
+  IdentifyOutcome outcome;
+  outcome.result = identify(samples, mechanism, request.options);
+  if (request.validate) {
+    const IdentificationSamples other = read_identification_log(*request.validate, request.read);
+    const RegressionData data = build_regression(other, mechanism);
+    std::vector<ModelFit> validation;
+    for (const ModelFit& model : outcome.result.models) validation.push_back(evaluate_model(model, data));
+    outcome.validation = validation;
+    outcome.validation_samples = static_cast<long>(other.size());
+  }
+  outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  outcome.report = make_identify_report(request, mechanism, samples, outcome);
+  return outcome;
+}
+
+std::string identify_summary_text(const IdentifyOutcome& outcome) {
+  const IdentificationResult& r = outcome.result;
+  const auto& info = parameter_info();
+  std::ostringstream out;
+  out << "delta-sim identify: " << r.samples << " samples, t in [" << r.t_from << ", " << r.t_to
+      << "] s, condition number " << format(r.condition_number, 3) << ", " << format(outcome.wall_time_s, 3)
+      << " s\n";
+  for (int j = 0; j < kParameterCount; ++j) {
+    const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(j)];
+    if (!p.fitted) continue;
+    out << "  " << info[static_cast<std::size_t>(j)].name << " = ";
+    if (p.identifiable) {
+      out << format(p.value, 6) << " +- " << format(p.std, 2) << " " << info[static_cast<std::size_t>(j)].unit
+          << (p.at_bound ? " (at bound)" : "") << "\n";
+    } else {
+      out << "not identifiable\n";
+    }
+  }
+  out << "  torque residual rms (free lumped fit): " << format(r.residual_rms[0], 3) << " "
+      << format(r.residual_rms[1], 3) << " " << format(r.residual_rms[2], 3) << " N*m\n";
+  for (const ModelFit& model : r.models) {
+    out << "  model " << model.name << ": relative torque rms " << format(model.relative_rms, 3) << "\n";
+  }
+  if (outcome.validation) {
+    for (const ModelFit& model : *outcome.validation) {
+      out << "  validation " << model.name << ": relative torque rms " << format(model.relative_rms, 3) << "\n";
+    }
+  }
+  for (const std::string& statement : r.statements) out << "  note: " << statement << "\n";
+  out << r.split_statement << "\n";
+  return out.str();
+}
+
+}  // namespace delta

@@ -1,0 +1,51 @@
+#pragma once
+// Bounded, optionally robust linear least squares solved with Ceres, with the parameter
+// covariance from ceres::Covariance. The only translation unit that includes Ceres.
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+
+namespace delta {
+
+/// Robust loss on each sample's three torque residuals (SPEC §5, `--loss`).
+struct LossSettings {
+  enum class Type { none, huber, cauchy } type = Type::none;
+  double scale = 0;  // δ [N·m]: residuals beyond it count less than quadratically
+};
+
+/// "none", "huber:δ" or "cauchy:δ" (δ > 0, in N·m). Throws InputError otherwise.
+LossSettings parse_loss(const std::string& text);
+std::string loss_name(const LossSettings& loss);
+
+using RowMajorMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+/// min_x Σ_k ρ(|A_k x − b_k|²) subject to x ≥ lower, A_k the k-th block of `rows_per_block`
+/// rows (one sample: three joints).
+struct LinearProblem {
+  RowMajorMatrix design;      // A, (blocks·rows_per_block) × p
+  Eigen::VectorXd target;     // b
+  Eigen::VectorXd lower;      // p, -inf where unbounded
+  int rows_per_block = 3;
+  /// Where Ceres starts. Unset: the unconstrained least-squares solution (normal equations)
+  /// clamped to the bounds, so that a fit with no active bound converges in an iteration or
+  /// two; the tests also start from zero to exercise the solver itself.
+  std::optional<Eigen::VectorXd> start;
+};
+
+struct LinearSolution {
+  Eigen::VectorXd value;       // x̂
+  Eigen::MatrixXd covariance;  // σ̂² (AᵀA)⁻¹ at x̂ (robustified), σ̂² = RSS / (rows − p)
+  bool covariance_ok = false;  // false when AᵀA is numerically singular
+  double residual_variance = 0;  // σ̂² [N·m]²
+  int iterations = 0;
+  std::string report;  // Ceres' one-line summary
+};
+
+/// Solves with Ceres (Levenberg–Marquardt, dense normal Cholesky, bounds). With a robust loss
+/// every sample is a residual block. Without one, Ceres gets the exactly equivalent problem
+/// R x ≈ Qᵀb of the thin QR A = Q R (p rows instead of all: same optimum, bounds and
+/// covariance). Throws RunError if Ceres fails.
+LinearSolution solve_linear(const LinearProblem& problem, const LossSettings& loss);
+
+}  // namespace delta

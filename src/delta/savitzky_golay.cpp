@@ -1,0 +1,76 @@
+#include "delta/savitzky_golay.hpp"
+
+#include <cmath>
+#include <complex>
+#include <numbers>
+#include <string>
+
+#include <Eigen/QR>
+
+#include "delta/errors.hpp"
+
+namespace delta {
+
+SavitzkyGolay::SavitzkyGolay(const SavitzkyGolaySettings& settings) : settings_(settings) {
+  const int m = settings.half_width;
+  const int order = settings.order;
+  if (m < 1 || m > 100000) {
+    throw InputError("differentiator half width = " + std::to_string(m) +
+                     ": expected 1 to 100000 samples");
+  }
+  if (order < 2 || order > 2 * m || order > 10) {
+    throw InputError("differentiator order = " + std::to_string(order) +
+                     ": expected 2 to min(10, 2 x half width = " + std::to_string(2 * m) + ")");
+  }
+  // Vandermonde matrix of the offsets scaled to [-1, 1] (keeps it well conditioned); the
+  // derivative weights are rows of its pseudo-inverse times d! / M^d.
+  const int size = 2 * m + 1;
+  Eigen::MatrixXd vandermonde(size, order + 1);
+  for (int k = 0; k < size; ++k) {
+    const double s = static_cast<double>(k - m) / m;
+    double power = 1.0;
+    for (int j = 0; j <= order; ++j, power *= s) vandermonde(k, j) = power;
+  }
+  const Eigen::MatrixXd pseudo_inverse =
+      vandermonde.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(size, size));
+  const double factorial[3] = {1.0, 1.0, 2.0};
+  for (int d = 0; d < 3; ++d) {
+    weights_[d] = pseudo_inverse.row(d).transpose() * (factorial[d] / std::pow(m, d));
+  }
+}
+
+double SavitzkyGolay::apply(const double* x, long centre, int derivative, double dt, long stride) const {
+  const Eigen::VectorXd& w = weights_[derivative];
+  const double* first = x + (centre - settings_.half_width) * stride;
+  double sum = 0.0;
+  for (long k = 0; k < w.size(); ++k) sum += w[k] * first[k * stride];
+  return sum / std::pow(dt, derivative);
+}
+
+double SavitzkyGolay::cutoff_hz(double dt) const {
+  const Eigen::VectorXd& w = weights_[0];
+  const int m = settings_.half_width;
+  auto gain = [&](double cycles_per_sample) {
+    std::complex<double> h = 0.0;
+    for (long k = 0; k < w.size(); ++k) {
+      h += w[k] * std::polar(1.0, -2.0 * std::numbers::pi * cycles_per_sample * static_cast<double>(k - m));
+    }
+    return std::abs(h);
+  };
+  // Scan up from 0 to the first crossing of 1/√2, then bisect.
+  const double target = std::sqrt(0.5);
+  const double step = 0.5 / (4.0 * (2 * m + 1));
+  double low = 0.0, high = step;
+  while (high < 0.5 && gain(high) > target) {
+    low = high;
+    high += step;
+  }
+  if (high >= 0.5) return 0.5 / dt;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = 0.5 * (low + high);
+    (gain(mid) > target ? low : high) = mid;
+  }
+  return 0.5 * (low + high) / dt;
+}
+
+}  // namespace delta
