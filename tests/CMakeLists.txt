@@ -1,6 +1,7 @@
 add_executable(delta_sim_tests
   allocation_test.cpp
   cli_test.cpp
+  identify_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp
   trajectory_test.cpp

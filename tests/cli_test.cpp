@@ -163,4 +163,70 @@ TEST(Cli, BadInputGetsExitTwoAndOneLineNamingThePlace) {
   }
 }
 
+TEST(Cli, IdentifyWritesTheReportAndSaysWhatTheDataSayAboutTwoThirds) {
+  const fs::path dir = scratch("identify");
+  const std::string golden = std::string(DELTA_SOURCE_DIR) + "/tests/data/identify/";
+  const std::string config = std::string(DELTA_SOURCE_DIR) + "/data/identify-lumped-0.60.json";
+  const Result r = run("identify " + golden + "lumped-0.60.csv --config " + config + " --friction --out " +
+                           (dir / "report.json").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("The data reject the paper's rod split 2/3"), std::string::npos) << r.out;
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "report.json"));
+  EXPECT_EQ(report["samples"], 2001);
+  for (const char* key : {"m_e", "m_e_grav", "I_arm", "g_arm", "g_disk", "b1", "f_c3"}) {
+    EXPECT_TRUE(report["parameters"].contains(key)) << key;
+  }
+  EXPECT_TRUE(report["parameters"]["m_e"]["std"].is_number());
+  EXPECT_EQ(report["rod_split"]["verdict"], "rejected");
+  EXPECT_EQ(report["rod_split"]["joint"]["ci95"].size(), 2u);
+  EXPECT_NEAR(report["rod_split"]["paper"].get<double>(), 0.6667, 1e-4);
+  for (const char* key : {"paper_split", "fitted_split", "fitted_split_pair", "free_lumped", "rigid_body"}) {
+    EXPECT_TRUE(report["models"].contains(key)) << key;
+  }
+  EXPECT_EQ(report["residual_rms_Nm"].size(), 3u);
+  EXPECT_TRUE(report["condition_number"].is_number());
+  EXPECT_EQ(report["window"], nlohmann::json({0.0, 4.0}));
+  EXPECT_FALSE(fs::exists(dir / "report.json.tmp"));
+
+  // --from/--to select the window; the default report name sits beside the log.
+  const fs::path copy = dir / "copy.csv";
+  fs::copy_file(golden + "lumped-0.60.csv", copy);
+  const Result windowed = run("identify " + copy.string() + " -q --from 1 --to 3", dir);
+  ASSERT_EQ(windowed.exit_code, 0) << windowed.err;
+  const nlohmann::json w = nlohmann::json::parse(slurp(dir / "copy-identify.json"));
+  EXPECT_EQ(w["window"], nlohmann::json({1.0, 3.0}));
+  EXPECT_EQ(w["samples"], 1001);
+}
+
+TEST(Cli, IdentifyBadInputGetsExitTwoAndOneLine) {
+  const fs::path dir = scratch("identify_bad");
+  const std::string golden = std::string(DELTA_SOURCE_DIR) + "/tests/data/identify/lumped-0.60.csv";
+  write(dir, "nan.csv", "t,theta1,theta2,theta3,tau1,tau2,tau3\n0,0.3,0.3,0.3,0,0,0\n0.001,0.3,inf,0.3,0,0,0\n");
+  write(dir, "cols.csv", "t,theta1,theta2,theta3,tau1,tau3\n0,0.3,0.3,0.3,0,0\n");
+  write(dir, "few.csv",
+        "t,theta1,theta2,theta3,dtheta1,dtheta2,dtheta3,ddtheta1,ddtheta2,ddtheta3,tau1,tau2,tau3\n"
+        "0,0.3,0.3,0.3,0,0,0,0,0,0,0,0,0\n0.001,0.3,0.3,0.3,0,0,0,0,0,0,0,0,0\n0.002,0.3,0.3,0.3,0,0,0,0,0,0,0,0,0\n");
+  const std::vector<BadInput> cases{
+      {"missing log", "identify {dir}/nope.csv", "nope.csv: cannot open"},
+      {"inf in log", "identify {dir}/nan.csv", "nan.csv:3: column theta2 = inf: expected a finite number"},
+      {"missing column", "identify {dir}/cols.csv", "cols.csv:1: missing column(s) tau2"},
+      {"too few samples", "identify {dir}/few.csv", "few.csv: 3 usable sample(s): expected at least 20"},
+      {"bad loss", "identify " + golden + " --loss huber:-1", "--loss huber:-1: expected huber:DELTA with DELTA > 0"},
+      {"empty window", "identify " + golden + " --from 3 --to 1", "--from 3 must be less than --to 1"},
+      {"bad differentiator", "identify " + golden + " --estimate-derivatives --sg-order 1", "differentiator order = 1"},
+      {"bad config", "identify " + golden + " --config {dir}/nope.json", "nope.json: cannot open"},
+      {"bad tolerance", "identify " + golden + " --split-tolerance -1", "--split-tolerance"},
+  };
+  for (const BadInput& c : cases) {
+    std::string arguments = c.arguments;
+    const auto at = arguments.find("{dir}");
+    if (at != std::string::npos) arguments.replace(at, 5, dir.string());
+    const Result r = run(arguments + " --out " + (dir / "report.json").string(), dir);
+    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.name << ": got " << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+    EXPECT_FALSE(fs::exists(dir / "report.json")) << c.name;
+  }
+}
+
 }  // namespace
