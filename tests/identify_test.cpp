@@ -176,9 +176,9 @@ TEST(LinearFit, ActiveBoundsGiveTheConstrainedOptimum) {
   r.truth[2] = -0.5;  // the data want a negative value; the bound holds it at 0
   r.problem.target = r.problem.design * r.truth;
   r.problem.lower = Eigen::VectorXd::Zero(4);
-  // Default start (the active-set solution): from a cold start on an active bound, Ceres'
-  // projected trust-region steps stall after two iterations (tried: cost 1.0035e6 vs the
-  // optimum's 1.0018e6), which is why solve_linear starts there.
+  // Default start. From x = 0 on an active bound, Ceres' projected trust-region steps stall
+  // after two iterations (tried: cost 1.0035e6 vs the optimum's 1.0018e6); solve_linear
+  // detects that by the KKT conditions and restarts Ceres from the active-set optimum.
   for (const LossSettings& loss : {LossSettings{}, LossSettings{LossSettings::Type::huber, 1e9}}) {
     const LinearSolution s = solve_linear(r.problem, loss);
     EXPECT_EQ(s.value[2], 0.0);

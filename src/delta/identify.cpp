@@ -236,6 +236,7 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
     problem.lower = Eigen::VectorXd::Zero(static_cast<long>(columns.size()));
     const LinearSolution solution = solve_linear(problem, options.loss);
     result.ceres_iterations = solution.iterations;
+    result.ceres_restarted = solution.restarted;
     for (std::size_t c = 0; c < columns.size(); ++c) {
       ParameterEstimate& p = result.parameters[static_cast<std::size_t>(columns[c])];
       const auto i = static_cast<long>(c);

@@ -92,7 +92,8 @@ struct IdentificationResult {
   std::string split_statement;  // one line: is the paper's 2/3 consistent with the data?
   std::vector<std::string> statements;  // not-identifiable parameters and other findings
   std::vector<ModelFit> models;  // paper_split, fitted_split, fitted_split_pair, free_lumped, rigid_body
-  int ceres_iterations = 0;
+  int ceres_iterations = 0;      // of the free lumped fit
+  bool ceres_restarted = false;  // Ceres stalled on a bound and was restarted (see linear_fit.hpp)
 };
 
 IdentificationResult identify(const IdentificationSamples& samples, const Mechanism& mechanism,

@@ -151,7 +151,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
                             {"samples", outcome.validation_samples},
                             {"models", models_json(*outcome.validation, false)}};
   }
-  report["ceres_iterations"] = r.ceres_iterations;
+  report["ceres"] = {{"iterations", r.ceres_iterations}, {"restarted_from_active_set", r.ceres_restarted}};
   report["wall_time_s"] = outcome.wall_time_s;
   return report;
 }

@@ -213,6 +213,20 @@ LinearSolution solve_with_ceres(const RowMajorMatrix& design, const Eigen::Vecto
   return solution;
 }
 
+// KKT conditions of min |A x - b|² s.t. x >= lower, to a relative tolerance: zero gradient
+// in the free parameters, a gradient pointing out of the box in those at their bound.
+bool is_bounded_optimum(const RowMajorMatrix& a, const Eigen::VectorXd& b, const Eigen::VectorXd& lower,
+                        const Eigen::VectorXd& x) {
+  const Eigen::VectorXd gradient = a.transpose() * (a * x - b);
+  const double scale = (a.transpose() * b).cwiseAbs().maxCoeff() + a.cwiseAbs2().colwise().sum().maxCoeff() * x.cwiseAbs().maxCoeff();
+  const double tolerance = 1e-9 * scale;
+  for (long j = 0; j < x.size(); ++j) {
+    const bool at_bound = x[j] <= lower[j];
+    if (at_bound ? gradient[j] < -tolerance : std::abs(gradient[j]) > tolerance) return false;
+  }
+  return true;
+}
+
 }  // namespace
 
 LinearSolution solve_linear(const LinearProblem& problem, const LossSettings& loss) {
@@ -234,9 +248,18 @@ LinearSolution solve_linear(const LinearProblem& problem, const LossSettings& lo
     const Eigen::HouseholderQR<Eigen::MatrixXd> qr(problem.design);
     const RowMajorMatrix r = qr.matrixQR().topRows(p).triangularView<Eigen::Upper>();
     const Eigen::VectorXd projected = (qr.householderQ().transpose() * problem.target).head(p);
-    LinearProblem compressed{r, projected, problem.lower, static_cast<int>(p), problem.start};
-    const Eigen::VectorXd start = problem.start ? *problem.start : bounded_normal_solution(compressed);
-    solution = solve_with_ceres(r, projected, problem.lower, start, p, nullptr);
+    // Ceres does the fit from x = 0 (clamped to the bounds). Its projected steps can stall on
+    // an active bound, so if the result misses the optimality (KKT) conditions, it starts
+    // again from the active-set solution of the normal equations.
+    const Eigen::VectorXd cold = problem.start ? *problem.start : Eigen::VectorXd::Zero(p);
+    solution = solve_with_ceres(r, projected, problem.lower, cold, p, nullptr);
+    if (!problem.start && !is_bounded_optimum(r, projected, problem.lower, solution.value)) {
+      const int cold_iterations = solution.iterations;
+      LinearProblem compressed{r, projected, problem.lower, static_cast<int>(p), std::nullopt};
+      solution = solve_with_ceres(r, projected, problem.lower, bounded_normal_solution(compressed), p, nullptr);
+      solution.iterations += cold_iterations;
+      solution.restarted = true;
+    }
     solution.residual_variance = (problem.design * solution.value - problem.target).squaredNorm() / degrees_of_freedom;
   }
   solution.covariance *= solution.residual_variance;

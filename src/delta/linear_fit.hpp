@@ -27,9 +27,9 @@ struct LinearProblem {
   Eigen::VectorXd target;     // b
   Eigen::VectorXd lower;      // p, -inf where unbounded
   int rows_per_block = 3;
-  /// Where Ceres starts. Unset: the unconstrained least-squares solution (normal equations)
-  /// clamped to the bounds, so that a fit with no active bound converges in an iteration or
-  /// two; the tests also start from zero to exercise the solver itself.
+  /// Where Ceres starts. Unset: least squares start from 0 (and, if Ceres stalls on an
+  /// active bound, once more from the active-set optimum of the normal equations); with a
+  /// robust loss, from that least-squares optimum. Set: only from here.
   std::optional<Eigen::VectorXd> start;
 };
 
@@ -38,7 +38,8 @@ struct LinearSolution {
   Eigen::MatrixXd covariance;  // σ̂² (AᵀA)⁻¹ at x̂ (robustified), σ̂² = RSS / (rows − p)
   bool covariance_ok = false;  // false when AᵀA is numerically singular
   double residual_variance = 0;  // σ̂² [N·m]²
-  int iterations = 0;
+  int iterations = 0;          // Ceres iterations, all starts
+  bool restarted = false;      // Ceres stalled on a bound and was restarted from the active-set optimum
   std::string report;  // Ceres' one-line summary
 };
 
