@@ -118,6 +118,17 @@ struct BadInput {
   std::string fragment;   // expected in the one-line message
 };
 
+// Exit code 2 and exactly one line on stderr containing the fragment.
+void expect_bad_input(const BadInput& c, const fs::path& dir, const std::string& extra = "") {
+  std::string arguments = c.arguments;
+  const auto at = arguments.find("{dir}");
+  if (at != std::string::npos) arguments.replace(at, 5, dir.string());
+  const Result r = run(arguments + extra, dir);
+  EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
+  EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.name << ": got " << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+}
+
 TEST(Cli, BadInputGetsExitTwoAndOneLineNamingThePlace) {
   const fs::path dir = scratch("bad");
   write(dir, "truncated.json", "{\"plant\": {\"model\": \"rigid\"");
@@ -152,15 +163,7 @@ TEST(Cli, BadInputGetsExitTwoAndOneLineNamingThePlace) {
       {"open_loop without file", "run " + kPaper + " --set controller.type=open_loop", "controller.torque_file: missing"},
       {"rod split on a rigid plant", "run " + kPaper + " --set plant.rod_split=0.5", "only a lumped model has a rod split"},
   };
-  for (const BadInput& c : cases) {
-    std::string arguments = c.arguments;
-    const auto at = arguments.find("{dir}");
-    if (at != std::string::npos) arguments.replace(at, 5, dir.string());
-    const Result r = run(arguments, dir);
-    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
-    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.name << ": got " << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
-  }
+  for (const BadInput& c : cases) expect_bad_input(c, dir);
 }
 
 TEST(Cli, IdentifyWritesTheReportAndSaysWhatTheDataSayAboutTwoThirds) {
@@ -218,13 +221,7 @@ TEST(Cli, IdentifyBadInputGetsExitTwoAndOneLine) {
       {"bad tolerance", "identify " + golden + " --split-tolerance -1", "--split-tolerance"},
   };
   for (const BadInput& c : cases) {
-    std::string arguments = c.arguments;
-    const auto at = arguments.find("{dir}");
-    if (at != std::string::npos) arguments.replace(at, 5, dir.string());
-    const Result r = run(arguments + " --out " + (dir / "report.json").string(), dir);
-    EXPECT_EQ(r.exit_code, 2) << c.name << ": " << r.err;
-    EXPECT_NE(r.err.find(c.fragment), std::string::npos) << c.name << ": got " << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << c.name << ": " << r.err;
+    expect_bad_input(c, dir, " --out " + (dir / "report.json").string());
     EXPECT_FALSE(fs::exists(dir / "report.json")) << c.name;
   }
 }
