@@ -9,6 +9,7 @@ endif()
 option(DELTA_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(DELTA_BUILD_BENCHMARKS "Build the Google Benchmark programs (if the library is found)" ON)
 option(DELTA_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(DELTA_BUILD_FUZZERS "Build the libFuzzer harnesses in tests/fuzz (needs clang; see the fuzz preset)" OFF)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED)            # header-only: Boost.Odeint
@@ -28,6 +29,13 @@ if(DELTA_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)
   add_subdirectory(tests)
+endif()
+
+if(DELTA_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "DELTA_BUILD_FUZZERS needs clang (libFuzzer): use the fuzz preset")
+  endif()
+  add_subdirectory(tests/fuzz)
 endif()
 
 if(DELTA_BUILD_BENCHMARKS)

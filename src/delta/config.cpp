@@ -233,13 +233,17 @@ nlohmann::json read_json_file(const std::filesystem::path& file) {
   if (!in) throw InputError(file.string() + ": cannot open file for reading");
   std::stringstream buffer;
   buffer << in.rdbuf();
+  return parse_json_text(buffer.str(), file.string());
+}
+
+nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
   try {
-    return nlohmann::json::parse(buffer.str());
-  } catch (const nlohmann::json::parse_error& error) {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range (number overflow)
     std::string what = error.what();
     const auto bracket = what.find("] ");
     if (what.rfind("[json.exception", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
-    throw InputError(file.string() + ": malformed JSON: " + what);
+    throw InputError(source + ": malformed JSON: " + what);
   }
 }
 
@@ -255,6 +259,8 @@ void apply_override(nlohmann::json& document, const std::string& assignment) {
     value = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error&) {
     value = text;  // a bare word: a string
+  } catch (const nlohmann::json::out_of_range&) {
+    throw InputError("--set " + assignment + ": a number out of the range of a double");
   }
   nlohmann::json* node = &document;
   std::size_t start = 0;

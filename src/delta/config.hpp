@@ -28,6 +28,8 @@ struct LoadedConfig {
 
 /// Parses a JSON file; InputError "FILE: malformed JSON at line L, column C: ..." on failure.
 nlohmann::json read_json_file(const std::filesystem::path& file);
+/// The same for text already in memory; `source` names it in messages.
+nlohmann::json parse_json_text(const std::string& text, const std::string& source);
 
 /// Applies one "dotted.path=VALUE" override. VALUE is JSON (`2500`, `[1,2,3]`, `"rigid"`) or,
 /// if it does not parse as JSON, a bare string. Missing intermediate objects are created;

@@ -50,10 +50,15 @@ std::string CsvTable::where(std::size_t row) const {
 
 CsvTable read_csv(const std::filesystem::path& file, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional) {
-  CsvTable table;
-  table.source = file.string();
   std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(table.source + ": cannot open file for reading");
+  if (!in) throw InputError(file.string() + ": cannot open file for reading");
+  return read_csv(in, file.string(), required, optional);
+}
+
+CsvTable read_csv(std::istream& in, const std::string& source, const std::vector<std::string>& required,
+                  const std::vector<std::string>& optional) {
+  CsvTable table;
+  table.source = source;
 
   std::string line;
   long line_number = 0;

@@ -3,6 +3,7 @@
 // (streamed to a temporary name, renamed into place when complete).
 #include <cstdio>
 #include <filesystem>
+#include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
@@ -28,6 +29,9 @@ struct CsvTable {
 /// columns exist. Every cell read must be a finite number ("file:line: column tau2 = x: ...").
 /// Blank lines are skipped; a row with the wrong number of fields is an error.
 CsvTable read_csv(const std::filesystem::path& file, const std::vector<std::string>& required,
+                  const std::vector<std::string>& optional = {});
+/// The same from a stream; `source` names it in messages.
+CsvTable read_csv(std::istream& in, const std::string& source, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional = {});
 
 /// Throws InputError unless the column is strictly increasing, naming the first bad line.

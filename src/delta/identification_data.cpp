@@ -71,13 +71,20 @@ void IdentificationSamples::push_back(double time, const Eigen::Vector3d& theta_
   lines.push_back(line);
 }
 
+std::pair<std::vector<std::string>, std::vector<std::string>> identification_log_columns() {
+  return {kRequired, kDerivatives};
+}
+
 IdentificationSamples read_identification_log(const std::filesystem::path& file,
                                               const LogReadOptions& options) {
   if (options.from_s && options.to_s && !(*options.from_s < *options.to_s)) {
     throw InputError("--from " + format(*options.from_s) + " must be less than --to " +
                      format(*options.to_s));
   }
-  const CsvTable table = read_csv(file, kRequired, kDerivatives);
+  return identification_samples(read_csv(file, kRequired, kDerivatives), options);
+}
+
+IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options) {
   if (table.rows() < 2) {
     throw InputError(table.source + ": " + std::to_string(table.rows()) +
                      " data row(s): expected at least " + std::to_string(options.minimum_samples));

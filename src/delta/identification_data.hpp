@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
@@ -54,5 +55,11 @@ struct LogReadOptions {
 /// spaced time, missing columns, or too few samples in the window.
 IdentificationSamples read_identification_log(const std::filesystem::path& file,
                                               const LogReadOptions& options);
+
+struct CsvTable;
+/// The same from a table read by read_csv with identification_log_columns().
+IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options);
+/// {required, optional} columns of an identification log.
+std::pair<std::vector<std::string>, std::vector<std::string>> identification_log_columns();
 
 }  // namespace delta

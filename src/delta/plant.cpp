@@ -6,8 +6,10 @@
 
 #include <Eigen/Cholesky>
 // Odeint's steppers trip GCC's -Wmaybe-uninitialized in their own copy constructors.
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <boost/numeric/odeint.hpp>
 
 #include "delta/errors.hpp"
@@ -192,4 +194,6 @@ void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_
 }
 }  // namespace delta
 
+#if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
+#endif

@@ -73,7 +73,7 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   }
   report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.summary = make_summary(config, report.outcome, report.wall_time_s);
-  write_file_atomically(report.summary_file, report.summary.dump(2) + "\n");
+  write_file_atomically(report.summary_file, report.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   return report;
 }
 
