@@ -101,6 +101,20 @@ int identify_command(IdentifyCliOptions& cli) {
   return delta::kExitOk;
 }
 
+struct ValidateOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+};
+
+int validate_command(const ValidateOptions& options) {
+  const std::vector<std::string> problems = delta::config_problems(options.config, options.overrides);
+  for (const std::string& problem : problems) std::cerr << "delta-sim: " << problem << "\n";
+  if (!problems.empty()) return delta::kExitBadInput;
+  std::printf("%s: ok (schema, geometry, models, initial pose and every trajectory tick checked)\n",
+              options.config.c_str());
+  return delta::kExitOk;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -163,6 +177,14 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber);
   identify_app->add_flag("--quiet,-q", identify.quiet, "Print nothing but errors");
 
+  ValidateOptions validate;
+  CLI::App* validate_app = app.add_subcommand(
+      "validate",
+      "Check a config and change nothing: print every problem (JSON path, value, rule), one line\n"
+      "each, then exit 2; or say ok. The same checks run before `run` starts.");
+  validate_app->add_option("CONFIG", validate.config, "Config file (JSON)")->required();
+  validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -174,6 +196,10 @@ int main(int argc, char** argv) {
   try {
     if (run_app->parsed()) return run_command(run);
     if (identify_app->parsed()) return identify_command(identify);
+    if (validate_app->parsed()) return validate_command(validate);
+  } catch (const delta::InputProblems& error) {
+    for (const std::string& problem : error.problems()) std::cerr << "delta-sim: " << problem << "\n";
+    return delta::kExitBadInput;
   } catch (const delta::InputError& error) {
     std::cerr << "delta-sim: " << error.what() << "\n";
     return delta::kExitBadInput;

@@ -1,5 +1,15 @@
 configure_file(delta/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/delta/version.hpp @ONLY)
 
+# The JSON Schemas, compiled in (one source of truth: schemas/ is what the program validates against).
+foreach(schema config summary identify-report)
+  set(schema_file ${PROJECT_SOURCE_DIR}/schemas/${schema}.schema.json)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${schema_file})
+  string(TOUPPER ${schema} schema_variable)
+  string(REPLACE "-" "_" schema_variable ${schema_variable})
+  file(READ ${schema_file} DELTA_${schema_variable}_SCHEMA)
+endforeach()
+configure_file(delta/generated_schemas.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/generated_schemas.hpp @ONLY)
+
 add_library(delta_sim STATIC
   delta/config.cpp
   delta/controller.cpp
@@ -16,6 +26,7 @@ add_library(delta_sim STATIC
   delta/regressor.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp
+  delta/schemas.cpp
   delta/simulation.cpp
   delta/trajectory.cpp
 )
@@ -26,3 +37,8 @@ target_compile_features(delta_sim PUBLIC cxx_std_20)
 target_link_libraries(delta_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Boost::headers Ceres::ceres delta_warnings)
+
+# GCC 12 reports a false -Wrestrict inside valijson's json_pointer (std::string::replace inlined).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(delta/schemas.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
+endif()

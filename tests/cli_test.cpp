@@ -149,7 +149,7 @@ TEST(Cli, BadInputGetsExitTwoAndOneLineNamingThePlace) {
       {"wrong type", "run " + kPaper + " --set plant.masses.long_rod=\\\"heavy\\\"", "plant.masses.long_rod = \"heavy\": expected a number"},
       {"negative mass", "run " + kPaper + " --set plant.masses.long_rod=-0.03", "plant.masses.long_rod = -0.03: must be >= 0"},
       {"bad enum", "run " + kPaper + " --set controller.type=computed_torq", "did you mean `computed_torque`?"},
-      {"wrong size", "run " + kPaper + " --set controller.kp=[1,2]", "controller.kp = [1,2]: expected a number or an array of 3 numbers"},
+      {"wrong size", "run " + kPaper + " --set controller.kp=[1,2]", "controller.kp = [1,2]: expected a number >= 0 or an array of 3 numbers >= 0"},
       {"zero period", "run " + kPaper + " --set controller.period=0", "controller.period = 0: must be > 0"},
       {"impossible geometry", "run " + kPaper + " --set geometry.platform_radius=0.2", "geometry.platform_radius"},
       {"rods too short", "run " + kPaper + " --set geometry.rod_length=0.1", "rods cannot close"},

@@ -10,6 +10,7 @@
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
 #include "delta/json_reader.hpp"
+#include "delta/schemas.hpp"
 
 namespace delta {
 
@@ -284,6 +285,12 @@ void apply_override(nlohmann::json& document, const std::string& assignment) {
 
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
                          const std::filesystem::path& base_directory) {
+  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  std::vector<std::string> problems = schema_problems(document, SchemaId::config);
+  if (!problems.empty()) {
+    for (std::string& line : problems) line = source + ": " + line;
+    throw InputProblems(std::move(problems));
+  }
   LoadedConfig config;
   config.source = source;
   JsonReader root(document, "", source, config.resolved);
@@ -397,6 +404,20 @@ LoadedConfig load_config(const std::filesystem::path& file, const std::vector<st
   }
   for (const std::string& assignment : overrides) apply_override(document, assignment);
   return read_config(document, file.string(), file.parent_path());
+}
+
+std::vector<std::string> config_problems(const std::filesystem::path& file,
+                                         const std::vector<std::string>& overrides) {
+  try {
+    const LoadedConfig config = load_config(file, overrides);
+    std::vector<std::string> problems = scenario_problems(config.scenario);
+    for (std::string& line : problems) line = config.source + ": " + line;
+    return problems;
+  } catch (const InputProblems& error) {
+    return error.problems();
+  } catch (const InputError& error) {
+    return {error.what()};
+  }
 }
 
 }  // namespace delta

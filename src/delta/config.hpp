@@ -40,8 +40,15 @@ void apply_override(nlohmann::json& document, const std::string& assignment);
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
                          const std::filesystem::path& base_directory);
 
-/// read_json_file + apply_override for each + read_config.
+/// read_json_file + apply_override for each + read_config. The document is first validated
+/// against schemas/config.schema.json: InputProblems lists every violation.
 LoadedConfig load_config(const std::filesystem::path& file,
                          const std::vector<std::string>& overrides = {});
+
+/// Everything wrong with a config (`delta-sim validate`): JSON syntax, every schema violation,
+/// then the loader's checks (geometry, models), then the scenario's (initial pose, trajectory).
+/// Each line names the file and the place. Empty when the config can run.
+std::vector<std::string> config_problems(const std::filesystem::path& file,
+                                         const std::vector<std::string>& overrides = {});
 
 }  // namespace delta

@@ -2,6 +2,8 @@
 // Typed errors. Each carries the exit code the CLI returns (SPEC §4); only apps/ catches them.
 #include <stdexcept>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace delta {
 
@@ -10,6 +12,19 @@ namespace delta {
 class InputError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
+};
+
+/// Several problems with one input (a config that breaks its schema in more than one place):
+/// what() is the first, problems() all of them, each a full line naming the place.
+class InputProblems : public InputError {
+ public:
+  explicit InputProblems(std::vector<std::string> problems)
+      : InputError(problems.empty() ? std::string("invalid input") : problems.front()),
+        problems_(std::move(problems)) {}
+  const std::vector<std::string>& problems() const { return problems_; }
+
+ private:
+  std::vector<std::string> problems_;
 };
 
 /// The run itself failed (diverged, singular configuration reached, target out of the

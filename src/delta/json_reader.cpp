@@ -8,7 +8,6 @@
 
 namespace delta {
 
-namespace {
 std::string format_number(double x) {
   std::ostringstream out;
   out.precision(10);
@@ -16,13 +15,13 @@ std::string format_number(double x) {
   return out.str();
 }
 
-std::string describe(const nlohmann::json& value) {
+std::string describe_json_value(const nlohmann::json& value) {
   std::string text = value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   if (text.size() > 60) text = text.substr(0, 57) + "...";
   return text;
 }
 
-const char* type_name(const nlohmann::json& value) {
+const char* json_type_name(const nlohmann::json& value) {
   if (value.is_string()) return "a string";
   if (value.is_boolean()) return "a boolean";
   if (value.is_number()) return "a number";
@@ -30,6 +29,10 @@ const char* type_name(const nlohmann::json& value) {
   if (value.is_object()) return "an object";
   return "null";
 }
+
+namespace {
+const auto& describe = describe_json_value;
+const auto& type_name = json_type_name;
 }  // namespace
 
 std::string Range::violation(double x) const {

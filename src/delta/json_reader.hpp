@@ -28,6 +28,13 @@ struct Range {
   std::string violation(double x) const;
 };
 
+/// A number as messages print it (10 significant digits).
+std::string format_number(double x);
+/// A JSON value as messages print it (compact, cut at 60 characters, invalid UTF-8 replaced).
+std::string describe_json_value(const nlohmann::json& value);
+/// "a string", "a number", ... for "expected X, got Y" messages.
+const char* json_type_name(const nlohmann::json& value);
+
 /// Edit distance, for "did you mean" suggestions.
 std::size_t edit_distance(const std::string& a, const std::string& b);
 /// The candidate closest to `word` if it is close enough to be a likely typo, else empty.

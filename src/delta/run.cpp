@@ -53,10 +53,10 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
 
 RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::path& directory,
                            const std::function<void(double)>& progress) {
-  try {
-    check_scenario(config.scenario);
-  } catch (const InputError& error) {
-    throw InputError(config.source + ": " + error.what());
+  std::vector<std::string> problems = scenario_problems(config.scenario);
+  if (!problems.empty()) {
+    for (std::string& line : problems) line = config.source + ": " + line;
+    throw InputProblems(std::move(problems));
   }
   std::error_code error;
   std::filesystem::create_directories(directory, error);

@@ -103,23 +103,32 @@ void flatten(const LogRow& row, double* values) {
   }
 }
 
-void check_scenario(const Scenario& scenario) {
+std::vector<std::string> scenario_problems(const Scenario& scenario) {
+  std::vector<std::string> problems;
   const Geometry& geometry = scenario.plant.model.geometry;
   try {
     evaluate_chain(geometry, scenario.initial.theta);
   } catch (const KinematicError& error) {
-    throw InputError(std::string("initial pose is not usable: ") + error.what());
+    problems.push_back(std::string("initial pose is not usable: ") + error.what());
   }
   const long ticks = tick_count(scenario);
-  if (scenario.controller.type == ControllerType::open_loop) return;  // the trajectory is only logged
+  if (scenario.controller.type == ControllerType::open_loop) return problems;  // the trajectory is only logged
   for (long k = 0; k <= ticks; ++k) {
     const double t = static_cast<double>(k) * scenario.controller.period_s;
     try {
       scenario.trajectory->at(geometry, t);
     } catch (const KinematicError& error) {
-      throw InputError("trajectory: " + at_time(t) + error.what());
+      problems.push_back("trajectory: " + at_time(t) + error.what());
+      break;  // the first time it fails; later ones follow from it
     }
   }
+  return problems;
+}
+
+void check_scenario(const Scenario& scenario) {
+  const std::vector<std::string> problems = scenario_problems(scenario);
+  if (problems.size() == 1) throw InputError(problems.front());
+  if (!problems.empty()) throw InputProblems(problems);
 }
 
 RunOutcome simulate(const Scenario& scenario, LogSink* sink,

@@ -6,6 +6,8 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -89,8 +91,11 @@ struct RunOutcome {
   long right_hand_side_evaluations = 0;
 };
 
-/// Throws InputError unless the initial pose and the desired motion at every control tick are
-/// reachable and regular (the message names the time and the point).
+/// What keeps a scenario from running: the initial pose if it is unreachable or singular, and
+/// the first control tick at which the desired motion is (naming the time and the point).
+std::vector<std::string> scenario_problems(const Scenario& scenario);
+
+/// Throws InputError (InputProblems for several) if scenario_problems finds any.
 void check_scenario(const Scenario& scenario);
 
 /// Runs the closed loop. Failures during the run (singularity, divergence) end it early with

@@ -1,0 +1,25 @@
+#pragma once
+// The JSON Schemas of schemas/ (compiled into the program) and validation against them with
+// valijson. The schemas are the contract: config.schema.json lists every key the loader
+// accepts; summary and identify-report describe what delta-sim writes.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace delta {
+
+enum class SchemaId { config, summary, identify_report };
+
+/// The schema document, as shipped in schemas/.
+const nlohmann::json& schema_document(SchemaId id);
+
+/// Every way `document` breaks the schema, one line each: "path = value: expectation",
+/// "path: unknown key (did you mean `x`?)", "path.key: missing (...)". Empty when valid.
+/// null members count as absent (a config's "not given") and are ignored.
+std::vector<std::string> schema_problems(const nlohmann::json& document, SchemaId id);
+
+/// `document` without its null object members, recursively.
+nlohmann::json without_nulls(const nlohmann::json& document);
+
+}  // namespace delta
