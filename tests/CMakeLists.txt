@@ -1,9 +1,11 @@
 add_executable(delta_sim_tests
   allocation_test.cpp
+  bad_input_test.cpp
   cli_test.cpp
   identify_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp
+  schema_test.cpp
   trajectory_test.cpp
   simulation_test.cpp
 )

@@ -30,9 +30,8 @@ GeometryParameters read_geometry(JsonReader reader) {
       Range::closed(-360.0, 360.0));
   for (int i = 0; i < 3; ++i) g.arm_angles_deg[i] = angles[i];
   if (!(g.platform_radius < g.base_radius)) {
-    reader.fail("platform_radius", "= " + std::to_string(g.platform_radius) +
-                                       ": must be smaller than geometry.base_radius = " +
-                                       std::to_string(g.base_radius));
+    reader.fail_value("platform_radius", g.platform_radius,
+                      "must be smaller than geometry.base_radius = " + format_number(g.base_radius));
   }
   reader.finish();
   return g;

@@ -45,6 +45,19 @@ const CompiledSchema& compiled(SchemaId id) {
 
 // ---- Reading the schema along a document path ----------------------------------------------
 
+// A node's "type": the string, or the first non-null entry of a list of types.
+std::string schema_type(const Json& node) {
+  if (!node.is_object() || !node.contains("type")) return "";
+  const Json& type = node["type"];
+  if (type.is_string()) return type.get<std::string>();
+  if (type.is_array()) {
+    for (const Json& t : type) {
+      if (t.is_string() && t != "null") return t.get<std::string>();
+    }
+  }
+  return "";
+}
+
 const Json* resolve(const Json& root, const Json* node) {
   for (int depth = 0; node && node->is_object() && node->contains("$ref") && depth < 8; ++depth) {
     const std::string ref = (*node)["$ref"].get<std::string>();
@@ -79,7 +92,7 @@ std::vector<const Json*> object_schemas(const Json& root, const Json* node, cons
   if (node->contains("oneOf") && value.is_object()) {
     for (const Json& alternative : (*node)["oneOf"]) {
       const Json* a = resolve(root, &alternative);
-      if (a && a->value("type", "") == "object") return object_schemas(root, a, value);
+      if (a && schema_type(*a) == "object") return object_schemas(root, a, value);
     }
   }
   out.push_back(node);
@@ -158,7 +171,7 @@ std::string describe_rule(const Json& root, const Json* node, bool plural = fals
     }
     return text;
   }
-  const std::string type = node->value("type", "");
+  const std::string type = schema_type(*node);
   if (type == "number") return std::string(plural ? "numbers" : "a number") + range_text(*node, false);
   if (type == "integer") return std::string(plural ? "integers" : "an integer") + range_text(*node, true);
   if (type == "string") return plural ? "strings" : "a string";
@@ -198,7 +211,7 @@ std::string violation(const Json& root, const Json* node, const Json& value) {
     }
     return text;
   }
-  const std::string type = node->value("type", "");
+  const std::string type = schema_type(*node);
   const bool number_rule = type == "number" || type == "integer";
   if (number_rule && value.is_number() && !(type == "integer" && !value.is_number_integer())) {
     Range range;
@@ -218,7 +231,7 @@ std::string violation(const Json& root, const Json* node, const Json& value) {
   if (node->contains("oneOf") && value.is_number()) {
     for (const Json& alternative : (*node)["oneOf"]) {
       const Json* a = resolve(root, &alternative);
-      if (a && (a->value("type", "") == "number" || a->value("type", "") == "integer")) {
+      if (a && (schema_type(*a) == "number" || schema_type(*a) == "integer")) {
         const std::string inner = violation(root, a, value);
         if (inner.rfind("must be", 0) == 0) return inner;
       }
@@ -244,7 +257,7 @@ void find_unknown_keys(const Json& root, const Json* node, const Json& value, co
     bool closed = false;
     std::vector<std::string> candidates;
     for (const Json* s : schemas) {
-      if (s->value("additionalProperties", true) == false) closed = true;
+      if (s->contains("additionalProperties") && (*s)["additionalProperties"] == false) closed = true;
       if (s->contains("properties")) {
         for (const auto& [key, rule] : (*s)["properties"].items()) candidates.push_back(key);
       }
@@ -334,7 +347,7 @@ const Json& schema_document(SchemaId id) { return compiled(id).document; }
 
 std::vector<std::string> schema_problems(const Json& input, SchemaId id) {
   const CompiledSchema& c = compiled(id);
-  const Json document = without_nulls(input);
+  const Json document = id == SchemaId::config ? without_nulls(input) : input;  // null = "not given" in a config only
   valijson::Validator validator(valijson::Validator::kStrongTypes);
   valijson::ValidationResults results;
   valijson::adapters::NlohmannJsonAdapter adapter(document);

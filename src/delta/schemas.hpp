@@ -16,7 +16,7 @@ const nlohmann::json& schema_document(SchemaId id);
 
 /// Every way `document` breaks the schema, one line each: "path = value: expectation",
 /// "path: unknown key (did you mean `x`?)", "path.key: missing (...)". Empty when valid.
-/// null members count as absent (a config's "not given") and are ignored.
+/// In a config, null members count as absent ("not given").
 std::vector<std::string> schema_problems(const nlohmann::json& document, SchemaId id);
 
 /// `document` without its null object members, recursively.

@@ -1,0 +1,201 @@
+// The schemas are the contract: the config schema and the loader agree (keys, defaults), every
+// shipped config validates, and what delta-sim writes (summary.json, identify reports)
+// validates against its schema.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "delta/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/identify_command.hpp"
+#include "delta/run.hpp"
+#include "delta/schemas.hpp"
+
+namespace delta {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+const fs::path kSource = DELTA_SOURCE_DIR;
+
+std::vector<fs::path> data_configs() {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::directory_iterator(kSource / "data")) {
+    if (entry.path().extension() == ".json") files.push_back(entry.path());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+std::string joined(const std::vector<std::string>& lines) {
+  std::string text;
+  for (const std::string& line : lines) text += line + "\n";
+  return text;
+}
+
+TEST(ConfigSchema, EveryShippedConfigValidates) {
+  ASSERT_GE(data_configs().size(), 8u);
+  for (const fs::path& file : data_configs()) {
+    EXPECT_TRUE(config_problems(file).empty()) << file << ":\n" << joined(config_problems(file));
+  }
+}
+
+// Loader ⊆ schema: what the loader resolves (every key it read, defaults filled) validates.
+TEST(ConfigSchema, TheLoadersResolvedConfigsValidate) {
+  std::vector<Json> documents;
+  for (const fs::path& file : data_configs()) documents.push_back(load_config(file).resolved);
+  const std::vector<Json> trajectories = {
+      Json::parse(R"({"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1})"),
+      Json::parse(R"({"type": "fourier", "period": 4, "a": [[0.1],[0.1],[0.1]], "b": [[0],[0],[0]]})"),
+      Json::parse(R"({"type": "csv", "file": ")" + (kSource / "tests/fuzz/corpus/csv/trajectory.csv").string() + R"("})")};
+  for (const Json& trajectory : trajectories) {
+    documents.push_back(read_config(Json{{"trajectory", trajectory}, {"duration", 1.0}}, "test", kSource).resolved);
+  }
+  documents.push_back(read_config(Json::object(), "empty", kSource).resolved);
+  for (const Json& resolved : documents) {
+    EXPECT_TRUE(schema_problems(resolved, SchemaId::config).empty())
+        << joined(schema_problems(resolved, SchemaId::config)) << resolved.dump(1);
+  }
+}
+
+// Each "default" in the schema is the value the loader uses when the key is absent.
+void expect_defaults(const Json& schema, const Json& node, const Json& resolved, const std::string& path, int& checked) {
+  if (!node.contains("properties")) return;
+  for (const auto& [key, property] : node["properties"].items()) {
+    const Json* rule = &property;
+    if (rule->contains("$ref")) rule = &schema.at(Json::json_pointer(rule->at("$ref").get<std::string>().substr(1)));
+    const std::string where = path.empty() ? key : path + "." + key;
+    if (rule->contains("default")) {
+      ASSERT_TRUE(resolved.contains(key)) << where << " has a schema default but the loader did not resolve it";
+      const Json& given = (*rule)["default"];
+      const Json& used = resolved[key];
+      if (given.is_number() && used.is_array()) {  // a scalar standing for three joints
+        for (const Json& component : used) EXPECT_DOUBLE_EQ(component.get<double>(), given.get<double>()) << where;
+      } else if (given.is_number()) {
+        EXPECT_DOUBLE_EQ(used.get<double>(), given.get<double>()) << where;
+      } else {
+        EXPECT_EQ(used, given) << where;
+      }
+      ++checked;
+    }
+    if (rule->value("type", "") == "object" && resolved.contains(key)) {
+      expect_defaults(schema, *rule, resolved[key], where, checked);
+    }
+  }
+}
+
+TEST(ConfigSchema, SchemaDefaultsAreTheLoadersDefaults) {
+  const Json& schema = schema_document(SchemaId::config);
+  int checked = 0;
+  const Json resolved = read_config(Json::object(), "empty", kSource).resolved;
+  expect_defaults(schema, schema, resolved, "", checked);
+  expect_defaults(schema, schema["definitions"]["sinusoid"], resolved["trajectory"], "trajectory", checked);
+  const Json fourier = read_config(Json::parse(R"({"trajectory": {"type": "fourier", "period": 4, "a": [[0.1],[0.1],[0.1]], "b": [[0],[0],[0]]}})"), "fourier", kSource).resolved;
+  expect_defaults(schema, schema["definitions"]["fourier"], fourier["trajectory"], "trajectory", checked);
+  const Json p2p = read_config(Json::parse(R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1}, "duration": 1})"), "p2p", kSource).resolved;
+  expect_defaults(schema, schema["definitions"]["point_to_point"], p2p["trajectory"], "trajectory", checked);
+  EXPECT_GE(checked, 45);  // every default in the schema, not a few
+}
+
+// Schema ⊆ loader: a config that sets every key the schema lists loads without "unknown key".
+TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
+  const Json& schema = schema_document(SchemaId::config);
+  std::function<Json(const Json&)> fill = [&](const Json& node) {
+    Json out = Json::object();
+    for (const auto& [key, property] : node["properties"].items()) {
+      if (property.contains("default")) {
+        out[key] = property["default"];
+      } else if (property.value("type", "") == "object" && property.contains("properties")) {
+        out[key] = fill(property);
+      }
+    }
+    return out;
+  };
+  Json document = fill(schema);
+  document["plant"]["model"] = "lumped";  // rod_split is a lumped plant's key
+  for (Json* model : {&document["plant"], &document["controller"]["model"]}) {
+    (*model)["masses"] = fill(schema["properties"]["plant"]["properties"]["masses"]);
+    (*model)["rod_split"] = {{"inertial", 0.6}, {"gravity", 0.5}};
+    (*model)["disk_centroid"] = 0.0467;
+    (*model)["disk_inertia"] = 0.0016;
+  }
+  document["plant"]["actuator"]["torque_limit"] = 1.0;
+  document["output"]["directory"] = "out/everything";
+  document["$schema"] = "../schemas/config.schema.json";
+  document["description"] = "every key";
+  document["trajectory"] = fill(schema["definitions"]["sinusoid"]);
+  document["trajectory"]["type"] = "sinusoid";
+  document.erase("initial");
+  document["initial"] = {{"theta_deg", {0, 0, 0}}, {"dtheta", {0, 0, 0}}};
+  EXPECT_TRUE(schema_problems(document, SchemaId::config).empty()) << joined(schema_problems(document, SchemaId::config));
+  EXPECT_NO_THROW(read_config(document, "everything", kSource)) << document.dump(1);
+}
+
+TEST(ConfigSchema, ProblemsNameThePathTheValueAndTheRule) {
+  const Json document = Json::parse(R"({"geometry": {"rod_lenght": 0.2, "base_radius": -1},
+                                        "controller": {"kp": [1, 2], "type": "pid"},
+                                        "plant": {"masses": {"platform": "heavy"}},
+                                        "trajectory": {"type": "fourier"}})");
+  const std::vector<std::string> problems = schema_problems(document, SchemaId::config);
+  const std::string all = joined(problems);
+  for (const char* expected : {"geometry.rod_lenght: unknown key (did you mean `rod_length`?)",
+                               "geometry.base_radius = -1: must be > 0",
+                               "controller.kp = [1,2]: expected a number >= 0 or an array of 3 numbers >= 0",
+                               "controller.type = \"pid\": expected one of",
+                               "plant.masses.platform = \"heavy\": expected a number >= 0, got a string",
+                               "trajectory.period: missing (expected a number > 0)"}) {
+    EXPECT_NE(all.find(expected), std::string::npos) << expected << " in\n" << all;
+  }
+  EXPECT_EQ(problems.size(), 8u) << all;  // the six, and the fourier trajectory's missing a and b
+}
+
+// ---- What delta-sim writes ---------------------------------------------------------------------
+
+TEST(OutputSchemas, SummariesValidate) {
+  const fs::path dir = fs::temp_directory_path() / "delta_sim_schema_test";
+  fs::remove_all(dir);
+  const RunReport ok = run_to_directory(load_config(kSource / "data/paper.json", {"duration=0.5"}), dir / "ok");
+  ASSERT_TRUE(ok.outcome.ok);
+  const RunReport failed = run_to_directory(
+      load_config(kSource / "data/paper.json", {"controller.type=none", "duration=1"}), dir / "failed");
+  ASSERT_FALSE(failed.outcome.ok);
+  for (const RunReport* report : {&ok, &failed}) {
+    std::ifstream in(report->summary_file);
+    const Json summary = Json::parse(in);
+    EXPECT_TRUE(schema_problems(summary, SchemaId::summary).empty()) << joined(schema_problems(summary, SchemaId::summary));
+  }
+  // The schema can fail: a summary without its status does not validate.
+  Json broken = ok.summary;
+  broken.erase("status");
+  EXPECT_FALSE(schema_problems(broken, SchemaId::summary).empty());
+}
+
+TEST(OutputSchemas, IdentifyReportsValidate) {
+  const fs::path golden = kSource / "tests/data/identify";
+  struct Case {
+    std::string log, config;
+    bool friction, estimate;
+    std::string validate;
+  };
+  for (const Case& c : std::vector<Case>{{"lumped-0.60.csv", "identify-lumped-0.60.json", true, false, ""},
+                                         {"rigid.csv", "identify-rigid.json", false, false, "rigid-validate.csv"},
+                                         {"rigid-no-derivatives.csv", "identify-rigid.json", false, true, ""},
+                                         {"still.csv", "identify-still.json", true, false, ""},
+                                         {"lumped-paper.csv", "", false, false, ""}}) {
+    IdentifyRequest request;
+    request.log = golden / c.log;
+    if (!c.config.empty()) request.config = kSource / "data" / c.config;
+    if (!c.validate.empty()) request.validate = golden / c.validate;
+    request.options.friction = c.friction;
+    request.read.estimate_derivatives = c.estimate;
+    const IdentifyOutcome outcome = run_identification(request);
+    EXPECT_TRUE(schema_problems(outcome.report, SchemaId::identify_report).empty())
+        << c.log << ":\n" << joined(schema_problems(outcome.report, SchemaId::identify_report));
+  }
+}
+
+}  // namespace
+}  // namespace delta
