@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # One-command set-up on Debian 12 (as root): install what is missing, build, then
 #   scripts/setup.sh run    run the shipped example: delta-sim run data/paper.json
-#   scripts/setup.sh test   run the whole test suite (what CI runs)
+#   scripts/setup.sh test   run the whole test suite (what CI runs): the release build's tests,
+#                           then the same tests built with AddressSanitizer + UBSan (preset asan)
 #   scripts/setup.sh build  just build
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -9,7 +10,8 @@ cd "$(dirname "$0")/.."
 mode="${1:-run}"
 packages=(build-essential cmake g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev libgtest-dev
-          libbenchmark-dev libvalijson-dev)
+          libbenchmark-dev libvalijson-dev
+          clang libclang-rt-14-dev hyperfine)   # scripts/fuzz.sh (libFuzzer), scripts/bench_identify.sh
 
 missing=()
 for package in "${packages[@]}"; do
@@ -28,7 +30,11 @@ cmake --build --preset release -j "$jobs"
 
 case "$mode" in
   run)   ./build/release/apps/delta-sim run data/paper.json ;;
-  test)  ctest --preset release -j "$jobs" ;;
+  test)  ctest --preset release -j "$jobs"
+         cmake --preset asan >/dev/null
+         cmake --build --preset asan -j "$jobs"
+         ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
+           ctest --preset asan -j "$jobs" ;;
   build) ;;
   *) echo "usage: scripts/setup.sh [run|test|build]" >&2; exit 2 ;;
 esac
