@@ -203,8 +203,11 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {
         if (std::abs(state[i]) > kDivergedVelocity) {
-          throw RunError("diverged: |dtheta" + std::to_string(i - 2) + "| = " +
-                         std::to_string(std::abs(state[i])) + " rad/s exceeds 1000 rad/s");
+          std::ostringstream message;
+          message.precision(4);
+          message << "diverged: |dtheta" << i - 2 << "| = " << std::abs(state[i]) << " rad/s exceeds "
+                  << kDivergedVelocity << " rad/s";
+          throw RunError(message.str());
         }
       }
       if (progress && (k + 1) % 1000 == 0) progress(t + period);
