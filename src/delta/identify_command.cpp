@@ -163,6 +163,11 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const IdentificationSamples samples = read_identification_log(request.log, request.read);
   IdentifyOutcome outcome;
   outcome.result = identify(samples, mechanism, request.options);
+  if (!request.config) {
+    outcome.result.statements.insert(outcome.result.statements.begin(),
+                                     "no --config: the regressor and the split test assume SPEC 1's mechanism "
+                                     "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");
+  }
   if (request.validate) {
     const IdentificationSamples other = read_identification_log(*request.validate, request.read);
     const RegressionData data = build_regression(other, mechanism);
