@@ -5,6 +5,7 @@
 
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
+#include "delta/json_reader.hpp"
 
 namespace delta {
 
@@ -17,17 +18,13 @@ const std::vector<std::string> kDerivatives = {"dtheta1", "dtheta2", "dtheta3",
 // Relative deviation from the mean spacing beyond which the differentiator refuses a log.
 constexpr double kSpacingTolerance = 1e-3;
 
-Eigen::Vector3d row3(const CsvTable& table, const std::string& prefix, std::size_t row) {
-  return {table.column(prefix + "1")[row], table.column(prefix + "2")[row],
-          table.column(prefix + "3")[row]};
-}
-
-std::string format(double value) {
-  std::ostringstream out;
-  out.precision(10);
-  out << value;
-  return out.str();
-}
+// The three columns prefix1..3 of a table, looked up once.
+struct Columns3 {
+  const std::vector<double>* c[3];
+  Columns3(const CsvTable& table, const std::string& prefix)
+      : c{&table.column(prefix + "1"), &table.column(prefix + "2"), &table.column(prefix + "3")} {}
+  Eigen::Vector3d operator[](std::size_t row) const { return {(*c[0])[row], (*c[1])[row], (*c[2])[row]}; }
+};
 
 double check_uniform_spacing(const CsvTable& table) {
   const std::vector<double>& t = table.column("t");
@@ -35,8 +32,8 @@ double check_uniform_spacing(const CsvTable& table) {
   for (std::size_t row = 1; row < t.size(); ++row) {
     const double spacing = t[row] - t[row - 1];
     if (std::abs(spacing - period) > kSpacingTolerance * period) {
-      throw InputError(table.where(row) + ": column t = " + format(t[row]) + ": spacing " +
-                       format(spacing) + " s differs from the log's mean " + format(period) +
+      throw InputError(table.where(row) + ": column t = " + format_number(t[row]) + ": spacing " +
+                       format_number(spacing) + " s differs from the log's mean " + format_number(period) +
                        " s by more than 0.1%; estimating dtheta/ddtheta needs uniform sampling "
                        "(or log the dtheta1..3 and ddtheta1..3 columns)");
     }
@@ -78,8 +75,8 @@ std::pair<std::vector<std::string>, std::vector<std::string>> identification_log
 IdentificationSamples read_identification_log(const std::filesystem::path& file,
                                               const LogReadOptions& options) {
   if (options.from_s && options.to_s && !(*options.from_s < *options.to_s)) {
-    throw InputError("--from " + format(*options.from_s) + " must be less than --to " +
-                     format(*options.to_s));
+    throw InputError("--from " + format_number(*options.from_s) + " must be less than --to " +
+                     format_number(*options.to_s));
   }
   return identification_samples(read_csv(file, kRequired, kDerivatives), options);
 }
@@ -100,10 +97,10 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
   samples.sample_period_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
   if (logged) {
     samples.derivatives = DerivativeSource::logged;
+    const Columns3 theta(table, "theta"), dtheta(table, "dtheta"), ddtheta(table, "ddtheta"), tau(table, "tau");
     for (std::size_t row = 0; row < table.rows(); ++row) {
       if (!in_window(t[row], options)) continue;
-      samples.push_back(t[row], row3(table, "theta", row), row3(table, "dtheta", row),
-                        row3(table, "ddtheta", row), row3(table, "tau", row), table.lines[row]);
+      samples.push_back(t[row], theta[row], dtheta[row], ddtheta[row], tau[row], table.lines[row]);
     }
   } else {
     samples.derivatives = DerivativeSource::estimated;
@@ -120,10 +117,11 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
     }
     // Torque at the sample instants: the mean of the values held on either side of t_k.
     std::vector<double> tau_at_samples(3 * static_cast<std::size_t>(n));
+    const Columns3 logged_tau(table, "tau");
     for (long k = 0; k < n; ++k) {
       const auto row = static_cast<std::size_t>(k);
-      const Eigen::Vector3d tau = row3(table, "tau", row);
-      const Eigen::Vector3d before = k > 0 ? row3(table, "tau", row - 1) : tau;
+      const Eigen::Vector3d tau = logged_tau[row];
+      const Eigen::Vector3d before = k > 0 ? logged_tau[row - 1] : tau;
       for (int j = 0; j < 3; ++j) tau_at_samples[3 * row + j] = 0.5 * (before[j] + tau[j]);
     }
     std::vector<const double*> theta_columns = {table.column("theta1").data(),
@@ -147,8 +145,8 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
   if (static_cast<long>(samples.size()) < options.minimum_samples) {
     std::string window;
     if (options.from_s || options.to_s) {
-      window = " in the window [" + (options.from_s ? format(*options.from_s) : "start") + ", " +
-               (options.to_s ? format(*options.to_s) : "end") + "] s";
+      window = " in the window [" + (options.from_s ? format_number(*options.from_s) : "start") + ", " +
+               (options.to_s ? format_number(*options.to_s) : "end") + "] s";
     }
     throw InputError(table.source + ": " + std::to_string(samples.size()) + " usable sample(s)" +
                      window + ": expected at least " + std::to_string(options.minimum_samples));

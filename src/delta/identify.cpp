@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "delta/errors.hpp"
+#include "delta/json_reader.hpp"
 #include "delta/kinematics.hpp"
 
 namespace delta {
@@ -17,12 +18,7 @@ namespace {
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kZ95 = 1.959963984540054;  // two-sided 95% normal quantile
 
-std::string format(double value, int precision = 4) {
-  std::ostringstream out;
-  out.precision(precision);
-  out << value;
-  return out.str();
-}
+std::string format(double value, int precision = 4) { return format_number(value, precision); }
 
 // What makes column j of Y non-zero, for "not excited" messages.
 std::string excited_by(int j) {

@@ -6,6 +6,7 @@
 
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
+#include "delta/json_reader.hpp"
 #include "delta/version.hpp"
 
 namespace delta {
@@ -48,13 +49,6 @@ nlohmann::json models_json(const std::vector<ModelFit>& models, bool with_parame
     out[model.name] = m;
   }
   return out;
-}
-
-std::string format(double value, int precision) {
-  std::ostringstream out;
-  out.precision(precision);
-  out << value;
-  return out.str();
 }
 
 }  // namespace
@@ -186,27 +180,27 @@ std::string identify_summary_text(const IdentifyOutcome& outcome) {
   const auto& info = parameter_info();
   std::ostringstream out;
   out << "delta-sim identify: " << r.samples << " samples, t in [" << r.t_from << ", " << r.t_to
-      << "] s, condition number " << format(r.condition_number, 3) << ", " << format(outcome.wall_time_s, 3)
+      << "] s, condition number " << format_number(r.condition_number, 3) << ", " << format_number(outcome.wall_time_s, 3)
       << " s\n";
   for (int j = 0; j < kParameterCount; ++j) {
     const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(j)];
     if (!p.fitted) continue;
     out << "  " << info[static_cast<std::size_t>(j)].name << " = ";
     if (p.identifiable) {
-      out << format(p.value, 6) << " +- " << format(p.std, 2) << " " << info[static_cast<std::size_t>(j)].unit
+      out << format_number(p.value, 6) << " +- " << format_number(p.std, 2) << " " << info[static_cast<std::size_t>(j)].unit
           << (p.at_bound ? " (at bound)" : "") << "\n";
     } else {
       out << "not identifiable\n";
     }
   }
-  out << "  torque residual rms (free lumped fit): " << format(r.residual_rms[0], 3) << " "
-      << format(r.residual_rms[1], 3) << " " << format(r.residual_rms[2], 3) << " N*m\n";
+  out << "  torque residual rms (free lumped fit): " << format_number(r.residual_rms[0], 3) << " "
+      << format_number(r.residual_rms[1], 3) << " " << format_number(r.residual_rms[2], 3) << " N*m\n";
   for (const ModelFit& model : r.models) {
-    out << "  model " << model.name << ": relative torque rms " << format(model.relative_rms, 3) << "\n";
+    out << "  model " << model.name << ": relative torque rms " << format_number(model.relative_rms, 3) << "\n";
   }
   if (outcome.validation) {
     for (const ModelFit& model : *outcome.validation) {
-      out << "  validation " << model.name << ": relative torque rms " << format(model.relative_rms, 3) << "\n";
+      out << "  validation " << model.name << ": relative torque rms " << format_number(model.relative_rms, 3) << "\n";
     }
   }
   for (const std::string& statement : r.statements) out << "  note: " << statement << "\n";

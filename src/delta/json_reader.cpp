@@ -8,9 +8,9 @@
 
 namespace delta {
 
-std::string format_number(double x) {
+std::string format_number(double x, int precision) {
   std::ostringstream out;
-  out.precision(10);
+  out.precision(precision);
   out << x;
   return out.str();
 }

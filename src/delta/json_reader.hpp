@@ -28,8 +28,8 @@ struct Range {
   std::string violation(double x) const;
 };
 
-/// A number as messages print it (10 significant digits).
-std::string format_number(double x);
+/// A number as messages print it (`precision` significant digits).
+std::string format_number(double x, int precision = 10);
 /// A JSON value as messages print it (compact, cut at 60 characters, invalid UTF-8 replaced).
 std::string describe_json_value(const nlohmann::json& value);
 /// "a string", "a number", ... for "expected X, got Y" messages.

@@ -134,7 +134,8 @@ std::string join_path(const std::string& path, const std::string& key) {
 
 // ---- Describing a rule ------------------------------------------------------------------------
 
-std::string range_text(const Json& node, bool integer) {
+// The numeric bounds of a schema node as the loader's Range.
+Range range_of(const Json& node) {
   Range range;
   if (node.contains("minimum")) range.min = node["minimum"].get<double>();
   if (node.contains("exclusiveMinimum")) {
@@ -146,10 +147,14 @@ std::string range_text(const Json& node, bool integer) {
     range.max = node["exclusiveMaximum"].get<double>();
     range.max_exclusive = true;
   }
+  return range;
+}
+
+std::string range_text(const Json& node) {
+  const Range range = range_of(node);
   std::string text;
   if (std::isfinite(range.min)) text += std::string(range.min_exclusive ? " > " : " >= ") + format_number(range.min);
   if (std::isfinite(range.max)) text += std::string(text.empty() ? " " : " and ") + (range.max_exclusive ? "< " : "<= ") + format_number(range.max);
-  (void)integer;
   return text;
 }
 
@@ -172,8 +177,8 @@ std::string describe_rule(const Json& root, const Json* node, bool plural = fals
     return text;
   }
   const std::string type = schema_type(*node);
-  if (type == "number") return std::string(plural ? "numbers" : "a number") + range_text(*node, false);
-  if (type == "integer") return std::string(plural ? "integers" : "an integer") + range_text(*node, true);
+  if (type == "number") return std::string(plural ? "numbers" : "a number") + range_text(*node);
+  if (type == "integer") return std::string(plural ? "integers" : "an integer") + range_text(*node);
   if (type == "string") return plural ? "strings" : "a string";
   if (type == "boolean") return plural ? "booleans" : "true or false";
   if (type == "object") return plural ? "objects" : "an object";
@@ -214,18 +219,7 @@ std::string violation(const Json& root, const Json* node, const Json& value) {
   const std::string type = schema_type(*node);
   const bool number_rule = type == "number" || type == "integer";
   if (number_rule && value.is_number() && !(type == "integer" && !value.is_number_integer())) {
-    Range range;
-    if (node->contains("minimum")) range.min = (*node)["minimum"].get<double>();
-    if (node->contains("exclusiveMinimum")) {
-      range.min = (*node)["exclusiveMinimum"].get<double>();
-      range.min_exclusive = true;
-    }
-    if (node->contains("maximum")) range.max = (*node)["maximum"].get<double>();
-    if (node->contains("exclusiveMaximum")) {
-      range.max = (*node)["exclusiveMaximum"].get<double>();
-      range.max_exclusive = true;
-    }
-    const std::string broken = range.violation(value.get<double>());
+    const std::string broken = range_of(*node).violation(value.get<double>());
     if (!broken.empty()) return broken;
   }
   if (node->contains("oneOf") && value.is_number()) {
