@@ -16,11 +16,15 @@ find_package(Boost 1.74 REQUIRED)            # header-only: Boost.Odeint
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)             # identify: bounded least squares, covariance
+find_package(Threads REQUIRED)               # sweep: worker threads
+find_package(ZLIB REQUIRED)                  # CRC-32 of logs (summary.json records it)
 
 # Warnings per target, as STYLE.md asks.
 add_library(delta_warnings INTERFACE)
 target_compile_options(delta_warnings INTERFACE -Wall -Wextra -Wpedantic
-  $<$<BOOL:${DELTA_WARNINGS_AS_ERRORS}>:-Werror>)
+  $<$<BOOL:${DELTA_WARNINGS_AS_ERRORS}>:-Werror>
+  # GCC 12 reports false -Wrestrict on std::string concatenation ("." + name + "..."), GCC PR 105329.
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
 add_subdirectory(src)
 add_subdirectory(apps)

@@ -14,7 +14,10 @@
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
 #include "delta/identify_command.hpp"
+#include "delta/interrupt.hpp"
+#include "delta/output_files.hpp"
 #include "delta/run.hpp"
+#include "delta/sweep_command.hpp"
 #include "delta/version.hpp"
 
 namespace {
@@ -24,6 +27,7 @@ struct RunOptions {
   std::vector<std::string> overrides;
   std::string out;
   bool quiet = false;
+  bool wait = false;
 };
 
 std::filesystem::path output_directory(const RunOptions& options, const delta::LoadedConfig& config) {
@@ -32,9 +36,37 @@ std::filesystem::path output_directory(const RunOptions& options, const delta::L
   return std::filesystem::path("out") / std::filesystem::path(options.config).stem();
 }
 
+std::string millimetres(double metres) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.4g mm", 1e3 * metres);
+  return text;
+}
+
+void print_run_report(const delta::LoadedConfig& config, const delta::RunReport& report) {
+  const delta::RunOutcome& outcome = report.outcome;
+  const delta::TrackingMetrics& m = outcome.metrics;
+  std::printf("delta-sim run: %s, %.3g s simulated in %.3g s wall (%.0fx real time)\n",
+              outcome.status(), outcome.simulated_s, report.wall_time_s,
+              report.wall_time_s > 0 ? outcome.simulated_s / report.wall_time_s : 0.0);
+  const std::string settled =
+      m.settled() ? "rms " + millimetres(m.settled_rms) + ", max " + millimetres(m.settled_max)
+                  : "none (no sample reached it: settled_rms and settled_max are null)";
+  std::printf("  tracking error |X - X_d|: rms %s, max %s; after t = %g s: %s\n", millimetres(m.rms).c_str(),
+              millimetres(m.max).c_str(), config.scenario.settle_time_s, settled.c_str());
+  std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
+              m.max_abs_torque[2]);
+  std::printf("  wrote %s and %s\n", report.log_file.string().c_str(), report.summary_file.string().c_str());
+}
+
 int run_command(const RunOptions& options) {
+  delta::install_interrupt_handlers();
   const delta::LoadedConfig config = delta::load_config(options.config, options.overrides);
   const std::filesystem::path directory = output_directory(options, config);
+  if (const int signal = delta::interrupt_flag().load()) {
+    std::fprintf(stderr, "delta-sim run: interrupted by %s before the run started; nothing written\n",
+                 delta::signal_name(signal).c_str());
+    return delta::kExitInterruptedBase + signal;
+  }
   const auto start = std::chrono::steady_clock::now();
   auto last_report = start;
   const double duration = config.scenario.duration_s;
@@ -45,19 +77,16 @@ int run_command(const RunOptions& options) {
     last_report = now;
     std::fprintf(stderr, "delta-sim run: t = %.1f of %.1f s (%.0f%%)\n", t, duration, 100.0 * t / duration);
   };
-  const delta::RunReport report = delta::run_to_directory(config, directory, progress);
+  delta::RunOutputOptions output;
+  output.wait = options.wait ? delta::LockWait::wait : delta::LockWait::fail;
+  output.stop = &delta::interrupt_flag();
+  const delta::RunReport report = delta::run_to_directory(config, directory, progress, output);
   const delta::RunOutcome& outcome = report.outcome;
-  const delta::TrackingMetrics& m = outcome.metrics;
-  if (!options.quiet) {
-    std::printf("delta-sim run: %s, %.3g s simulated in %.3g s wall (%.0fx real time)\n",
-                outcome.ok ? "ok" : "FAILED", outcome.simulated_s, report.wall_time_s,
-                report.wall_time_s > 0 ? outcome.simulated_s / report.wall_time_s : 0.0);
-    std::printf("  tracking error |X - X_d|: rms %.4g mm, max %.4g mm; after t = %g s: rms %.4g mm, max %.4g mm\n",
-                1e3 * m.rms, 1e3 * m.max, config.scenario.settle_time_s, 1e3 * m.settled_rms,
-                1e3 * m.settled_max);
-    std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
-                m.max_abs_torque[2]);
-    std::printf("  wrote %s and %s\n", report.log_file.string().c_str(), report.summary_file.string().c_str());
+  if (!options.quiet) print_run_report(config, report);
+  if (outcome.interrupted_by) {
+    std::fprintf(stderr, "delta-sim run: %s (log and summary kept, status \"interrupted\")\n",
+                 outcome.error.c_str());
+    return delta::kExitInterruptedBase + outcome.interrupted_by;
   }
   if (!outcome.ok) {
     std::fprintf(stderr, "delta-sim run: the run failed: %s (log kept up to the failure)\n",
@@ -101,6 +130,55 @@ int identify_command(IdentifyCliOptions& cli) {
   return delta::kExitOk;
 }
 
+struct SweepCliOptions {
+  std::vector<std::string> inputs;  // the sweep file, or with --merge the folders to merge
+  bool merge = false, quiet = false, wait = false;
+  int jobs = 0;
+  std::string shard = "0/1", out;
+};
+
+int sweep_command(const SweepCliOptions& cli) {
+  delta::install_interrupt_handlers();
+  const delta::LockWait wait = cli.wait ? delta::LockWait::wait : delta::LockWait::fail;
+  if (cli.merge) {
+    if (cli.out.empty()) throw delta::InputError("sweep --merge: --out DIR is required (where the merged results.csv goes)");
+    std::vector<std::filesystem::path> folders(cli.inputs.begin(), cli.inputs.end());
+    const delta::MergeOutcome merged = delta::merge_sweeps(folders, cli.out, wait);
+    if (!cli.quiet) {
+      std::printf("delta-sim sweep --merge: %zu folders, %zu points: %zu ok, %zu failed, %zu missing or unfinished\n"
+                  "  results: %s\n",
+                  folders.size(), merged.points, merged.ok, merged.failed, merged.other,
+                  merged.results_file.string().c_str());
+    }
+    if (merged.other > 0) {
+      std::fprintf(stderr, "delta-sim sweep --merge: %zu of %zu points have no finished run in these folders "
+                   "(status \"missing\" in results.csv)\n", merged.other, merged.points);
+      return delta::kExitRunFailed;
+    }
+    return delta::kExitOk;
+  }
+  if (cli.inputs.size() != 1) {
+    throw delta::InputError("sweep: expected one sweep file (or --merge DIR... --out DIR), got " +
+                            std::to_string(cli.inputs.size()) + " arguments");
+  }
+  const delta::SweepDefinition sweep = delta::read_sweep(cli.inputs.front());
+  delta::SweepOptions options;
+  options.jobs = cli.jobs;
+  options.shard = delta::parse_shard(cli.shard);
+  options.out = !cli.out.empty() ? std::filesystem::path(cli.out)
+                                 : std::filesystem::path("out") / std::filesystem::path(cli.inputs.front()).stem();
+  options.quiet = cli.quiet;
+  options.wait = wait;
+  const delta::SweepOutcome outcome = delta::run_sweep(sweep, options);
+  if (!cli.quiet) std::fputs(delta::sweep_summary_text(outcome).c_str(), stdout);
+  if (outcome.interrupted_by) {
+    std::fprintf(stderr, "delta-sim sweep: interrupted by %s; run the same command again to continue where it stopped\n",
+                 delta::signal_name(outcome.interrupted_by).c_str());
+    return delta::kExitRunFailed;
+  }
+  return delta::kExitOk;
+}
+
 struct ValidateOptions {
   std::string config;
   std::vector<std::string> overrides;
@@ -121,7 +199,9 @@ int main(int argc, char** argv) {
   CLI::App app{
       "delta-sim: closed-loop simulation and identification of the cable-driven, horizontally\n"
       "mounted modified delta manipulator (SI units throughout).\n"
-      "Exit codes: 0 ok, 1 the run failed after writing what it had, 2 bad usage or input."};
+      "Exit codes: 0 ok, 1 the run failed after writing what it had (a sweep: it was interrupted),\n"
+      "2 bad usage or input, 3 the outputs could not be written (disk full, permissions),\n"
+      "130/143 a run stopped by SIGINT/SIGTERM after writing what it had."};
   app.set_version_flag("--version", std::string("delta-sim ") + delta::kVersion);
   app.require_subcommand(1);
 
@@ -135,6 +215,9 @@ int main(int argc, char** argv) {
   run_app->add_option("--out", run.out,
                       "Output folder (default: output.directory from the config, else out/<config name>)");
   run_app->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
+  run_app->add_flag("--wait", run.wait,
+                    "If another delta-sim is writing the same output folder, wait for it instead of "
+                    "failing (exit 2)");
 
   IdentifyCliOptions identify;
   CLI::App* identify_app = app.add_subcommand(
@@ -185,6 +268,29 @@ int main(int argc, char** argv) {
   validate_app->add_option("CONFIG", validate.config, "Config file (JSON)")->required();
   validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
 
+  SweepCliOptions sweep;
+  CLI::App* sweep_app = app.add_subcommand(
+      "sweep",
+      "Run a study: a base config and parameters by dotted path (grid, zip or random), one folder\n"
+      "per run (run-0007/summary.json) and results.csv, one row per run, valid at every moment.\n"
+      "Every point is checked before the first run. Running it again skips complete runs whose\n"
+      "config is unchanged, so an interrupted sweep continues where it stopped.\n"
+      "Exit codes: 0 every run finished (ok or failed: see results.csv), 1 interrupted (or, with\n"
+      "--merge, points missing), 2 bad input, 3 outputs could not be written.");
+  sweep_app->add_option("SWEEP", sweep.inputs,
+                        "Sweep file (JSON, schemas/sweep.schema.json); with --merge: the shards' folders")
+      ->required();
+  sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core)")->check(CLI::PositiveNumber);
+  sweep_app->add_option("--shard", sweep.shard,
+                        "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
+                        "each; gather them with --merge")
+      ->capture_default_str();
+  sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)");
+  sweep_app->add_flag("--merge", sweep.merge,
+                      "Gather the results of shards: delta-sim sweep --merge DIR... --out DIR");
+  sweep_app->add_flag("--quiet,-q", sweep.quiet, "No progress and no closing line, only errors");
+  sweep_app->add_flag("--wait", sweep.wait, "If another delta-sim holds the output folder, wait instead of failing");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
@@ -197,12 +303,16 @@ int main(int argc, char** argv) {
     if (run_app->parsed()) return run_command(run);
     if (identify_app->parsed()) return identify_command(identify);
     if (validate_app->parsed()) return validate_command(validate);
+    if (sweep_app->parsed()) return sweep_command(sweep);
   } catch (const delta::InputProblems& error) {
     for (const std::string& problem : error.problems()) std::cerr << "delta-sim: " << problem << "\n";
     return delta::kExitBadInput;
   } catch (const delta::InputError& error) {
     std::cerr << "delta-sim: " << error.what() << "\n";
     return delta::kExitBadInput;
+  } catch (const delta::IoError& error) {
+    std::cerr << "delta-sim: " << error.what() << " (the previous outputs are unchanged)\n";
+    return delta::kExitIoError;
   } catch (const delta::RunError& error) {
     std::cerr << "delta-sim: " << error.what() << "\n";
     return delta::kExitRunFailed;

@@ -1,7 +1,7 @@
 configure_file(delta/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/delta/version.hpp @ONLY)
 
 # The JSON Schemas, compiled in (one source of truth: schemas/ is what the program validates against).
-foreach(schema config summary identify-report)
+foreach(schema config summary identify-report sweep)
   set(schema_file ${PROJECT_SOURCE_DIR}/schemas/${schema}.schema.json)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${schema_file})
   string(TOUPPER ${schema} schema_variable)
@@ -19,15 +19,19 @@ add_library(delta_sim STATIC
   delta/identification_data.cpp
   delta/identify.cpp
   delta/identify_command.cpp
+  delta/interrupt.cpp
   delta/json_reader.cpp
   delta/kinematics.cpp
   delta/linear_fit.cpp
+  delta/output_files.cpp
   delta/plant.cpp
   delta/regressor.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp
   delta/schemas.cpp
   delta/simulation.cpp
+  delta/sweep.cpp
+  delta/sweep_command.cpp
   delta/trajectory.cpp
 )
 target_include_directories(delta_sim PUBLIC
@@ -36,9 +40,5 @@ target_include_directories(delta_sim PUBLIC
 target_compile_features(delta_sim PUBLIC cxx_std_20)
 target_link_libraries(delta_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Boost::headers Ceres::ceres delta_warnings)
+  PRIVATE Boost::headers Ceres::ceres ZLIB::ZLIB Threads::Threads delta_warnings)
 
-# GCC 12 reports a false -Wrestrict inside valijson's json_pointer (std::string::replace inlined).
-if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  set_source_files_properties(delta/schemas.cpp PROPERTIES COMPILE_OPTIONS -Wno-restrict)
-endif()

@@ -141,8 +141,8 @@ std::filesystem::path resolve_file(const std::filesystem::path& base, const std:
   return path.is_absolute() ? path : base / path;
 }
 
-std::shared_ptr<const Trajectory> read_trajectory(JsonReader reader,
-                                                  const std::filesystem::path& base) {
+std::shared_ptr<const Trajectory> read_trajectory(JsonReader reader, const std::filesystem::path& base,
+                                                  std::vector<std::filesystem::path>& input_files) {
   const std::string type =
       reader.text("type", "sinusoid", {"sinusoid", "point_to_point", "fourier", "csv"});
   std::shared_ptr<const Trajectory> trajectory;
@@ -180,6 +180,7 @@ std::shared_ptr<const Trajectory> read_trajectory(JsonReader reader,
     if (!name) reader.fail("file", "missing (expected the path of a CSV file with columns t,x,y,z)");
     const std::filesystem::path file = resolve_file(base, *name);
     const CsvTable table = read_csv(file, {"t", "x", "y", "z"});
+    input_files.push_back(file);
     if (table.rows() < 2) throw InputError(file.string() + ": expected at least 2 samples, got " + std::to_string(table.rows()));
     require_increasing(table, "t");
     std::vector<Eigen::Vector3d> positions;
@@ -262,15 +263,20 @@ void apply_override(nlohmann::json& document, const std::string& assignment) {
   } catch (const nlohmann::json::out_of_range&) {
     throw InputError("--set " + assignment + ": a number out of the range of a double");
   }
+  set_config_value(document, path, value, "--set " + assignment);
+}
+
+void set_config_value(nlohmann::json& document, const std::string& path, const nlohmann::json& value,
+                      const std::string& where) {
   nlohmann::json* node = &document;
   std::size_t start = 0;
   while (true) {
     const std::size_t dot = path.find('.', start);
     const std::string key = path.substr(start, dot == std::string::npos ? std::string::npos : dot - start);
-    if (key.empty()) throw InputError("--set " + assignment + ": empty key in the path `" + path + "`");
+    if (key.empty()) throw InputError(where + ": empty key in the path `" + path + "`");
     if (!node->is_object()) {
-      throw InputError("--set " + assignment + ": `" + path.substr(0, start - 1) +
-                       "` is not an object, so it has no key `" + key + "`");
+      throw InputError(where + ": `" + path.substr(0, start - 1) + "` is not an object, so it has no key `" +
+                       key + "`");
     }
     if (dot == std::string::npos) {
       (*node)[key] = value;
@@ -338,7 +344,7 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   std::optional<std::string> torque_file = controller.optional_text("torque_file");
 
   // Trajectory, initial state, duration.
-  scenario.trajectory = read_trajectory(root.object("trajectory"), base_directory);
+  scenario.trajectory = read_trajectory(root.object("trajectory"), base_directory, config.input_files);
   {
     JsonReader initial = root.object("initial");
     if (initial.has("theta_deg") && initial.has("position")) {
@@ -362,7 +368,9 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
 
   if (c.type == ControllerType::open_loop) {
     if (!torque_file) controller.fail("torque_file", "missing (open_loop replays joint torques from a CSV t,tau1,tau2,tau3)");
-    c.open_loop = read_torque_table(resolve_file(base_directory, *torque_file), scenario.duration_s, c.period_s);
+    const std::filesystem::path file = resolve_file(base_directory, *torque_file);
+    c.open_loop = read_torque_table(file, scenario.duration_s, c.period_s);
+    config.input_files.push_back(file);
   } else if (torque_file) {
     controller.fail("torque_file", "only the open_loop controller replays a torque file");
   }

@@ -24,6 +24,7 @@ struct LoadedConfig {
   DiskOverrides plant_disk;     // plant.disk_centroid / disk_inertia, if given
   nlohmann::json resolved;  // the config as used, defaults included
   std::string source;       // the config file's name
+  std::vector<std::filesystem::path> input_files;  // CSV files the config reads (trajectory, torques)
 };
 
 /// Parses a JSON file; InputError "FILE: malformed JSON at line L, column C: ..." on failure.
@@ -35,6 +36,11 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
 /// if it does not parse as JSON, a bare string. Missing intermediate objects are created;
 /// whether the key is known is decided when the config is read.
 void apply_override(nlohmann::json& document, const std::string& assignment);
+
+/// Sets the value at a dotted path ("controller.kp"), creating missing objects; InputError
+/// starting with `where` when a part of the path is not an object.
+void set_config_value(nlohmann::json& document, const std::string& path, const nlohmann::json& value,
+                      const std::string& where);
 
 /// Reads a config document. Relative file names inside it resolve against `base_directory`.
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,

@@ -1,11 +1,15 @@
 #include "delta/csv.hpp"
 
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <system_error>
+
+#include <unistd.h>
+#include <zlib.h>
 
 #include "delta/errors.hpp"
 
@@ -142,24 +146,11 @@ void require_increasing(const CsvTable& table, const std::string& column) {
   }
 }
 
-void write_file_atomically(const std::filesystem::path& file, const std::string& content) {
-  const std::filesystem::path temporary = file.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw InputError(file.string() + ": cannot open for writing");
-    out << content;
-    out.flush();
-    if (!out) throw InputError(file.string() + ": write failed");
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, file, error);
-  if (error) throw InputError(file.string() + ": cannot rename into place: " + error.message());
-}
-
-CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header)
-    : file_(file), temporary_(file.string() + ".tmp") {
-  handle_ = std::fopen(temporary_.c_str(), "wb");
-  if (!handle_) throw InputError(file_.string() + ": cannot open for writing");
+CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header,
+                     std::string shown_as)
+    : shown_as_(shown_as.empty() ? file.string() : std::move(shown_as)) {
+  descriptor_ = create_file_exclusively(file, shown_as_);
+  digest_.crc32 = static_cast<std::uint32_t>(crc32(0L, Z_NULL, 0));
   buffer_.reserve(1 << 16);
   for (std::size_t i = 0; i < header.size(); ++i) {
     buffer_ += header[i];
@@ -168,12 +159,7 @@ CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::s
 }
 
 CsvWriter::~CsvWriter() {
-  if (handle_) {
-    try {
-      commit();
-    } catch (...) {  // a destructor must not throw; the temporary file stays for inspection
-    }
-  }
+  if (descriptor_ >= 0) ::close(descriptor_);  // an abandoned file; its folder is not committed
 }
 
 void CsvWriter::write_row(const double* values, std::size_t count) {
@@ -183,25 +169,26 @@ void CsvWriter::write_row(const double* values, std::size_t count) {
     buffer_.append(text, result.ptr);
     buffer_ += (i + 1 < count) ? ',' : '\n';
   }
+  ++rows_;
   if (buffer_.size() > (1 << 16) - 1024) flush_buffer();
 }
 
 void CsvWriter::flush_buffer() {
-  if (!buffer_.empty() && std::fwrite(buffer_.data(), 1, buffer_.size(), handle_) != buffer_.size()) {
-    throw InputError(file_.string() + ": write failed");
-  }
+  if (buffer_.empty()) return;
+  digest_.crc32 = static_cast<std::uint32_t>(
+      crc32(digest_.crc32, reinterpret_cast<const Bytef*>(buffer_.data()), static_cast<uInt>(buffer_.size())));
+  digest_.bytes += buffer_.size();
+  write_all(descriptor_, buffer_.data(), buffer_.size(), shown_as_);
   buffer_.clear();
 }
 
-void CsvWriter::commit() {
-  if (!handle_) return;
+FileDigest CsvWriter::close() {
+  if (descriptor_ < 0) return digest_;
   flush_buffer();
-  const bool closed = std::fclose(handle_) == 0;
-  handle_ = nullptr;
-  if (!closed) throw InputError(file_.string() + ": write failed on close");
-  std::error_code error;
-  std::filesystem::rename(temporary_, file_, error);
-  if (error) throw InputError(file_.string() + ": cannot rename into place: " + error.message());
+  const int descriptor = descriptor_;
+  descriptor_ = -1;
+  if (::close(descriptor) != 0) throw IoError(system_reason(shown_as_ + ": cannot write", errno));
+  return digest_;
 }
 
 }  // namespace delta

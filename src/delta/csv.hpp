@@ -1,12 +1,14 @@
 #pragma once
 // CSV input (header-named numeric columns, any order, extra columns ignored) and output
-// (streamed to a temporary name, renamed into place when complete).
+// (streamed, with its CRC-32, to a new file).
 #include <cstdio>
 #include <filesystem>
 #include <iosfwd>
 #include <optional>
 #include <string>
 #include <vector>
+
+#include "delta/output_files.hpp"
 
 namespace delta {
 
@@ -37,28 +39,30 @@ CsvTable read_csv(std::istream& in, const std::string& source, const std::vector
 /// Throws InputError unless the column is strictly increasing, naming the first bad line.
 void require_increasing(const CsvTable& table, const std::string& column);
 
-/// Writes `content` to `file` through a temporary file and a rename, so readers see the old
-/// file or the complete new one. Throws InputError when the file cannot be written.
-void write_file_atomically(const std::filesystem::path& file, const std::string& content);
-
-/// Streams rows of numbers to `file` via `file.tmp`; commit() renames it into place.
+/// Streams rows of numbers to a new file, created exclusively (never through a symlink), with
+/// a running CRC-32 so the file's digest is known when it is closed. Failures are IoError naming
+/// `shown_as` (the name the user knows; default the file) and the reason.
 class CsvWriter {
  public:
-  CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header);
+  CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header,
+            std::string shown_as = {});
   ~CsvWriter();
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
 
   /// Appends one row of `count` numbers (shortest round-trip form).
   void write_row(const double* values, std::size_t count);
-  /// Flushes, closes and renames the temporary file to its final name.
-  void commit();
+  /// Flushes and closes; the bytes and CRC-32 of everything written.
+  FileDigest close();
+  long rows() const { return rows_; }
 
  private:
   void flush_buffer();
-  std::filesystem::path file_, temporary_;
-  std::FILE* handle_ = nullptr;
+  std::string shown_as_;
+  int descriptor_ = -1;
   std::string buffer_;
+  long rows_ = 0;
+  FileDigest digest_;
 };
 
 }  // namespace delta

@@ -34,6 +34,14 @@ class RunError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// The outputs could not be written (disk full, permission denied, an I/O error): exit code 3.
+/// The message names the file and the operating system's reason (strerror). The previous
+/// outputs are left as they were.
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
 /// A kinematic query that has no regular answer. Callers translate it into an InputError
 /// (a target in the config) or a RunError (a state reached during a run), adding the time.
 class KinematicError : public std::runtime_error {
@@ -49,5 +57,8 @@ class KinematicError : public std::runtime_error {
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRunFailed = 1;
 inline constexpr int kExitBadInput = 2;
+inline constexpr int kExitIoError = 3;
+/// A run stopped by a signal exits 128 + the signal's number, as a shell reports it.
+inline constexpr int kExitInterruptedBase = 128;
 
 }  // namespace delta

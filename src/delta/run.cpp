@@ -1,35 +1,73 @@
 #include "delta/run.hpp"
 
+#include <unistd.h>
+
+#include <cerrno>
 #include <chrono>
+#include <cstdio>
+#include <fstream>
 
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
+#include "delta/hash.hpp"
 #include "delta/version.hpp"
 
 namespace delta {
 
 namespace {
+
+constexpr const char* kLogName = "log.csv";
+constexpr const char* kSummaryName = "summary.json";
+
 class CsvLogSink final : public LogSink {
  public:
-  explicit CsvLogSink(const std::filesystem::path& file) : writer_(file, log_columns()) {}
+  CsvLogSink(const std::filesystem::path& file, const std::string& shown_as)
+      : writer_(file, log_columns(), shown_as) {}
   void write(const LogRow& row) override {
     double values[22];
     flatten(row, values);
     writer_.write_row(values, 22);
   }
-  void commit() { writer_.commit(); }
+  FileDigest close() { return writer_.close(); }
+  long rows() const { return writer_.rows(); }
 
  private:
   CsvWriter writer_;
 };
 
 nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
+
+void write_new_file(const std::filesystem::path& file, const std::string& content, const std::string& shown_as) {
+  const int descriptor = create_file_exclusively(file, shown_as);
+  try {
+    write_all(descriptor, content.data(), content.size(), shown_as);
+  } catch (...) {
+    ::close(descriptor);
+    throw;
+  }
+  if (::close(descriptor) != 0) throw IoError(system_reason(shown_as + ": cannot write", errno));
+}
+
 }  // namespace
 
-nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcome, double wall_time_s) {
+std::string config_hash(const LoadedConfig& config) {
+  Fnv1a hash;
+  hash.add(kVersion);
+  hash.add("\n");
+  hash.add(config.resolved.dump());
+  for (const std::filesystem::path& file : config.input_files) {
+    const FileDigest digest = digest_file(file);
+    hash.add("\n" + file.string() + " " + std::to_string(digest.bytes) + " " + crc32_text(digest.crc32));
+  }
+  return hash.hex();
+}
+
+nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcome, double wall_time_s,
+                            const FileDigest* log, long log_rows) {
   const TrackingMetrics& m = outcome.metrics;
+  const nlohmann::json undefined;  // null: no sample in the settled window
   nlohmann::json summary;
-  summary["status"] = outcome.ok ? "ok" : "failed";
+  summary["status"] = outcome.status();
   if (!outcome.ok) summary["error"] = outcome.error;
   summary["duration"] = config.scenario.duration_s;
   summary["simulated_time"] = outcome.simulated_s;
@@ -37,44 +75,75 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
   summary["wall_time_s"] = wall_time_s;
   summary["tracking_error_m"] = {{"rms", m.rms},
                                  {"max", m.max},
-                                 {"settled_rms", m.settled_rms},
-                                 {"settled_max", m.settled_max},
+                                 {"settled_rms", m.settled() ? nlohmann::json(m.settled_rms) : undefined},
+                                 {"settled_max", m.settled() ? nlohmann::json(m.settled_max) : undefined},
                                  {"settle_time", config.scenario.settle_time_s},
                                  {"samples", m.samples},
                                  {"settled_samples", m.settled_samples}};
   summary["max_abs_torque_Nm"] = vector_json(m.max_abs_torque);
-  summary["settled_max_abs_torque_Nm"] = vector_json(m.settled_max_abs_torque);
+  summary["settled_max_abs_torque_Nm"] = m.settled() ? vector_json(m.settled_max_abs_torque) : undefined;
   summary["right_hand_side_evaluations"] = outcome.right_hand_side_evaluations;
+  if (log) {
+    summary["log"] = {{"file", kLogName}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};
+  } else {
+    summary["log"] = nullptr;
+  }
   summary["config_file"] = config.source;
+  summary["config_hash"] = config_hash(config);
   summary["config"] = config.resolved;
   summary["version"] = kVersion;
   return summary;
 }
 
 RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::path& directory,
-                           const std::function<void(double)>& progress) {
+                           const std::function<void(double)>& progress, const RunOutputOptions& options) {
   std::vector<std::string> problems = scenario_problems(config.scenario);
   if (!problems.empty()) {
     for (std::string& line : problems) line = config.source + ": " + line;
     throw InputProblems(std::move(problems));
   }
-  std::error_code error;
-  std::filesystem::create_directories(directory, error);
-  if (error) throw InputError(directory.string() + ": cannot create the output folder: " + error.message());
-
+  StagedFolder staged(directory, options.wait, {kLogName, kSummaryName});
   RunReport report;
-  report.log_file = directory / "log.csv";
-  report.summary_file = directory / "summary.json";
+  report.folder = staged.folder();
+  report.summary_file = report.folder / kSummaryName;
   const auto start = std::chrono::steady_clock::now();
-  {
-    CsvLogSink sink(report.log_file);
-    report.outcome = simulate(config.scenario, &sink, progress);
-    sink.commit();
+  FileDigest log_digest;
+  long log_rows = 0;
+  if (options.keep_log) {
+    report.log_file = report.folder / kLogName;
+    CsvLogSink sink(staged.staging() / kLogName, report.log_file.string());
+    report.outcome = simulate(config.scenario, &sink, progress, options.stop);
+    log_digest = sink.close();
+    log_rows = sink.rows();
+  } else {
+    report.outcome = simulate(config.scenario, nullptr, progress, options.stop);
   }
   report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  report.summary = make_summary(config, report.outcome, report.wall_time_s);
-  write_file_atomically(report.summary_file, report.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  report.summary = make_summary(config, report.outcome, report.wall_time_s,
+                                options.keep_log ? &log_digest : nullptr, log_rows);
+  write_new_file(staged.staging() / kSummaryName,
+                 report.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                 report.summary_file.string());
+  staged.commit();
   return report;
+}
+
+std::string log_mismatch(const std::filesystem::path& folder, const nlohmann::json& summary) {
+  const nlohmann::json* log = summary.contains("log") ? &summary["log"] : nullptr;
+  if (!log || !log->is_object()) return "the summary records no log";
+  const std::filesystem::path file = folder / log->value("file", kLogName);
+  std::error_code error;
+  if (!std::filesystem::is_regular_file(file, error)) return file.string() + ": missing";
+  const FileDigest digest = digest_file(file);
+  if (digest.bytes != log->value("bytes", std::uint64_t{0})) {
+    return file.string() + ": " + std::to_string(digest.bytes) + " bytes, the summary says " +
+           std::to_string(log->value("bytes", std::uint64_t{0}));
+  }
+  if (crc32_text(digest.crc32) != log->value("crc32", std::string())) {
+    return file.string() + ": CRC-32 " + crc32_text(digest.crc32) + ", the summary says " +
+           log->value("crc32", std::string());
+  }
+  return {};
 }
 
 }  // namespace delta

@@ -1,29 +1,54 @@
 #pragma once
-// `delta-sim run`: a loaded config → log.csv and summary.json in an output folder (SPEC §4).
+// `delta-sim run`: a loaded config → log.csv and summary.json in an output folder (SPEC §4),
+// written as a pair that stays whole (output_files.hpp): the folder holds the previous complete
+// pair or the new one, never a mix, whatever fails or whoever else writes there.
+#include <atomic>
 #include <filesystem>
 #include <functional>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "delta/config.hpp"
+#include "delta/output_files.hpp"
 #include "delta/simulation.hpp"
 
 namespace delta {
 
+struct RunOutputOptions {
+  bool keep_log = true;                   // false: summary.json only (sweeps)
+  LockWait wait = LockWait::fail;         // another process writing the same folder
+  const std::atomic<int>* stop = nullptr;  // see simulate(); usually &interrupt_flag()
+};
+
 struct RunReport {
   RunOutcome outcome;
   double wall_time_s = 0;
-  std::filesystem::path log_file, summary_file;
+  std::filesystem::path folder;        // absolute
+  std::filesystem::path log_file;      // empty when the log is not kept
+  std::filesystem::path summary_file;
   nlohmann::json summary;
 };
 
-/// The summary.json document for a finished (or failed) run.
-nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcome, double wall_time_s);
+/// A hash of everything that decides a run's result: the resolved config, the contents of the
+/// files it reads (trajectory or torque CSV) and the program's version; 16 hex digits
+/// (FNV-1a, 64 bits). Equal hashes: the same run. A sweep resumes by it.
+std::string config_hash(const LoadedConfig& config);
 
-/// Checks the scenario (InputError before anything is written), creates `directory`, streams
-/// the log to `directory/log.csv` and writes `directory/summary.json`, both through temporary
-/// names. A run that fails midway still writes both; report.outcome.ok tells.
+/// The summary.json document for a finished, failed or interrupted run. `log` is the log's
+/// digest when one was written (its row count, bytes and CRC-32 go into the summary).
+nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcome, double wall_time_s,
+                            const FileDigest* log, long log_rows);
+
+/// Checks the scenario (InputError before anything is written), locks the folder (InputError
+/// naming the holder if another process has it), streams the log and writes the summary into a
+/// staging folder, and swaps the pair in. A run that fails midway or is interrupted still gets its
+/// pair (report.outcome says how it ended). IoError (nothing changed) when writing fails.
 RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::path& directory,
-                           const std::function<void(double)>& progress = {});
+                           const std::function<void(double)>& progress = {},
+                           const RunOutputOptions& options = {});
+
+/// Empty if `folder`/log.csv is the log its summary describes (bytes and CRC-32), else why not.
+std::string log_mismatch(const std::filesystem::path& folder, const nlohmann::json& summary);
 
 }  // namespace delta

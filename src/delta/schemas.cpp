@@ -31,9 +31,10 @@ const CompiledSchema& compiled(SchemaId id) {
   const std::lock_guard<std::mutex> lock(mutex);
   auto it = cache.find(id);
   if (it == cache.end()) {
-    const char* text = id == SchemaId::config    ? generated::kConfigSchema
-                       : id == SchemaId::summary ? generated::kSummarySchema
-                                                 : generated::kIdentifyReportSchema;
+    const char* text = id == SchemaId::config            ? generated::kConfigSchema
+                       : id == SchemaId::summary         ? generated::kSummarySchema
+                       : id == SchemaId::identify_report ? generated::kIdentifyReportSchema
+                                                         : generated::kSweepSchema;
     it = cache.try_emplace(id).first;
     it->second.document = Json::parse(text);
     valijson::SchemaParser parser(valijson::SchemaParser::kDraft7);

@@ -9,7 +9,7 @@
 
 namespace delta {
 
-enum class SchemaId { config, summary, identify_report };
+enum class SchemaId { config, summary, identify_report, sweep };
 
 /// The schema document, as shipped in schemas/.
 const nlohmann::json& schema_document(SchemaId id);

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "delta/errors.hpp"
+#include "delta/interrupt.hpp"
 
 namespace delta {
 
@@ -132,7 +133,7 @@ void check_scenario(const Scenario& scenario) {
 }
 
 RunOutcome simulate(const Scenario& scenario, LogSink* sink,
-                    const std::function<void(double)>& progress) {
+                    const std::function<void(double)>& progress, const std::atomic<int>* stop) {
   const Plant& plant = scenario.plant;
   const Geometry& geometry = plant.model.geometry;
   const double period = scenario.controller.period_s;
@@ -211,6 +212,12 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         }
       }
       if (progress && (k + 1) % 1000 == 0) progress(t + period);
+      if (stop && stop->load(std::memory_order_relaxed) != 0) {
+        outcome.ok = false;
+        outcome.interrupted_by = stop->load();
+        outcome.error = at_time(t + period) + "interrupted by " + signal_name(outcome.interrupted_by);
+        break;
+      }
     }
   } catch (const KinematicError& error) {
     outcome.ok = false;

@@ -2,12 +2,12 @@
 // The closed loop (SPEC §3): at each control tick t_k = k·period the sensors read the plant,
 // the controller computes a torque, the torque is saturated and held while the plant is
 // integrated to t_{k+1}.
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
-#include <string>
 
 #include <Eigen/Core>
 
@@ -80,15 +80,21 @@ struct TrackingMetrics {
   Eigen::Vector3d max_abs_torque = Eigen::Vector3d::Zero();
   Eigen::Vector3d settled_max_abs_torque = Eigen::Vector3d::Zero();
   long samples = 0, settled_samples = 0;
+  /// False when no sample reached the settle time (the run was shorter, or stopped before):
+  /// the settled figures are then undefined, not 0.
+  bool settled() const { return settled_samples > 0; }
 };
 
 struct RunOutcome {
   bool ok = true;
-  std::string error;  // why it failed, with the time
+  std::string error;      // why it failed or stopped, with the time
+  int interrupted_by = 0;  // the signal that stopped it at the end of a tick (ok is then false)
   long steps = 0;     // control ticks completed (integration intervals)
   double simulated_s = 0;
   TrackingMetrics metrics;
   long right_hand_side_evaluations = 0;
+  /// "ok", "failed" or "interrupted" (summary.json's status).
+  const char* status() const { return interrupted_by ? "interrupted" : ok ? "ok" : "failed"; }
 };
 
 /// What keeps a scenario from running: the initial pose if it is unreachable or singular, and
@@ -100,8 +106,11 @@ void check_scenario(const Scenario& scenario);
 
 /// Runs the closed loop. Failures during the run (singularity, divergence) end it early with
 /// ok = false and the reason; rows computed so far have gone to `sink` (may be null).
-/// `progress`, if set, is called every 1000 ticks with the simulated time [s].
+/// `progress`, if set, is called every 1000 ticks with the simulated time [s]. When `stop` is
+/// set and becomes non-zero (a signal's number, see interrupt.hpp), the run ends after the
+/// current tick with interrupted_by = that number.
 RunOutcome simulate(const Scenario& scenario, LogSink* sink,
-                    const std::function<void(double)>& progress = {});
+                    const std::function<void(double)>& progress = {},
+                    const std::atomic<int>* stop = nullptr);
 
 }  // namespace delta

@@ -1,0 +1,22 @@
+#pragma once
+// SIGINT and SIGTERM ask long work (a run, a sweep) to stop at a clean point: the end of the
+// current control tick, with what was computed written out. The signal's number is kept in one
+// process-wide flag, the only global in the library: a signal handler can reach nothing else.
+#include <atomic>
+#include <string>
+
+namespace delta {
+
+/// Installs the handlers (once per process). A second signal of the same kind kills as usual.
+void install_interrupt_handlers();
+
+/// The flag: 0, or the number of the first signal that asked to stop.
+const std::atomic<int>& interrupt_flag();
+
+/// Sets the flag as a signal would (tests; a sweep stopping its workers).
+void request_interrupt(int signal_number);
+
+/// "SIGINT", "SIGTERM", else "signal N".
+std::string signal_name(int signal_number);
+
+}  // namespace delta

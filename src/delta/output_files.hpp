@@ -1,0 +1,97 @@
+#pragma once
+// Output files that stay whole under failures and concurrency (README, "Outputs that stay whole"):
+// - a folder lock (flock) that a second process meets at once, with the holder named;
+// - a run's files written into a fresh staging folder beside its output folder and swapped in
+//   with one rename, so the folder holds the old complete set or the new one, never a mix;
+// - single files written through a unique temporary name and a rename.
+// Temporary names are unique and created exclusively (O_CREAT|O_EXCL), so a planted symlink
+// never redirects a write. Failures to write are IoError naming the file and the reason.
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace delta {
+
+enum class LockWait {
+  fail,  // another holder: InputError at once, naming the folder and the holder
+  wait,  // another holder: block until it is done
+};
+
+/// An advisory lock (flock(2)) on a folder, held until destruction. Creates the folder (and its
+/// parents) if needed. `folder()` is absolute with symlinks resolved. Refuses (InputError) a path
+/// that exists and is not a folder, and, for a folder that will be `replaced` whole (a run's),
+/// the working folder or one of its parents. IoError when the folder cannot be created or opened.
+class FolderLock {
+ public:
+  FolderLock(const std::filesystem::path& folder, LockWait wait, bool replaced = false);
+  ~FolderLock();
+  FolderLock(const FolderLock&) = delete;
+  FolderLock& operator=(const FolderLock&) = delete;
+
+  const std::filesystem::path& folder() const { return folder_; }
+
+ private:
+  friend class StagedFolder;
+  std::filesystem::path folder_;
+  int descriptor_ = -1;   // the folder, flock'ed
+  bool created_ = false;  // this lock made the folder: removed again if left empty (and no stale
+                          // staging folder can exist for it)
+  bool wrote_holder_ = false;
+};
+
+/// The outputs of one run: written into staging() (a new folder beside the target, created
+/// exclusively), then commit() swaps it in with renameat2(RENAME_EXCHANGE). Files of the target
+/// folder other than `owned` are carried over (hard links; subfolders are moved), so an identify
+/// report or a plot kept beside a log survives the next run; the `owned` names always come from
+/// the new set (absent from it: absent after the swap). Without commit(), destruction removes the
+/// staging folder and leaves the target as it was. A staging folder left by a killed process is
+/// removed by the next StagedFolder on the same target.
+class StagedFolder {
+ public:
+  StagedFolder(const std::filesystem::path& folder, LockWait wait, std::vector<std::string> owned);
+  ~StagedFolder();
+  StagedFolder(const StagedFolder&) = delete;
+  StagedFolder& operator=(const StagedFolder&) = delete;
+
+  const std::filesystem::path& folder() const { return lock_.folder(); }
+  const std::filesystem::path& staging() const { return staging_; }
+  /// Swaps the staged files in. Throws IoError if it cannot; the target is then unchanged.
+  void commit();
+
+ private:
+  void remove_stale_staging();
+  void carry_over_files() const;
+  FolderLock lock_;
+  std::vector<std::string> owned_;
+  std::filesystem::path staging_;
+  int staging_descriptor_ = -1;  // flock'ed from birth: the folder it becomes is locked at once
+  bool committed_ = false;
+};
+
+/// Writes `content` to `file` so that readers see the old file or the complete new one (a unique
+/// temporary file in the same folder, then a rename). A `file` that is a symlink is resolved first;
+/// one that is a character device or a FIFO (/dev/null, /dev/stdout) is written directly, never
+/// renamed over; a folder is refused (InputError). IoError with the reason when writing fails.
+void write_file_atomically(const std::filesystem::path& file, const std::string& content);
+
+/// Creates `file` for writing, exclusively and without following a symlink; returns the
+/// descriptor. IoError naming `shown_as` on failure.
+int create_file_exclusively(const std::filesystem::path& file, const std::string& shown_as);
+
+/// Writes all of `size` bytes to `descriptor`; IoError "`shown_as`: cannot write: <reason>".
+void write_all(int descriptor, const char* data, std::size_t size, const std::string& shown_as);
+
+/// The CRC-32 of a file's bytes (zlib's, as Python's zlib.crc32), and its size. IoError if unreadable.
+struct FileDigest {
+  std::uint64_t bytes = 0;
+  std::uint32_t crc32 = 0;
+};
+FileDigest digest_file(const std::filesystem::path& file);
+/// CRC-32 as 8 lowercase hex digits.
+std::string crc32_text(std::uint32_t crc);
+
+/// "<what>: <strerror(errnum)>".
+std::string system_reason(const std::string& what, int errnum);
+
+}  // namespace delta

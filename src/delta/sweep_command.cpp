@@ -1,0 +1,440 @@
+#include "delta/sweep_command.hpp"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <functional>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "delta/errors.hpp"
+#include "delta/interrupt.hpp"
+#include "delta/json_reader.hpp"
+#include "delta/run.hpp"
+#include "delta/version.hpp"
+
+namespace delta {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr const char* kResultsName = "results.csv";
+constexpr const char* kManifestName = "sweep-manifest.json";
+constexpr int kStopRequested = -1;  // the stop flag's value when the sweep itself stops (I/O failure)
+
+// ---- results.csv ------------------------------------------------------------------------------
+
+std::string csv_cell(const Json& value) {
+  std::string text = value.is_null() ? "" : value.is_string() ? value.get<std::string>()
+                                                                : value.dump(-1, ' ', false, Json::error_handler_t::replace);
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
+// One row: run, status, the swept values as given, the metrics (empty when undefined), error.
+std::string results_line(const std::string& run, const std::string& status, const std::vector<Json>& values,
+                         const Json* summary, const std::string& error) {
+  std::vector<Json> cells{run, status};
+  cells.insert(cells.end(), values.begin(), values.end());
+  const Json null;
+  auto at = [&](const Json& object, const char* key) -> const Json& {
+    return object.is_object() && object.contains(key) ? object[key] : null;
+  };
+  const Json& tracking = summary ? at(*summary, "tracking_error_m") : null;
+  for (const char* key : {"rms", "max", "settled_rms", "settled_max"}) cells.push_back(at(tracking, key));
+  const Json& torque = summary ? at(*summary, "max_abs_torque_Nm") : null;
+  for (std::size_t i = 0; i < 3; ++i) cells.push_back(torque.is_array() && torque.size() == 3 ? torque[i] : null);
+  cells.push_back(summary ? at(*summary, "wall_time_s") : null);
+  cells.push_back(error.empty() && summary ? at(*summary, "error") : Json(error));
+  std::string line;
+  for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + csv_cell(cells[i]);
+  return line;
+}
+
+std::string results_text(const std::vector<std::string>& columns, const std::vector<std::string>& lines) {
+  std::string text;
+  for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + csv_cell(columns[i]);
+  text += "\n";
+  for (const std::string& line : lines) text += line + "\n";
+  return text;
+}
+
+// A run folder's summary if that run is complete (ok or failed, same config hash, its log intact
+// when logs are kept); else nothing, and the point is run (again).
+std::optional<Json> complete_summary(const fs::path& folder, const std::string& hash, bool keep_logs) {
+  std::error_code error;
+  if (!fs::is_regular_file(folder / "summary.json", error)) return std::nullopt;
+  try {
+    Json summary = read_json_file(folder / "summary.json");
+    const std::string status = summary.value("status", "");
+    if (status != "ok" && status != "failed") return std::nullopt;
+    if (summary.value("config_hash", "") != hash) return std::nullopt;
+    if (keep_logs && !log_mismatch(folder, summary).empty()) return std::nullopt;
+    return summary;
+  } catch (const std::exception&) {  // unreadable or malformed: run it again
+    return std::nullopt;
+  }
+}
+
+/// Runs body(i) for i in [0, n) on `jobs` threads.
+void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)>& body) {
+  std::atomic<std::size_t> next{0};
+  auto work = [&] {
+    for (std::size_t i = next++; i < n; i = next++) body(i);
+  };
+  std::vector<std::thread> threads;
+  for (int j = 1; j < jobs; ++j) threads.emplace_back(work);
+  work();
+  for (std::thread& thread : threads) thread.join();
+}
+
+int default_jobs() {
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores == 0 ? 1 : static_cast<int>(cores);
+}
+
+// ---- progress ---------------------------------------------------------------------------------
+
+class Progress {
+ public:
+  Progress(bool quiet, std::size_t total) : quiet_(quiet), terminal_(isatty(STDERR_FILENO) == 1), total_(total) {}
+
+  void update(std::size_t done, std::size_t failed, std::size_t running, std::size_t ran, double elapsed_s,
+              bool final = false) {
+    if (quiet_) return;
+    const auto now = Clock::now();
+    const auto interval = terminal_ ? std::chrono::milliseconds(200) : std::chrono::milliseconds(5000);
+    if (!final && now - last_ < interval) return;
+    last_ = now;
+    const std::size_t remaining = total_ - done;
+    std::string eta = "--";
+    if (ran > 0 && remaining > 0) eta = duration_text(elapsed_s / static_cast<double>(ran) * static_cast<double>(remaining));
+    if (remaining == 0) eta = "0:00";
+    char line[256];
+    if (terminal_) {
+      constexpr int kWidth = 28;
+      const int filled = total_ ? static_cast<int>(kWidth * done / total_) : kWidth;
+      std::snprintf(line, sizeof line, "\rdelta-sim sweep [%s%s] %zu/%zu done, %zu failed, %zu running, ETA %s  ",
+                    std::string(static_cast<std::size_t>(filled), '#').c_str(),
+                    std::string(static_cast<std::size_t>(kWidth - filled), '-').c_str(), done, total_, failed, running,
+                    eta.c_str());
+      std::fputs(line, stderr);
+      if (final) std::fputs("\n", stderr);
+    } else {
+      std::snprintf(line, sizeof line, "delta-sim sweep: %zu/%zu runs done, %zu failed, %zu running, ETA %s\n", done,
+                    total_, failed, running, eta.c_str());
+      std::fputs(line, stderr);
+    }
+    std::fflush(stderr);
+  }
+
+  void message(const std::string& text) const {
+    if (!quiet_) std::fprintf(stderr, "delta-sim sweep: %s\n", text.c_str());
+  }
+
+ private:
+  static std::string duration_text(double seconds) {
+    const long s = std::lround(seconds);
+    char text[32];
+    if (s >= 3600) {
+      std::snprintf(text, sizeof text, "%ld:%02ld:%02ld", s / 3600, s / 60 % 60, s % 60);
+    } else {
+      std::snprintf(text, sizeof text, "%ld:%02ld", s / 60, s % 60);
+    }
+    return text;
+  }
+  bool quiet_, terminal_;
+  std::size_t total_;
+  Clock::time_point last_ = Clock::now();  // the first line after one interval, not at once
+};
+
+// ---- the sweep's state while it runs -------------------------------------------------------------
+
+struct Tally {
+  std::size_t ok = 0, failed = 0, interrupted = 0, pending = 0;
+  void count(const std::string& status) {
+    if (status == "ok") ++ok;
+    else if (status == "failed") ++failed;
+    else if (status == "interrupted") ++interrupted;
+    else ++pending;
+  }
+};
+
+// The shard's points, checked: their hashes, or every problem (one line per bad point).
+struct CheckedPoints {
+  std::vector<std::size_t> indices;  // global point indices in this shard
+  std::vector<std::string> hashes;   // config_hash of each
+};
+
+CheckedPoints check_points(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points,
+                           const Shard& shard, int jobs, const Progress& progress) {
+  CheckedPoints checked;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (shard.contains(i)) checked.indices.push_back(i);
+  }
+  checked.hashes.resize(checked.indices.size());
+  std::vector<std::vector<std::string>> problems(checked.indices.size());
+  if (checked.indices.size() >= 200) progress.message("checking " + std::to_string(checked.indices.size()) + " configs");
+  parallel_for(checked.indices.size(), jobs, [&](std::size_t k) {
+    const std::size_t i = checked.indices[k];
+    try {
+      checked.hashes[k] = config_hash(load_point(sweep, i, points.size(), points[i]));
+    } catch (const InputProblems& error) {
+      problems[k] = error.problems();
+    } catch (const std::exception& error) {
+      problems[k] = {error.what()};
+    }
+  });
+  std::vector<std::string> lines;
+  std::size_t bad = 0;
+  constexpr std::size_t kShown = 20;
+  for (const std::vector<std::string>& point_problems : problems) {
+    if (point_problems.empty()) continue;
+    if (++bad <= kShown) lines.insert(lines.end(), point_problems.begin(), point_problems.end());
+  }
+  if (bad > 0) {
+    if (bad > kShown) lines.push_back("... and " + std::to_string(bad - kShown) + " more bad points");
+    lines.push_back(sweep.source + ": " + std::to_string(bad) + " of " + std::to_string(checked.indices.size()) +
+                    " points cannot run; nothing was run");
+    throw InputProblems(std::move(lines));
+  }
+  return checked;
+}
+
+Json manifest(const SweepDefinition& sweep, std::size_t points, const Shard& shard) {
+  return {{"sweep_file", sweep.source},
+          {"sweep_hash", sweep_hash(sweep)},
+          {"points", points},
+          {"shard", {{"index", shard.index}, {"count", shard.count}}},
+          {"definition", sweep.resolved},
+          {"version", kVersion}};
+}
+
+}  // namespace
+
+std::vector<std::string> results_columns(const SweepDefinition& sweep) {
+  std::vector<std::string> columns{"run", "status"};
+  for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);
+  for (const char* metric : {"rms", "max", "settled_rms", "settled_max", "max_abs_torque_Nm1", "max_abs_torque_Nm2",
+                             "max_abs_torque_Nm3", "wall_time_s", "error"}) {
+    columns.emplace_back(metric);
+  }
+  return columns;
+}
+
+SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options) {
+  const auto start = Clock::now();
+  const int jobs = options.jobs > 0 ? options.jobs : default_jobs();
+  const std::vector<std::vector<Json>> points = sweep_points(sweep);
+  const std::size_t total = points.size();
+  const std::vector<std::string> columns = results_columns(sweep);
+  Progress progress(options.quiet, 0);
+  const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, progress);
+
+  SweepOutcome outcome;
+  outcome.points = checked.indices.size();
+  if (interrupt_flag().load() != 0) {
+    outcome.interrupted_by = interrupt_flag().load();
+    outcome.pending = outcome.points;
+    return outcome;  // stopped while checking: nothing written
+  }
+  const FolderLock lock(options.out, options.wait);
+  const fs::path& folder = lock.folder();
+  outcome.results_file = folder / kResultsName;
+  write_file_atomically(folder / kManifestName, manifest(sweep, total, options.shard).dump(2) + "\n");
+
+  // Rows: complete ones from an earlier invocation, "pending" for the rest.
+  std::vector<std::string> lines(checked.indices.size());
+  std::vector<std::size_t> queue;  // positions in `checked` still to run
+  Tally tally;
+  for (std::size_t k = 0; k < checked.indices.size(); ++k) {
+    const std::size_t i = checked.indices[k];
+    const std::string name = run_name(i, total);
+    if (const auto summary = complete_summary(folder / name, checked.hashes[k], sweep.keep_logs)) {
+      const std::string status = summary->value("status", "");
+      lines[k] = results_line(name, status, points[i], &*summary, "");
+      tally.count(status);
+      ++outcome.skipped;
+    } else {
+      lines[k] = results_line(name, "pending", points[i], nullptr, "");
+      queue.push_back(k);
+    }
+  }
+  if (outcome.skipped > 0) {
+    progress.message(std::to_string(outcome.skipped) + " of " + std::to_string(checked.indices.size()) +
+                     " runs already complete (same config hash): not run again");
+  }
+  write_file_atomically(outcome.results_file, results_text(columns, lines));
+
+  // Workers take points from the queue; the main thread writes results.csv and the progress.
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::atomic<int> stop{0};
+  std::atomic<std::size_t> next{0};
+  std::size_t finished = 0, running = 0;
+  bool dirty = false;
+  std::string io_failure;
+  auto worker = [&] {
+    while (stop.load() == 0) {
+      const std::size_t q = next++;
+      if (q >= queue.size()) break;
+      const std::size_t k = queue[q];
+      const std::size_t i = checked.indices[k];
+      const std::string name = run_name(i, total);
+      {
+        const std::lock_guard<std::mutex> guard(mutex);
+        ++running;
+      }
+      std::string line, status;
+      try {
+        const LoadedConfig config = load_point(sweep, i, total, points[i]);
+        RunOutputOptions run_options;
+        run_options.keep_log = sweep.keep_logs;
+        run_options.stop = &stop;
+        const RunReport report = run_to_directory(config, folder / name, {}, run_options);
+        status = report.outcome.status();
+        line = results_line(name, status, points[i], &report.summary, "");
+      } catch (const IoError& error) {
+        status = "pending";
+        line = results_line(name, status, points[i], nullptr, error.what());
+        const std::lock_guard<std::mutex> guard(mutex);
+        if (io_failure.empty()) io_failure = error.what();
+        stop = kStopRequested;
+      } catch (const std::exception& error) {  // e.g. its folder held by another process
+        status = "failed";
+        line = results_line(name, status, points[i], nullptr, error.what());
+      }
+      const std::lock_guard<std::mutex> guard(mutex);
+      --running;
+      ++finished;
+      lines[k] = std::move(line);
+      tally.count(status);
+      dirty = true;
+      changed.notify_all();
+    }
+  };
+  Progress bar(options.quiet, checked.indices.size());
+  std::vector<std::thread> threads;
+  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(queue.size(), 1))); ++j) {
+    threads.emplace_back(worker);
+  }
+  auto last_write = Clock::now();
+  std::unique_lock<std::mutex> guard(mutex);
+  while (finished < queue.size() && !(stop.load() != 0 && running == 0 && finished >= next.load())) {
+    changed.wait_for(guard, std::chrono::milliseconds(100));
+    if (const int signal = interrupt_flag().load(); signal != 0 && stop.load() == 0) stop = signal;
+    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
+    bar.update(outcome.skipped + finished, tally.failed, running, finished, elapsed);
+    if (dirty && Clock::now() - last_write > std::chrono::milliseconds(500)) {
+      const std::string text = results_text(columns, lines);
+      dirty = false;
+      guard.unlock();
+      write_file_atomically(outcome.results_file, text);
+      guard.lock();
+      last_write = Clock::now();
+    }
+  }
+  guard.unlock();
+  for (std::thread& thread : threads) thread.join();
+  write_file_atomically(outcome.results_file, results_text(columns, lines));
+  outcome.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
+  bar.update(outcome.skipped + finished, tally.failed, 0, finished, outcome.wall_time_s, true);
+  if (!io_failure.empty()) throw IoError(io_failure);
+  outcome.ok = tally.ok;
+  outcome.failed = tally.failed;
+  outcome.interrupted = tally.interrupted;
+  outcome.pending = tally.pending + (queue.size() - finished);
+  if (stop.load() > 0) outcome.interrupted_by = stop.load();
+  return outcome;
+}
+
+MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& out, LockWait wait) {
+  if (folders.empty()) throw InputError("--merge: expected the folders of the shards to merge");
+  std::optional<SweepDefinition> sweep;
+  std::string hash;
+  for (const fs::path& folder : folders) {
+    const fs::path file = folder / kManifestName;
+    std::error_code error;
+    if (!fs::is_regular_file(file, error)) {
+      throw InputError(folder.string() + ": no " + kManifestName + " (not the output folder of a delta-sim sweep)");
+    }
+    const Json manifest = read_json_file(file);
+    if (!manifest.is_object() || !manifest.contains("definition") || !manifest.contains("sweep_hash")) {
+      throw InputError(file.string() + ": not a sweep manifest written by delta-sim");
+    }
+    if (!sweep) {
+      sweep = sweep_from_resolved(manifest["definition"], manifest.value("sweep_file", file.string()));
+      hash = sweep_hash(*sweep);
+    } else if (manifest["sweep_hash"] != hash) {
+      throw InputError(file.string() + ": a different sweep (hash " + manifest["sweep_hash"].dump() + ") from " +
+                       (folders.front() / kManifestName).string() + " (hash \"" + hash + "\"): not merged");
+    }
+  }
+  const std::vector<std::vector<Json>> points = sweep_points(*sweep);
+  MergeOutcome outcome;
+  outcome.points = points.size();
+  std::vector<std::string> lines;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const std::string name = run_name(i, points.size());
+    std::optional<Json> found;
+    for (const fs::path& folder : folders) {  // the first folder with a finished run of this point
+      try {
+        const fs::path file = folder / name / "summary.json";
+        std::error_code error;
+        if (!fs::is_regular_file(file, error)) continue;
+        Json summary = read_json_file(file);
+        const std::string status = summary.value("status", "");
+        if (status == "ok" || status == "failed" || !found) found = std::move(summary);
+        if (status == "ok" || status == "failed") break;
+      } catch (const InputError&) {  // a half-written or foreign file: not a result
+      }
+    }
+    const std::string status = found ? found->value("status", "missing") : "missing";
+    if (status == "ok") ++outcome.ok;
+    else if (status == "failed") ++outcome.failed;
+    else ++outcome.other;
+    lines.push_back(results_line(name, status, points[i], found ? &*found : nullptr, ""));
+  }
+  const FolderLock lock(out, wait);
+  outcome.results_file = lock.folder() / kResultsName;
+  for (const fs::path& folder : folders) {
+    std::error_code error;
+    if (fs::equivalent(folder, lock.folder(), error)) {
+      throw InputError(out.string() + ": is one of the folders merged; give --out a folder of its own");
+    }
+  }
+  Json merged = manifest(*sweep, points.size(), Shard{});
+  merged["shard"] = nullptr;
+  merged["merged_from"] = Json::array();
+  for (const fs::path& folder : folders) merged["merged_from"].push_back(fs::absolute(folder).lexically_normal().string());
+  write_file_atomically(lock.folder() / kManifestName, merged.dump(2) + "\n");
+  write_file_atomically(outcome.results_file, results_text(results_columns(*sweep), lines));
+  return outcome;
+}
+
+std::string sweep_summary_text(const SweepOutcome& outcome) {
+  char text[512];
+  std::snprintf(text, sizeof text, "delta-sim sweep: %zu runs: %zu ok, %zu failed", outcome.points, outcome.ok,
+                outcome.failed);
+  std::string line = text;
+  if (outcome.interrupted + outcome.pending > 0) {
+    line += ", " + std::to_string(outcome.interrupted + outcome.pending) + " not finished";
+  }
+  if (outcome.skipped > 0) line += " (" + std::to_string(outcome.skipped) + " already complete, not run again)";
+  std::snprintf(text, sizeof text, " in %.3g s", outcome.wall_time_s);
+  line += text;
+  line += "\n  results: " + outcome.results_file.string() + "\n";
+  return line;
+}
+
+}  // namespace delta
