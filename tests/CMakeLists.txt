@@ -2,6 +2,7 @@ add_executable(delta_sim_tests
   allocation_test.cpp
   bad_input_test.cpp
   cli_test.cpp
+  output_test.cpp
   identify_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp

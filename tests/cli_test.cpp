@@ -9,42 +9,11 @@
 
 #include <nlohmann/json.hpp>
 
+#include "cli_support.hpp"
+
 namespace {
 
-namespace fs = std::filesystem;
-const std::string kExe = DELTA_SIM_EXE;
-const std::string kPaper = std::string(DELTA_SOURCE_DIR) + "/data/paper.json";
-
-struct Result {
-  int exit_code;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& file) {
-  std::ifstream in(file);
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
-
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("delta_sim_cli_test_" + name);
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
-Result run(const std::string& arguments, const fs::path& dir) {
-  const std::string command = kExe + " " + arguments + " >" + (dir / "stdout").string() + " 2>" +
-                              (dir / "stderr").string();
-  const int status = std::system(command.c_str());
-  return {WEXITSTATUS(status), slurp(dir / "stdout"), slurp(dir / "stderr")};
-}
-
-fs::path write(const fs::path& dir, const std::string& name, const std::string& content) {
-  std::ofstream(dir / name) << content;
-  return dir / name;
-}
+using namespace delta::test;
 
 TEST(Cli, RunsThePaperScenarioAndWritesLogAndSummary) {
   const fs::path dir = scratch("paper");
@@ -69,6 +38,7 @@ TEST(Cli, RunsThePaperScenarioAndWritesLogAndSummary) {
   }
   EXPECT_EQ(summary["config"]["controller"]["kp"], nlohmann::json({1900.0, 1900.0, 1900.0}));
   EXPECT_FALSE(fs::exists(dir / "out" / "log.csv.tmp"));
+  EXPECT_EQ(summary["log"]["rows"], 5001);
 }
 
 TEST(Cli, SetOverridesByDottedPath) {

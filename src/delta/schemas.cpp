@@ -113,6 +113,11 @@ const Json* property_schema(const Json& root, const std::vector<const Json*>& sc
       return resolve(root, &(**it)["properties"][key]);
     }
   }
+  for (auto it = schemas.rbegin(); it != schemas.rend(); ++it) {  // a map: every key has one schema
+    if ((*it)->contains("additionalProperties") && (**it)["additionalProperties"].is_object()) {
+      return resolve(root, &(**it)["additionalProperties"]);
+    }
+  }
   return nullptr;
 }
 

@@ -198,6 +198,12 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         sink->write(row);
       }
       if (k == ticks) break;
+      if (stop && stop->load(std::memory_order_relaxed) != 0) {  // after logging tick k, as at the end
+        outcome.ok = false;
+        outcome.interrupted_by = stop->load();
+        outcome.error = at_time(t) + "interrupted by " + signal_name(outcome.interrupted_by);
+        break;
+      }
 
       integrator.advance(state, tau, period, &ddtheta);
       ++outcome.steps;
@@ -212,12 +218,6 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         }
       }
       if (progress && (k + 1) % 1000 == 0) progress(t + period);
-      if (stop && stop->load(std::memory_order_relaxed) != 0) {
-        outcome.ok = false;
-        outcome.interrupted_by = stop->load();
-        outcome.error = at_time(t + period) + "interrupted by " + signal_name(outcome.interrupted_by);
-        break;
-      }
     }
   } catch (const KinematicError& error) {
     outcome.ok = false;

@@ -253,14 +253,13 @@ LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::si
     set_config_value(document, sweep.parameters[p].path, values[p], where);
   }
   auto locate = [&](std::string line) {  // "label: path = ..." -> "label [values]: path = ..."
-    if (line.rfind(label, 0) == 0) line.replace(0, label.size(), where);
-    return line;
+    if (line.rfind(label, 0) == 0) return line.replace(0, label.size(), where);
+    return where + ": " + line;
   };
   try {
     LoadedConfig config = read_config(document, label, sweep.base_directory);
     std::vector<std::string> problems = scenario_problems(config.scenario);
     if (!problems.empty()) {
-      for (std::string& line : problems) line = label + ": " + line;
       throw InputProblems(std::move(problems));
     }
     return config;
