@@ -9,6 +9,7 @@ add_executable(delta_sim_tests
   schema_test.cpp
   trajectory_test.cpp
   simulation_test.cpp
+  sweep_test.cpp
 )
 target_link_libraries(delta_sim_tests PRIVATE delta_sim GTest::gtest_main delta_warnings)
 target_compile_definitions(delta_sim_tests PRIVATE

@@ -1,0 +1,314 @@
+// delta-sim sweep: the points of grid, zip and random/LHS sweeps; results.csv; resuming by config
+// hash; failing points; shards and merge; points checked before anything runs; interruption.
+#include <gtest/gtest.h>
+
+#include <map>
+#include <set>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "delta/errors.hpp"
+#include "delta/sweep.hpp"
+#include "delta/sweep_command.hpp"
+
+namespace delta {
+namespace {
+
+using namespace delta::test;
+using Json = nlohmann::json;
+using Table = std::vector<std::map<std::string, std::string>>;
+
+// results.csv as rows of column -> cell (RFC 4180 quotes handled).
+Table read_results(const fs::path& file) {
+  std::vector<std::vector<std::string>> records;
+  const std::string text = slurp(file);
+  std::vector<std::string> record;
+  std::string cell;
+  bool quoted = false;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
+        cell += '"';
+        ++i;
+      } else if (c == '"') {
+        quoted = false;
+      } else {
+        cell += c;
+      }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      record.push_back(cell);
+      cell.clear();
+    } else if (c == '\n') {
+      record.push_back(cell);
+      cell.clear();
+      records.push_back(record);
+      record.clear();
+    } else {
+      cell += c;
+    }
+  }
+  Table table;
+  for (std::size_t r = 1; r < records.size(); ++r) {
+    EXPECT_EQ(records[r].size(), records[0].size()) << "row " << r;
+    std::map<std::string, std::string>& row = table.emplace_back();
+    for (std::size_t c = 0; c < records[0].size() && c < records[r].size(); ++c) row[records[0][c]] = records[r][c];
+  }
+  return table;
+}
+
+fs::path write_sweep(const fs::path& dir, const std::string& name, Json sweep) {
+  if (!sweep.contains("base")) sweep["base"] = kPaper;
+  return write(dir, name, sweep.dump(2));
+}
+
+SweepOutcome sweep_into(const fs::path& file, const fs::path& out, int jobs = 2, Shard shard = {}) {
+  SweepOptions options;
+  options.jobs = jobs;
+  options.out = out;
+  options.quiet = true;
+  options.shard = shard;
+  return run_sweep(read_sweep(file), options);
+}
+
+const Json kGrid = {{"mode", "grid"},
+                    {"base", {{"duration", 0.3}, {"metrics", {{"settle_time", 0.2}}}}},
+                    {"parameters", {{"controller.kp", {1000, 1900, 3000}},
+                                    {"plant.masses.long_rod", {{"from", 0.01}, {"to", 0.05}, {"steps", 3}}}}}};
+
+TEST(Sweep, AThreeByThreeGridGivesNineRowsWithTheSweptValues) {
+  const fs::path dir = scratch("sweep_grid");
+  const SweepOutcome outcome = sweep_into(write_sweep(dir, "grid.json", kGrid), dir / "out");
+  EXPECT_EQ(outcome.points, 9u);
+  EXPECT_EQ(outcome.ok, 9u);
+  const Table rows = read_results(dir / "out/results.csv");
+  ASSERT_EQ(rows.size(), 9u);
+  const std::vector<std::string> kp{"1000", "1900", "3000"}, rod{"0.01", "0.03", "0.05"};
+  for (std::size_t i = 0; i < 9; ++i) {
+    const auto& row = rows[i];
+    EXPECT_EQ(row.at("run"), run_name(i, 9));
+    EXPECT_EQ(row.at("status"), "ok");
+    EXPECT_EQ(row.at("controller.kp"), kp[i / 3]);  // the first parameter varies slowest
+    EXPECT_EQ(row.at("plant.masses.long_rod"), rod[i % 3]);
+    EXPECT_GT(std::stod(row.at("settled_max")), 0.0);
+    EXPECT_EQ(row.at("error"), "");
+    // The run used those values.
+    const Json summary = Json::parse(slurp(dir / "out" / row.at("run") / "summary.json"));
+    EXPECT_EQ(summary["config"]["controller"]["kp"][0], std::stod(kp[i / 3]));
+    EXPECT_EQ(summary["config"]["plant"]["masses"]["long_rod"], std::stod(rod[i % 3]));
+    EXPECT_TRUE(summary["log"].is_null());  // keep_logs is off by default
+    EXPECT_FALSE(fs::exists(dir / "out" / row.at("run") / "log.csv"));
+  }
+  // Each point is its own run: the rod mass changes the result at the same gains.
+  EXPECT_NE(rows[3].at("settled_max"), rows[5].at("settled_max"));
+}
+
+TEST(Sweep, ZipTakesTheListsSideBySideInTheFilesOrder) {
+  const fs::path dir = scratch("sweep_zip");
+  // Written by hand: the file's key order (kp before kd) is the parameters' order.
+  const std::string zip = R"({"base": {}, "mode": "zip", "parameters": {
+      "controller.kp": [1, 2, 3], "controller.kd": {"from": 10, "to": 30, "steps": STEPS},
+      "plant.model": ["rigid", "lumped", "rigid"]}})";
+  std::string text = zip;
+  text.replace(text.find("STEPS"), 5, "3");
+  const SweepDefinition sweep = read_sweep(write(dir, "zip.json", text));
+  EXPECT_EQ(results_columns(sweep)[2], "controller.kp");
+  EXPECT_EQ(results_columns(sweep)[3], "controller.kd");
+  const auto points = sweep_points(sweep);
+  ASSERT_EQ(points.size(), 3u);
+  EXPECT_EQ(points[1], (std::vector<Json>{2, 20, "lumped"}));
+  EXPECT_TRUE(points[2][1].is_number_integer());  // integer ends, integer steps: integers
+  text = zip;
+  text.replace(text.find("STEPS"), 5, "4");
+  try {
+    read_sweep(write(dir, "zip.json", text));
+    ADD_FAILURE() << "unequal zip lengths were accepted";
+  } catch (const InputError& error) {
+    EXPECT_NE(std::string(error.what()).find("parameters.controller.kd: zip needs lists of equal length: 4 values here, 3 for controller.kp"),
+              std::string::npos) << error.what();
+  }
+}
+
+TEST(Sweep, RandomPointsAreSeededAndLatinHypercubeFillsEveryStratumOnce) {
+  const fs::path dir = scratch("sweep_random");
+  Json random = {{"mode", "random"}, {"samples", 50}, {"seed", 7},
+                 {"parameters", {{"controller.kp", {{"from", 1000}, {"to", 3000}}},
+                                 {"plant.masses.platform", {{"from", 0.05}, {"to", 0.15}}}}}};
+  const auto uniform = sweep_points(read_sweep(write_sweep(dir, "a.json", random)));
+  EXPECT_EQ(uniform, sweep_points(read_sweep(write_sweep(dir, "b.json", random))));  // same seed, same points
+  random["seed"] = 8;
+  EXPECT_NE(uniform, sweep_points(read_sweep(write_sweep(dir, "c.json", random))));
+  random["latin_hypercube"] = true;
+  const auto lhs = sweep_points(read_sweep(write_sweep(dir, "d.json", random)));
+  ASSERT_EQ(lhs.size(), 50u);
+  const double lo[2] = {1000, 0.05}, hi[2] = {3000, 0.15};
+  for (int d = 0; d < 2; ++d) {
+    std::set<int> strata;
+    for (const auto& point : uniform) {
+      EXPECT_GE(point[d].get<double>(), lo[d]);
+      EXPECT_LT(point[d].get<double>(), hi[d]);
+    }
+    for (const auto& point : lhs) {
+      const double u = (point[d].get<double>() - lo[d]) / (hi[d] - lo[d]);
+      strata.insert(static_cast<int>(u * 50));
+    }
+    EXPECT_EQ(strata.size(), 50u) << "parameter " << d;  // one point in each of the 50 strata
+    EXPECT_EQ(*strata.begin(), 0);
+    EXPECT_EQ(*strata.rbegin(), 49);
+  }
+  // Uniform draws do not fill every stratum (the test can tell the two apart).
+  std::set<int> uniform_strata;
+  for (const auto& point : uniform) uniform_strata.insert(static_cast<int>((point[0].get<double>() - 1000) / 2000 * 50));
+  EXPECT_LT(uniform_strata.size(), 50u);
+}
+
+TEST(Sweep, ARerunRunsNothingNewAndAChangedPointReRunsOnlyThatPoint) {
+  const fs::path dir = scratch("sweep_resume");
+  const fs::path file = write_sweep(dir, "grid.json", kGrid);
+  EXPECT_EQ(sweep_into(file, dir / "out").skipped, 0u);
+  const std::string before = slurp(dir / "out/run-0004/summary.json");
+  const SweepOutcome again = sweep_into(file, dir / "out");
+  EXPECT_EQ(again.skipped, 9u);
+  EXPECT_EQ(again.ok, 9u);
+  EXPECT_EQ(slurp(dir / "out/run-0004/summary.json"), before);  // not rewritten
+  Json changed = kGrid;
+  changed["parameters"]["controller.kp"][2] = 3100;  // points 6, 7, 8 change
+  const SweepOutcome third = sweep_into(write_sweep(dir, "grid.json", changed), dir / "out");
+  EXPECT_EQ(third.skipped, 6u);
+  EXPECT_EQ(read_results(dir / "out/results.csv")[7].at("controller.kp"), "3100");
+  changed["base"]["duration"] = 0.4;  // a changed base re-runs everything
+  EXPECT_EQ(sweep_into(write_sweep(dir, "grid.json", changed), dir / "out").skipped, 0u);
+}
+
+TEST(Sweep, AFailingPointIsRecordedAndTheOthersComplete) {
+  const fs::path dir = scratch("sweep_fail");
+  // Released with no torque, the arms fall through a parallel singularity at about 0.41 s.
+  const Json sweep = {{"base", {{"controller", {{"type", "none"}}}}}, {"parameters", {{"duration", {0.3, 1, 0.2}}}}};
+  const SweepOutcome outcome = sweep_into(write_sweep(dir, "fail.json", sweep), dir / "out");
+  EXPECT_EQ(outcome.ok, 2u);
+  EXPECT_EQ(outcome.failed, 1u);
+  const Table rows = read_results(dir / "out/results.csv");
+  EXPECT_EQ(rows[0].at("status"), "ok");
+  EXPECT_EQ(rows[1].at("status"), "failed");
+  EXPECT_NE(rows[1].at("error").find("parallel singularity"), std::string::npos) << rows[1].at("error");
+  EXPECT_EQ(rows[2].at("status"), "ok");
+  EXPECT_EQ(rows[0].at("settled_max"), "");  // duration 1 s < settle time 2 s: undefined, not 0
+  // A failed run is complete: a rerun does not repeat it.
+  EXPECT_EQ(sweep_into(dir / "fail.json", dir / "out").skipped, 3u);
+}
+
+TEST(Sweep, ShardsMergedEqualTheUnshardedSweep) {
+  const fs::path dir = scratch("sweep_shards");
+  const fs::path file = write_sweep(dir, "grid.json", kGrid);
+  sweep_into(file, dir / "whole");
+  std::vector<fs::path> shards;
+  for (long k = 0; k < 4; ++k) {
+    shards.push_back(dir / ("shard-" + std::to_string(k)));
+    const SweepOutcome part = sweep_into(file, shards.back(), 1, Shard{k, 4});
+    EXPECT_EQ(part.points, k == 0 ? 3u : 2u);  // 0,4,8 | 1,5 | 2,6 | 3,7
+  }
+  const MergeOutcome merged = merge_sweeps(shards, dir / "merged", LockWait::fail);
+  EXPECT_EQ(merged.points, 9u);
+  EXPECT_EQ(merged.ok, 9u);
+  EXPECT_EQ(merged.other, 0u);
+  Table whole = read_results(dir / "whole/results.csv"), joined = read_results(dir / "merged/results.csv");
+  ASSERT_EQ(joined.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i) {
+    whole[i].erase("wall_time_s");
+    joined[i].erase("wall_time_s");
+    EXPECT_EQ(whole[i], joined[i]) << "row " << i;
+  }
+  // A missing shard shows as missing rows, not silently fewer rows.
+  const MergeOutcome partial = merge_sweeps({shards[0], shards[1]}, dir / "partial", LockWait::fail);
+  EXPECT_EQ(partial.other, 4u);
+  EXPECT_EQ(read_results(dir / "partial/results.csv")[2].at("status"), "missing");
+  // Folders of another sweep are refused.
+  Json other = kGrid;
+  other["parameters"]["controller.kp"] = {1};
+  sweep_into(write_sweep(dir, "other.json", other), dir / "other");
+  EXPECT_THROW(merge_sweeps({shards[0], dir / "other"}, dir / "bad", LockWait::fail), InputError);
+}
+
+TEST(Sweep, EveryPointIsCheckedBeforeAnythingRuns) {
+  const fs::path dir = scratch("sweep_check");
+  Json bad = kGrid;
+  bad["parameters"]["controller.kp"] = {1000, 1900, -5};
+  try {
+    sweep_into(write_sweep(dir, "bad.json", bad), dir / "out");
+    ADD_FAILURE() << "a bad point was not reported";
+  } catch (const InputProblems& error) {
+    std::string all;
+    for (const std::string& line : error.problems()) all += line + "\n";
+    EXPECT_NE(all.find("bad.json run-0006 [controller.kp=-5, plant.masses.long_rod=0.01]: controller.kp = -5: must be >= 0"),
+              std::string::npos) << all;
+    EXPECT_NE(all.find("3 of 9 points cannot run; nothing was run"), std::string::npos) << all;
+  }
+  EXPECT_FALSE(fs::exists(dir / "out"));
+  bad["parameters"] = {{"controller.kpp", {1}}};
+  EXPECT_THROW(sweep_into(write_sweep(dir, "bad.json", bad), dir / "out"), InputError);
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+TEST(Sweep, KeptLogsArePairedWithTheirSummaries) {
+  const fs::path dir = scratch("sweep_logs");
+  Json sweep = kGrid;
+  sweep["keep_logs"] = true;
+  sweep["parameters"].erase("plant.masses.long_rod");
+  sweep_into(write_sweep(dir, "logs.json", sweep), dir / "out");
+  for (int i = 0; i < 3; ++i) {
+    const fs::path run = dir / "out" / run_name(static_cast<std::size_t>(i), 3);
+    const Json summary = Json::parse(slurp(run / "summary.json"));
+    EXPECT_EQ(summary["log"]["rows"], 301);
+    EXPECT_EQ(summary["log"]["bytes"], fs::file_size(run / "log.csv"));
+  }
+  // A damaged log makes its run incomplete: the rerun repeats that one run.
+  write(dir / "out/run-0001", "log.csv", "t\n0\n");
+  EXPECT_EQ(sweep_into(dir / "logs.json", dir / "out").skipped, 2u);
+}
+
+// The CLI end to end: progress on stderr, SIGINT stops the workers (exit 1), the same command
+// continues where it stopped.
+TEST(Sweep, AnInterruptedSweepStopsCleanlyAndContinuesWhereItStopped) {
+  const fs::path dir = scratch("sweep_sigint");
+  const Json sweep = {{"base", {{"duration", 60}}}, {"parameters", {{"controller.kp", {1000, 1200, 1400, 1600, 1800, 2000, 2200, 2400}}}}};
+  const fs::path file = write_sweep(dir, "long.json", sweep);
+  const fs::path out = dir / "out";
+  Spawned first({"sweep", file.string(), "--jobs", "1", "--out", out.string()}, dir, "first");
+  ASSERT_TRUE(eventually([&] { return fs::exists(out / "run-0001/summary.json"); }));
+  first.signal(SIGINT);
+  const Result stopped = first.wait();
+  EXPECT_EQ(stopped.exit_code, 1) << stopped.err;
+  EXPECT_NE(stopped.err.find("interrupted by SIGINT"), std::string::npos) << stopped.err;
+  const Table partial = read_results(out / "results.csv");
+  ASSERT_EQ(partial.size(), 8u);
+  std::size_t finished = 0;
+  for (const auto& row : partial) finished += row.at("status") == "ok";
+  EXPECT_GE(finished, 2u);
+  EXPECT_LT(finished, 8u);
+  EXPECT_EQ(partial.back().at("status"), "pending");
+  const Result resumed = run("sweep " + file.string() + " --out " + out.string(), dir);
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find(std::to_string(finished) + " already complete"), std::string::npos) << resumed.out;
+  EXPECT_NE(resumed.err.find("runs done"), std::string::npos) << resumed.err;  // progress, not a terminal
+  for (const auto& row : read_results(out / "results.csv")) EXPECT_EQ(row.at("status"), "ok") << row.at("run");
+}
+
+TEST(Sweep, BadUsageGetsExitTwo) {
+  const fs::path dir = scratch("sweep_cli_bad");
+  const fs::path file = write_sweep(dir, "grid.json", kGrid);
+  Result r = run("sweep " + file.string() + " --shard 4/4", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--shard 4/4: expected K/N with N >= 1 and 0 <= K < N"), std::string::npos) << r.err;
+  r = run("sweep --merge " + (dir / "nothing").string() + " --out " + (dir / "m").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("not the output folder of a delta-sim sweep"), std::string::npos) << r.err;
+  r = run("sweep " + (dir / "nope.json").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("nope.json: cannot open"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace delta
