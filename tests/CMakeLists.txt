@@ -18,3 +18,13 @@ target_compile_definitions(delta_sim_tests PRIVATE
 add_dependencies(delta_sim_tests delta-sim)
 include(GoogleTest)
 gtest_discover_tests(delta_sim_tests DISCOVERY_TIMEOUT 60)
+
+# The example scripts (examples/) run for real: a shell loop and GNU parallel (local and
+# --sshlogin :), and a Slurm job array on a single-node Slurm started for the test (needs root,
+# slurm-wlm, munge: skipped, exit 77, without them).
+add_test(NAME Examples.ShellLoopAndGnuParallel
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_examples.sh $<TARGET_FILE:delta-sim>)
+add_test(NAME Examples.SlurmJobArrayAndMerge
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_slurm.sh $<TARGET_FILE:delta-sim>)
+set_tests_properties(Examples.ShellLoopAndGnuParallel Examples.SlurmJobArrayAndMerge PROPERTIES
+                     SKIP_RETURN_CODE 77 TIMEOUT 180)

@@ -97,7 +97,8 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
 
 RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::path& directory,
                            const std::function<void(double)>& progress, const RunOutputOptions& options) {
-  std::vector<std::string> problems = scenario_problems(config.scenario);
+  std::vector<std::string> problems;
+  if (!options.scenario_checked) problems = scenario_problems(config.scenario);
   if (!problems.empty()) {
     for (std::string& line : problems) line = config.source + ": " + line;
     throw InputProblems(std::move(problems));

@@ -19,6 +19,7 @@ struct RunOutputOptions {
   bool keep_log = true;                   // false: summary.json only (sweeps)
   LockWait wait = LockWait::fail;         // another process writing the same folder
   const std::atomic<int>* stop = nullptr;  // see simulate(); usually &interrupt_flag()
+  bool scenario_checked = false;          // scenario_problems() already ran (a sweep checks first)
 };
 
 struct RunReport {

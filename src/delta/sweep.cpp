@@ -245,7 +245,7 @@ std::string describe_point(const SweepDefinition& sweep, const std::vector<Json>
 }
 
 LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::size_t total,
-                        const std::vector<Json>& values) {
+                        const std::vector<Json>& values, bool check_scenario) {
   const std::string label = sweep.source + " " + run_name(index, total);
   Json document = sweep.base;
   const std::string where = label + " [" + describe_point(sweep, values) + "]";
@@ -258,7 +258,8 @@ LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::si
   };
   try {
     LoadedConfig config = read_config(document, label, sweep.base_directory);
-    std::vector<std::string> problems = scenario_problems(config.scenario);
+    std::vector<std::string> problems;
+    if (check_scenario) problems = scenario_problems(config.scenario);
     if (!problems.empty()) {
       throw InputProblems(std::move(problems));
     }

@@ -57,10 +57,11 @@ std::string run_name(std::size_t index, std::size_t total);
 /// "controller.kp=1900, plant.masses.long_rod=0.03"
 std::string describe_point(const SweepDefinition& sweep, const std::vector<nlohmann::json>& values);
 
-/// The config of one point: the base with the values set, loaded and checked like `run`'s.
+/// The config of one point: the base with the values set, loaded and checked like `run`'s
+/// (with `check_scenario`, also the initial pose and every trajectory tick: scenario_problems).
 /// Messages start with "<sweep file> run-0007 [controller.kp=...]".
 LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::size_t total,
-                        const std::vector<nlohmann::json>& values);
+                        const std::vector<nlohmann::json>& values, bool check_scenario = true);
 
 /// `--shard K/N`: this process runs the points i with i mod N = K (0 <= K < N).
 struct Shard {

@@ -297,8 +297,9 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
       }
       std::string line, status;
       try {
-        const LoadedConfig config = load_point(sweep, i, total, points[i]);
+        const LoadedConfig config = load_point(sweep, i, total, points[i], false);  // checked above
         RunOutputOptions run_options;
+        run_options.scenario_checked = true;
         run_options.keep_log = sweep.keep_logs;
         run_options.stop = &stop;
         const RunReport report = run_to_directory(config, folder / name, {}, run_options);

@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# The Slurm recipe on a real single-node Slurm: starts it (scripts/slurm_local.sh), submits
+# examples/kp-sweep.json as a 4-task job array plus the dependent merge (examples/slurm-submit.sh),
+# waits, checks the merged results.csv against the same sweep run in one process, stops Slurm.
+#   scripts/test_slurm.sh [DELTA_SIM]   (default build/release/apps/delta-sim)
+# Exit 0 on success, 77 (skipped) without root or without slurm-wlm/munge, 1 on a failed check.
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+export DELTA_SIM="$(realpath "${1:-$root/build/release/apps/delta-sim}")"
+[ "$(id -u)" -eq 0 ] || { echo "test_slurm: needs root: skipped"; exit 77; }
+for tool in slurmctld slurmd munged sbatch; do
+  command -v "$tool" >/dev/null || { echo "test_slurm: $tool missing (apt-get install slurm-wlm munge): skipped"; exit 77; }
+done
+work="$(mktemp -d)"
+cleanup() { bash "$root/scripts/slurm_local.sh" stop "$work/slurm"; rm -rf "$work"; }
+trap cleanup EXIT
+fail() {
+  echo "test_slurm: FAILED: $*" >&2
+  tail -n 5 "$work"/slurm/log/*.log "$work"/out/slurm-*.out >&2 2>/dev/null || true
+  exit 1
+}
+started=$(date +%s.%N)
+eval "$(bash "$root/scripts/slurm_local.sh" start "$work/slurm")"
+elapsed() { awk -v a="$started" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }'; }
+echo "test_slurm: Slurm up in $(elapsed) s: $(sinfo -h -o '%P %D node(s) %c CPUs %t')"
+
+bash "$root/examples/slurm-submit.sh" "$root/examples/kp-sweep.json" "$work/out" 4
+for _ in $(seq 1 600); do   # up to 60 s
+  [ -z "$(squeue -h)" ] && break
+  sleep 0.1
+done
+[ -z "$(squeue -h)" ] || fail "jobs still queued after 60 s: $(squeue -h)"
+echo "test_slurm: jobs done $(elapsed) s after the start"
+
+merged="$work/out/results.csv"
+[ -f "$merged" ] || fail "no merged results.csv"
+[ "$(tail -n +2 "$merged" | wc -l)" -eq 9 ] || fail "expected 9 rows: $(cat "$merged")"
+[ "$(ls -d "$work"/out/shard-* | wc -l)" -eq 4 ] || fail "expected 4 shard folders"
+grep -q ',ok,' "$merged" || fail "no ok row"
+! grep -qv -e '^run,' -e ',ok,' "$merged" || fail "a row is not ok: $(grep -v ',ok,' "$merged")"
+# The same sweep in one process gives the same table (wall_time_s aside).
+"$DELTA_SIM" sweep "$root/examples/kp-sweep.json" --out "$work/whole" --quiet
+[ "$(sed -n 1p "$merged" | cut -d, -f12)" = wall_time_s ] || fail "column 12 is not wall_time_s"
+strip() { cut -d, -f1-11,13 "$1"; }   # no quoted commas here: every error cell is empty
+[ "$(strip "$merged")" = "$(strip "$work/whole/results.csv")" ] || fail "merged table differs from the unsharded sweep"
+echo "test_slurm: merged results.csv (9 rows) equals the unsharded sweep"
+cut -d, -f1-4,8 "$merged"
+echo "test_slurm: 1 passed, 0 failed"
