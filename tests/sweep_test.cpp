@@ -9,6 +9,7 @@
 
 #include "cli_support.hpp"
 #include "delta/errors.hpp"
+#include "delta/schemas.hpp"
 #include "delta/sweep.hpp"
 #include "delta/sweep_command.hpp"
 
@@ -294,6 +295,20 @@ TEST(Sweep, AnInterruptedSweepStopsCleanlyAndContinuesWhereItStopped) {
   EXPECT_NE(resumed.out.find(std::to_string(finished) + " already complete"), std::string::npos) << resumed.out;
   EXPECT_NE(resumed.err.find("runs done"), std::string::npos) << resumed.err;  // progress, not a terminal
   for (const auto& row : read_results(out / "results.csv")) EXPECT_EQ(row.at("status"), "ok") << row.at("run");
+}
+
+TEST(Sweep, TheShippedSweepFilesReadAndTheSchemaDefaultsAreTheReaders) {
+  const SweepDefinition kp = read_sweep(kSourceDir / "examples/kp-sweep.json");
+  EXPECT_EQ(sweep_points(kp).size(), 9u);
+  EXPECT_EQ(sweep_points(read_sweep(kSourceDir / "examples/lhs-sweep.json")).size(), 200u);
+  const Json& properties = schema_document(SchemaId::sweep)["properties"];
+  const SweepDefinition defaults = read_sweep(write(scratch("sweep_defaults"), "s.json",
+                                                    R"({"base": {}, "parameters": {"controller.kp": [1]}})"));
+  EXPECT_EQ(properties["mode"]["default"], "grid");
+  EXPECT_EQ(defaults.mode, SweepMode::grid);
+  EXPECT_EQ(properties["seed"]["default"], defaults.seed);
+  EXPECT_EQ(properties["latin_hypercube"]["default"], defaults.latin_hypercube);
+  EXPECT_EQ(properties["keep_logs"]["default"], defaults.keep_logs);
 }
 
 TEST(Sweep, BadUsageGetsExitTwo) {

@@ -237,6 +237,10 @@ std::string violation(const Json& root, const Json* node, const Json& value) {
       }
     }
   }
+  if (type == "object" && value.is_object() && node->contains("minProperties") &&
+      value.size() < (*node)["minProperties"].get<std::size_t>()) {
+    return "expected at least " + std::to_string((*node)["minProperties"].get<std::size_t>()) + " entry, got none";
+  }
   std::string got;
   if (type == "array" && value.is_array()) {
     got = ", got " + std::to_string(value.size()) + " value" + (value.size() == 1 ? "" : "s");

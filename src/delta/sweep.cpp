@@ -94,6 +94,10 @@ SweepDefinition read_sweep(const fs::path& file) {
   const std::string text = read_text(file);
   const Json document = parse_json_text(text, source);
   if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  if (!document.contains("base") && !document.contains("parameters")) {
+    throw InputError(source + ": not a sweep file (it has neither `base` nor `parameters`; a config is run "
+                              "with `delta-sim run`, swept with a sweep file naming it as its base)");
+  }
   std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
   if (!problems.empty()) {
     for (std::string& line : problems) line = source + ": " + line;
