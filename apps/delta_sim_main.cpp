@@ -122,7 +122,7 @@ int identify_command(IdentifyCliOptions& cli) {
   request.options.loss = delta::parse_loss(cli.loss);
   const delta::IdentifyOutcome outcome = delta::run_identification(request);
   const std::filesystem::path file = report_path(cli);
-  delta::write_file_atomically(file, outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  delta::write_file_in_locked_folder(file, outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   if (!cli.quiet) {
     std::fputs(delta::identify_summary_text(outcome).c_str(), stdout);
     std::printf("  wrote %s\n", file.string().c_str());

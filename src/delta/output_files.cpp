@@ -314,6 +314,17 @@ void write_file_atomically(const fs::path& requested, const std::string& content
   }
 }
 
+void write_file_in_locked_folder(const fs::path& file, const std::string& content) {
+  std::error_code error;
+  const fs::file_status status = fs::status(file, error);
+  if (fs::exists(status) && !fs::is_regular_file(status)) {
+    write_file_atomically(file, content);  // a device, a FIFO (or a folder: refused there)
+    return;
+  }
+  const FolderLock lock(file.has_parent_path() ? file.parent_path() : fs::path("."), LockWait::wait);
+  write_file_atomically(file, content);
+}
+
 FileDigest digest_file(const fs::path& file) {
   const int descriptor = open(file.c_str(), O_RDONLY | O_CLOEXEC);
   if (descriptor < 0) throw IoError(system_reason(file.string() + ": cannot open", errno));

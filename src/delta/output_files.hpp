@@ -75,6 +75,11 @@ class StagedFolder {
 /// renamed over; a folder is refused (InputError). IoError with the reason when writing fails.
 void write_file_atomically(const std::filesystem::path& file, const std::string& content);
 
+/// write_file_atomically while holding the lock of the file's folder (waiting for it), so that a
+/// run swapping that folder in at the same moment cannot drop the file (identify's report beside
+/// a log). Devices and FIFOs are written as they are, without a lock.
+void write_file_in_locked_folder(const std::filesystem::path& file, const std::string& content);
+
 /// Creates `file` for writing, exclusively and without following a symlink; returns the
 /// descriptor. IoError naming `shown_as` on failure.
 int create_file_exclusively(const std::filesystem::path& file, const std::string& shown_as);
