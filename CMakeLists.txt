@@ -16,6 +16,22 @@ find_package(Boost 1.74 REQUIRED)            # header-only: Boost.Odeint
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)             # identify: bounded least squares, covariance
+option(DELTA_WITH_MUJOCO "Build the MuJoCo plant if MuJoCo is found" ON)
+set(DELTA_MUJOCO_FOUND OFF)
+if(DELTA_WITH_MUJOCO)
+  # Not find_package(mujoco): Debian 12's mujocoConfig.cmake names include folders of packages
+  # it does not depend on (libqhull_r), which CMake then rejects. The header and library suffice.
+  find_path(DELTA_MUJOCO_INCLUDE_DIR mujoco/mujoco.h)
+  find_library(DELTA_MUJOCO_LIBRARY mujoco)
+  if(DELTA_MUJOCO_INCLUDE_DIR AND DELTA_MUJOCO_LIBRARY)
+    set(DELTA_MUJOCO_FOUND ON)
+    message(STATUS "delta-sim: MuJoCo found (${DELTA_MUJOCO_LIBRARY}): plant.model = \"mujoco\" and its tests are built")
+  else()
+    message(STATUS "delta-sim: MuJoCo not found (Debian: libmujoco-dev): no mujoco plant, its tests skipped")
+  endif()
+else()
+  message(STATUS "delta-sim: DELTA_WITH_MUJOCO=OFF: no mujoco plant")
+endif()
 find_package(Threads REQUIRED)               # sweep: worker threads
 find_package(ZLIB REQUIRED)                  # CRC-32 of logs (summary.json records it)
 

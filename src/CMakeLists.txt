@@ -23,8 +23,10 @@ add_library(delta_sim STATIC
   delta/json_reader.cpp
   delta/kinematics.cpp
   delta/linear_fit.cpp
+  delta/mujoco_model.cpp
   delta/output_files.cpp
   delta/plant.cpp
+  delta/plant_stepper.cpp
   delta/regressor.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp
@@ -42,3 +44,11 @@ target_link_libraries(delta_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE Boost::headers Ceres::ceres ZLIB::ZLIB Threads::Threads delta_warnings)
 
+
+# The MuJoCo plant, when MuJoCo is there (Debian libmujoco-dev); everything else builds without it.
+if(DELTA_MUJOCO_FOUND)
+  target_sources(delta_sim PRIVATE delta/mujoco_plant.cpp)
+  target_compile_definitions(delta_sim PUBLIC DELTA_HAVE_MUJOCO)
+  target_include_directories(delta_sim PRIVATE ${DELTA_MUJOCO_INCLUDE_DIR})
+  target_link_libraries(delta_sim PRIVATE ${DELTA_MUJOCO_LIBRARY})
+endif()

@@ -17,6 +17,11 @@ namespace delta {
 namespace {
 
 constexpr double kDegree = std::numbers::pi / 180.0;
+#ifdef DELTA_HAVE_MUJOCO
+constexpr bool kHaveMujoco = true;
+#else
+constexpr bool kHaveMujoco = false;
+#endif
 
 GeometryParameters read_geometry(JsonReader reader) {
   GeometryParameters g;
@@ -132,6 +137,21 @@ IntegratorSettings read_integrator(JsonReader reader) {
   s.absolute_tolerance = reader.number("abs_tol", s.absolute_tolerance, tolerance);
   s.relative_tolerance = reader.number("rel_tol", s.relative_tolerance, tolerance);
   s.substeps = static_cast<int>(reader.integer("substeps", s.substeps, Range::closed(1, 100000)));
+  reader.finish();
+  return s;
+}
+
+MujocoSettings read_mujoco(JsonReader reader) {
+  MujocoSettings s;
+  s.timestep_s = reader.number("timestep", s.timestep_s, Range{0.0, 0.01, true, false});
+  const std::vector<double> solref =
+      reader.numbers("solref", {s.solref_timeconst_s, s.solref_dampratio}, Range::positive());
+  s.solref_timeconst_s = solref[0];
+  s.solref_dampratio = solref[1];
+  const std::vector<double> solimp =
+      reader.numbers("solimp", std::vector<double>(s.solimp.begin(), s.solimp.end()), Range::positive());
+  std::copy(solimp.begin(), solimp.end(), s.solimp.begin());
+  s.integrator = reader.text("integrator", s.integrator, {"RK4", "Euler"});
   reader.finish();
   return s;
 }
@@ -309,16 +329,23 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   // Plant.
   JsonReader plant = root.object("plant");
   const std::string plant_type = plant.text("model", "rigid", {"rigid", "lumped", "mujoco"});
-  if (plant_type == "mujoco") {
-    plant.fail("model", "= \"mujoco\": this build has no MuJoCo backend (use rigid or lumped)");
+  if (plant_type == "mujoco" && !kHaveMujoco) {
+    plant.fail("model", "= \"mujoco\": this build has no MuJoCo (install libmujoco-dev and rebuild; or use rigid or lumped)");
   }
-  const ModelDescription plant_model = read_model_description(plant, plant_type, ModelDescription{});
+  // A MuJoCo plant is the rigid-body mechanism built of bodies: its reference model is the rigid one.
+  ModelDescription plant_model = read_model_description(plant, plant_type, ModelDescription{});
+  if (plant_type == "mujoco") plant_model.type = "rigid";
   scenario.plant.model = build_model(geometry, gravity, plant_model);
   config.plant_masses = plant_model.masses;
   config.plant_disk = plant_model.disk;
   scenario.plant.actuator = read_actuator(plant.object("actuator"));
   scenario.plant.integrator = read_integrator(plant.object("integrator"));
+  const MujocoSettings mujoco = read_mujoco(plant.object("mujoco"));
   plant.finish();
+  if (plant_type == "mujoco") {
+    scenario.plant.mujoco = MujocoMechanism{geometry, gravity, plant_model.masses, plant_model.disk,
+                                            scenario.plant.actuator, mujoco};
+  }
   require_positive_definite(scenario.plant.model, "plant", source);
 
   // Controller.
@@ -342,6 +369,14 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     require_positive_definite(c.model, "controller.model", source);
   }
   std::optional<std::string> torque_file = controller.optional_text("torque_file");
+  if (scenario.plant.mujoco) {
+    const double step = scenario.plant.mujoco->settings.timestep_s;
+    const double ratio = c.period_s / step;
+    if (std::abs(ratio - std::round(ratio)) > 1e-6 * ratio || std::round(ratio) < 1) {
+      throw InputError(source + ": plant.mujoco.timestep = " + format_number(step) +
+                       " s: controller.period = " + format_number(c.period_s) + " s must be a whole number of it");
+    }
+  }
 
   // Trajectory, initial state, duration.
   scenario.trajectory = read_trajectory(root.object("trajectory"), base_directory, config.input_files);

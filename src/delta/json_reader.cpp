@@ -238,6 +238,21 @@ std::vector<double> JsonReader::numbers(const std::string& key, const Range& ran
   return x;
 }
 
+std::vector<double> JsonReader::numbers(const std::string& key, const std::vector<double>& fallback,
+                                        const Range& range) {
+  if (!has(key)) {
+    find(key);  // known
+    resolved_[key] = fallback;
+    return fallback;
+  }
+  std::vector<double> x = numbers(key, range, fallback.size());
+  if (x.size() != fallback.size()) {
+    fail_value(key, *find(key), "expected an array of " + std::to_string(fallback.size()) + " numbers, got " +
+                                    std::to_string(x.size()));
+  }
+  return x;
+}
+
 std::vector<Eigen::Vector3d> JsonReader::vector3_list(const std::string& key, std::size_t min_size) {
   const nlohmann::json* value = find(key);
   if (!value) fail(key, "missing (expected an array of [x, y, z] points)");

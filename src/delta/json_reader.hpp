@@ -64,6 +64,8 @@ class JsonReader {
   Eigen::Vector3d required_vector3(const std::string& key, const Range& range = Range::any());
   /// A list of numbers of any length (at least `min_size`).
   std::vector<double> numbers(const std::string& key, const Range& range, std::size_t min_size);
+  /// A list of exactly `fallback.size()` numbers; `fallback` when absent (recorded as used).
+  std::vector<double> numbers(const std::string& key, const std::vector<double>& fallback, const Range& range);
   /// A list of three-number lists.
   std::vector<Eigen::Vector3d> vector3_list(const std::string& key, std::size_t min_size);
   /// A rows × cols matrix given as a list of rows.

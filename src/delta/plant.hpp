@@ -3,6 +3,9 @@
 // integrated with Boost.Odeint between control ticks.
 #include <array>
 #include <limits>
+#include <memory>
+#include <optional>
+#include <string>
 
 #include <Eigen/Core>
 
@@ -33,10 +36,30 @@ struct IntegratorSettings {
   int substeps = 1;  // rk4 only
 };
 
+/// The MuJoCo plant's solver settings (config plant.mujoco; README "The MuJoCo plant").
+struct MujocoSettings {
+  double timestep_s = 1e-4;           // MuJoCo's step [s]; a whole number of them per control period
+  double solref_timeconst_s = 0.002;  // loop-closure constraints: time constant [s] ...
+  double solref_dampratio = 1.0;      // ... and damping ratio of their stabilisation
+  std::array<double, 5> solimp{0.99, 0.999, 0.001, 0.5, 2.0};  // impedance (d0, dwidth, width, mid, power)
+  std::string integrator = "RK4";     // "RK4" or "Euler" (MuJoCo's semi-implicit Euler)
+};
+
+/// What the MuJoCo model is built from: the components, not the lumped base parameters.
+struct MujocoMechanism {
+  Geometry geometry;
+  double gravity = 9.81;  // g [m/s²]
+  MassProperties masses;
+  DiskOverrides disk;
+  ActuatorParameters actuator;
+  MujocoSettings settings;
+};
+
 struct Plant {
-  DynamicModel model;
+  DynamicModel model;  // the rigid-body model (for a MuJoCo plant: its geometry, and a reference)
   ActuatorParameters actuator;
   IntegratorSettings integrator;
+  std::optional<MujocoMechanism> mujoco;  // set: MuJoCo integrates the plant, not Odeint
 };
 
 /// Torque the joint limit lets through: each component clamped to ±τ_max [N·m].
@@ -70,5 +93,24 @@ class PlantIntegrator {
   double step_s_ = 0;  // last accepted adaptive step [s], 0 before the first
   long evaluations_ = 0;
 };
+
+/// The plant's time stepping as simulate() sees it: the model above integrated with Odeint, or
+/// MuJoCo (mujoco_plant.hpp). advance() takes the state from the last call (or the initial one).
+class PlantStepper {
+ public:
+  virtual ~PlantStepper() = default;
+  /// θ̈ [rad/s²] at `chain` (the current state) under the applied joint torque [N·m].
+  virtual Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) = 0;
+  /// One control period with the torque held; `initial_acceleration` as for PlantIntegrator.
+  virtual void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+                       const Eigen::Vector3d* initial_acceleration) = 0;
+  virtual long right_hand_side_evaluations() const = 0;
+  /// The largest loop-closure error so far [m] (a constraint-based plant); 0 for the native one.
+  virtual double constraint_violation_m() const { return 0; }
+};
+
+/// The stepper for `plant` starting from `initial`. Throws InputError for a MuJoCo plant in a
+/// build without MuJoCo.
+std::unique_ptr<PlantStepper> make_plant_stepper(const Plant& plant, const PlantState& initial);
 
 }  // namespace delta

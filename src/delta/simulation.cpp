@@ -141,13 +141,13 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
 
   RunOutcome outcome;
-  PlantIntegrator integrator(plant);
   Sensors sensors(scenario.sensors);
   PlantState state{};
   for (int i = 0; i < 3; ++i) {
     state[i] = scenario.initial.theta[i];
     state[i + 3] = scenario.initial.dtheta[i];
   }
+  const std::unique_ptr<PlantStepper> integrator = make_plant_stepper(plant, state);
   Eigen::Vector3d previous_sensed = scenario.initial.theta;
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
@@ -180,7 +180,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
       if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
       const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
-      const Eigen::Vector3d ddtheta = forward_dynamics(plant, truth, tau);
+      const Eigen::Vector3d ddtheta = integrator->acceleration(truth, tau);
 
       const double error = (truth.position - desired.cartesian.position).norm();
       accumulate(outcome.metrics, sum_squares, settled_sum_squares, error, tau,
@@ -205,7 +205,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         break;
       }
 
-      integrator.advance(state, tau, period, &ddtheta);
+      integrator->advance(state, tau, period, &ddtheta);
       ++outcome.steps;
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {
@@ -230,7 +230,8 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
     outcome.error = at_time(t) + error.what();
   }
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
-  outcome.right_hand_side_evaluations = integrator.right_hand_side_evaluations();
+  outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
+  outcome.constraint_violation_m = integrator->constraint_violation_m();
   TrackingMetrics& m = outcome.metrics;
   if (m.samples > 0) m.rms = std::sqrt(sum_squares / static_cast<double>(m.samples));
   if (m.settled_samples > 0) {

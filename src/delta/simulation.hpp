@@ -93,6 +93,7 @@ struct RunOutcome {
   double simulated_s = 0;
   TrackingMetrics metrics;
   long right_hand_side_evaluations = 0;
+  double constraint_violation_m = 0;  // a constraint-based plant's (MuJoCo) largest loop-closure error
   /// "ok", "failed" or "interrupted" (summary.json's status).
   const char* status() const { return interrupted_by ? "interrupted" : ok ? "ok" : "failed"; }
 };
