@@ -16,6 +16,7 @@
 #include "delta/identify_command.hpp"
 #include "delta/interrupt.hpp"
 #include "delta/output_files.hpp"
+#include "delta/mujoco_model.hpp"
 #include "delta/run.hpp"
 #include "delta/sweep_command.hpp"
 #include "delta/version.hpp"
@@ -179,6 +180,27 @@ int sweep_command(const SweepCliOptions& cli) {
   return delta::kExitOk;
 }
 
+struct ExportOptions {
+  std::string config, out;
+  std::vector<std::string> overrides;
+};
+
+int export_mjcf_command(const ExportOptions& options) {
+  const delta::LoadedConfig config = delta::load_config(options.config, options.overrides);
+  const delta::Scenario& scenario = config.scenario;
+  delta::MujocoMechanism mechanism = scenario.plant.mujoco.value_or(delta::MujocoMechanism{
+      scenario.plant.model.geometry, scenario.plant.model.gravity, config.plant_masses, config.plant_disk,
+      scenario.plant.actuator, delta::MujocoSettings{}});
+  const std::string xml = delta::make_mjcf(mechanism, scenario.initial.theta, scenario.initial.dtheta, config.source);
+  if (options.out.empty() || options.out == "-") {
+    std::fputs(xml.c_str(), stdout);
+  } else {
+    delta::write_file_atomically(options.out, xml);
+    std::fprintf(stderr, "delta-sim export-mjcf: wrote %s\n", options.out.c_str());
+  }
+  return delta::kExitOk;
+}
+
 struct ValidateOptions {
   std::string config;
   std::vector<std::string> overrides;
@@ -268,6 +290,16 @@ int main(int argc, char** argv) {
   validate_app->add_option("CONFIG", validate.config, "Config file (JSON)")->required();
   validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
 
+  ExportOptions export_options;
+  CLI::App* export_app = app.add_subcommand(
+      "export-mjcf",
+      "Write the config's mechanism as a MuJoCo model (MJCF): the bodies, joints and loop-closure\n"
+      "constraints the mujoco plant simulates, with the config's initial state as keyframe \"initial\".\n"
+      "Open it in MuJoCo's viewer (simulate FILE) to look at it.");
+  export_app->add_option("CONFIG", export_options.config, "Config file (JSON)")->required();
+  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default: standard output)");
+  export_app->add_option("--set", export_options.overrides, "Override a value by dotted path, as for run (repeatable)");
+
   SweepCliOptions sweep;
   CLI::App* sweep_app = app.add_subcommand(
       "sweep",
@@ -304,6 +336,7 @@ int main(int argc, char** argv) {
     if (identify_app->parsed()) return identify_command(identify);
     if (validate_app->parsed()) return validate_command(validate);
     if (sweep_app->parsed()) return sweep_command(sweep);
+    if (export_app->parsed()) return export_mjcf_command(export_options);
   } catch (const delta::InputProblems& error) {
     for (const std::string& problem : error.problems()) std::cerr << "delta-sim: " << problem << "\n";
     return delta::kExitBadInput;

@@ -12,6 +12,11 @@ add_executable(delta_sim_tests
   sweep_test.cpp
 )
 target_link_libraries(delta_sim_tests PRIVATE delta_sim GTest::gtest_main delta_warnings)
+if(DELTA_MUJOCO_FOUND)
+  target_sources(delta_sim_tests PRIVATE mujoco_test.cpp)
+  target_include_directories(delta_sim_tests PRIVATE ${DELTA_MUJOCO_INCLUDE_DIR})
+  target_link_libraries(delta_sim_tests PRIVATE ${DELTA_MUJOCO_LIBRARY})
+endif()
 target_compile_definitions(delta_sim_tests PRIVATE
   DELTA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DELTA_SIM_EXE="$<TARGET_FILE:delta-sim>")

@@ -1,5 +1,6 @@
 #include "delta/mujoco_model.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <sstream>
 
@@ -16,7 +17,11 @@ namespace {
 constexpr double kAxialInertiaFraction = 1e-6;  // a rod's inertia about its own axis, of the transverse
 
 // Numbers in MJCF: round-trip precision, so the model is the config's to the last bit.
-std::string number(double x) { return format_number(x, 17); }
+std::string number(double x) {
+  char text[32];
+  const auto result = std::to_chars(text, text + sizeof text, x);  // shortest that reads back the same
+  return std::string(text, result.ptr);
+}
 std::string vec(const Eigen::Vector3d& v) { return number(v.x()) + " " + number(v.y()) + " " + number(v.z()); }
 
 // Half disk i at angle θ: its centroid D_i = A_i - r_c n_i, n_i = cos θ e_x - sin θ u_i (SPEC §1).

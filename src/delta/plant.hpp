@@ -38,10 +38,10 @@ struct IntegratorSettings {
 
 /// The MuJoCo plant's solver settings (config plant.mujoco; README "The MuJoCo plant").
 struct MujocoSettings {
-  double timestep_s = 1e-4;           // MuJoCo's step [s]; a whole number of them per control period
-  double solref_timeconst_s = 0.002;  // loop-closure constraints: time constant [s] ...
-  double solref_dampratio = 1.0;      // ... and damping ratio of their stabilisation
-  std::array<double, 5> solimp{0.99, 0.999, 0.001, 0.5, 2.0};  // impedance (d0, dwidth, width, mid, power)
+  double timestep_s = 2e-4;            // MuJoCo's step [s]; a whole number of them per control period
+  double solref_timeconst_s = 4e-4;    // loop-closure constraints: time constant [s] (2 steps: MuJoCo's
+  double solref_dampratio = 1.0;       // stability floor) and damping ratio of their stabilisation
+  std::array<double, 5> solimp{0.9999, 0.9999, 0.001, 0.5, 2.0};  // impedance (d0, dwidth, width, mid, power)
   std::string integrator = "RK4";     // "RK4" or "Euler" (MuJoCo's semi-implicit Euler)
 };
 

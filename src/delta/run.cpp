@@ -83,6 +83,7 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
   summary["max_abs_torque_Nm"] = vector_json(m.max_abs_torque);
   summary["settled_max_abs_torque_Nm"] = m.settled() ? vector_json(m.settled_max_abs_torque) : undefined;
   summary["right_hand_side_evaluations"] = outcome.right_hand_side_evaluations;
+  if (config.scenario.plant.mujoco) summary["constraint_violation_m"] = outcome.constraint_violation_m;
   if (log) {
     summary["log"] = {{"file", kLogName}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};
   } else {
