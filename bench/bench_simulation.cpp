@@ -1,5 +1,5 @@
 // Simulated seconds per wall second of the closed loop (controller + plant integration per
-// control tick, no log I/O) on the paper scenario, for the rigid and the lumped plant.
+// control tick, no log I/O) on the paper scenario, for the rigid, lumped and MuJoCo plants.
 //   build/release/bench/delta_sim_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
@@ -37,8 +37,16 @@ void BM_PaperLumpedPlantDopri5(benchmark::State& state) {
   run_paper(state, {"plant.model=\"lumped\"", "plant.integrator.method=\"dopri5\""});
 }
 
+#ifdef DELTA_HAVE_MUJOCO
+// The MuJoCo plant at its defaults (2e-4 s steps, 5 per tick; about 4e-5 rad from the rigid plant).
+void BM_PaperMujocoPlant(benchmark::State& state) { run_paper(state, {"plant.model=\"mujoco\""}); }
+#endif
+
 }  // namespace
 
+#ifdef DELTA_HAVE_MUJOCO
+BENCHMARK(BM_PaperMujocoPlant)->Unit(benchmark::kMillisecond);
+#endif
 BENCHMARK(BM_PaperRigidPlant)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperLumpedPlant)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PaperRigidPlantDopri5)->Unit(benchmark::kMillisecond);

@@ -10,7 +10,7 @@ cd "$(dirname "$0")/.."
 mode="${1:-run}"
 packages=(build-essential cmake g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev libgtest-dev
-          libbenchmark-dev libvalijson-dev zlib1g-dev
+          libbenchmark-dev libvalijson-dev zlib1g-dev libmujoco-dev
           clang libclang-rt-14-dev hyperfine time   # scripts/fuzz.sh (libFuzzer), scripts/bench_*.sh
           jq parallel slurm-wlm munge)              # examples/ and their tests (scripts/test_*.sh)
 

@@ -65,6 +65,11 @@ TEST(Allocation, TheControlLoopDoesNotAllocate) {
       EXPECT_EQ(allocations_during_run(long_run), 0) << plant << " " << method;
     }
   }
+#ifdef DELTA_HAVE_MUJOCO
+  // MuJoCo allocates its model and data once; its steps allocate nothing.
+  EXPECT_EQ(allocations_during_run({"plant.model=\"mujoco\"", "duration=0.1"}),
+            allocations_during_run({"plant.model=\"mujoco\"", "duration=1"}));
+#endif
   // The counter is live: loading a config allocates.
   const long before = g_allocations.load();
   load_config(std::string(DELTA_SOURCE_DIR) + "/data/paper.json");

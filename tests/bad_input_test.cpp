@@ -38,6 +38,11 @@ TEST(BadInputCorpus, EveryCaseGetsItsExitCodeAndMessage) {
   int index = 0;
   for (const nlohmann::json& c : manifest["cases"]) {
     const std::string name = c["name"];
+#ifdef DELTA_HAVE_MUJOCO
+    if (c.value("build", "") == "without mujoco") continue;
+#else
+    if (c.value("build", "") == "with mujoco") continue;
+#endif
     const fs::path out = scratch / ("case-" + std::to_string(index++));
     std::string arguments = c["args"];
     replace_all(arguments, "{corpus}", kCorpus.string());

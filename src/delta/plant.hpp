@@ -109,6 +109,20 @@ class PlantStepper {
   virtual double constraint_violation_m() const { return 0; }
 };
 
+/// The native plant: forward_dynamics integrated by PlantIntegrator.
+class OdeintStepper final : public PlantStepper {
+ public:
+  explicit OdeintStepper(const Plant& plant);
+  Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) override;
+  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+               const Eigen::Vector3d* initial_acceleration) override;
+  long right_hand_side_evaluations() const override { return integrator_.right_hand_side_evaluations(); }
+
+ private:
+  const Plant& plant_;
+  PlantIntegrator integrator_;
+};
+
 /// The stepper for `plant` starting from `initial`. Throws InputError for a MuJoCo plant in a
 /// build without MuJoCo.
 std::unique_ptr<PlantStepper> make_plant_stepper(const Plant& plant, const PlantState& initial);

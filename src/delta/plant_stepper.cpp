@@ -1,4 +1,4 @@
-// make_plant_stepper: the native (Odeint) stepper, or MuJoCo's in a build that has it.
+// The plant steppers: Odeint's (the native plant), or MuJoCo's in a build that has it.
 #include "delta/errors.hpp"
 #include "delta/plant.hpp"
 #ifdef DELTA_HAVE_MUJOCO
@@ -7,29 +7,19 @@
 
 namespace delta {
 
-namespace {
+OdeintStepper::OdeintStepper(const Plant& plant) : plant_(plant), integrator_(plant) {}
 
-class NativeStepper final : public PlantStepper {
- public:
-  explicit NativeStepper(const Plant& plant) : plant_(plant), integrator_(plant) {}
-  Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) override {
-    return forward_dynamics(plant_, chain, applied_torque);
-  }
-  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
-               const Eigen::Vector3d* initial_acceleration) override {
-    integrator_.advance(state, applied_torque, period_s, initial_acceleration);
-  }
-  long right_hand_side_evaluations() const override { return integrator_.right_hand_side_evaluations(); }
+Eigen::Vector3d OdeintStepper::acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) {
+  return forward_dynamics(plant_, chain, applied_torque);
+}
 
- private:
-  const Plant& plant_;
-  PlantIntegrator integrator_;
-};
-
-}  // namespace
+void OdeintStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+                            const Eigen::Vector3d* initial_acceleration) {
+  integrator_.advance(state, applied_torque, period_s, initial_acceleration);
+}
 
 std::unique_ptr<PlantStepper> make_plant_stepper(const Plant& plant, const PlantState& initial) {
-  if (!plant.mujoco) return std::make_unique<NativeStepper>(plant);
+  if (!plant.mujoco) return std::make_unique<OdeintStepper>(plant);
 #ifdef DELTA_HAVE_MUJOCO
   return std::make_unique<MujocoStepper>(*plant.mujoco, initial);
 #else

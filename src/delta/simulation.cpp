@@ -147,7 +147,9 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
     state[i] = scenario.initial.theta[i];
     state[i + 3] = scenario.initial.dtheta[i];
   }
-  const std::unique_ptr<PlantStepper> integrator = make_plant_stepper(plant, state);
+  OdeintStepper native(plant);  // on the stack: a run of the native plant allocates nothing
+  const std::unique_ptr<PlantStepper> mujoco = plant.mujoco ? make_plant_stepper(plant, state) : nullptr;
+  PlantStepper* const integrator = mujoco ? mujoco.get() : &native;
   Eigen::Vector3d previous_sensed = scenario.initial.theta;
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
