@@ -34,8 +34,9 @@ case "$mode" in
   test)  ctest --preset release -j "$jobs"
          cmake --preset asan >/dev/null
          cmake --build --preset asan -j "$jobs"
+         # The example scripts (Examples.*) ran above; their code paths are the Sweep.* tests here.
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-           ctest --preset asan -j "$jobs" ;;
+           ctest --preset asan -j "$jobs" -E '^Examples[.]' ;;
   build) ;;
   *) echo "usage: scripts/setup.sh [run|test|build]" >&2; exit 2 ;;
 esac

@@ -162,7 +162,13 @@ TEST(OutputSchemas, SummariesValidate) {
   const RunReport failed = run_to_directory(
       load_config(kSource / "data/paper.json", {"controller.type=none", "duration=1"}), dir / "failed");
   ASSERT_FALSE(failed.outcome.ok);
-  for (const RunReport* report : {&ok, &failed}) {
+  std::vector<const RunReport*> reports{&ok, &failed};
+#ifdef DELTA_HAVE_MUJOCO
+  const RunReport mujoco = run_to_directory(load_config(kSource / "data/paper.json", {"duration=0.2", "plant.model=mujoco"}), dir / "mujoco");
+  EXPECT_GT(mujoco.summary["constraint_violation_m"].get<double>(), 0.0);
+  reports.push_back(&mujoco);
+#endif
+  for (const RunReport* report : reports) {
     std::ifstream in(report->summary_file);
     const Json summary = Json::parse(in);
     EXPECT_TRUE(schema_problems(summary, SchemaId::summary).empty()) << joined(schema_problems(summary, SchemaId::summary));

@@ -330,7 +330,8 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   JsonReader plant = root.object("plant");
   const std::string plant_type = plant.text("model", "rigid", {"rigid", "lumped", "mujoco"});
   if (plant_type == "mujoco" && !kHaveMujoco) {
-    plant.fail("model", "= \"mujoco\": this build has no MuJoCo (install libmujoco-dev and rebuild; or use rigid or lumped)");
+    plant.fail("model", "\"mujoco\" needs a build with MuJoCo, and this one has none (install libmujoco-dev "
+                        "and rebuild, or use rigid or lumped)");
   }
   // A MuJoCo plant is the rigid-body mechanism built of bodies: its reference model is the rigid one.
   ModelDescription plant_model = read_model_description(plant, plant_type, ModelDescription{});
