@@ -274,7 +274,7 @@ TEST(Sweep, KeptLogsArePairedWithTheirSummaries) {
 // continues where it stopped.
 TEST(Sweep, AnInterruptedSweepStopsCleanlyAndContinuesWhereItStopped) {
   const fs::path dir = scratch("sweep_sigint");
-  const Json sweep = {{"base", {{"duration", 60}}}, {"parameters", {{"controller.kp", {1000, 1200, 1400, 1600, 1800, 2000, 2200, 2400}}}}};
+  const Json sweep = {{"base", {{"duration", 30}}}, {"parameters", {{"controller.kp", {1000, 1200, 1400, 1600, 1800, 2000, 2200, 2400}}}}};
   const fs::path file = write_sweep(dir, "long.json", sweep);
   const fs::path out = dir / "out";
   Spawned first({"sweep", file.string(), "--jobs", "1", "--out", out.string()}, dir, "first");
