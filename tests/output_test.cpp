@@ -118,8 +118,9 @@ TEST(Outputs, DevicesAreNeverReplaced) {
 TEST(Outputs, ASecondWriterFailsAtOnceNamingTheHolderOrWaits) {
   const fs::path dir = scratch("busy");
   const fs::path out = dir / "out";
-  // The holder: a long run (about 1 s of wall time).
-  Spawned holder({"run", kPaper, "-q", "--set", "duration=300", "--out", out.string()}, dir, "holder");
+  // The holder: a run far longer than the test (1000 s of simulated time), stopped by SIGINT below.
+  Spawned holder({"run", kPaper, "-q", "--set", "duration=1000", "--set", "output.decimation=100", "--out", out.string()},
+                 dir, "holder");
   ASSERT_TRUE(eventually([&] { return fs::exists(out / ".delta-sim.lock"); }));
   const Result second = run("run " + kPaper + " -q --set duration=0.1 --out " + out.string(), dir);
   EXPECT_EQ(second.exit_code, 2);
@@ -127,7 +128,10 @@ TEST(Outputs, ASecondWriterFailsAtOnceNamingTheHolderOrWaits) {
             std::string::npos) << second.err;
   EXPECT_EQ(std::count(second.err.begin(), second.err.end(), '\n'), 1) << second.err;
   Spawned waiter({"run", kPaper, "-q", "--wait", "--set", "duration=0.2", "--out", out.string()}, dir, "waiter");
-  EXPECT_EQ(holder.wait().exit_code, 0);
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));  // the waiter is blocked on the lock
+  EXPECT_FALSE(fs::exists(out / "summary.json"));
+  holder.signal(SIGINT);
+  EXPECT_EQ(holder.wait().exit_code, 130);
   const Result waited = waiter.wait();
   EXPECT_EQ(waited.exit_code, 0) << waited.err;
   EXPECT_EQ(rows_of(slurp(out / "log.csv")), 201);  // the waiter ran last
@@ -191,7 +195,8 @@ TEST(Outputs, SigintAndSigtermStopAtATickKeepTheLogAndSayInterrupted) {
   const fs::path dir = scratch("sigint");
   for (const auto& [signal, code] : {std::pair{SIGINT, 130}, std::pair{SIGTERM, 143}}) {
     const fs::path out = dir / ("out" + std::to_string(signal));
-    Spawned runner({"run", kPaper, "--set", "duration=300", "--out", out.string()}, dir, "runner");
+    Spawned runner({"run", kPaper, "--set", "duration=1000", "--set", "output.decimation=10", "--out", out.string()},
+                   dir, "runner");
     ASSERT_TRUE(eventually([&] { return staging_folders(dir).size() == 1; }));
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     runner.signal(signal);
@@ -203,8 +208,8 @@ TEST(Outputs, SigintAndSigtermStopAtATickKeepTheLogAndSayInterrupted) {
     EXPECT_NE(summary["error"].get<std::string>().find(signal == SIGINT ? "SIGINT" : "SIGTERM"), std::string::npos);
     const long rows = rows_of(slurp(out / "log.csv"));
     EXPECT_GT(rows, 1);
-    EXPECT_LT(rows, 300001);
-    EXPECT_EQ(summary["steps"].get<long>() + 1, rows);  // every tick integrated was logged
+    EXPECT_LT(rows, 100001);
+    EXPECT_EQ(summary["steps"].get<long>() / 10 + 1, rows);  // every 10th tick integrated was logged
     EXPECT_EQ(pair_mismatch(out), "");
     EXPECT_TRUE(staging_folders(dir).empty());
   }
@@ -215,7 +220,8 @@ TEST(Outputs, AKillLeavesThePreviousPairAndAStagingFolderTheNextRunRemoves) {
   const fs::path out = dir / "out";
   ASSERT_EQ(run("run " + kPaper + " -q --set duration=0.1 --out " + out.string(), dir).exit_code, 0);
   write(out, "notes.txt", "mine");
-  Spawned runner({"run", kPaper, "-q", "--set", "duration=300", "--out", out.string()}, dir, "runner");
+  Spawned runner({"run", kPaper, "-q", "--set", "duration=1000", "--set", "output.decimation=100", "--out", out.string()},
+                 dir, "runner");
   ASSERT_TRUE(eventually([&] { return staging_folders(dir).size() == 1; }));
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
   runner.signal(SIGKILL);
