@@ -19,7 +19,7 @@ make_sweep() {  # make_sweep FILE N: the paper scenario, K_p over N evenly space
 echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) before the benchmark"
 
 make_sweep "$work/throughput.json" "$points"
-hyperfine --warmup 1 --runs 5 --export-json "$work/hyperfine.json" \
+hyperfine --warmup 1 --runs 10 --export-json "$work/hyperfine.json" \
   --prepare "rm -rf $work/out" \
   -n "jobs=1" "$delta_sim sweep $work/throughput.json --jobs 1 --quiet --out $work/out" \
   -n "jobs=2" "$delta_sim sweep $work/throughput.json --jobs 2 --quiet --out $work/out"
