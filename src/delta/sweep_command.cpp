@@ -220,6 +220,151 @@ Json manifest(const SweepDefinition& sweep, std::size_t points, const Shard& sha
           {"version", kVersion}};
 }
 
+/// One invocation of a sweep while it runs: the table (a line per point of the shard), the queue
+/// of points still to run, and what the workers share (under mutex_). The main thread waits in
+/// run(), writing results.csv and the progress while the workers run points.
+class SweepRun {
+ public:
+  SweepRun(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points, const CheckedPoints& checked,
+           const fs::path& folder, bool quiet)
+      : sweep_(sweep), points_(points), checked_(checked), folder_(folder), quiet_(quiet),
+        columns_(results_columns(sweep)), lines_(checked.indices.size()) {}
+
+  /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
+  void resume() {
+    for (std::size_t k = 0; k < checked_.indices.size(); ++k) {
+      const std::size_t i = checked_.indices[k];
+      if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs)) {
+        const std::string status = summary->value("status", "");
+        lines_[k] = results_line(name(i), status, points_[i], &*summary, "");
+        tally_.count(status);
+        ++skipped_;
+      } else {
+        lines_[k] = results_line(name(i), "pending", points_[i], nullptr, "");
+        queue_.push_back(k);
+      }
+    }
+    if (skipped_ > 0) {
+      Progress(quiet_, 0).message(std::to_string(skipped_) + " of " + std::to_string(lines_.size()) +
+                                  " runs already complete (same config hash): not run again");
+    }
+    write_results(results_text(columns_, lines_));
+  }
+
+  /// Runs the queue on `jobs` threads until it is done or stopped (a signal, an I/O failure).
+  void run(int jobs, Clock::time_point start) {
+    Progress bar(quiet_, lines_.size());
+    std::vector<std::thread> threads;
+    const int workers = std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(queue_.size(), 1)));
+    for (int j = 0; j < workers; ++j) threads.emplace_back([this] { work(); });
+    auto last_write = Clock::now();
+    std::unique_lock<std::mutex> guard(mutex_);
+    while (finished_ < queue_.size() && !(stop_.load() != 0 && running_ == 0 && finished_ >= next_.load())) {
+      changed_.wait_for(guard, std::chrono::milliseconds(100));
+      if (const int signal = interrupt_flag().load(); signal != 0 && stop_.load() == 0) stop_ = signal;
+      bar.update(skipped_ + finished_, tally_.failed, running_, finished_, seconds_since(start));
+      if (dirty_ && Clock::now() - last_write > std::chrono::milliseconds(500)) {  // valid at every moment
+        const std::string text = results_text(columns_, lines_);
+        dirty_ = false;
+        guard.unlock();
+        write_results(text);
+        guard.lock();
+        last_write = Clock::now();
+      }
+    }
+    guard.unlock();
+    for (std::thread& thread : threads) thread.join();
+    write_results(results_text(columns_, lines_));
+    bar.update(skipped_ + finished_, tally_.failed, 0, finished_, seconds_since(start), true);
+    if (!io_failure_.empty()) throw IoError(io_failure_);
+  }
+
+  SweepOutcome outcome(double wall_time_s) const {
+    SweepOutcome outcome;
+    outcome.points = lines_.size();
+    outcome.skipped = skipped_;
+    outcome.ok = tally_.ok;
+    outcome.failed = tally_.failed;
+    outcome.interrupted = tally_.interrupted;
+    outcome.pending = tally_.pending + (queue_.size() - finished_);
+    outcome.interrupted_by = stop_.load() > 0 ? stop_.load() : 0;
+    outcome.wall_time_s = wall_time_s;
+    outcome.results_file = folder_ / kResultsName;
+    return outcome;
+  }
+
+ private:
+  std::string name(std::size_t point) const { return run_name(point, points_.size()); }
+  static double seconds_since(Clock::time_point start) {
+    return std::chrono::duration<double>(Clock::now() - start).count();
+  }
+  void write_results(const std::string& text) const { write_file_atomically(folder_ / kResultsName, text); }
+
+  // A worker: takes points from the queue until it is empty or the sweep stops.
+  void work() {
+    while (stop_.load() == 0) {
+      const std::size_t q = next_++;
+      if (q >= queue_.size()) break;
+      {
+        const std::lock_guard<std::mutex> guard(mutex_);
+        ++running_;
+      }
+      const std::size_t k = queue_[q];
+      std::string status;
+      std::string line = run_point(checked_.indices[k], status);
+      const std::lock_guard<std::mutex> guard(mutex_);
+      --running_;
+      ++finished_;
+      lines_[k] = std::move(line);
+      tally_.count(status);
+      dirty_ = true;
+      changed_.notify_all();
+    }
+  }
+
+  // One point: its run folder and its row. An I/O failure stops the sweep (its row stays pending).
+  std::string run_point(std::size_t i, std::string& status) {
+    try {
+      const LoadedConfig config = load_point(sweep_, i, points_.size(), points_[i], false);  // checked first
+      RunOutputOptions run_options;
+      run_options.scenario_checked = true;
+      run_options.keep_log = sweep_.keep_logs;
+      run_options.stop = &stop_;
+      const RunReport report = run_to_directory(config, folder_ / name(i), {}, run_options);
+      status = report.outcome.status();
+      return results_line(name(i), status, points_[i], &report.summary, "");
+    } catch (const IoError& error) {
+      status = "pending";
+      const std::lock_guard<std::mutex> guard(mutex_);
+      if (io_failure_.empty()) io_failure_ = error.what();
+      stop_ = kStopRequested;
+      return results_line(name(i), status, points_[i], nullptr, error.what());
+    } catch (const std::exception& error) {  // e.g. its folder held by another process
+      status = "failed";
+      return results_line(name(i), status, points_[i], nullptr, error.what());
+    }
+  }
+
+  const SweepDefinition& sweep_;
+  const std::vector<std::vector<Json>>& points_;
+  const CheckedPoints& checked_;
+  const fs::path folder_;
+  const bool quiet_;
+  const std::vector<std::string> columns_;
+  std::vector<std::string> lines_;  // results.csv's rows, one per point of the shard
+  std::vector<std::size_t> queue_;  // positions in checked_ still to run
+  std::size_t skipped_ = 0;
+  // Shared with the workers:
+  std::mutex mutex_;
+  std::condition_variable changed_;
+  std::atomic<int> stop_{0};  // a signal's number, or kStopRequested; the runs' stop flag
+  std::atomic<std::size_t> next_{0};
+  std::size_t finished_ = 0, running_ = 0;
+  bool dirty_ = false;
+  Tally tally_;
+  std::string io_failure_;
+};
+
 }  // namespace
 
 std::vector<std::string> results_columns(const SweepDefinition& sweep) {
@@ -236,127 +381,20 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
   const auto start = Clock::now();
   const int jobs = options.jobs > 0 ? options.jobs : default_jobs();
   const std::vector<std::vector<Json>> points = sweep_points(sweep);
-  const std::size_t total = points.size();
-  const std::vector<std::string> columns = results_columns(sweep);
-  Progress progress(options.quiet, 0);
-  const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, progress);
-
+  const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, Progress(options.quiet, 0));
   SweepOutcome outcome;
   outcome.points = checked.indices.size();
-  if (interrupt_flag().load() != 0) {
+  if (interrupt_flag().load() != 0) {  // stopped while checking: nothing written
     outcome.interrupted_by = interrupt_flag().load();
     outcome.pending = outcome.points;
-    return outcome;  // stopped while checking: nothing written
+    return outcome;
   }
   const FolderLock lock(options.out, options.wait);
-  const fs::path& folder = lock.folder();
-  outcome.results_file = folder / kResultsName;
-  write_file_atomically(folder / kManifestName, manifest(sweep, total, options.shard).dump(2) + "\n");
-
-  // Rows: complete ones from an earlier invocation, "pending" for the rest.
-  std::vector<std::string> lines(checked.indices.size());
-  std::vector<std::size_t> queue;  // positions in `checked` still to run
-  Tally tally;
-  for (std::size_t k = 0; k < checked.indices.size(); ++k) {
-    const std::size_t i = checked.indices[k];
-    const std::string name = run_name(i, total);
-    if (const auto summary = complete_summary(folder / name, checked.hashes[k], sweep.keep_logs)) {
-      const std::string status = summary->value("status", "");
-      lines[k] = results_line(name, status, points[i], &*summary, "");
-      tally.count(status);
-      ++outcome.skipped;
-    } else {
-      lines[k] = results_line(name, "pending", points[i], nullptr, "");
-      queue.push_back(k);
-    }
-  }
-  if (outcome.skipped > 0) {
-    progress.message(std::to_string(outcome.skipped) + " of " + std::to_string(checked.indices.size()) +
-                     " runs already complete (same config hash): not run again");
-  }
-  write_file_atomically(outcome.results_file, results_text(columns, lines));
-
-  // Workers take points from the queue; the main thread writes results.csv and the progress.
-  std::mutex mutex;
-  std::condition_variable changed;
-  std::atomic<int> stop{0};
-  std::atomic<std::size_t> next{0};
-  std::size_t finished = 0, running = 0;
-  bool dirty = false;
-  std::string io_failure;
-  auto worker = [&] {
-    while (stop.load() == 0) {
-      const std::size_t q = next++;
-      if (q >= queue.size()) break;
-      const std::size_t k = queue[q];
-      const std::size_t i = checked.indices[k];
-      const std::string name = run_name(i, total);
-      {
-        const std::lock_guard<std::mutex> guard(mutex);
-        ++running;
-      }
-      std::string line, status;
-      try {
-        const LoadedConfig config = load_point(sweep, i, total, points[i], false);  // checked above
-        RunOutputOptions run_options;
-        run_options.scenario_checked = true;
-        run_options.keep_log = sweep.keep_logs;
-        run_options.stop = &stop;
-        const RunReport report = run_to_directory(config, folder / name, {}, run_options);
-        status = report.outcome.status();
-        line = results_line(name, status, points[i], &report.summary, "");
-      } catch (const IoError& error) {
-        status = "pending";
-        line = results_line(name, status, points[i], nullptr, error.what());
-        const std::lock_guard<std::mutex> guard(mutex);
-        if (io_failure.empty()) io_failure = error.what();
-        stop = kStopRequested;
-      } catch (const std::exception& error) {  // e.g. its folder held by another process
-        status = "failed";
-        line = results_line(name, status, points[i], nullptr, error.what());
-      }
-      const std::lock_guard<std::mutex> guard(mutex);
-      --running;
-      ++finished;
-      lines[k] = std::move(line);
-      tally.count(status);
-      dirty = true;
-      changed.notify_all();
-    }
-  };
-  Progress bar(options.quiet, checked.indices.size());
-  std::vector<std::thread> threads;
-  for (int j = 0; j < std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(queue.size(), 1))); ++j) {
-    threads.emplace_back(worker);
-  }
-  auto last_write = Clock::now();
-  std::unique_lock<std::mutex> guard(mutex);
-  while (finished < queue.size() && !(stop.load() != 0 && running == 0 && finished >= next.load())) {
-    changed.wait_for(guard, std::chrono::milliseconds(100));
-    if (const int signal = interrupt_flag().load(); signal != 0 && stop.load() == 0) stop = signal;
-    const double elapsed = std::chrono::duration<double>(Clock::now() - start).count();
-    bar.update(outcome.skipped + finished, tally.failed, running, finished, elapsed);
-    if (dirty && Clock::now() - last_write > std::chrono::milliseconds(500)) {
-      const std::string text = results_text(columns, lines);
-      dirty = false;
-      guard.unlock();
-      write_file_atomically(outcome.results_file, text);
-      guard.lock();
-      last_write = Clock::now();
-    }
-  }
-  guard.unlock();
-  for (std::thread& thread : threads) thread.join();
-  write_file_atomically(outcome.results_file, results_text(columns, lines));
-  outcome.wall_time_s = std::chrono::duration<double>(Clock::now() - start).count();
-  bar.update(outcome.skipped + finished, tally.failed, 0, finished, outcome.wall_time_s, true);
-  if (!io_failure.empty()) throw IoError(io_failure);
-  outcome.ok = tally.ok;
-  outcome.failed = tally.failed;
-  outcome.interrupted = tally.interrupted;
-  outcome.pending = tally.pending + (queue.size() - finished);
-  if (stop.load() > 0) outcome.interrupted_by = stop.load();
-  return outcome;
+  write_file_atomically(lock.folder() / kManifestName, manifest(sweep, points.size(), options.shard).dump(2) + "\n");
+  SweepRun run(sweep, points, checked, lock.folder(), options.quiet);
+  run.resume();
+  run.run(jobs, start);
+  return run.outcome(std::chrono::duration<double>(Clock::now() - start).count());
 }
 
 MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& out, LockWait wait) {
