@@ -1,6 +1,10 @@
 #include "delta/mujoco_plant.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
+#include <mutex>
 #include <vector>
 
 #include <mujoco/mujoco.h>
@@ -29,6 +33,9 @@ mjModel* load_from_memory(const std::string& xml) {
   return model;
 }
 
+// MuJoCo prints its warnings on stdout; ours go to stderr, one line each, named.
+extern "C" void warn_on_stderr(const char* message) { std::fprintf(stderr, "delta-sim: MuJoCo warning: %s\n", message); }
+
 int id_of(const mjModel* model, int type, const std::string& name) {
   const int id = mj_name2id(model, type, name.c_str());
   if (id < 0) throw InputError("MuJoCo model: no " + name);  // the generator names them all
@@ -39,6 +46,8 @@ int id_of(const mjModel* model, int type, const std::string& name) {
 
 MujocoStepper::MujocoStepper(const MujocoMechanism& mechanism, const PlantState& initial)
     : mechanism_(mechanism) {
+  static std::once_flag warnings;
+  std::call_once(warnings, [] { mju_user_warning = warn_on_stderr; });
   const Eigen::Vector3d theta(initial[0], initial[1], initial[2]);
   const Eigen::Vector3d dtheta(initial[3], initial[4], initial[5]);
   model_ = load_from_memory(make_mjcf(mechanism, theta, dtheta, "a config"));
