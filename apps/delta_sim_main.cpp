@@ -121,8 +121,12 @@ int identify_command(IdentifyCliOptions& cli) {
   if (!std::isnan(cli.to)) request.read.to_s = cli.to;
   if (!std::isnan(cli.coulomb_velocity)) request.coulomb_velocity = cli.coulomb_velocity;
   request.options.loss = delta::parse_loss(cli.loss);
-  const delta::IdentifyOutcome outcome = delta::run_identification(request);
   const std::filesystem::path file = report_path(cli);
+  std::vector<std::pair<std::filesystem::path, std::string>> inputs{{cli.log, "the log"}};
+  if (!cli.validate.empty()) inputs.emplace_back(cli.validate, "the --validate log");
+  if (!cli.config.empty()) inputs.emplace_back(cli.config, "the --config");
+  delta::refuse_output_that_is_an_input(file, inputs);
+  const delta::IdentifyOutcome outcome = delta::run_identification(request);
   delta::write_file_in_locked_folder(file, outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   if (!cli.quiet) {
     std::fputs(delta::identify_summary_text(outcome).c_str(), stdout);

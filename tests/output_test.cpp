@@ -270,6 +270,36 @@ TEST(Outputs, WithoutCommitTheTargetIsUnchanged) {
   EXPECT_FALSE(fs::exists(dir / "fresh"));
 }
 
+// An output that is one of the command's inputs is refused (exit 2), the input left as it was.
+TEST(Outputs, AnOutputThatIsAnInputIsRefused) {
+  const fs::path dir = scratch("output_is_input");
+  const fs::path out = dir / "out";
+  fs::create_directories(out);
+  fs::copy_file(kPaper, out / "summary.json");  // a config named summary.json inside its own --out
+  const std::string config = slurp(out / "summary.json");
+  Result r = run("run " + (out / "summary.json").string() + " -q --set duration=0.1 --out " + out.string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("summary.json: is also an input of this command (the config"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(out / "summary.json"), config);
+  EXPECT_FALSE(fs::exists(out / "log.csv"));
+  // Replaying a run's own log into its own folder.
+  ASSERT_EQ(run("run " + kPaper + " -q --set duration=0.2 --out " + (dir / "first").string(), dir).exit_code, 0);
+  const std::string log = slurp(dir / "first/log.csv");
+  r = run("run " + kPaper + " -q --set duration=0.1 --set controller.type=open_loop --set controller.torque_file=" +
+              (dir / "first/log.csv").string() + " --out " + (dir / "first").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("(a file the config reads"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir / "first/log.csv"), log);
+  // identify LOG --out LOG, and through another name (a hard link).
+  fs::create_hard_link(dir / "first/log.csv", dir / "alias.csv");
+  for (const fs::path& target : {dir / "first/log.csv", dir / "alias.csv"}) {
+    r = run("identify " + (dir / "first/log.csv").string() + " -q --out " + target.string(), dir);
+    EXPECT_EQ(r.exit_code, 2) << target;
+    EXPECT_NE(r.err.find("is also an input of this command (the log"), std::string::npos) << r.err;
+    EXPECT_EQ(slurp(dir / "first/log.csv"), log);
+  }
+}
+
 // A full disk (a 256 KiB tmpfs in a private mount namespace): exit 3 with the system's reason,
 // the previous pair intact, no temporary left.
 TEST(Outputs, AFullDiskIsAnIoErrorThatKeepsThePreviousPair) {

@@ -325,6 +325,19 @@ void write_file_in_locked_folder(const fs::path& file, const std::string& conten
   write_file_atomically(file, content);
 }
 
+void refuse_output_that_is_an_input(const fs::path& output,
+                                    const std::vector<std::pair<fs::path, std::string>>& inputs) {
+  struct stat out {};
+  if (stat(output.c_str(), &out) != 0 || !S_ISREG(out.st_mode)) return;  // nothing there to destroy
+  for (const auto& [input, what] : inputs) {
+    struct stat in {};
+    if (stat(input.c_str(), &in) == 0 && in.st_dev == out.st_dev && in.st_ino == out.st_ino) {
+      throw InputError(output.string() + ": is also an input of this command (" + what + " " + input.string() +
+                       "), and writing the output would replace it; choose another output");
+    }
+  }
+}
+
 FileDigest digest_file(const fs::path& file) {
   const int descriptor = open(file.c_str(), O_RDONLY | O_CLOEXEC);
   if (descriptor < 0) throw IoError(system_reason(file.string() + ": cannot open", errno));

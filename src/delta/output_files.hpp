@@ -80,6 +80,11 @@ void write_file_atomically(const std::filesystem::path& file, const std::string&
 /// a log). Devices and FIFOs are written as they are, without a lock.
 void write_file_in_locked_folder(const std::filesystem::path& file, const std::string& content);
 
+/// InputError "OUTPUT: is also an input (what): ..." when `output` exists and is the same file
+/// (device and inode) as one of `inputs` (name, what it is): writing would destroy the input.
+void refuse_output_that_is_an_input(const std::filesystem::path& output,
+                                    const std::vector<std::pair<std::filesystem::path, std::string>>& inputs);
+
 /// Creates `file` for writing, exclusively and without following a symlink; returns the
 /// descriptor. IoError naming `shown_as` on failure.
 int create_file_exclusively(const std::filesystem::path& file, const std::string& shown_as);

@@ -105,6 +105,9 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
     throw InputProblems(std::move(problems));
   }
   StagedFolder staged(directory, options.wait, {kLogName, kSummaryName});
+  std::vector<std::pair<std::filesystem::path, std::string>> inputs{{config.source, "the config"}};
+  for (const std::filesystem::path& file : config.input_files) inputs.emplace_back(file, "a file the config reads");
+  for (const char* name : {kLogName, kSummaryName}) refuse_output_that_is_an_input(staged.folder() / name, inputs);
   RunReport report;
   report.folder = staged.folder();
   report.summary_file = report.folder / kSummaryName;
