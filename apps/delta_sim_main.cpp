@@ -3,7 +3,9 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -336,11 +338,18 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (run_app->parsed()) return run_command(run);
-    if (identify_app->parsed()) return identify_command(identify);
-    if (validate_app->parsed()) return validate_command(validate);
-    if (sweep_app->parsed()) return sweep_command(sweep);
-    if (export_app->parsed()) return export_mjcf_command(export_options);
+    int code = delta::kExitOk;
+    if (run_app->parsed()) code = run_command(run);
+    if (identify_app->parsed()) code = identify_command(identify);
+    if (validate_app->parsed()) code = validate_command(validate);
+    if (sweep_app->parsed()) code = sweep_command(sweep);
+    if (export_app->parsed()) code = export_mjcf_command(export_options);
+    // What went to standard output must have arrived: a full or closed stdout is an error, not silence.
+    if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      std::fprintf(stderr, "delta-sim: standard output: cannot write: %s\n", std::strerror(errno));
+      return code == delta::kExitOk ? delta::kExitIoError : code;
+    }
+    return code;
   } catch (const delta::InputProblems& error) {
     for (const std::string& problem : error.problems()) std::cerr << "delta-sim: " << problem << "\n";
     return delta::kExitBadInput;

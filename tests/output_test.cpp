@@ -270,6 +270,15 @@ TEST(Outputs, WithoutCommitTheTargetIsUnchanged) {
   EXPECT_FALSE(fs::exists(dir / "fresh"));
 }
 
+TEST(Outputs, AFullStandardOutputIsAnError) {
+  const fs::path dir = scratch("stdout_full");
+  const std::string command = kExe + " export-mjcf " + kPaper + " >/dev/full 2>" + (dir / "stderr").string();
+  const int status = std::system(command.c_str());
+  EXPECT_EQ(WEXITSTATUS(status), 3);
+  EXPECT_NE(slurp(dir / "stderr").find("standard output: cannot write: No space left on device"), std::string::npos)
+      << slurp(dir / "stderr");
+}
+
 // An output that is one of the command's inputs is refused (exit 2), the input left as it was.
 TEST(Outputs, AnOutputThatIsAnInputIsRefused) {
   const fs::path dir = scratch("output_is_input");
