@@ -1,4 +1,4 @@
-// delta-sim: the command line (SPEC §4). Parses arguments, calls the library, prints, and maps
+// delta-sim: the command line (docs/model.md §4). Parses arguments, calls the library, prints, and maps
 // errors to exit codes: 0 ok, 1 the run failed (after writing what it had), 2 bad usage/input.
 #include <chrono>
 #include <cmath>
@@ -251,14 +251,14 @@ int main(int argc, char** argv) {
   CLI::App* identify_app = app.add_subcommand(
       "identify",
       "Fit the lumped model's masses and inertias to a log (Ceres least squares) and test the\n"
-      "paper's 2/3-1/3 rod split; writes a report JSON (SPEC 4, 5).");
+      "paper's 2/3-1/3 rod split; writes a report JSON (docs/model.md §4, §5).");
   identify_app->add_option("LOG", identify.log,
                            "Log CSV with a header: needs t, theta1..3, tau1..3; dtheta1..3 and ddtheta1..3 "
                            "are used when present, else estimated")
       ->required();
   identify_app->add_option("--config", identify.config,
                            "Config of the mechanism (geometry, gravity, plant masses): needed for the split "
-                           "test; default SPEC 1's mechanism");
+                           "test; default the default mechanism of docs/model.md §1");
   identify_app->add_option("--validate", identify.validate,
                            "A second log, not used in the fit: report each model's torque error on it "
                            "(same window and differentiator)");

@@ -33,3 +33,5 @@ add_test(NAME Examples.SlurmJobArrayAndMerge
          COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_slurm.sh $<TARGET_FILE:delta-sim>)
 set_tests_properties(Examples.ShellLoopAndGnuParallel Examples.SlurmJobArrayAndMerge PROPERTIES
                      SKIP_RETURN_CODE 77 TIMEOUT 180)
+add_test(NAME Repository.ExplainsItself COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_self_contained.sh)
+set_tests_properties(Repository.ExplainsItself PROPERTIES SKIP_RETURN_CODE 77)

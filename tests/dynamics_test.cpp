@@ -27,7 +27,7 @@ Eigen::Vector3d point_velocity(const std::function<Eigen::Vector3d(const Eigen::
   return (point(theta + h * dtheta) - point(theta - h * dtheta)) / (2 * h);
 }
 
-// SPEC §2b body by body: half disks rotate (I_d), top short rods ride at B_i, each long rod has
+// docs/model.md §2b body by body: half disks rotate (I_d), top short rods ride at B_i, each long rod has
 // T = m/6 (|Ḃ|² + Ḃ·Ṗ + |Ṗ|²) and its weight at its midpoint, platform + bottom rods move with P.
 struct IndependentRigidModel {
   Geometry geometry;

@@ -134,7 +134,7 @@ TEST(Kinematics, SingularitiesAreReportedWithTheirKind) {
 }
 
 TEST(Kinematics, PapersTrajectoryIsWellConditioned) {
-  // SPEC §1: along Eq. 26, cond J <= 1.8 and θ within about -14°..57°.
+  // docs/model.md §1: along Eq. 26, cond J <= 1.8 and θ within about -14°..57°.
   const Geometry geometry = default_geometry();
   double worst_condition = 0, min_theta = 10, max_theta = -10;
   for (int k = 0; k <= 2000; ++k) {

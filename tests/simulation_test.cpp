@@ -42,7 +42,7 @@ double relative_energy_drift(const Scenario& scenario, const std::vector<LogRow>
     max_kinetic = std::max(max_kinetic, kinetic_energy(scenario.plant.model, chain));
     drift = std::max(drift, std::abs(e[k] - e[0]));
   }
-  return drift / max_kinetic;  // SPEC §1: relative to the largest kinetic energy of the run
+  return drift / max_kinetic;  // docs/model.md §1: relative to the largest kinetic energy of the run
 }
 
 // The mechanism coasting without gravity or torque from an initial velocity, on top of `extra`.
@@ -105,7 +105,7 @@ TEST(Simulation, ComputedTorqueBeatsPdWithTheSameNominalBandwidth) {
 }
 
 TEST(Simulation, EnergyIsConservedWithoutGravityTorqueOrFriction) {
-  // Zero gravity, no torque, an initial velocity: T is constant. Tight tolerance (SPEC: drift
+  // Zero gravity, no torque, an initial velocity: T is constant. Tight tolerance (docs/model.md §1: drift
   // < 1e-6 relative over 1 s).
   const LoadedConfig config = load_config(
       kPaper, coasting("1", {"plant.integrator.abs_tol=1e-12", "plant.integrator.rel_tol=1e-12"}));

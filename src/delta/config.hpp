@@ -1,5 +1,5 @@
 #pragma once
-// Loading a run's config (SPEC §4): JSON → Scenario, with `--set` overrides, every value
+// Loading a run's config (docs/model.md §4): JSON → Scenario, with `--set` overrides, every value
 // checked (type, range, unknown keys with "did you mean"), and the fully resolved config
 // (defaults filled in) kept for summary.json.
 #include <filesystem>

@@ -1,5 +1,5 @@
 #pragma once
-// Joint-space controllers (SPEC §3), sampled at a fixed period with zero-order hold.
+// Joint-space controllers (docs/model.md §3), sampled at a fixed period with zero-order hold.
 // Hatted terms (M̂, Ĉ, Ĝ) come from the controller's own model, which may differ from the plant.
 #include <string>
 #include <vector>

@@ -1,5 +1,5 @@
 #pragma once
-// Dynamic models of the modified delta (SPEC §2): τ = M(θ) θ̈ + C(θ, θ̇) θ̇ + G(θ).
+// Dynamic models of the modified delta (docs/model.md §2): τ = M(θ) θ̈ + C(θ, θ̇) θ̇ + G(θ).
 //
 // Both the lumped model (§2a, the paper's) and the rigid-body model (§2b, the plant) take one
 // form, fixed by six base parameters:
@@ -18,7 +18,7 @@
 
 namespace delta {
 
-/// Component masses [kg]; defaults are SPEC §1's.
+/// Component masses [kg]; defaults are docs/model.md §1's.
 struct MassProperties {
   double platform = 0.10;   // m_m
   double long_rod = 0.03;   // m_lp, each of the six long rods
@@ -26,7 +26,7 @@ struct MassProperties {
   double half_disk = 0.15;  // m_d, each closed half ring
 };
 
-/// Half-disk constants. Unset values take the closed-half-ring formulas (SPEC §2a errata).
+/// Half-disk constants. Unset values take the closed-half-ring formulas (docs/model.md §2a errata).
 struct DiskOverrides {
   std::optional<double> centroid;  // r_c [m], distance pivot → centroid
   std::optional<double> inertia;   // I_d [kg·m²], about the pivot axis
@@ -39,7 +39,7 @@ struct RodSplit {
   double gravity = 2.0 / 3.0;
 };
 
-/// The base parameters of the common form above (SPEC §5 names: m_e, m_e_grav, I_arm, g_arm,
+/// The base parameters of the common form above (docs/model.md §5 names: m_e, m_e_grav, I_arm, g_arm,
 /// g_disk; k is the rigid model's rod coupling).
 struct BaseParameters {
   double arm_inertia = 0;                // I_arm [kg·m²], per arm about its joint
@@ -60,7 +60,7 @@ double half_ring_inertia(double half_disk_mass, double disk_radius);
 BaseParameters lumped_parameters(const Geometry& geometry, const MassProperties& masses,
                                  const RodSplit& split, const DiskOverrides& disk);
 
-/// Rigid-body model (SPEC §2b): I_arm = I_d + (m_sp + 2/3 m_lp) R², m_e = m_m + 3 m_sp + 2 m_lp,
+/// Rigid-body model (docs/model.md §2b): I_arm = I_d + (m_sp + 2/3 m_lp) R², m_e = m_m + 3 m_sp + 2 m_lp,
 /// k = m_lp/3, m_e,grav = m_m + 3 m_sp + 3 m_lp, g_arm = (m_sp + m_lp) R, g_disk = m_d r_c.
 BaseParameters rigid_parameters(const Geometry& geometry, const MassProperties& masses,
                                 const DiskOverrides& disk);

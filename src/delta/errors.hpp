@@ -1,5 +1,5 @@
 #pragma once
-// Typed errors. Each carries the exit code the CLI returns (SPEC §4); only apps/ catches them.
+// Typed errors. Each carries the exit code the CLI returns (docs/model.md §4); only apps/ catches them.
 #include <stdexcept>
 #include <string>
 #include <utility>

@@ -1,5 +1,5 @@
 #pragma once
-// Geometry of the horizontally mounted modified delta (SPEC §1).
+// Geometry of the horizontally mounted modified delta (docs/model.md §1).
 // World frame W: origin at the centre of the fixed base, x along the delta's axis toward the
 // user, z up, y = z × x. The base plane is the y-z plane.
 #include <array>
@@ -9,7 +9,7 @@
 
 namespace delta {
 
-/// Dimensions as a user gives them; defaults are SPEC §1's (`data/paper.json`).
+/// Dimensions as a user gives them; defaults are docs/model.md §1's (`data/paper.json`).
 struct GeometryParameters {
   double base_radius = 0.10;      // r_b [m], joint A_i = r_b u_i
   double platform_radius = 0.04;  // r_p [m], attachment C_i = P + r_p u_i

@@ -1,5 +1,5 @@
 #pragma once
-// Samples for identification (SPEC §4 log CSV, §5): read from a log, with θ̇ and θ̈ either as
+// Samples for identification (docs/model.md §4 log CSV, §5): read from a log, with θ̇ and θ̈ either as
 // logged or estimated by a Savitzky–Golay differentiator, and the time window selected.
 #include <filesystem>
 #include <optional>

@@ -79,7 +79,7 @@ ParameterVector split_parameters(const Mechanism& mechanism, double inertial, do
   return pi;
 }
 
-// The verdict rule of SPEC §5 on one split estimate.
+// The verdict rule of docs/model.md §5 on one split estimate.
 SplitEstimate judge_split(double value, double std, double tolerance) {
   SplitEstimate split;
   split.value = value;
@@ -250,7 +250,7 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
     free_lumped.fitted_parameters = static_cast<int>(columns.size());
   }
 
-  // 3. The rod split, with the mechanism's component masses (SPEC §5).
+  // 3. The rod split, with the mechanism's component masses (docs/model.md §5).
   const ParameterVector base = split_parameters(mechanism, 0.0, 0.0);
   const ParameterVector d_inertial = split_parameters(mechanism, 1.0, 0.0) - base;
   const ParameterVector d_gravity = split_parameters(mechanism, 0.0, 1.0) - base;
@@ -375,7 +375,7 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
     result.statements.push_back(
         "split by term: inertial alpha_I = " + format(result.inertial.value, 4) + " (" + result.inertial.verdict +
         "), gravity alpha_G = " + format(result.gravity.value, 4) + " (" + result.gravity.verdict +
-        "); a rigid rod's centre of mass gives alpha_G = 1/2, while its effective inertial split depends on the motion (SPEC 2b)");
+        "); a rigid rod's centre of mass gives alpha_G = 1/2, while its effective inertial split depends on the motion (docs/model.md §2b)");
   }
 
   // 4. Models compared on these data.

@@ -1,5 +1,5 @@
 #pragma once
-// Identification (SPEC §5): the lumped model's base parameters fitted to logged torques,
+// Identification (docs/model.md §5): the lumped model's base parameters fitted to logged torques,
 // the rod split α tested against the paper's 2/3, and the fitted models compared.
 #include <array>
 #include <optional>
@@ -29,7 +29,7 @@ struct Mechanism {
 
 struct IdentifyOptions {
   bool friction = false;          // fit b_i and f_c,i too
-  double split_tolerance = 0.01;  // SPEC §5 verdict rule
+  double split_tolerance = 0.01;  // docs/model.md §5 verdict rule
   LossSettings loss;
 };
 

@@ -57,7 +57,7 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config) {
   Mechanism mechanism;
   if (!config) {
     mechanism.geometry = make_geometry(GeometryParameters{});
-    mechanism.source = "default mechanism (SPEC 1): no --config given";
+    mechanism.source = "default mechanism (docs/model.md §1): no --config given";
     return mechanism;
   }
   const LoadedConfig loaded = load_config(*config);
@@ -159,7 +159,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   outcome.result = identify(samples, mechanism, request.options);
   if (!request.config) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
-                                     "no --config: the regressor and the split test assume SPEC 1's mechanism "
+                                     "no --config: the regressor and the split test assume the default mechanism of docs/model.md §1 "
                                      "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");
   }
   if (request.validate) {

@@ -1,6 +1,6 @@
 #pragma once
 // `delta-sim identify`: a log (and optionally a config and a validation log) → the
-// identification report JSON (SPEC §4) and a short human summary.
+// identification report JSON (docs/model.md §4) and a short human summary.
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -13,7 +13,7 @@ namespace delta {
 
 struct IdentifyRequest {
   std::filesystem::path log;
-  std::optional<std::filesystem::path> config;    // the mechanism; default SPEC §1's
+  std::optional<std::filesystem::path> config;    // the mechanism; default docs/model.md §1's
   std::optional<std::filesystem::path> validate;  // a second log, not used in the fit
   std::optional<double> coulomb_velocity;         // ω_s [rad/s]; default the config's or 0.01
   LogReadOptions read;
@@ -29,7 +29,7 @@ struct IdentifyOutcome {
 };
 
 /// The mechanism described by a config's geometry, gravity and plant (masses, disk
-/// overrides, rotor inertia, Coulomb smoothing), or SPEC §1's when no config is given.
+/// overrides, rotor inertia, Coulomb smoothing), or docs/model.md §1's when no config is given.
 Mechanism load_mechanism(const std::optional<std::filesystem::path>& config);
 
 /// Reads the log(s), identifies, and builds the report. Throws InputError for bad input.

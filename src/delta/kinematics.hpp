@@ -1,5 +1,5 @@
 #pragma once
-// Kinematics of the modified delta (SPEC §1): inverse and forward geometric models, the
+// Kinematics of the modified delta (docs/model.md §1): inverse and forward geometric models, the
 // Jacobian J (Ṗ = J θ̇) and J̇. All positions in the world frame W [m], angles [rad].
 // Singular or unreachable configurations throw KinematicError, never return NaN.
 #include <array>

@@ -8,7 +8,7 @@
 
 namespace delta {
 
-/// Robust loss on each sample's three torque residuals (SPEC §5, `--loss`).
+/// Robust loss on each sample's three torque residuals (docs/model.md §5, `--loss`).
 struct LossSettings {
   enum class Type { none, huber, cauchy } type = Type::none;
   double scale = 0;  // δ [N·m]: residuals beyond it count less than quadratically

@@ -24,7 +24,7 @@ std::string number(double x) {
 }
 std::string vec(const Eigen::Vector3d& v) { return number(v.x()) + " " + number(v.y()) + " " + number(v.z()); }
 
-// Half disk i at angle θ: its centroid D_i = A_i - r_c n_i, n_i = cos θ e_x - sin θ u_i (SPEC §1).
+// Half disk i at angle θ: its centroid D_i = A_i - r_c n_i, n_i = cos θ e_x - sin θ u_i (docs/model.md §1).
 Eigen::Vector3d disk_centroid(const Geometry& g, int arm, double theta, double centroid) {
   const Eigen::Vector3d n = std::cos(theta) * kAxialDirection - std::sin(theta) * g.radial[arm];
   return g.base_radius * g.radial[arm] - centroid * n;

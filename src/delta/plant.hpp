@@ -1,5 +1,5 @@
 #pragma once
-// The simulated plant: a dynamic model (rigid or lumped) plus actuation and losses (SPEC §2b),
+// The simulated plant: a dynamic model (rigid or lumped) plus actuation and losses (docs/model.md §2b),
 // integrated with Boost.Odeint between control ticks.
 #include <array>
 #include <limits>

@@ -1,5 +1,5 @@
 #pragma once
-// The lumped model's regressor (SPEC §5): τ = Y(θ, θ̇, θ̈) π, linear in the base parameters
+// The lumped model's regressor (docs/model.md §5): τ = Y(θ, θ̇, θ̈) π, linear in the base parameters
 //   π = (m_e, m_e_grav, I_arm, g_arm, g_disk, b_1, b_2, b_3, f_c,1, f_c,2, f_c,3),
 // built from the same kinematics and the same common form as dynamics.hpp (with k = 0):
 //   τ = I_arm θ̈ + m_e Jᵀ P̈ + m_e_grav g Jᵀ e_z + g cos φ_i (−g_arm sin θ_i + g_disk cos θ_i)

@@ -1,5 +1,5 @@
 #pragma once
-// `delta-sim run`: a loaded config → log.csv and summary.json in an output folder (SPEC §4),
+// `delta-sim run`: a loaded config → log.csv and summary.json in an output folder (docs/model.md §4),
 // written as a pair that stays whole (output_files.hpp): the folder holds the previous complete
 // pair or the new one, never a mix, whatever fails or whoever else writes there.
 #include <atomic>

@@ -1,5 +1,5 @@
 #pragma once
-// The closed loop (SPEC §3): at each control tick t_k = k·period the sensors read the plant,
+// The closed loop (docs/model.md §3): at each control tick t_k = k·period the sensors read the plant,
 // the controller computes a torque, the torque is saturated and held while the plant is
 // integrated to t_{k+1}.
 #include <atomic>
@@ -22,7 +22,7 @@ enum class VelocitySource {
   difference,  // backward difference of the sensed angle over one period
 };
 
-/// Sensing (SPEC §2b); default ideal.
+/// Sensing (docs/model.md §2b); default ideal.
 struct SensorSettings {
   double theta_noise_std = 0;       // [rad], Gaussian, added to the sensed angle
   double tau_noise_std = 0;         // [N·m], Gaussian, on the logged torque only
@@ -51,7 +51,7 @@ struct Scenario {
   long decimation = 1;         // log every n-th tick
 };
 
-/// One row of the log (SPEC §4 columns).
+/// One row of the log (docs/model.md §4 columns).
 struct LogRow {
   double t = 0;              // [s]
   Eigen::Vector3d theta;     // sensed [rad]
@@ -63,7 +63,7 @@ struct LogRow {
   Eigen::Vector3d position_d;  // desired [m], W
 };
 
-/// The log's column names, in order (SPEC §4).
+/// The log's column names, in order (docs/model.md §4).
 const std::vector<std::string>& log_columns();
 /// Flattens a row into log_columns() order (22 values).
 void flatten(const LogRow& row, double* values);

@@ -1,5 +1,5 @@
 #pragma once
-// Desired motions (SPEC §3). Cartesian trajectories give X_d(t) and its derivatives in W; the
+// Desired motions (docs/model.md §3). Cartesian trajectories give X_d(t) and its derivatives in W; the
 // desired joint motion follows from the inverse geometric model:
 //   θ_d = IK(X_d),  θ̇_d = J⁻¹ Ẋ_d,  θ̈_d = J⁻¹ (Ẍ_d - J̇ θ̇_d).
 // Joint-space trajectories (fourier) give θ_d directly and X_d = FK(θ_d).
@@ -91,7 +91,7 @@ class SplineTrajectory final : public CartesianTrajectory {
   std::string source_;
 };
 
-/// Joint-space finite Fourier series (Swevers et al.), SPEC §3:
+/// Joint-space finite Fourier series (Swevers et al.), docs/model.md §3:
 ///   θ_i(t) = q0_i + Σ_l [a_il/(lω) sin(lωt) - b_il/(lω) cos(lωt)],  ω = 2π/period.
 class FourierTrajectory final : public Trajectory {
  public:
