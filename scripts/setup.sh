@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # One-command set-up on Debian 12 (as root): install what is missing, build, then
-#   scripts/setup.sh run    run the shipped example: delta-sim run data/paper.json
+#   scripts/setup.sh run    run the shipped example: delta-sim run data/paper.json, and draw its
+#                           figures (delta-sim plot out/paper)
 #   scripts/setup.sh test   run the whole test suite (what CI runs): the release build's tests,
 #                           then the same tests built with AddressSanitizer + UBSan (preset asan)
 #   scripts/setup.sh build  just build
@@ -11,6 +12,7 @@ mode="${1:-run}"
 packages=(build-essential cmake g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev libgtest-dev
           libbenchmark-dev libvalijson-dev zlib1g-dev libmujoco-dev
+          gnuplot-nox fonts-dejavu-core                 # delta-sim plot
           clang libclang-rt-14-dev hyperfine time   # scripts/fuzz.sh (libFuzzer), scripts/bench_*.sh
           jq parallel slurm-wlm munge)              # examples/ and their tests (scripts/test_*.sh)
 
@@ -30,7 +32,8 @@ cmake --preset release >/dev/null
 cmake --build --preset release -j "$jobs"
 
 case "$mode" in
-  run)   ./build/release/apps/delta-sim run data/paper.json ;;
+  run)   ./build/release/apps/delta-sim run data/paper.json
+         ./build/release/apps/delta-sim plot out/paper ;;
   test)  ctest --preset release -j "$jobs"
          cmake --preset asan >/dev/null
          cmake --build --preset asan -j "$jobs"

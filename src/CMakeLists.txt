@@ -16,6 +16,7 @@ add_library(delta_sim STATIC
   delta/csv.cpp
   delta/dynamics.cpp
   delta/geometry.cpp
+  delta/gnuplot.cpp
   delta/identification_data.cpp
   delta/identify.cpp
   delta/identify_command.cpp
@@ -27,6 +28,10 @@ add_library(delta_sim STATIC
   delta/output_files.cpp
   delta/plant.cpp
   delta/plant_stepper.cpp
+  delta/plot_command.cpp
+  delta/plot_identify.cpp
+  delta/plot_run.cpp
+  delta/plot_sweep.cpp
   delta/regressor.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp

@@ -3,6 +3,7 @@ add_executable(delta_sim_tests
   bad_input_test.cpp
   cli_test.cpp
   output_test.cpp
+  plot_test.cpp
   identify_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp

@@ -133,6 +133,78 @@ CsvTable read_csv(std::istream& in, const std::string& source, const std::vector
   return table;
 }
 
+int CsvRecords::find(const std::string& name) const {
+  const auto it = std::find(header.begin(), header.end(), name);
+  return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+}
+
+CsvRecords read_csv_records(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string() + ": cannot open file for reading");
+  CsvRecords records;
+  records.source = file.string();
+  long line_number = 0;
+  std::string line;
+  // One record, which may span lines inside quotes.
+  auto next_record = [&](std::vector<std::string>& fields, long& first_line) -> bool {
+    fields.clear();
+    if (!std::getline(in, line)) return false;
+    first_line = ++line_number;
+    std::string field;
+    bool quoted = false;
+    for (std::size_t i = 0;; ++i) {
+      if (i == line.size()) {
+        if (!quoted) break;
+        if (!std::getline(in, line)) {
+          throw InputError(records.source + ":" + std::to_string(first_line) + ": a quoted field is not closed");
+        }
+        ++line_number;
+        field += '\n';
+        i = static_cast<std::size_t>(-1);
+        continue;
+      }
+      const char c = line[i];
+      if (quoted) {
+        if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
+          field += '"';
+          ++i;
+        } else if (c == '"') {
+          quoted = false;
+        } else {
+          field += c;
+        }
+      } else if (c == '"') {
+        quoted = true;
+      } else if (c == ',') {
+        fields.push_back(trim(field));
+        field.clear();
+      } else {
+        field += c;
+      }
+    }
+    fields.push_back(trim(field));
+    return true;
+  };
+  std::vector<std::string> fields;
+  long first_line = 0;
+  while (next_record(fields, first_line)) {
+    if (fields.size() == 1 && fields[0].empty()) continue;
+    if (records.header.empty()) {
+      if (first_line == 1 && fields[0].rfind("\xEF\xBB\xBF", 0) == 0) fields[0].erase(0, 3);
+      records.header = fields;
+      continue;
+    }
+    if (fields.size() != records.header.size()) {
+      throw InputError(records.source + ":" + std::to_string(first_line) + ": expected " +
+                       std::to_string(records.header.size()) + " fields, got " + std::to_string(fields.size()));
+    }
+    records.rows.push_back(fields);
+    records.lines.push_back(first_line);
+  }
+  if (records.header.empty()) throw InputError(records.source + ": empty file (expected a header row)");
+  return records;
+}
+
 void require_increasing(const CsvTable& table, const std::string& column) {
   const std::vector<double>& values = table.column(column);
   for (std::size_t row = 1; row < values.size(); ++row) {

@@ -36,6 +36,20 @@ CsvTable read_csv(const std::filesystem::path& file, const std::vector<std::stri
 CsvTable read_csv(std::istream& in, const std::string& source, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional = {});
 
+/// Text fields of a CSV file with a header row (RFC 4180 quoting: "a ""b""", a quoted field may
+/// hold commas and line breaks), for tables that are not all numbers (a sweep's results.csv).
+struct CsvRecords {
+  std::string source;                         // file name, for messages
+  std::vector<std::string> header;
+  std::vector<std::vector<std::string>> rows;  // each as wide as the header
+  std::vector<long> lines;                     // file line on which each row starts
+
+  /// Index of a header column, or -1.
+  int find(const std::string& name) const;
+};
+/// InputError naming file:line for an unterminated quote or a row of the wrong width.
+CsvRecords read_csv_records(const std::filesystem::path& file);
+
 /// Throws InputError unless the column is strictly increasing, naming the first bad line.
 void require_increasing(const CsvTable& table, const std::string& column);
 

@@ -51,6 +51,21 @@ nlohmann::json models_json(const std::vector<ModelFit>& models, bool with_parame
   return out;
 }
 
+// The dimensions as a user gives them (GeometryParameters), recovered from the geometry.
+nlohmann::json geometry_json(const Geometry& geometry) {
+  nlohmann::json angles = nlohmann::json::array();
+  for (const Eigen::Vector3d& radial : geometry.radial) {
+    double degrees = std::atan2(radial.y(), radial.z()) * 180.0 / M_PI;  // u_i = (0, sin φ_i, cos φ_i)
+    if (degrees < 0) degrees += 360.0;
+    angles.push_back(degrees);
+  }
+  return {{"base_radius", geometry.base_radius},
+          {"platform_radius", geometry.platform_radius},
+          {"disk_radius", geometry.disk_radius},
+          {"rod_length", geometry.rod_length},
+          {"arm_angles_deg", angles}};
+}
+
 }  // namespace
 
 Mechanism load_mechanism(const std::optional<std::filesystem::path>& config) {
@@ -101,7 +116,10 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
                            {"short_rod", mechanism.masses.short_rod},
                            {"half_disk", mechanism.masses.half_disk}}},
                          {"rotor_inertia", mechanism.rotor_inertia},
-                         {"coulomb_velocity", mechanism.coulomb_velocity}};
+                         {"coulomb_velocity", mechanism.coulomb_velocity},
+                         {"geometry", geometry_json(mechanism.geometry)}};
+  auto optional_number = [](const std::optional<double>& value) { return value ? nlohmann::json(*value) : nlohmann::json(nullptr); };
+  report["requested_window"] = {optional_number(request.read.from_s), optional_number(request.read.to_s)};
   report["loss"] = {{"type", loss_name(request.options.loss)}, {"scale", request.options.loss.scale}};
   report["friction"] = request.options.friction;
 

@@ -1,0 +1,292 @@
+#include "delta/gnuplot.hpp"
+
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <fcntl.h>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iterator>
+#include <sstream>
+#include <system_error>
+
+#include "delta/errors.hpp"
+#include "delta/output_files.hpp"
+
+extern char** environ;
+
+namespace delta {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kMissingGnuplot =
+    "gnuplot not found on PATH: delta-sim plot draws with gnuplot; install it (Debian: apt-get install gnuplot-nox)";
+
+// A private folder under the system's temporary folder, removed with everything in it.
+class TemporaryFolder {
+ public:
+  TemporaryFolder() {
+    const char* base = std::getenv("TMPDIR");
+    std::string pattern = std::string(base && *base ? base : "/tmp") + "/delta-sim-plot-XXXXXX";
+    if (mkdtemp(pattern.data()) == nullptr) throw IoError(system_reason(pattern + ": cannot create a temporary folder", errno));
+    path_ = pattern;
+  }
+  ~TemporaryFolder() {
+    std::error_code ignored;
+    fs::remove_all(path_, ignored);
+  }
+  TemporaryFolder(const TemporaryFolder&) = delete;
+  TemporaryFolder& operator=(const TemporaryFolder&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+};
+
+std::string read_whole(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+std::string terminal_command(const ImageStyle& style) {
+  const std::string size = std::to_string(style.width_px) + "," + std::to_string(style.height_px);
+  switch (style.format) {
+    case ImageFormat::png:
+      return "set terminal pngcairo size " + size + " noenhanced font 'Sans,10' background rgb 'white'\n";
+    case ImageFormat::svg:
+      return "set terminal svg size " + size + " noenhanced font 'Sans,10' background rgb 'white'\n";
+    case ImageFormat::pdf: {
+      char inches[64];
+      std::snprintf(inches, sizeof inches, "%.2fin,%.2fin", style.width_px / 100.0, style.height_px / 100.0);
+      return std::string("set terminal pdfcairo size ") + inches + " noenhanced font 'Sans,10'\n";
+    }
+  }
+  return {};
+}
+
+// Runs `gnuplot script` with stdout discarded and stderr into `messages`; returns its wait status.
+int run_gnuplot(const fs::path& gnuplot, const fs::path& script, const fs::path& messages) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, messages.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  const std::string program = gnuplot.string();
+  const std::string argument = script.string();
+  char* argv[] = {const_cast<char*>(program.c_str()), const_cast<char*>(argument.c_str()), nullptr};
+  pid_t child = 0;
+  const int spawned = posix_spawn(&child, program.c_str(), &actions, nullptr, argv, environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawned == ENOENT) throw InputError(kMissingGnuplot);
+  if (spawned != 0) throw IoError(system_reason(program + ": cannot start", spawned));
+  int status = 0;
+  while (waitpid(child, &status, 0) < 0) {
+    if (errno != EINTR) throw IoError(system_reason(program + ": cannot wait for it", errno));
+  }
+  return status;
+}
+
+std::vector<std::string> lines_of(const std::string& text) {
+  std::vector<std::string> lines;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.find_first_not_of(" \t\r^") != std::string::npos) lines.push_back(line);
+  }
+  return lines;
+}
+
+}  // namespace
+
+ImageFormat parse_image_format(const std::string& text) {
+  if (text == "png") return ImageFormat::png;
+  if (text == "svg") return ImageFormat::svg;
+  if (text == "pdf") return ImageFormat::pdf;
+  throw InputError("--format " + text + ": expected png, svg or pdf");
+}
+
+void parse_image_size(const std::string& text, ImageStyle& style) {
+  int width = 0, height = 0;
+  char separator = 0, rest = 0;
+  const bool parsed = std::sscanf(text.c_str(), "%d%c%d%c", &width, &separator, &height, &rest) == 3 &&
+                      (separator == 'x' || separator == 'X');
+  if (!parsed || width < 100 || height < 100 || width > 10000 || height > 10000) {
+    throw InputError("--size " + text + ": expected WxH in pixels, each 100 to 10000, e.g. 1000x750");
+  }
+  style.width_px = width;
+  style.height_px = height;
+}
+
+std::string image_extension(ImageFormat format) {
+  switch (format) {
+    case ImageFormat::png: return ".png";
+    case ImageFormat::svg: return ".svg";
+    case ImageFormat::pdf: return ".pdf";
+  }
+  return {};
+}
+
+fs::path find_gnuplot() {
+  const char* path = std::getenv("PATH");
+  std::istringstream folders(path ? path : "");
+  for (std::string folder; std::getline(folders, folder, ':');) {
+    if (folder.empty()) folder = ".";
+    const fs::path candidate = fs::path(folder) / "gnuplot";
+    struct stat info {};
+    if (stat(candidate.c_str(), &info) == 0 && S_ISREG(info.st_mode) && access(candidate.c_str(), X_OK) == 0) {
+      return candidate;
+    }
+  }
+  return {};
+}
+
+std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const ImageStyle& style,
+                                     const fs::path& folder) {
+  const fs::path gnuplot = find_gnuplot();
+  if (gnuplot.empty()) throw InputError(kMissingGnuplot);
+  TemporaryFolder scratch;
+  const std::string extension = image_extension(style.format);
+  std::string script = terminal_command(style);
+  for (const Figure& figure : figures) {
+    script += "reset\nset output " + gnuplot_string((scratch.path() / (figure.name + extension)).string()) + "\n";
+    script += figure.commands;
+    script += "\nunset multiplot\nset output\n";
+  }
+  const fs::path script_file = scratch.path() / "figures.gp";
+  const fs::path messages_file = scratch.path() / "gnuplot.messages";
+  {
+    std::ofstream out(script_file, std::ios::binary);
+    out << script;
+    if (!out.flush()) throw IoError(system_reason(script_file.string() + ": cannot write", errno));
+  }
+  const int status = run_gnuplot(gnuplot, script_file, messages_file);
+  const std::vector<std::string> messages = lines_of(read_whole(messages_file));
+  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+    std::string reason = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
+                                             : "exit status " + std::to_string(WEXITSTATUS(status));
+    for (const std::string& line : messages) reason += "; " + line;
+    throw RunError("gnuplot failed (" + gnuplot.string() + ", " + reason + "); no figure was written");
+  }
+  for (const std::string& line : messages) std::fprintf(stderr, "delta-sim: gnuplot: %s\n", line.c_str());
+  std::vector<fs::path> written;
+  for (const Figure& figure : figures) {
+    const fs::path image = scratch.path() / (figure.name + extension);
+    std::error_code error;
+    if (fs::file_size(image, error) == 0 || error) {
+      throw RunError("gnuplot made no image for " + figure.name + extension + "; no figure was written");
+    }
+  }
+  for (const Figure& figure : figures) {
+    const fs::path target = folder / (figure.name + extension);
+    write_file_in_locked_folder(target, read_whole(scratch.path() / (figure.name + extension)));
+    written.push_back(target);
+  }
+  return written;
+}
+
+std::string gnuplot_string(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+PlotData decimate_envelope(std::vector<std::vector<double>> columns, std::size_t max_rows) {
+  PlotData data;
+  data.source_rows = columns.empty() ? 0 : columns.front().size();
+  if (data.source_rows <= max_rows || columns.empty() || max_rows < 4) {
+    data.columns = std::move(columns);
+    return data;
+  }
+  const std::size_t buckets = max_rows / 2;
+  data.method = "the min and max of each bucket";
+  const std::size_t n = data.source_rows;
+  data.columns.assign(columns.size(), {});
+  for (auto& column : data.columns) column.reserve(2 * buckets);
+  for (std::size_t b = 0; b < buckets; ++b) {
+    const std::size_t first = b * n / buckets, last = (b + 1) * n / buckets - 1;
+    data.columns[0].push_back(columns[0][first]);
+    data.columns[0].push_back(columns[0][last]);
+    for (std::size_t c = 1; c < columns.size(); ++c) {
+      // NaN (a gap) is kept if the whole bucket is NaN, ignored otherwise.
+      // The extreme that comes first in the bucket is drawn first, so a slope stays a slope.
+      double low = NAN, high = NAN;
+      std::size_t low_at = first, high_at = first;
+      for (std::size_t i = first; i <= last; ++i) {
+        const double v = columns[c][i];
+        if (std::isnan(v)) continue;
+        if (std::isnan(low) || v < low) low = v, low_at = i;
+        if (std::isnan(high) || v > high) high = v, high_at = i;
+      }
+      data.columns[c].push_back(low_at <= high_at ? low : high);
+      data.columns[c].push_back(low_at <= high_at ? high : low);
+    }
+  }
+  return data;
+}
+
+PlotData decimate_stride(std::vector<std::vector<double>> columns, std::size_t max_rows) {
+  PlotData data;
+  data.source_rows = columns.empty() ? 0 : columns.front().size();
+  if (data.source_rows <= max_rows || columns.empty() || max_rows < 2) {
+    data.columns = std::move(columns);
+    return data;
+  }
+  const std::size_t stride = (data.source_rows - 1 + max_rows - 2) / (max_rows - 1);
+  data.method = "every " + std::to_string(stride) + "th sample";
+  data.columns.assign(columns.size(), {});
+  for (std::size_t i = 0;; i += stride) {
+    const std::size_t row = std::min(i, data.source_rows - 1);
+    for (std::size_t c = 0; c < columns.size(); ++c) data.columns[c].push_back(columns[c][row]);
+    if (row == data.source_rows - 1) break;
+  }
+  return data;
+}
+
+void append_data_block(std::string& script, const std::string& name, const PlotData& data) {
+  script += "$" + name + " << EOD\n";
+  char number[32];
+  for (std::size_t row = 0; row < data.rows(); ++row) {
+    for (std::size_t c = 0; c < data.columns.size(); ++c) {
+      const double v = data.columns[c][row];
+      if (std::isfinite(v)) {
+        std::snprintf(number, sizeof number, "%.10g", v);
+      } else {
+        std::snprintf(number, sizeof number, "NaN");
+      }
+      if (c) script += ' ';
+      script += number;
+    }
+    script += '\n';
+  }
+  script += "EOD\n";
+}
+
+std::string series_colour(std::size_t i) {
+  static const char* colours[] = {"#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000"};
+  return gnuplot_string(colours[i % (sizeof colours / sizeof colours[0])]);
+}
+
+std::string corner_note(const std::vector<std::string>& notes) {
+  std::string text;
+  for (const std::string& note : notes) {
+    if (note.empty()) continue;
+    text += (text.empty() ? "" : "; ") + note;
+  }
+  if (text.empty()) return {};
+  return "set label 999 " + gnuplot_string(text) + " at screen 0.995, screen 0.012 right font ',8' textcolor rgb '#777777'\n";
+}
+
+std::string decimation_note(const PlotData& data) {
+  if (!data.decimated()) return {};
+  return "decimated for drawing: " + std::to_string(data.rows()) + " points for " + std::to_string(data.source_rows) +
+         " samples (" + data.method + ")";
+}
+
+}  // namespace delta

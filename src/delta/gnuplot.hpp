@@ -1,0 +1,80 @@
+#pragma once
+// Drawing with gnuplot (Debian gnuplot-nox), run as a child process on a script that carries its
+// own data (inline data blocks): figures as a list of {file name, commands}, rendered together by
+// one gnuplot process into a private temporary folder, then written into the output folder.
+#include <cstddef>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace delta {
+
+enum class ImageFormat { png, svg, pdf };
+
+struct ImageStyle {
+  ImageFormat format = ImageFormat::png;
+  int width_px = 1000;   // pdf: 100 px to the inch
+  int height_px = 750;
+};
+
+/// "png" | "svg" | "pdf"; InputError "--format X: expected png, svg or pdf" otherwise.
+ImageFormat parse_image_format(const std::string& text);
+/// "WxH" in pixels, each 100..10000; InputError "--size X: expected WxH in pixels, e.g. 1000x750".
+void parse_image_size(const std::string& text, ImageStyle& style);
+/// ".png", ".svg", ".pdf".
+std::string image_extension(ImageFormat format);
+
+/// One image: its file name without extension and the gnuplot commands that draw it (after the
+/// terminal and output are set, and `reset`). Data blocks named in one figure must not be
+/// reused by another.
+struct Figure {
+  std::string name;
+  std::string commands;
+};
+
+/// Renders every figure with one gnuplot process and writes `<name><extension>` into `folder`
+/// (created if needed; each file written whole, under the folder's lock). Returns the files
+/// written, in order. InputError when gnuplot is not on PATH (naming the package); RunError when
+/// gnuplot fails (with its first message). gnuplot's warnings go to stderr, prefixed.
+std::vector<std::filesystem::path> render_figures(const std::vector<Figure>& figures, const ImageStyle& style,
+                                                  const std::filesystem::path& folder);
+
+/// The executable gnuplot found on PATH, or an empty path.
+std::filesystem::path find_gnuplot();
+
+// ---- writing scripts ----------------------------------------------------------------------------
+
+/// `text` as a gnuplot single-quoted string ('it''s').
+std::string gnuplot_string(const std::string& text);
+
+/// Columns of equal length, drawn against the first.
+struct PlotData {
+  std::vector<std::vector<double>> columns;
+  std::size_t source_rows = 0;  // rows before decimation
+  std::string method;           // how it was decimated, for the figure's note
+  std::size_t rows() const { return columns.empty() ? 0 : columns.front().size(); }
+  bool decimated() const { return rows() < source_rows; }
+};
+
+/// At most about `max_rows` rows that keep the look of every column plotted against column 0:
+/// the rows are cut into buckets, and each bucket gives two rows, at its first and last abscissa,
+/// holding each column's minimum and then its maximum over the bucket (so peaks and the envelope
+/// survive). Data with no more than `max_rows` rows are returned as they are.
+PlotData decimate_envelope(std::vector<std::vector<double>> columns, std::size_t max_rows);
+/// Every k-th row (and the last), for curves whose columns must stay paired (a path y(z)).
+PlotData decimate_stride(std::vector<std::vector<double>> columns, std::size_t max_rows);
+
+/// Appends `$name << EOD` … `EOD`, the numbers at 10 significant digits; NaN as "NaN" (a gap).
+void append_data_block(std::string& script, const std::string& name, const PlotData& data);
+
+/// Colour of series i (colour-blind-safe, cycling), as a gnuplot `rgb` string.
+std::string series_colour(std::size_t i);
+
+/// `set label` commands for a small grey note in the lower right corner of the image (empty
+/// notes skipped, several joined by "; ").
+std::string corner_note(const std::vector<std::string>& notes);
+
+/// The corner note "drawn from N of M samples (min/max per bucket)", or nothing.
+std::string decimation_note(const PlotData& data);
+
+}  // namespace delta

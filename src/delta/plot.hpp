@@ -1,0 +1,78 @@
+#pragma once
+// The figures `delta-sim plot` draws (docs/plotting.md), as gnuplot figures built from data:
+// - a run's log: the paper's Figs. 4–8 (x tracking, y–z path, Cartesian errors, joint angles and
+//   errors, joint torques), several runs overlaid on the same axes;
+// - an identification report: measured vs predicted torques, residuals, the rod-split estimates;
+// - a sweep's results.csv: a metric against one swept parameter (line) or two (heat map).
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "delta/csv.hpp"
+#include "delta/gnuplot.hpp"
+
+namespace delta {
+
+/// Rows handed to gnuplot per curve at most; longer data are decimated (and the figure says so).
+inline constexpr std::size_t kMaxPlotRows = 4000;
+
+// ---- runs ---------------------------------------------------------------------------------------
+
+/// A run's log and what its summary.json (beside it, if there) says about it.
+struct RunLog {
+  std::filesystem::path file;  // the log.csv
+  std::string config_name;     // the summary's config_file, else the log's path
+  std::string label;           // legend entry (set by run_figures when several runs share a name)
+  double settle_time_s = 2.0;  // the summary's, else the default metrics.settle_time
+  std::string status;          // the summary's status ("ok", "failed", "interrupted"), or empty
+  CsvTable table;
+};
+
+/// The log columns the run figures need (all of them required).
+const std::vector<std::string>& run_plot_columns();
+
+/// Reads `log.csv` (or the folder holding it) and the summary beside it. InputError naming the
+/// file and line, or the missing column.
+RunLog read_run_log(const std::filesystem::path& log_or_folder);
+
+/// Figs. 4–8 for one run, or for several overlaid (labels made unique).
+std::vector<Figure> run_figures(std::vector<RunLog> runs);
+
+// ---- identification -----------------------------------------------------------------------------
+
+/// Torques [N·m] of one log: measured and as predicted by each model of a report.
+struct TorquePredictions {
+  std::string log;                        // the log they come from
+  std::vector<double> t;                  // [s]
+  std::vector<std::vector<double>> tau;   // [joint][sample], measured (filtered like the fit's)
+  std::vector<std::string> models;        // model names, in the report's order
+  std::vector<std::vector<std::vector<double>>> predicted;  // [model][joint][sample]
+};
+
+/// Re-reads a report's log (and its validation log) as identify read it and evaluates each of
+/// the report's models on it. A relative log path is tried from the working folder, then from the
+/// report's folder. InputError when the report is not one identify wrote, or a log is missing.
+std::vector<TorquePredictions> report_predictions(const nlohmann::json& report,
+                                                  const std::filesystem::path& report_file);
+
+/// Torques and residuals per log, and the split estimates against 2/3 and 1/2.
+std::vector<Figure> identification_figures(const nlohmann::json& report, const std::string& report_name,
+                                           const std::vector<TorquePredictions>& predictions);
+
+// ---- sweeps -------------------------------------------------------------------------------------
+
+struct SweepPlotOptions {
+  std::string metric = "settled_max";  // a metric column of results.csv
+  std::string x, y;                    // swept parameters on the axes; default the swept ones
+  bool log_x = false, log_y = false;   // logarithmic axes (the line plot's value axis is y)
+};
+
+/// A metric against one swept parameter (a line) or two (a heat map with the values written in
+/// the cells, or a coloured scatter when the points are not a grid). Runs that failed or did not
+/// finish are marked and counted, not dropped. InputError for an unknown metric or parameter.
+std::vector<Figure> sweep_figures(const CsvRecords& results, const SweepPlotOptions& options);
+
+}  // namespace delta

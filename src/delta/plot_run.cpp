@@ -1,0 +1,320 @@
+// The paper's Figs. 4–8 from run logs (docs/plotting.md §1).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <system_error>
+
+#include "delta/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/plot.hpp"
+
+namespace delta {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDegrees = 180.0 / M_PI;
+constexpr double kMillimetres = 1e3;
+
+// Columns of a run's data block, 1-based as gnuplot counts them.
+enum Column : int {
+  kT = 1, kX, kY, kZ, kXd, kYd, kZd,
+  kErrorX, kErrorY, kErrorZ, kErrorNorm,      // X_d − X [mm], |X_d − X| [mm]
+  kThetaD1, kThetaD2, kThetaD3,               // θ_d [deg]
+  kJointError1, kJointError2, kJointError3,   // θ_d − θ [deg]
+  kTau1, kTau2, kTau3,                        // [N·m]
+  kColumnCount = kTau3
+};
+
+std::string number(double value) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%.6g", value);
+  return text;
+}
+
+// The block's columns (t first) from a log table.
+std::vector<std::vector<double>> run_columns(const CsvTable& table) {
+  const std::size_t n = table.rows();
+  std::vector<std::vector<double>> c(kColumnCount, std::vector<double>(n));
+  const char* position[] = {"x", "y", "z"};
+  const char* desired[] = {"x_d", "y_d", "z_d"};
+  c[kT - 1] = table.column("t");
+  for (int k = 0; k < 3; ++k) {
+    c[kX - 1 + k] = table.column(position[k]);
+    c[kXd - 1 + k] = table.column(desired[k]);
+  }
+  for (std::size_t row = 0; row < n; ++row) {
+    double squared = 0;
+    for (int k = 0; k < 3; ++k) {
+      const double e = c[kXd - 1 + k][row] - c[kX - 1 + k][row];
+      c[kErrorX - 1 + k][row] = kMillimetres * e;
+      squared += e * e;
+    }
+    c[kErrorNorm - 1][row] = kMillimetres * std::sqrt(squared);
+  }
+  for (int i = 0; i < 3; ++i) {
+    const std::string joint = std::to_string(i + 1);
+    const auto& theta = table.column("theta" + joint);
+    const auto& theta_d = table.column("theta" + joint + "_d");
+    const auto& tau = table.column("tau" + joint);
+    for (std::size_t row = 0; row < n; ++row) {
+      c[kThetaD1 - 1 + i][row] = kDegrees * theta_d[row];
+      c[kJointError1 - 1 + i][row] = kDegrees * (theta_d[row] - theta[row]);
+      c[kTau1 - 1 + i][row] = tau[row];
+    }
+  }
+  return c;
+}
+
+// Data blocks $run<i> (every column against t, envelope-decimated) and $path<i> (y, z, y_d, z_d,
+// paired), and the corner note when decimated.
+std::string run_blocks(const std::vector<RunLog>& runs, std::string& note) {
+  std::string script;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    std::vector<std::vector<double>> columns = run_columns(runs[i].table);
+    const PlotData path = decimate_stride({columns[kY - 1], columns[kZ - 1], columns[kYd - 1], columns[kZd - 1]}, kMaxPlotRows);
+    const PlotData data = decimate_envelope(std::move(columns), kMaxPlotRows);
+    append_data_block(script, "run" + std::to_string(i), data);
+    append_data_block(script, "path" + std::to_string(i), path);
+    if (note.empty()) note = decimation_note(data);
+  }
+  return script;
+}
+
+std::string title_of(const std::vector<RunLog>& runs, const std::string& what) {
+  std::string names;
+  for (std::size_t i = 0; i < runs.size(); ++i) names += (i ? " vs " : "") + runs[i].config_name;
+  return gnuplot_string(names + ": " + what);
+}
+
+// True when some run goes past the (first run's) settle time: there is a settled window to show.
+bool has_settled_window(const std::vector<RunLog>& runs) {
+  return std::any_of(runs.begin(), runs.end(), [&](const RunLog& run) {
+    return run.table.column("t").back() > runs.front().settle_time_s;
+  });
+}
+
+// The grey band over t >= settle time, and its label (nothing when no run gets there).
+std::string settled_band(const std::vector<RunLog>& runs) {
+  if (!has_settled_window(runs)) return {};
+  const std::string t = number(runs.front().settle_time_s);
+  return "set object 1 rect from first " + t + ", graph 0 to graph 1, graph 1 behind fillcolor rgb '#ececec' "
+         "fillstyle solid 1.0 noborder\n"
+         "set label 1 " + gnuplot_string("settled (t >= " + t + " s)") + " at first " + t +
+         ", graph 0.05 offset 0.5,0 font ',8' textcolor rgb '#555555'\n";
+}
+
+// Multiplot of `panels` stacked panels sharing the time axis, titled.
+std::string stacked(int panels, const std::string& title) {
+  return "set multiplot layout " + std::to_string(panels) + ",1 title " + title +
+         " font ',11' margins 0.09,0.97,0.08,0.92 spacing 0,0.035\n";
+}
+
+// A panel placed by its edges, as fractions of the image (for layouts `layout` cannot make).
+std::string panel(double left, double right, double bottom, double top) {
+  return "set lmargin at screen " + number(left) + "; set rmargin at screen " + number(right) +
+         "; set bmargin at screen " + number(bottom) + "; set tmargin at screen " + number(top) + "\n";
+}
+
+// The panel of the settled window alone (t >= settle time, its own y range) drawing `curves`, or,
+// when no run gets there, the panel saying so. Leaves the x range and the title as they were.
+std::string settled_panel(const std::vector<RunLog>& runs, const std::string& curves, bool titled) {
+  const std::string t = number(runs.front().settle_time_s);
+  std::string s = "unset object 1; unset label 1\nset ylabel ''\nunset key\n";
+  s += titled ? "set title " + gnuplot_string("settled window, t >= " + t + " s") + " font ',9'\n" : "unset title\n";
+  if (has_settled_window(runs)) return s + "set xrange [" + t + ":*]\nplot " + curves + "\nset xrange [*:*]\nunset title\n";
+  s += "set label 2 " + gnuplot_string("no settled window: the run ends before t = " + t + " s") + " at graph 0.5, graph 0.5 center\n";
+  return s + "set xrange [0:1]\nset yrange [0:1]\nunset xtics\nunset ytics\nplot -1 notitle\n"
+             "unset label 2\nset xrange [*:*]\nset yrange [*:*]\nset xtics\nset ytics\nunset title\n";
+}
+
+std::string line(std::size_t run, const std::string& dash = "1") {
+  return " with lines linewidth 1.5 dashtype " + dash + " linecolor rgb " + series_colour(run);
+}
+
+const char* kDesiredStyle = " with lines linewidth 1.5 dashtype 2 linecolor rgb '#000000'";
+
+std::string using_column(int column) { return " using 1:" + std::to_string(column); }
+
+// "actual x" for one run; "actual x, paper-pd (failed)" among several.
+std::string actual(const std::vector<RunLog>& runs, std::size_t i, const std::string& what) {
+  const RunLog& run = runs[i];
+  std::string name = "actual" + what + (runs.size() > 1 ? ", " + run.label : "");
+  if (!run.status.empty() && run.status != "ok") name += " (" + run.status + ")";
+  return name;
+}
+
+// One curve per run of a column (the legend naming the runs only when there are several).
+std::string curves(const std::vector<RunLog>& runs, int column) {
+  std::string s;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    s += std::string(i ? ", " : "") + "$run" + std::to_string(i) + using_column(column) + " title " +
+         gnuplot_string(runs[i].label) + line(i);
+  }
+  return s;
+}
+
+std::string key_for(const std::vector<RunLog>& runs) {
+  return runs.size() > 1 ? "set key top right box opaque font ',8'\n" : "unset key\n";
+}
+
+// Fig. 4: x against time, desired and actual.
+Figure x_tracking(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += "set title " + title_of(runs, "x tracking, desired vs actual (paper Fig. 4)") + "\n";
+  s += "set xlabel 'time t [s]'\nset ylabel 'x [m]'\nset grid\nset key bottom right box opaque\n";
+  s += "plot $run0" + using_column(kXd) + " title 'desired x_d'" + kDesiredStyle;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    s += ", \\\n  $run" + std::to_string(i) + using_column(kX) + " title " + gnuplot_string(actual(runs, i, " x")) + line(i);
+  }
+  return {"fig4-x-tracking", s + "\n"};
+}
+
+// Fig. 5: the path in the y–z plane (y horizontal, z up), desired and actual, starts marked.
+Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks;
+  s += "set title " + title_of(runs, "path in the y-z plane, desired vs actual (paper Fig. 5)") + "\n";
+  s += "set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\nset size ratio -1\nset key outside right top box\n";
+  s += "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+  s += "plot $path0 using 3:4 title 'desired' " + std::string(kDesiredStyle);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string block = "$path" + std::to_string(i);
+    s += ", \\\n  " + block + " using 1:2 title " + gnuplot_string(actual(runs, i, "")) + line(i);
+    s += ", \\\n  " + block + " every ::0::0 using 1:2 title " +
+         gnuplot_string("start" + (runs.size() > 1 ? ", " + runs[i].label : std::string())) +
+         " with points pointtype 7 pointsize 1.2 linecolor rgb " + series_colour(i);
+  }
+  return {"fig5-yz-path", s + "\n"};
+}
+
+// Fig. 6: Cartesian errors X_d − X per axis [mm], and |X_d − X| on a log scale with the 3 mm mark.
+Figure cartesian_errors(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += stacked(4, title_of(runs, "Cartesian tracking errors (paper Fig. 6)"));
+  s += "set grid\n" + key_for(runs) + "set format x ''\n";
+  const char* axes[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    s += "set ylabel " + gnuplot_string(std::string("e_") + axes[k] + " = " + axes[k] + "_d - " + axes[k] + " [mm]") + "\n";
+    s += "plot " + curves(runs, kErrorX + k) + "\n";
+    if (k == 0) s += "set key off\n";
+  }
+  s += "set format x '%g'\nset xlabel 'time t [s]'\nset logscale y\n";
+  s += "set ylabel '|X_d - X| [mm], log scale'\nset key bottom left box opaque font ',8'\nplot ";
+  const std::string norm = std::to_string(kErrorNorm);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    // A zero error has no logarithm: drawn at 1 nm instead of leaving a gap.
+    s += std::string(i ? ", " : "") + "$run" + std::to_string(i) + " using 1:($" + norm + " > 1e-6 ? $" + norm +
+         " : 1e-6) notitle" + line(i);
+  }
+  s += ", 3 title '3 mm (the paper''s bound)' with lines dashtype 3 linewidth 1.5 linecolor rgb '#444444'\n";
+  return {"fig6-cartesian-errors", s};
+}
+
+// Fig. 7: desired joint angles; the joint errors θ_d − θ over the whole run and in the settled window.
+Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += "set multiplot title " + title_of(runs, "desired joint angles and joint errors (paper Fig. 7)") + " font ',11'\n";
+  s += "set grid\nset key top right box opaque font ',8'\n";
+  s += panel(0.08, 0.97, 0.61, 0.91) + "set xlabel 'time t [s]'\nset ylabel 'desired angle theta_d [deg]'\nplot ";
+  for (int j = 0; j < 3; ++j) {
+    s += std::string(j ? ", " : "") + "$run0" + using_column(kThetaD1 + j) + " title " +
+         gnuplot_string("theta" + std::to_string(j + 1) + "_d") + line(static_cast<std::size_t>(j));
+  }
+  const char* dashes[] = {"1", "2", "3", "4", "5"};
+  std::string errors;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const std::string name = "joint " + std::to_string(j + 1) + (runs.size() > 1 ? ", " + runs[i].label : "");
+      errors += std::string(i || j ? ", " : "") + "$run" + std::to_string(i) + using_column(kJointError1 + j) +
+                " title " + gnuplot_string(name) + line(static_cast<std::size_t>(j), dashes[i % 5]);
+    }
+  }
+  s += "\n" + panel(0.08, 0.50, 0.08, 0.46) + "set title 'whole run' font ',9'\n";
+  s += "set ylabel 'joint error theta_d - theta [deg]'\nplot " + errors + "\n";
+  s += panel(0.57, 0.97, 0.08, 0.46) + settled_panel(runs, errors, true);
+  return {"fig7-joint-angles", s};
+}
+
+// Fig. 8: the joint torques, one row per joint: the whole run, and the settled window.
+Figure joint_torques(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += "set multiplot title " + title_of(runs, "joint torques (paper Fig. 8)") + " font ',11'\n";
+  s += "set grid\n" + key_for(runs);
+  const double top = 0.91, bottom = 0.08, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  for (int j = 0; j < 3; ++j) {
+    const double panel_top = top - j * (height + gap);
+    s += j == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
+    s += settled_band(runs) + panel(0.08, 0.52, panel_top - height, panel_top) +
+         (j == 0 ? "set title 'whole run' font ',9'\n" : "unset title\n");
+    s += "set ylabel " + gnuplot_string("tau" + std::to_string(j + 1) + " [N*m]") + "\nplot " + curves(runs, kTau1 + j) + "\n";
+    s += panel(0.58, 0.97, panel_top - height, panel_top) + settled_panel(runs, curves(runs, kTau1 + j), j == 0);
+  }
+  return {"fig8-joint-torques", s};
+}
+
+// Legend names: the config's file stem, else the folder's name, else numbered.
+void make_labels_unique(std::vector<RunLog>& runs) {
+  auto unique = [&] {
+    std::map<std::string, int> count;
+    for (const RunLog& run : runs) ++count[run.label];
+    return std::all_of(count.begin(), count.end(), [](const auto& entry) { return entry.second == 1; });
+  };
+  for (RunLog& run : runs) run.label = fs::path(run.config_name).stem().string();
+  if (unique()) return;
+  for (RunLog& run : runs) run.label = run.file.parent_path().filename().string();
+  if (unique()) return;
+  for (std::size_t i = 0; i < runs.size(); ++i) runs[i].label = "run " + std::to_string(i + 1);
+}
+
+}  // namespace
+
+const std::vector<std::string>& run_plot_columns() {
+  static const std::vector<std::string> columns{
+      "t",        "theta1",   "theta2",   "theta3", "tau1", "tau2", "tau3", "theta1_d",
+      "theta2_d", "theta3_d", "x",        "y",      "z",    "x_d",  "y_d",  "z_d"};
+  return columns;
+}
+
+RunLog read_run_log(const fs::path& log_or_folder) {
+  std::error_code error;
+  RunLog run;
+  run.file = fs::is_directory(log_or_folder, error) ? log_or_folder / "log.csv" : log_or_folder;
+  if (!fs::exists(run.file, error)) {
+    throw InputError(run.file.string() + ": no such file (expected a run's log.csv, or the folder holding it)");
+  }
+  run.table = read_csv(run.file, run_plot_columns());
+  if (run.table.rows() < 2) throw InputError(run.file.string() + ": expected at least 2 rows of samples, got " + std::to_string(run.table.rows()));
+  require_increasing(run.table, "t");
+  run.config_name = run.file.string();
+  const fs::path summary_file = run.file.parent_path() / "summary.json";
+  if (fs::is_regular_file(summary_file, error)) {
+    const nlohmann::json summary = read_json_file(summary_file);
+    if (summary.contains("config_file") && summary["config_file"].is_string()) {
+      run.config_name = summary["config_file"].get<std::string>();
+    }
+    const nlohmann::json* tracking = summary.contains("tracking_error_m") ? &summary["tracking_error_m"] : nullptr;
+    if (tracking && tracking->contains("settle_time") && (*tracking)["settle_time"].is_number()) {
+      run.settle_time_s = (*tracking)["settle_time"].get<double>();
+    }
+    if (summary.contains("status") && summary["status"].is_string()) run.status = summary["status"].get<std::string>();
+  }
+  run.label = fs::path(run.config_name).stem().string();
+  return run;
+}
+
+std::vector<Figure> run_figures(std::vector<RunLog> runs) {
+  if (runs.empty()) throw InputError("plot: expected at least one log");
+  make_labels_unique(runs);
+  std::string note;
+  const std::string blocks = run_blocks(runs, note);
+  const std::string corner = corner_note({note});
+  // The data blocks are defined once, with the first figure; gnuplot keeps them across `reset`.
+  std::vector<Figure> figures{x_tracking(runs, blocks), yz_path(runs, ""), cartesian_errors(runs, ""),
+                              joint_angles(runs, ""), joint_torques(runs, "")};
+  for (Figure& figure : figures) figure.commands = corner + figure.commands;
+  return figures;
+}
+
+}  // namespace delta
