@@ -280,7 +280,9 @@ std::string corner_note(const std::vector<std::string>& notes) {
     text += (text.empty() ? "" : "; ") + note;
   }
   if (text.empty()) return {};
-  return "set label 999 " + gnuplot_string(text) + " at screen 0.995, screen 0.012 right font ',8' textcolor rgb '#777777'\n";
+  // A single plot keeps a strip below its x label for the note (multiplots place their panels above it).
+  return "set bmargin 5\nset label 999 " + gnuplot_string(text) +
+         " at screen 0.995, screen 0.012 right font ',8' textcolor rgb '#777777'\n";
 }
 
 std::string decimation_note(const PlotData& data) {

@@ -17,7 +17,7 @@
 namespace delta {
 
 /// Rows handed to gnuplot per curve at most; longer data are decimated (and the figure says so).
-inline constexpr std::size_t kMaxPlotRows = 4000;
+inline constexpr std::size_t kMaxPlotRows = 8000;
 
 // ---- runs ---------------------------------------------------------------------------------------
 
@@ -28,6 +28,7 @@ struct RunLog {
   std::string label;           // legend entry (set by run_figures when several runs share a name)
   double settle_time_s = 2.0;  // the summary's, else the default metrics.settle_time
   std::string status;          // the summary's status ("ok", "failed", "interrupted"), or empty
+  std::string controller;      // the summary's controller type, or empty
   CsvTable table;
 };
 

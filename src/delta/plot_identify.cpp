@@ -132,7 +132,7 @@ std::string number(double value, const char* format = "%.6g") {
 
 std::string stacked(int panels, const std::string& title) {
   return "set multiplot layout " + std::to_string(panels) + ",1 title " + gnuplot_string(title) +
-         " font ',11' margins 0.10,0.97,0.08,0.86 spacing 0,0.035\n";
+         " font ',11' margins 0.10,0.97,0.105,0.86 spacing 0,0.035\n";
 }
 
 double rms(const std::vector<double>& a, const std::vector<double>& b) {
@@ -163,10 +163,10 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
   auto column = [](std::size_t c) { return std::to_string(c + 1); };
 
   std::string torques = block_script + note + stacked(3, title + ": measured and predicted joint torques");
-  std::string residuals = note + stacked(3, title + ": torque residuals, predicted - measured");
+  std::string residuals = note + stacked(3, title + ": torque residuals (predicted - measured), rms per joint in the key");
   // One legend for the three panels, in a row under the title.
   for (std::string* script : {&torques, &residuals}) {
-    *script += "set grid\nset key at screen 0.5, screen 0.915 center top horizontal maxrows 2 font ',9' samplen 2\n"
+    *script += "set grid\nset key at screen 0.5, screen 0.93 center top horizontal maxcols 3 font ',9' samplen 2\n"
                "set format x ''\n";
   }
   for (std::size_t i = 0; i < 3; ++i) {
@@ -184,7 +184,7 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
       std::string rms_text;
       for (std::size_t j = 0; j < 3; ++j) rms_text += (j ? " / " : "") + number(1e3 * rms(p.predicted[m][j], p.tau[j]), "%.3g");
       residuals += std::string(m ? ", " : "") + "$" + block + " using 1:" + column(4 + 3 * models + 3 * m + i) +
-                   " title " + gnuplot_string(p.models[m] + ": rms " + rms_text + " mN*m") +
+                   " title " + gnuplot_string(p.models[m] + " " + rms_text) +
                    " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
     }
     torques += "\n";

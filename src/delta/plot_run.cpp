@@ -109,7 +109,7 @@ std::string settled_band(const std::vector<RunLog>& runs) {
 // Multiplot of `panels` stacked panels sharing the time axis, titled.
 std::string stacked(int panels, const std::string& title) {
   return "set multiplot layout " + std::to_string(panels) + ",1 title " + title +
-         " font ',11' margins 0.09,0.97,0.08,0.92 spacing 0,0.035\n";
+         " font ',11' margins 0.09,0.97,0.105,0.92 spacing 0,0.035\n";
 }
 
 // A panel placed by its edges, as fractions of the image (for layouts `layout` cannot make).
@@ -201,7 +201,7 @@ Figure cartesian_errors(const std::vector<RunLog>& runs, const std::string& bloc
     if (k == 0) s += "set key off\n";
   }
   s += "set format x '%g'\nset xlabel 'time t [s]'\nset logscale y\n";
-  s += "set ylabel '|X_d - X| [mm], log scale'\nset key bottom left box opaque font ',8'\nplot ";
+  s += "set ylabel '|X_d - X| [mm]'\nset key top right box opaque font ',8'\nplot ";
   const std::string norm = std::to_string(kErrorNorm);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     // A zero error has no logarithm: drawn at 1 nm instead of leaving a gap.
@@ -231,9 +231,9 @@ Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) 
                 " title " + gnuplot_string(name) + line(static_cast<std::size_t>(j), dashes[i % 5]);
     }
   }
-  s += "\n" + panel(0.08, 0.50, 0.08, 0.46) + "set title 'whole run' font ',9'\n";
+  s += "\n" + panel(0.08, 0.50, 0.105, 0.46) + "set title 'whole run' font ',9'\n";
   s += "set ylabel 'joint error theta_d - theta [deg]'\nplot " + errors + "\n";
-  s += panel(0.57, 0.97, 0.08, 0.46) + settled_panel(runs, errors, true);
+  s += panel(0.57, 0.97, 0.105, 0.46) + settled_panel(runs, errors, true);
   return {"fig7-joint-angles", s};
 }
 
@@ -242,7 +242,7 @@ Figure joint_torques(const std::vector<RunLog>& runs, const std::string& blocks)
   std::string s = blocks + settled_band(runs);
   s += "set multiplot title " + title_of(runs, "joint torques (paper Fig. 8)") + " font ',11'\n";
   s += "set grid\n" + key_for(runs);
-  const double top = 0.91, bottom = 0.08, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  const double top = 0.91, bottom = 0.105, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
   for (int j = 0; j < 3; ++j) {
     const double panel_top = top - j * (height + gap);
     s += j == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
@@ -261,7 +261,14 @@ void make_labels_unique(std::vector<RunLog>& runs) {
     for (const RunLog& run : runs) ++count[run.label];
     return std::all_of(count.begin(), count.end(), [](const auto& entry) { return entry.second == 1; });
   };
-  for (RunLog& run : runs) run.label = fs::path(run.config_name).stem().string();
+  // Runs under different controllers say which (the computed torque vs PD comparison).
+  const bool controllers_differ = std::any_of(runs.begin(), runs.end(), [&](const RunLog& run) {
+    return run.controller != runs.front().controller;
+  });
+  for (RunLog& run : runs) {
+    run.label = fs::path(run.config_name).stem().string() +
+                (controllers_differ && !run.controller.empty() ? " (" + run.controller + ")" : "");
+  }
   if (unique()) return;
   for (RunLog& run : runs) run.label = run.file.parent_path().filename().string();
   if (unique()) return;
@@ -299,6 +306,8 @@ RunLog read_run_log(const fs::path& log_or_folder) {
       run.settle_time_s = (*tracking)["settle_time"].get<double>();
     }
     if (summary.contains("status") && summary["status"].is_string()) run.status = summary["status"].get<std::string>();
+    const nlohmann::json controller = summary.value("/config/controller/type"_json_pointer, nlohmann::json());
+    if (controller.is_string()) run.controller = controller.get<std::string>();
   }
   run.label = fs::path(run.config_name).stem().string();
   return run;
