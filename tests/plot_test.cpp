@@ -257,6 +257,25 @@ TEST(PlotCommand, AnIdentificationReportGivesTorquesResidualsAndSplitsForItsLogs
   EXPECT_EQ(report["requested_window"], Json::parse("[0.5, null]"));
   EXPECT_EQ(report["mechanism"]["geometry"]["arm_angles_deg"].size(), 3u);
 
+  // The logs are re-read as identify read them: each model's residual rms is the report's.
+  const std::vector<TorquePredictions> predictions = report_predictions(report, dir / "fit/report.json");
+  ASSERT_EQ(predictions.size(), 2u);
+  for (std::size_t log = 0; log < 2; ++log) {
+    const Json& models = log == 0 ? report["models"] : report["validation"]["models"];
+    ASSERT_EQ(predictions[log].models.size(), 5u);
+    EXPECT_EQ(static_cast<long>(predictions[log].t.size()), log == 0 ? report["samples"].get<long>() : report["validation"]["samples"].get<long>());
+    for (std::size_t m = 0; m < 5; ++m) {
+      for (std::size_t j = 0; j < 3; ++j) {
+        double sum = 0;
+        const auto& predicted = predictions[log].predicted[m][j];
+        for (std::size_t k = 0; k < predicted.size(); ++k) sum += std::pow(predicted[k] - predictions[log].tau[j][k], 2);
+        const double rms = std::sqrt(sum / static_cast<double>(predicted.size()));
+        const double expected = models[predictions[log].models[m]]["torque_rms_Nm"][j].get<double>();
+        EXPECT_NEAR(rms, expected, 1e-9 * std::max(expected, 1e-3)) << "log " << log << ", " << predictions[log].models[m] << ", joint " << j;
+      }
+    }
+  }
+
   const Result plotted = run("plot " + (dir / "fit/report.json").string(), dir);
   ASSERT_EQ(plotted.exit_code, 0) << plotted.err;
   EXPECT_EQ(plotted.err, "");
