@@ -20,6 +20,7 @@ add_library(delta_sim STATIC
   delta/identification_data.cpp
   delta/identify.cpp
   delta/identify_command.cpp
+  delta/input_files.cpp
   delta/interrupt.cpp
   delta/json_reader.cpp
   delta/kinematics.cpp

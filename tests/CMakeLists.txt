@@ -4,6 +4,7 @@ add_executable(delta_sim_tests
   cli_test.cpp
   output_test.cpp
   plot_test.cpp
+  hardening_test.cpp
   identify_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp

@@ -1,6 +1,9 @@
 #include "delta/config.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
+#include <map>
 #include <fstream>
 #include <numbers>
 #include <sstream>
@@ -9,6 +12,7 @@
 
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
+#include "delta/input_files.hpp"
 #include "delta/json_reader.hpp"
 #include "delta/schemas.hpp"
 
@@ -250,16 +254,103 @@ void require_positive_definite(const DynamicModel& model, const std::string& wha
 }  // namespace
 
 nlohmann::json read_json_file(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open file for reading");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return parse_json_text(buffer.str(), file.string());
+  return parse_json_text(read_text_file(file), file.string());
 }
+
+namespace {
+
+// Watches the parser's events: bounds the nesting (everything after the parser, from the schema
+// check to printing a value, walks the document recursively) and refuses a key given twice in
+// one object (the parser would keep the last silently). Keys are found in the text in the order
+// the parser reports them, which gives their lines for the message.
+class JsonGuard {
+ public:
+  JsonGuard(const std::string& text, const std::string& source) : text_(text), source_(source) {}
+
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using Event = nlohmann::json::parse_event_t;
+    switch (event) {
+      case Event::object_start:
+      case Event::array_start:
+        if (!frames_.empty() && frames_.back().array) ++frames_.back().index;
+        if (frames_.size() >= kMaxJsonDepth) {
+          throw InputError(source_ + ": " + path() + ": nested deeper than " + std::to_string(kMaxJsonDepth) +
+                           " levels (no delta-sim file is)");
+        }
+        frames_.push_back({event == Event::array_start, {}, 0, {}});
+        break;
+      case Event::key: {
+        Frame& frame = frames_.back();
+        frame.key = parsed.get<std::string>();
+        const long line = key_line(frame.key);
+        const auto [it, inserted] = frame.keys.emplace(frame.key, line);
+        if (!inserted) {
+          throw InputError(source_ + (line ? ":" + std::to_string(line) : "") + ": " + path() +
+                           ": key given twice in one object" +
+                           (it->second ? " (first at line " + std::to_string(it->second) + ")" : "") +
+                           "; which value is meant?");
+        }
+        break;
+      }
+      case Event::value:
+        if (!frames_.empty() && frames_.back().array) ++frames_.back().index;
+        break;
+      case Event::object_end:
+      case Event::array_end:
+        frames_.pop_back();
+        break;
+    }
+    return true;
+  }
+
+ private:
+  struct Frame {
+    bool array = false;
+    std::string key;  // the current key of an object
+    long index = 0;   // elements seen so far of an array
+    std::map<std::string, long> keys;  // key → line
+  };
+
+  // "controller.kp", "trajectory.points[3]": where the parser is.
+  std::string path() const {
+    std::string p;
+    for (const Frame& frame : frames_) {
+      if (frame.array) {
+        p += "[" + std::to_string(std::max(frame.index - 1, 0L)) + "]";
+      } else if (!frame.key.empty()) {
+        p += (p.empty() ? "" : ".") + frame.key;
+      }
+    }
+    return p.empty() ? "top level" : shown_text(p, 60);
+  }
+
+  // The line of the next `"key"` followed by ':' in the text (0 if not found as written, e.g. escaped).
+  long key_line(const std::string& key) {
+    const std::string token = nlohmann::json(key).dump();
+    for (std::size_t at = text_.find(token, cursor_); at != std::string::npos; at = text_.find(token, at + 1)) {
+      std::size_t after = at + token.size();
+      while (after < text_.size() && std::isspace(static_cast<unsigned char>(text_[after]))) ++after;
+      if (after < text_.size() && text_[after] == ':') {
+        line_ += std::count(text_.begin() + static_cast<long>(cursor_), text_.begin() + static_cast<long>(at), '\n');
+        cursor_ = at + token.size();
+        return line_;
+      }
+    }
+    return 0;
+  }
+
+  const std::string& text_;
+  const std::string& source_;
+  std::vector<Frame> frames_;
+  std::size_t cursor_ = 0;
+  long line_ = 1;
+};
+
+}  // namespace
 
 nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
   try {
-    return nlohmann::json::parse(text);
+    return nlohmann::json::parse(text, JsonGuard(text, source));
   } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range (number overflow)
     std::string what = error.what();
     const auto bracket = what.find("] ");
@@ -271,23 +362,28 @@ nlohmann::json parse_json_text(const std::string& text, const std::string& sourc
 void apply_override(nlohmann::json& document, const std::string& assignment) {
   const auto equals = assignment.find('=');
   if (equals == std::string::npos || equals == 0) {
-    throw InputError("--set " + assignment + ": expected KEY=VALUE, e.g. controller.kp=2500");
+    throw InputError("--set " + shown_text(assignment) + ": expected KEY=VALUE, e.g. controller.kp=2500");
   }
   const std::string path = assignment.substr(0, equals);
   const std::string text = assignment.substr(equals + 1);
+  const std::string where = "--set " + shown_text(assignment);
   nlohmann::json value;
   try {
-    value = nlohmann::json::parse(text);
+    value = nlohmann::json::parse(text, JsonGuard(text, where));  // depth and duplicate keys checked
   } catch (const nlohmann::json::parse_error&) {
     value = text;  // a bare word: a string
   } catch (const nlohmann::json::out_of_range&) {
-    throw InputError("--set " + assignment + ": a number out of the range of a double");
+    throw InputError(where + ": a number out of the range of a double");
   }
-  set_config_value(document, path, value, "--set " + assignment);
+  set_config_value(document, path, value, where);
 }
 
 void set_config_value(nlohmann::json& document, const std::string& path, const nlohmann::json& value,
                       const std::string& where) {
+  if (static_cast<std::size_t>(std::count(path.begin(), path.end(), '.')) >= kMaxJsonDepth) {
+    throw InputError(where + ": a key path of more than " + std::to_string(kMaxJsonDepth) +
+                     " parts (no config is nested that deep)");
+  }
   nlohmann::json* node = &document;
   std::size_t start = 0;
   while (true) {

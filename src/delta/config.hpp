@@ -27,7 +27,11 @@ struct LoadedConfig {
   std::vector<std::filesystem::path> input_files;  // CSV files the config reads (trajectory, torques)
 };
 
-/// Parses a JSON file; InputError "FILE: malformed JSON at line L, column C: ..." on failure.
+/// Deepest nesting of objects and arrays accepted in a JSON input (a config is 4 deep).
+inline constexpr std::size_t kMaxJsonDepth = 64;
+
+/// Parses a JSON file (a regular file of at most 64 MiB); InputError "FILE: malformed JSON at line
+/// L, column C: ...", or for nesting deeper than kMaxJsonDepth, or a key given twice in an object.
 nlohmann::json read_json_file(const std::filesystem::path& file);
 /// The same for text already in memory; `source` names it in messages.
 nlohmann::json parse_json_text(const std::string& text, const std::string& source);

@@ -12,6 +12,7 @@
 #include <zlib.h>
 
 #include "delta/errors.hpp"
+#include "delta/input_files.hpp"
 
 namespace delta {
 
@@ -36,6 +37,18 @@ std::vector<std::string_view> split_fields(std::string_view line) {
   return fields;
 }
 
+// A header naming a column twice is ambiguous: which one holds the data?
+void require_unique_columns(const std::vector<std::string>& header, const std::string& where) {
+  for (std::size_t i = 0; i < header.size(); ++i) {
+    for (std::size_t j = i + 1; j < header.size(); ++j) {
+      if (header[i] == header[j] && !header[i].empty()) {
+        throw InputError(where + ": column `" + header[i] + "` appears twice in the header (fields " +
+                         std::to_string(i + 1) + " and " + std::to_string(j + 1) + ")");
+      }
+    }
+  }
+}
+
 }  // namespace
 
 bool CsvTable::has(const std::string& name) const {
@@ -54,8 +67,7 @@ std::string CsvTable::where(std::size_t row) const {
 
 CsvTable read_csv(const std::filesystem::path& file, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open file for reading");
+  std::ifstream in = open_input_file(file);
   return read_csv(in, file.string(), required, optional);
 }
 
@@ -65,16 +77,18 @@ CsvTable read_csv(std::istream& in, const std::string& source, const std::vector
   table.source = source;
 
   std::string line;
-  long line_number = 0;
+  TextLines lines(in, source);
   std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++line_number;
+  while (lines.next(line)) {
+    const long line_number = lines.line_number();
     if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 BOM
     if (trim(line).empty()) continue;
     for (std::string_view field : split_fields(line)) header.push_back(trim(field));
     break;
   }
   if (header.empty()) throw InputError(table.source + ": empty file (expected a header row)");
+  const long header_line = lines.line_number();
+  require_unique_columns(header, table.source + ":" + std::to_string(header_line));
 
   std::vector<std::size_t> field_of;  // field index of each column read
   std::string missing;
@@ -93,7 +107,7 @@ CsvTable read_csv(std::istream& in, const std::string& source, const std::vector
     field_of.push_back(*field);
   }
   if (!missing.empty()) {
-    throw InputError(table.source + ":" + std::to_string(line_number) + ": missing column(s) " +
+    throw InputError(table.source + ":" + std::to_string(header_line) + ": missing column(s) " +
                      missing + " in the header");
   }
   for (const std::string& name : optional) {
@@ -104,8 +118,8 @@ CsvTable read_csv(std::istream& in, const std::string& source, const std::vector
   }
   table.data.resize(table.names.size());
 
-  while (std::getline(in, line)) {
-    ++line_number;
+  while (lines.next(line)) {
+    const long line_number = lines.line_number();
     if (trim(line).empty()) continue;
     const std::vector<std::string_view> fields = split_fields(line);
     if (fields.size() != header.size()) {
@@ -120,7 +134,7 @@ CsvTable read_csv(std::istream& in, const std::string& source, const std::vector
       const auto [ptr, ec] = std::from_chars(begin, end, value);
       if (cell.empty() || ec != std::errc() || ptr != end) {
         throw InputError(table.source + ":" + std::to_string(line_number) + ": column " +
-                         table.names[c] + " = '" + cell + "': expected a number");
+                         table.names[c] + " = '" + shown_text(cell, 40) + "': expected a number");
       }
       if (!std::isfinite(value)) {
         throw InputError(table.source + ":" + std::to_string(line_number) + ": column " +
@@ -139,26 +153,24 @@ int CsvRecords::find(const std::string& name) const {
 }
 
 CsvRecords read_csv_records(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open file for reading");
+  std::ifstream in = open_input_file(file);
   CsvRecords records;
   records.source = file.string();
-  long line_number = 0;
+  TextLines lines(in, records.source);
   std::string line;
   // One record, which may span lines inside quotes.
   auto next_record = [&](std::vector<std::string>& fields, long& first_line) -> bool {
     fields.clear();
-    if (!std::getline(in, line)) return false;
-    first_line = ++line_number;
+    if (!lines.next(line)) return false;
+    first_line = lines.line_number();
     std::string field;
     bool quoted = false;
     for (std::size_t i = 0;; ++i) {
       if (i == line.size()) {
         if (!quoted) break;
-        if (!std::getline(in, line)) {
+        if (!lines.next(line)) {
           throw InputError(records.source + ":" + std::to_string(first_line) + ": a quoted field is not closed");
         }
-        ++line_number;
         field += '\n';
         i = static_cast<std::size_t>(-1);
         continue;
@@ -192,6 +204,7 @@ CsvRecords read_csv_records(const std::filesystem::path& file) {
     if (records.header.empty()) {
       if (first_line == 1 && fields[0].rfind("\xEF\xBB\xBF", 0) == 0) fields[0].erase(0, 3);
       records.header = fields;
+      require_unique_columns(records.header, records.source + ":" + std::to_string(first_line));
       continue;
     }
     if (fields.size() != records.header.size()) {

@@ -54,6 +54,13 @@ class KinematicError : public std::runtime_error {
   Kind kind_;
 };
 
+/// User text as a message echoes it: whole when short, else its start and its length (a 100 KB
+/// `--set` value is not printed back whole).
+inline std::string shown_text(const std::string& text, std::size_t limit = 80) {
+  if (text.size() <= limit) return text;
+  return text.substr(0, limit) + "... (" + std::to_string(text.size()) + " characters)";
+}
+
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitRunFailed = 1;
 inline constexpr int kExitBadInput = 2;

@@ -6,6 +6,7 @@
 
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
+#include "delta/input_files.hpp"
 
 namespace delta {
 
@@ -23,10 +24,10 @@ const char* kind_name(PlotInputKind kind) {
 }
 
 std::string first_line(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open file for reading");
+  std::ifstream in = open_input_file(file);
+  TextLines lines(in, file.string());
   std::string line;
-  std::getline(in, line);
+  lines.next(line);
   return line;
 }
 

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "delta/errors.hpp"
+#include "delta/input_files.hpp"
 #include "delta/hash.hpp"
 #include "delta/json_reader.hpp"
 #include "delta/schemas.hpp"
@@ -18,14 +19,6 @@ using Json = nlohmann::json;
 namespace {
 
 constexpr double kMaxPoints = 1e7;  // far above any study; a typo in `steps` should not hang
-
-std::string read_text(const fs::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) throw InputError(file.string() + ": cannot open file for reading");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  return buffer.str();
-}
 
 // {from, to, steps}: evenly spaced, both ends exact; integers when the ends are and the step is.
 std::vector<Json> range_values(const Json& range) {
@@ -91,7 +84,7 @@ SweepDefinition definition_from(const Json& resolved, const std::string& source)
 
 SweepDefinition read_sweep(const fs::path& file) {
   const std::string source = file.string();
-  const std::string text = read_text(file);
+  const std::string text = read_text_file(file);
   const Json document = parse_json_text(text, source);
   if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
   if (!document.contains("base") && !document.contains("parameters")) {

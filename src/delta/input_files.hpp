@@ -1,0 +1,48 @@
+#pragma once
+// Reading what a user hands in, safely: only regular files (a folder, a FIFO or a device such as
+// /dev/zero is refused before it is opened, so nothing blocks or reads forever), text files capped
+// in size, text read line by line with a cap on a line's length, and binary data (a NUL byte) or
+// a read error reported with the line, never taken for the end of the file.
+#include <cstddef>
+#include <filesystem>
+#include <fstream>
+#include <istream>
+#include <string>
+#include <vector>
+
+namespace delta {
+
+/// Largest JSON file read (a config, a sweep, a report): far above any real one [bytes].
+inline constexpr std::size_t kMaxJsonFileBytes = std::size_t{64} << 20;
+/// Longest line of a CSV file [bytes]; a log's rows are a few hundred.
+inline constexpr std::size_t kMaxCsvLineBytes = std::size_t{1} << 20;
+
+/// InputError "FILE: no such file", "FILE: is a folder, expected a file", "FILE: is a FIFO (or a
+/// device), expected a regular file" unless `file` is a regular file (symlinks followed).
+void require_regular_file(const std::filesystem::path& file);
+
+/// Opens a regular file for reading (binary); InputError naming the file and the reason.
+std::ifstream open_input_file(const std::filesystem::path& file);
+
+/// The whole of a regular file of at most `max_bytes`; InputError when larger, naming the cap.
+std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes = kMaxJsonFileBytes);
+
+/// Lines of a text stream, without their '\n' (a trailing '\r' is kept for the caller to trim).
+class TextLines {
+ public:
+  TextLines(std::istream& in, std::string source, std::size_t max_line_bytes = kMaxCsvLineBytes);
+  /// The next line; false at the end of the file. InputError "SOURCE:LINE: ..." for a NUL byte
+  /// (binary data), a line longer than the cap, or a read error.
+  bool next(std::string& line);
+  /// 1-based number of the line last returned.
+  long line_number() const { return line_number_; }
+  const std::string& source() const { return source_; }
+
+ private:
+  std::istream& in_;
+  std::string source_;
+  std::vector<char> buffer_;
+  long line_number_ = 0;
+};
+
+}  // namespace delta

@@ -1,0 +1,58 @@
+// What an adversarial user tries: inputs that are not files, that never end, that are binary or
+// huge; each must give one line and exit 2 at once, reading little and writing nothing.
+#include <gtest/gtest.h>
+
+#include <sys/stat.h>
+
+#include "cli_support.hpp"
+
+namespace delta {
+namespace {
+
+using namespace delta::test;
+
+TEST(Hardening, AFifoWithNoWriterIsRefusedWithoutBlocking) {
+  const fs::path dir = scratch("hardening_fifo");
+  const fs::path fifo = dir / "pipe.json";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0600), 0);
+  for (const std::vector<std::string>& arguments :
+       {std::vector<std::string>{"validate", fifo.string()}, {"identify", fifo.string(), "--out", (dir / "r.json").string()},
+        {"run", kPaper, "--set", "trajectory={\"type\":\"csv\",\"file\":\"" + fifo.string() + "\"}", "--out", (dir / "o").string()}}) {
+    Spawned process(arguments, dir, "p");
+    bool exited = eventually([&] { return waitpid(process.pid(), nullptr, WNOHANG) != 0; }, std::chrono::milliseconds(10000));
+    ASSERT_TRUE(exited) << arguments[0] << " blocked on a FIFO";
+    EXPECT_NE(slurp(dir / "p.err").find("pipe.json: is a FIFO (a named pipe), expected a regular file"), std::string::npos)
+        << arguments[0] << ": " << slurp(dir / "p.err");
+  }
+  EXPECT_FALSE(fs::exists(dir / "o"));
+  EXPECT_FALSE(fs::exists(dir / "r.json"));
+}
+
+TEST(Hardening, AHugeSparseFileOrAnEndlessLineFailsAtItsFirstLine) {
+  const fs::path dir = scratch("hardening_sparse");
+  // 2 GB of NUL bytes that take no space on disk.
+  const fs::path sparse = dir / "sparse.csv";
+  { std::ofstream(sparse) << ""; }
+  fs::resize_file(sparse, std::uintmax_t{2} << 30);
+  const Result nul = run("identify " + sparse.string() + " --out " + (dir / "r.json").string(), dir);
+  EXPECT_EQ(nul.exit_code, 2);
+  EXPECT_NE(nul.err.find("sparse.csv:1: a NUL byte (binary data, not CSV text)"), std::string::npos) << nul.err;
+
+  std::string header = "t,theta1,theta2,theta3,tau1,tau2,tau3\n";
+  write(dir, "long.csv", header + std::string(1100 * 1024, '1') + "\n");
+  const Result long_line = run("identify " + (dir / "long.csv").string() + " --out " + (dir / "r.json").string(), dir);
+  EXPECT_EQ(long_line.exit_code, 2);
+  EXPECT_NE(long_line.err.find("long.csv:2: a line longer than 1024 KiB"), std::string::npos) << long_line.err;
+  EXPECT_FALSE(fs::exists(dir / "r.json"));
+
+  // A config of 65 MiB (sparse) is refused by its size, before it is parsed.
+  const fs::path big = dir / "big.json";
+  { std::ofstream(big) << "{"; }
+  fs::resize_file(big, std::uintmax_t{65} << 20);
+  const Result too_big = run("validate " + big.string(), dir);
+  EXPECT_EQ(too_big.exit_code, 2);
+  EXPECT_NE(too_big.err.find("big.json: larger than 64 MiB"), std::string::npos) << too_big.err;
+}
+
+}  // namespace
+}  // namespace delta
