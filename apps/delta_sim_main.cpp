@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <unistd.h>
+
 #include <CLI/CLI.hpp>
 
 #include "delta/config.hpp"
@@ -214,7 +216,18 @@ struct ValidateOptions {
 };
 
 int validate_command(const ValidateOptions& options) {
-  const std::vector<std::string> problems = delta::config_problems(options.config, options.overrides);
+  // A long trajectory takes a while to check tick by tick: say how far it is, on a terminal.
+  const bool terminal = isatty(STDERR_FILENO) != 0;
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  auto progress = [&](double fraction) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!terminal || now - last < std::chrono::seconds(1)) return;
+    last = now;
+    std::fprintf(stderr, "\rdelta-sim validate: checking the trajectory, %3.0f %% of the ticks", 100 * fraction);
+  };
+  const std::vector<std::string> problems = delta::config_problems(options.config, options.overrides, progress);
+  if (terminal && last != start) std::fprintf(stderr, "\r%60s\r", "");
   for (const std::string& problem : problems) std::cerr << "delta-sim: " << problem << "\n";
   if (!problems.empty()) return delta::kExitBadInput;
   std::printf("%s: ok (schema, geometry, models, initial pose and every trajectory tick checked)\n",

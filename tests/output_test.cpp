@@ -4,6 +4,7 @@
 
 #include <fcntl.h>
 #include <sys/stat.h>
+#include <sys/statvfs.h>
 
 #include <atomic>
 #include <thread>
@@ -319,9 +320,10 @@ TEST(Outputs, AFullDiskIsAnIoErrorThatKeepsThePreviousPair) {
   const fs::path mount = dir / "mnt";
   fs::create_directories(mount);
   const std::string exe = kExe + " run " + kPaper + " -q --out " + (mount / "out").string();
+  // The run's estimate of its log would refuse to start (see the next test): switched off here.
   const std::string script = "mount -t tmpfs -o size=256k tmpfs " + mount.string() + " && " + exe +
-                             " --set duration=0.2 && " + exe + " --set duration=5; echo \"exit $?\"; " +
-                             "wc -l < " + (mount / "out/log.csv").string() + "; ls -a " + mount.string();
+                             " --set duration=0.2 && " + exe + " --set duration=5 --set output.check_free_space=false; "
+                             "echo \"exit $?\"; wc -l < " + (mount / "out/log.csv").string() + "; ls -a " + mount.string();
   const std::string command = "unshare -m sh -c '" + script + "' >" + (dir / "stdout").string() + " 2>" +
                               (dir / "stderr").string();
   ASSERT_EQ(std::system(command.c_str()), 0);
@@ -332,6 +334,29 @@ TEST(Outputs, AFullDiskIsAnIoErrorThatKeepsThePreviousPair) {
   EXPECT_EQ(std::count(err.begin(), err.end(), '\n'), 1) << err;
   EXPECT_NE(out.find("202\n"), std::string::npos) << out;     // the previous log: header + 201 rows
   EXPECT_EQ(out.find(".staging-"), std::string::npos) << out;  // no temporary left
+}
+
+// A log that cannot fit is refused before anything is written: exit 2, its estimated size and
+// the free space named, the previous pair intact.
+TEST(Outputs, ALogLargerThanTheFreeSpaceIsRefusedBeforeItStarts) {
+  const fs::path dir = scratch("no_room");
+  ASSERT_EQ(run("run " + kPaper + " -q --set duration=0.2 --out " + (dir / "out").string(), dir).exit_code, 0);
+  const std::string log = slurp(dir / "out/log.csv");
+  // 10^6 s at 1 kHz: 10^9 rows, about 410 GB: more than the free space of any machine the tests run on?
+  struct statvfs space {};
+  ASSERT_EQ(statvfs(dir.c_str(), &space), 0);
+  if (static_cast<double>(space.f_bavail) * static_cast<double>(space.f_frsize) > 4e11) GTEST_SKIP() << "more than 400 GB free";
+  const Result r = run("run " + kPaper + " -q --set duration=1e6 --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("duration = 1e+06 s: the log would be about 410 GB (1e+09 rows of ~410 bytes), more than the "),
+            std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; shorten the run, raise output.decimation, or free space"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(dir / "out/log.csv"), log);
+  // The duration itself is checked first: 10^12 ticks is not a run.
+  const Result absurd = run("run " + kPaper + " -q --set duration=1e18 --out " + (dir / "out").string(), dir);
+  EXPECT_EQ(absurd.exit_code, 2);
+  EXPECT_NE(absurd.err.find("duration = 1e+18 s is 1e+21 control periods of 0.001 s, more than the 1e+09 a run may have"),
+            std::string::npos) << absurd.err;
 }
 
 }  // namespace

@@ -525,6 +525,7 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     JsonReader output = root.object("output");
     config.output.directory = output.optional_text("directory");
     scenario.decimation = output.integer("decimation", 1, Range::closed(1, 1e9));
+    config.output.check_free_space = output.boolean("check_free_space", true);
     output.finish();
   }
   {
@@ -546,10 +547,11 @@ LoadedConfig load_config(const std::filesystem::path& file, const std::vector<st
 }
 
 std::vector<std::string> config_problems(const std::filesystem::path& file,
-                                         const std::vector<std::string>& overrides) {
+                                         const std::vector<std::string>& overrides,
+                                         const std::function<void(double)>& progress) {
   try {
     const LoadedConfig config = load_config(file, overrides);
-    std::vector<std::string> problems = scenario_problems(config.scenario);
+    std::vector<std::string> problems = scenario_problems(config.scenario, TrajectoryCheck::every_tick, progress);
     for (std::string& line : problems) line = config.source + ": " + line;
     return problems;
   } catch (const InputProblems& error) {

@@ -3,6 +3,7 @@
 // checked (type, range, unknown keys with "did you mean"), and the fully resolved config
 // (defaults filled in) kept for summary.json.
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -15,6 +16,7 @@ namespace delta {
 
 struct OutputSettings {
   std::optional<std::string> directory;  // output.directory (relative to the working directory)
+  bool check_free_space = true;          // output.check_free_space
 };
 
 struct LoadedConfig {
@@ -57,8 +59,10 @@ LoadedConfig load_config(const std::filesystem::path& file,
 
 /// Everything wrong with a config (`delta-sim validate`): JSON syntax, every schema violation,
 /// then the loader's checks (geometry, models), then the scenario's (initial pose, trajectory).
-/// Each line names the file and the place. Empty when the config can run.
+/// Each line names the file and the place. Empty when the config can run. `progress` gets the
+/// fraction of the trajectory's ticks checked.
 std::vector<std::string> config_problems(const std::filesystem::path& file,
-                                         const std::vector<std::string>& overrides = {});
+                                         const std::vector<std::string>& overrides = {},
+                                         const std::function<void(double)>& progress = {});
 
 }  // namespace delta

@@ -101,6 +101,9 @@ FileDigest digest_file(const std::filesystem::path& file);
 /// CRC-32 as 8 lowercase hex digits.
 std::string crc32_text(std::uint32_t crc);
 
+/// A size for people: "512 bytes", "3.4 MB", "410 GB" (powers of 1000).
+std::string format_bytes(double bytes);
+
 /// "<what>: <strerror(errnum)>".
 std::string system_reason(const std::string& what, int errnum);
 

@@ -1,9 +1,13 @@
 #include "delta/run.hpp"
 
+#include <sys/statvfs.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <chrono>
+#include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <cstdio>
 #include <fstream>
 
@@ -62,6 +66,42 @@ std::string config_hash(const LoadedConfig& config) {
   return hash.hex();
 }
 
+namespace {
+
+// A log's row is about this long (the paper's run: 407 bytes per row).
+constexpr double kLogBytesPerRow = 410;
+
+// InputError, before anything is written, when the log would not fit on the output's file system.
+void require_room_for_log(const LoadedConfig& config, const std::filesystem::path& folder) {
+  const Scenario& scenario = config.scenario;
+  const double rows = static_cast<double>(tick_count(scenario) / scenario.decimation + 1);
+  const double bytes = rows * kLogBytesPerRow;
+  struct statvfs space {};
+  if (statvfs(folder.c_str(), &space) != 0) return;  // unknown: the write itself will say
+  const double free_bytes = static_cast<double>(space.f_bavail) * static_cast<double>(space.f_frsize);
+  if (bytes <= free_bytes) return;
+  std::ostringstream message;
+  message << config.source << ": duration = " << scenario.duration_s << " s: the log would be about "
+          << format_bytes(bytes) << " (" << std::setprecision(3) << rows << " rows of ~" << kLogBytesPerRow
+          << " bytes), more than the " << format_bytes(free_bytes) << " free on " << folder.parent_path().string()
+          << "; shorten the run, raise output.decimation, or free space";
+  throw InputError(message.str());
+}
+
+// simulate(), its input errors (a trajectory tick out of reach) naming the config.
+RunOutcome simulate_input_checked(const LoadedConfig& config, LogSink* sink, const std::function<void(double)>& progress,
+                                  const std::atomic<int>* stop) {
+  try {
+    return simulate(config.scenario, sink, progress, stop);
+  } catch (const InputProblems&) {
+    throw;
+  } catch (const InputError& error) {
+    throw InputError(config.source + ": " + error.what());
+  }
+}
+
+}  // namespace
+
 nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcome, double wall_time_s,
                             const FileDigest* log, long log_rows) {
   const TrackingMetrics& m = outcome.metrics;
@@ -98,13 +138,15 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
 
 RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::path& directory,
                            const std::function<void(double)>& progress, const RunOutputOptions& options) {
+  // The trajectory is checked tick by tick as the run reaches it (InputError, nothing written).
   std::vector<std::string> problems;
-  if (!options.scenario_checked) problems = scenario_problems(config.scenario);
+  if (!options.scenario_checked) problems = scenario_problems(config.scenario, TrajectoryCheck::none);
   if (!problems.empty()) {
     for (std::string& line : problems) line = config.source + ": " + line;
     throw InputProblems(std::move(problems));
   }
   StagedFolder staged(directory, options.wait, {kLogName, kSummaryName});
+  if (options.keep_log && config.output.check_free_space) require_room_for_log(config, staged.staging());
   std::vector<std::pair<std::filesystem::path, std::string>> inputs{{config.source, "the config"}};
   for (const std::filesystem::path& file : config.input_files) inputs.emplace_back(file, "a file the config reads");
   for (const char* name : {kLogName, kSummaryName}) refuse_output_that_is_an_input(staged.folder() / name, inputs);
@@ -117,11 +159,11 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   if (options.keep_log) {
     report.log_file = report.folder / kLogName;
     CsvLogSink sink(staged.staging() / kLogName, report.log_file.string());
-    report.outcome = simulate(config.scenario, &sink, progress, options.stop);
+    report.outcome = simulate_input_checked(config, &sink, progress, options.stop);
     log_digest = sink.close();
     log_rows = sink.rows();
   } else {
-    report.outcome = simulate(config.scenario, nullptr, progress, options.stop);
+    report.outcome = simulate_input_checked(config, nullptr, progress, options.stop);
   }
   report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.summary = make_summary(config, report.outcome, report.wall_time_s,

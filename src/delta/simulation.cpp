@@ -1,6 +1,7 @@
 #include "delta/simulation.hpp"
 
 #include <cmath>
+#include <iomanip>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -17,19 +18,6 @@ std::string at_time(double t) {
   out.precision(6);
   out << "t = " << t << " s: ";
   return out.str();
-}
-
-long tick_count(const Scenario& scenario) {
-  const double ratio = scenario.duration_s / scenario.controller.period_s;
-  const long n = std::lround(ratio);
-  if (std::abs(ratio - static_cast<double>(n)) > 1e-6 * std::max(1.0, ratio) || n < 1) {
-    std::ostringstream message;
-    message << "duration = " << scenario.duration_s
-            << " s: must be a positive whole number of controller.period = "
-            << scenario.controller.period_s << " s";
-    throw InputError(message.str());
-  }
-  return n;
 }
 
 // Joint-angle sensor with optional noise and encoder quantization.
@@ -104,7 +92,27 @@ void flatten(const LogRow& row, double* values) {
   }
 }
 
-std::vector<std::string> scenario_problems(const Scenario& scenario) {
+long tick_count(const Scenario& scenario) {
+  const double ratio = scenario.duration_s / scenario.controller.period_s;
+  if (ratio > kMaxTicks) {
+    std::ostringstream message;
+    message << "duration = " << scenario.duration_s << " s is " << std::setprecision(3) << ratio
+            << " control periods of " << scenario.controller.period_s << " s, more than the " << kMaxTicks
+            << " a run may have (11.6 days at 1 kHz)";
+    throw InputError(message.str());
+  }
+  const long n = std::lround(ratio);
+  if (std::abs(ratio - static_cast<double>(n)) > 1e-6 * std::max(1.0, ratio) || n < 1) {
+    std::ostringstream message;
+    message << "duration = " << scenario.duration_s << " s: must be a positive whole number of controller.period = "
+            << scenario.controller.period_s << " s";
+    throw InputError(message.str());
+  }
+  return n;
+}
+
+std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryCheck check,
+                                           const std::function<void(double)>& progress) {
   std::vector<std::string> problems;
   const Geometry& geometry = scenario.plant.model.geometry;
   try {
@@ -112,8 +120,15 @@ std::vector<std::string> scenario_problems(const Scenario& scenario) {
   } catch (const KinematicError& error) {
     problems.push_back(std::string("initial pose is not usable: ") + error.what());
   }
-  const long ticks = tick_count(scenario);
-  if (scenario.controller.type == ControllerType::open_loop) return problems;  // the trajectory is only logged
+  long ticks = 0;
+  try {
+    ticks = tick_count(scenario);
+  } catch (const InputError& error) {
+    problems.push_back(error.what());
+    return problems;
+  }
+  if (check == TrajectoryCheck::none) return problems;
+  const long report_every = std::max(1L, ticks / 100);
   for (long k = 0; k <= ticks; ++k) {
     const double t = static_cast<double>(k) * scenario.controller.period_s;
     try {
@@ -122,6 +137,7 @@ std::vector<std::string> scenario_problems(const Scenario& scenario) {
       problems.push_back("trajectory: " + at_time(t) + error.what());
       break;  // the first time it fails; later ones follow from it
     }
+    if (progress && k % report_every == 0) progress(static_cast<double>(k) / static_cast<double>(ticks));
   }
   return problems;
 }
@@ -178,7 +194,12 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       first_tick = false;
 
       // Control, saturation, and the plant's response to the held torque.
-      const DesiredMotion desired = scenario.trajectory->at(geometry, t);
+      DesiredMotion desired;
+      try {
+        desired = scenario.trajectory->at(geometry, t);
+      } catch (const KinematicError& error) {  // the input's fault, found as the tick is reached
+        throw InputError("trajectory: " + at_time(t) + error.what());
+      }
       const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
       if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
       const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
@@ -230,6 +251,18 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   } catch (const RunError& error) {
     outcome.ok = false;
     outcome.error = at_time(t) + error.what();
+  }
+  // A run that failed before the end: if the desired motion is out of reach later, that is what
+  // is wrong (bad input, as validate would say), not the failure it led to.
+  if (!outcome.ok && !outcome.interrupted_by) {
+    for (long k = outcome.steps + 1; k <= ticks; ++k) {
+      const double later = static_cast<double>(k) * period;
+      try {
+        scenario.trajectory->at(geometry, later);
+      } catch (const KinematicError& error) {
+        throw InputError("trajectory: " + at_time(later) + error.what());
+      }
+    }
   }
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();

@@ -98,15 +98,30 @@ struct RunOutcome {
   const char* status() const { return interrupted_by ? "interrupted" : ok ? "ok" : "failed"; }
 };
 
-/// What keeps a scenario from running: the initial pose if it is unreachable or singular, and
-/// the first control tick at which the desired motion is (naming the time and the point).
-std::vector<std::string> scenario_problems(const Scenario& scenario);
+/// Most control ticks a run may have (11.6 days at 1 kHz); a duration beyond is a typo.
+inline constexpr double kMaxTicks = 1e9;
+
+/// The number of control periods in the duration. InputError when it is not a positive whole
+/// number of periods, or more than kMaxTicks (saying how many it would be).
+long tick_count(const Scenario& scenario);
+
+enum class TrajectoryCheck {
+  every_tick,  // also the desired motion at every control tick (validate, a sweep's points)
+  none,        // the run checks each tick as it reaches it (run: no cost before it starts)
+};
+
+/// What keeps a scenario from running: the duration (tick_count), the initial pose if it is
+/// unreachable or singular, and (every_tick) the first control tick at which the desired motion
+/// is (naming the time and the point). `progress`, if set, gets the fraction of ticks checked.
+std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryCheck check = TrajectoryCheck::every_tick,
+                                           const std::function<void(double)>& progress = {});
 
 /// Throws InputError (InputProblems for several) if scenario_problems finds any.
 void check_scenario(const Scenario& scenario);
 
 /// Runs the closed loop. Failures during the run (singularity, divergence) end it early with
-/// ok = false and the reason; rows computed so far have gone to `sink` (may be null).
+/// ok = false and the reason; rows computed so far have gone to `sink` (may be null). A desired
+/// motion that is out of reach or singular at a tick is bad input: InputError "trajectory: t = ...".
 /// `progress`, if set, is called every 1000 ticks with the simulated time [s]. When `stop` is
 /// set and becomes non-zero (a signal's number, see interrupt.hpp), the run ends after the
 /// current tick with interrupted_by = that number.
