@@ -81,7 +81,39 @@ IdentificationSamples read_identification_log(const std::filesystem::path& file,
   return identification_samples(read_csv(file, kRequired, kDerivatives), options);
 }
 
+namespace {
+
+// Bounds no real log reaches; beyond them a value is corrupt, and squared in the fit it would
+// overflow (a cost of inf, a covariance of NaN) far from where the cause is.
+struct PlausibleBound {
+  const char* prefix;
+  double limit;
+  const char* unit;
+};
+constexpr PlausibleBound kPlausible[] = {
+    {"theta", 1e3, "rad"}, {"dtheta", 1e5, "rad/s"}, {"ddtheta", 1e8, "rad/s^2"}, {"tau", 1e6, "N*m"}};
+
+void require_plausible(const CsvTable& table) {
+  for (const PlausibleBound& bound : kPlausible) {
+    for (int j = 1; j <= 3; ++j) {
+      const std::string name = bound.prefix + std::to_string(j);
+      if (!table.has(name)) continue;
+      const std::vector<double>& values = table.column(name);
+      for (std::size_t row = 0; row < values.size(); ++row) {
+        if (std::abs(values[row]) <= bound.limit) continue;
+        std::ostringstream message;
+        message << table.where(row) << ": column " << name << " = " << values[row] << ": beyond any physical value (|"
+                << bound.prefix << "| <= " << bound.limit << " " << bound.unit << "); is the log corrupt?";
+        throw InputError(message.str());
+      }
+    }
+  }
+}
+
+}  // namespace
+
 IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options) {
+  require_plausible(table);
   if (table.rows() < 2) {
     throw InputError(table.source + ": " + std::to_string(table.rows()) +
                      " data row(s): expected at least " + std::to_string(options.minimum_samples));

@@ -86,7 +86,7 @@ SplitEstimate judge_split(double value, double std, double tolerance) {
   split.std = std;
   split.ci95_low = value - kZ95 * std;
   split.ci95_high = value + kZ95 * std;
-  if (!std::isfinite(std) || kZ95 * std > 0.5) {
+  if (!std::isfinite(value) || !std::isfinite(std) || kZ95 * std > 0.5) {
     split.reason = "its 95% interval (+-" + format(kZ95 * std) +
                    ") is wider than half the physical range [0, 1]";
     return split;
@@ -236,11 +236,15 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
     for (std::size_t c = 0; c < columns.size(); ++c) {
       ParameterEstimate& p = result.parameters[static_cast<std::size_t>(columns[c])];
       const auto i = static_cast<long>(c);
-      p.identifiable = solution.covariance_ok && p.reason.empty();
       p.value = solution.value[i];
       p.std = std::sqrt(std::max(solution.covariance(i, i), 0.0));
       p.at_bound = solution.value[i] <= problem.lower[i];
       if (!solution.covariance_ok && p.reason.empty()) p.reason = "the covariance is singular";
+      // A result is never a non-finite number: say why instead.
+      if (p.reason.empty() && !(std::isfinite(p.value) && std::isfinite(p.std))) {
+        p.reason = "the fit gave a non-finite value or standard error (the data overflow the least-squares problem)";
+      }
+      p.identifiable = solution.covariance_ok && p.reason.empty();
       free_lumped.parameters[columns[c]] = solution.value[i];
       if (p.at_bound && p.identifiable) {
         result.statements.push_back(std::string(info[static_cast<std::size_t>(columns[c])].name) +

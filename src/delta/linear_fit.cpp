@@ -10,12 +10,21 @@
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
 #include <ceres/ceres.h>
+#include <glog/logging.h>
 
 #include "delta/errors.hpp"
 
 namespace delta {
 
 namespace {
+
+// Ceres reports through glog onto stderr (warnings about residual blocks, "Terminating: ...");
+// delta-sim says what went wrong itself, in one line. Only a fatal glog message would still show.
+void silence_ceres_logging() {
+  FLAGS_minloglevel = google::GLOG_FATAL;
+  FLAGS_stderrthreshold = google::GLOG_FATAL;
+  FLAGS_logtostderr = false;
+}
 
 // r = A_k x − b_k, ∂r/∂x = A_k: the rows live in the problem's design matrix.
 class LinearBlock final : public ceres::CostFunction {
@@ -188,6 +197,7 @@ LinearSolution solve_with_ceres(const RowMajorMatrix& design, const Eigen::Vecto
   options.num_threads = 1;
   options.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
+  silence_ceres_logging();
   ceres::Solve(options, &ceres_problem, &summary);
   if (!summary.IsSolutionUsable()) throw RunError("Ceres failed: " + summary.BriefReport());
   solution.iterations = static_cast<int>(summary.iterations.size()) - 1;
