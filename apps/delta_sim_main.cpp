@@ -132,6 +132,7 @@ int identify_command(IdentifyCliOptions& cli) {
   if (!cli.config.empty()) inputs.emplace_back(cli.config, "the --config");
   delta::refuse_output_that_is_an_input(file, inputs);
   const delta::IdentifyOutcome outcome = delta::run_identification(request);
+  for (const std::string& warning : outcome.warnings) std::fprintf(stderr, "delta-sim identify: warning: %s\n", warning.c_str());
   delta::write_file_in_locked_folder(file, outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
   if (!cli.quiet) {
     std::fputs(delta::identify_summary_text(outcome).c_str(), stdout);
@@ -313,6 +314,9 @@ int main(int argc, char** argv) {
                            "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m)")
       ->capture_default_str();
   identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)");
+  identify_app->add_flag("--strict", identify.request.read.strict,
+                         "Refuse (exit 2) a log whose dtheta/ddtheta columns disagree with the derivatives of its theta "
+                         "(by default a warning, and the report's derivatives.check)");
   identify_app->add_flag("--estimate-derivatives", identify.request.read.estimate_derivatives,
                          "Estimate dtheta/ddtheta with the differentiator even if the log has them");
   identify_app->add_option("--sg-half-width", identify.request.read.differentiator.half_width,

@@ -4,6 +4,8 @@
 
 #include <sys/stat.h>
 
+#include <nlohmann/json.hpp>
+
 #include "cli_support.hpp"
 
 namespace delta {
@@ -52,6 +54,29 @@ TEST(Hardening, AHugeSparseFileOrAnEndlessLineFailsAtItsFirstLine) {
   const Result too_big = run("validate " + big.string(), dir);
   EXPECT_EQ(too_big.exit_code, 2);
   EXPECT_NE(too_big.err.find("big.json: larger than 64 MiB"), std::string::npos) << too_big.err;
+}
+
+// Logged derivative columns that do not belong to the angles (constant theta, constant ddtheta)
+// would give a confident fit: a warning and the report's derivatives.check say so.
+TEST(Hardening, LoggedDerivativesThatAreNotThetasAreFlagged) {
+  const fs::path dir = scratch("hardening_derivatives");
+  const std::string log = (kSourceDir / "tests/bad_inputs/logs/derivatives-not-of-theta.csv").string();
+  const Result r = run("identify " + log + " -q --out " + (dir / "r.json").string(), dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("delta-sim identify: warning: "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ddtheta differs by 5 rad/s^2 rms"), std::string::npos) << r.err;
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "r.json"));
+  EXPECT_EQ(report["derivatives"]["check"]["agree"], false);
+  EXPECT_NEAR(report["derivatives"]["check"]["rms_difference"][1].get<double>(), 5.0, 1e-6);
+  bool stated = false;
+  for (const auto& line : report["statements"]) stated = stated || line.get<std::string>().find("disagree") != std::string::npos;
+  EXPECT_TRUE(stated);
+  // A log made by the simulator agrees with itself: no warning.
+  const Result golden = run("identify " + (kSourceDir / "tests/data/identify/rigid.csv").string() + " -q --out " +
+                                (dir / "g.json").string(), dir);
+  EXPECT_EQ(golden.exit_code, 0);
+  EXPECT_EQ(golden.err, "");
+  EXPECT_EQ(nlohmann::json::parse(slurp(dir / "g.json"))["derivatives"]["check"]["agree"], true);
 }
 
 }  // namespace

@@ -110,7 +110,74 @@ void require_plausible(const CsvTable& table) {
   }
 }
 
+// The logged dtheta and ddtheta against the Savitzky–Golay derivatives of theta, over the rows
+// in the window that have a centred filter window. Allowed: 3 standard deviations of the
+// estimate's noise (theta's noise σ from its roughness, through the filter's weights) plus 5 %
+// of the logged signal (what smoothing a real motion changes).
+DerivativeAgreement check_logged_derivatives(const CsvTable& table, const LogReadOptions& options) {
+  DerivativeAgreement check;
+  double dt = 0;
+  try {
+    dt = check_uniform_spacing(table);
+  } catch (const InputError&) {
+    check.reason = "the samples are not evenly spaced";
+    return check;
+  }
+  const SavitzkyGolay filter(options.differentiator);
+  const long m = filter.half_width();
+  const long n = static_cast<long>(table.rows());
+  const std::vector<double>& t = table.column("t");
+  Eigen::Vector2d squared_difference = Eigen::Vector2d::Zero(), squared_logged = Eigen::Vector2d::Zero();
+  double squared_roughness = 0;
+  long count = 0;
+  for (int j = 1; j <= 3; ++j) {
+    const std::string joint = std::to_string(j);
+    const double* theta = table.column("theta" + joint).data();
+    const std::vector<double>* logged[] = {&table.column("dtheta" + joint), &table.column("ddtheta" + joint)};
+    for (long k = m; k < n - m; ++k) {
+      if (!in_window(t[static_cast<std::size_t>(k)], options)) continue;
+      squared_roughness += std::pow(theta[k] - filter.apply(theta, k, 0, dt), 2);
+      for (int d = 0; d < 2; ++d) {
+        const double value = (*logged[d])[static_cast<std::size_t>(k)];
+        squared_difference[d] += std::pow(value - filter.apply(theta, k, d + 1, dt), 2);
+        squared_logged[d] += value * value;
+      }
+      if (j == 1) ++count;
+    }
+  }
+  if (count < options.minimum_samples) {
+    check.reason = "too few samples with a full " + std::to_string(2 * m + 1) + "-sample window";
+    return check;
+  }
+  const double samples = 3.0 * static_cast<double>(count);
+  check.checked = true;
+  check.rms_difference = (squared_difference / samples).cwiseSqrt();
+  check.logged_rms = (squared_logged / samples).cwiseSqrt();
+  // The smoothing residual of white noise has variance σ² (1 − ‖w0‖²).
+  const double centre = filter.weights(0).squaredNorm();
+  check.theta_noise_rad = std::sqrt(squared_roughness / samples / std::max(1e-12, 1.0 - centre));
+  for (int d = 0; d < 2; ++d) {
+    const double noise = check.theta_noise_rad * filter.weights(d + 1).norm() / std::pow(dt, d + 1);
+    check.allowed[d] = 3 * noise + 0.05 * check.logged_rms[d] + 1e-12;
+  }
+  return check;
+}
+
 }  // namespace
+
+std::string derivative_disagreement(const DerivativeAgreement& check) {
+  std::ostringstream text;
+  text.precision(3);
+  text << "the logged derivative columns disagree with the derivatives of theta:";
+  const char* names[] = {"dtheta", "ddtheta"};
+  const char* units[] = {"rad/s", "rad/s^2"};
+  for (int d = 0; d < 2; ++d) {
+    if (check.rms_difference[d] <= check.allowed[d]) continue;
+    text << " " << names[d] << " differs by " << check.rms_difference[d] << " " << units[d] << " rms (noise and smoothing explain "
+         << check.allowed[d] << "; the column's rms is " << check.logged_rms[d] << ")";
+  }
+  return text.str();
+}
 
 IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options) {
   require_plausible(table);
@@ -129,6 +196,12 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
   samples.sample_period_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
   if (logged) {
     samples.derivatives = DerivativeSource::logged;
+    samples.differentiator = options.differentiator;
+    samples.logged_check = check_logged_derivatives(table, options);
+    if (options.strict && !samples.logged_check.agree()) {
+      throw InputError(table.source + ": " + derivative_disagreement(samples.logged_check) +
+                       " (--strict); use --estimate-derivatives to fit from theta alone");
+    }
     const Columns3 theta(table, "theta"), dtheta(table, "dtheta"), ddtheta(table, "ddtheta"), tau(table, "tau");
     for (std::size_t row = 0; row < table.rows(); ++row) {
       if (!in_window(t[row], options)) continue;

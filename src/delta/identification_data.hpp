@@ -18,6 +18,22 @@ enum class DerivativeSource {
   estimated,  // Savitzky–Golay from theta; tau filtered with the same smoothing filter
 };
 
+/// How well a log's own dtheta/ddtheta columns agree with the Savitzky–Golay derivatives of its
+/// theta (docs/identification.md): a log whose derivative columns do not belong to its angles
+/// would give a confident, wrong fit.
+struct DerivativeAgreement {
+  bool checked = false;  // false: too few or unevenly spaced samples to estimate (see reason)
+  std::string reason;
+  Eigen::Vector2d rms_difference = Eigen::Vector2d::Zero();  // logged − estimated: [rad/s], [rad/s²]
+  Eigen::Vector2d allowed = Eigen::Vector2d::Zero();         // what noise and smoothing explain
+  Eigen::Vector2d logged_rms = Eigen::Vector2d::Zero();      // of the logged columns
+  double theta_noise_rad = 0;                                // estimated from theta's roughness
+  bool agree() const { return !checked || (rms_difference.array() <= allowed.array()).all(); }
+};
+
+/// One line: which logged derivative disagrees, by how much, and what is allowed.
+std::string derivative_disagreement(const DerivativeAgreement& check);
+
 struct IdentificationSamples {
   std::string source;  // file name, for messages and the report
   std::vector<double> t;                 // [s]
@@ -30,6 +46,7 @@ struct IdentificationSamples {
   SavitzkyGolaySettings differentiator;  // used when derivatives == estimated
   double sample_period_s = 0;            // mean spacing of the samples read
   double cutoff_hz = 0;                  // the differentiator's -3 dB frequency, if estimated
+  DerivativeAgreement logged_check;      // when derivatives == logged
 
   std::size_t size() const { return t.size(); }
   void reserve(std::size_t n);
@@ -43,6 +60,7 @@ struct LogReadOptions {
   bool estimate_derivatives = false;  // even when the log has dtheta/ddtheta columns
   SavitzkyGolaySettings differentiator;
   long minimum_samples = 20;  // fewer in the window is an InputError
+  bool strict = false;        // logged derivatives that disagree with theta: InputError, not a warning
 };
 
 /// Reads a log CSV: header-named columns in any order, extra columns ignored; needs t,

@@ -51,6 +51,20 @@ nlohmann::json models_json(const std::vector<ModelFit>& models, bool with_parame
   return out;
 }
 
+// How the logged derivative columns compare with the Savitzky–Golay derivatives of theta.
+nlohmann::json derivative_check_json(const DerivativeAgreement& check) {
+  nlohmann::json out = {{"checked", check.checked}, {"agree", check.agree()}};
+  if (!check.checked) {
+    out["reason"] = check.reason;
+    return out;
+  }
+  out["rms_difference"] = {check.rms_difference[0], check.rms_difference[1]};
+  out["allowed"] = {check.allowed[0], check.allowed[1]};
+  out["logged_rms"] = {check.logged_rms[0], check.logged_rms[1]};
+  out["theta_noise_rad"] = check.theta_noise_rad;
+  return out;
+}
+
 // The dimensions as a user gives them (GeometryParameters), recovered from the geometry.
 nlohmann::json geometry_json(const Geometry& geometry) {
   nlohmann::json angles = nlohmann::json::array();
@@ -99,6 +113,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   nlohmann::json derivatives;
   if (samples.derivatives == DerivativeSource::logged) {
     derivatives["source"] = "logged";
+    derivatives["check"] = derivative_check_json(samples.logged_check);
   } else {
     derivatives["source"] = "savitzky_golay";
     derivatives["order"] = samples.differentiator.order;
@@ -180,8 +195,17 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
                                      "no --config: the regressor and the split test assume the default mechanism of docs/model.md §1 "
                                      "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");
   }
+  if (!samples.logged_check.agree()) {
+    const std::string warning = samples.source + ": " + derivative_disagreement(samples.logged_check) +
+                                "; the fit trusts them (--estimate-derivatives fits from theta alone, --strict refuses)";
+    outcome.warnings.push_back(warning);
+    outcome.result.statements.push_back(warning);
+  }
   if (request.validate) {
     const IdentificationSamples other = read_identification_log(*request.validate, request.read);
+    if (!other.logged_check.agree()) {
+      outcome.warnings.push_back(other.source + ": " + derivative_disagreement(other.logged_check));
+    }
     const RegressionData data = build_regression(other, mechanism);
     std::vector<ModelFit> validation;
     for (const ModelFit& model : outcome.result.models) validation.push_back(evaluate_model(model, data));

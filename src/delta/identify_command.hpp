@@ -26,6 +26,7 @@ struct IdentifyOutcome {
   long validation_samples = 0;
   nlohmann::json report;
   double wall_time_s = 0;
+  std::vector<std::string> warnings;  // for stderr: e.g. logged derivatives that disagree with theta
 };
 
 /// The mechanism described by a config's geometry, gravity and plant (masses, disk
