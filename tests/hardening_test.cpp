@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "delta/csv.hpp"
 
 namespace delta {
 namespace {
@@ -77,6 +78,32 @@ TEST(Hardening, LoggedDerivativesThatAreNotThetasAreFlagged) {
   EXPECT_EQ(golden.exit_code, 0);
   EXPECT_EQ(golden.err, "");
   EXPECT_EQ(nlohmann::json::parse(slurp(dir / "g.json"))["derivatives"]["check"]["agree"], true);
+}
+
+// Released from theta = (0.3, -0.2, 0.1) rad with no torque, the arms fall through a parallel
+// singularity between t = 0.341 and 0.342 s. One RK4 step per 1 ms tick steps across it (the
+// measure |det A|/L^3 is 0.0072 at 0.341 s and 0.020 at 0.342 s); the run must stop at 0.341 s
+// as a parallel singularity, as ten substeps do, not log non-physical motion and "diverge" later.
+TEST(Hardening, AParallelSingularityCrossedBetweenTicksStopsTheRunAtTheLastRegularTick) {
+  const fs::path dir = scratch("hardening_crossing");
+  const std::string release = "run " + kPaper + " -q --set controller.type=none --set duration=0.5 " +
+                              "--set initial.theta_deg=[17.188733853924695,-11.459155902616466,5.729577951308232]";
+  for (const std::string substeps : {"1", "10"}) {
+    const fs::path out = dir / ("substeps-" + substeps);
+    const Result r = run(release + " --set plant.integrator.substeps=" + substeps + " --out " + out.string(), dir);
+    EXPECT_EQ(r.exit_code, 1) << r.err;
+    EXPECT_NE(r.err.find("t = 0.341 s: "), std::string::npos) << substeps << ": " << r.err;
+    EXPECT_NE(r.err.find("parallel singularity"), std::string::npos) << substeps << ": " << r.err;
+    const CsvTable log = read_csv(out / "log.csv", {"t", "dtheta1", "dtheta2", "dtheta3"});
+    EXPECT_NEAR(log.column("t").back(), 0.341, 1e-9) << substeps;
+    double fastest = 0;
+    for (const char* column : {"dtheta1", "dtheta2", "dtheta3"}) {
+      for (double v : log.column(column)) fastest = std::max(fastest, std::abs(v));
+    }
+    EXPECT_LT(fastest, 20.0) << substeps << ": the log holds non-physical motion";  // 15 rad/s at most before
+    const nlohmann::json summary = nlohmann::json::parse(slurp(out / "summary.json"));
+    EXPECT_NEAR(summary["simulated_time"].get<double>(), 0.341, 1e-9);
+  }
 }
 
 }  // namespace

@@ -155,6 +155,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   const double period = scenario.controller.period_s;
   const long ticks = tick_count(scenario);
   constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
+  constexpr double kAssemblyJump = 0.1;  // of the distance the velocity explains
 
   RunOutcome outcome;
   Sensors sensors(scenario.sensors);
@@ -167,6 +168,8 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   const std::unique_ptr<PlantStepper> mujoco = plant.mujoco ? make_plant_stepper(plant, state) : nullptr;
   PlantStepper* const integrator = mujoco ? mujoco.get() : &native;
   Eigen::Vector3d previous_sensed = scenario.initial.theta;
+  Eigen::Vector3d previous_position = Eigen::Vector3d::Zero(), previous_velocity = Eigen::Vector3d::Zero();  // W
+  double previous_measure = 0, measure_before = 0;  // |det A|/L³ at the last two ticks
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
   LogRow row;
@@ -177,6 +180,31 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       const Eigen::Vector3d theta(state[0], state[1], state[2]);
       const Eigen::Vector3d dtheta(state[3], state[4], state[5]);
       const ChainState truth = evaluate_chain(geometry, theta, dtheta);
+      if (k > 0) {
+        // Stepped across a parallel singularity? Between two ticks the platform moves as its
+        // velocity says (trapezoid rule, error O(period³): a few 1e-4 of the distance in the
+        // runs we know); forward kinematics that landed on the other assembly branch breaks
+        // that, and |det A| that fell towards 0 and rises again says the same.
+        const Eigen::Vector3d predicted = previous_position + 0.5 * period * (previous_velocity + truth.velocity);
+        const double jump = (truth.position - predicted).norm();
+        const double travelled = 0.5 * period * (previous_velocity.norm() + truth.velocity.norm()) + 1e-9;
+        const double extrapolated = 2 * previous_measure - measure_before;  // linear, from the two last ticks
+        const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure;
+        if (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled)) {
+          t -= period;
+          --outcome.steps;
+          std::ostringstream message;
+          message.precision(3);
+          message << "reached a parallel singularity before the next tick (|det A|/L^3 = " << previous_measure
+                  << " here, falling; the integrator stepped across it: a smaller step, e.g. more "
+                     "plant.integrator.substeps, stops at it)";
+          throw RunError(message.str());
+        }
+      }
+      measure_before = previous_measure;
+      previous_position = truth.position;
+      previous_velocity = truth.velocity;
+      previous_measure = truth.parallel_measure;
 
       // Sense.
       ChainState sensed_chain;
