@@ -28,6 +28,11 @@
 
 namespace {
 
+// An output path given as "" is a slip (an unset shell variable), not the working folder.
+const CLI::Validator kNotEmpty(
+    [](const std::string& value) { return value.empty() ? std::string("expected a folder name, got an empty string") : std::string(); },
+    "", "not empty");
+
 struct RunOptions {
   std::string config;
   std::vector<std::string> overrides;
@@ -42,6 +47,34 @@ std::filesystem::path output_directory(const RunOptions& options, const delta::L
   return std::filesystem::path("out") / std::filesystem::path(options.config).stem();
 }
 
+// "0.341 s", "20 s", "600 s (10 min)", "3600 s (1 h 0 min)": readable at a glance.
+std::string duration_text(double seconds) {
+  char text[64];
+  if (seconds < 100) {
+    std::snprintf(text, sizeof text, "%.3g s", seconds);
+  } else if (seconds < 3600) {
+    std::snprintf(text, sizeof text, "%.0f s (%d min %d s)", seconds, static_cast<int>(seconds / 60),
+                  static_cast<int>(std::fmod(seconds, 60)));
+  } else {
+    std::snprintf(text, sizeof text, "%.0f s (%d h %d min)", seconds, static_cast<int>(seconds / 3600),
+                  static_cast<int>(std::fmod(seconds, 3600) / 60));
+  }
+  return text;
+}
+
+// "925x real time", "2.3x real time", "0.45x real time (slower than real time)".
+std::string speed_text(double ratio) {
+  char text[64];
+  if (ratio >= 10) {
+    std::snprintf(text, sizeof text, "%.0fx real time", ratio);
+  } else if (ratio >= 1) {
+    std::snprintf(text, sizeof text, "%.1fx real time", ratio);
+  } else {
+    std::snprintf(text, sizeof text, "%.2gx real time, slower than real time", ratio);
+  }
+  return text;
+}
+
 std::string millimetres(double metres) {
   char text[32];
   std::snprintf(text, sizeof text, "%.4g mm", 1e3 * metres);
@@ -51,9 +84,9 @@ std::string millimetres(double metres) {
 void print_run_report(const delta::LoadedConfig& config, const delta::RunReport& report) {
   const delta::RunOutcome& outcome = report.outcome;
   const delta::TrackingMetrics& m = outcome.metrics;
-  std::printf("delta-sim run: %s, %.3g s simulated in %.3g s wall (%.0fx real time)\n",
-              outcome.status(), outcome.simulated_s, report.wall_time_s,
-              report.wall_time_s > 0 ? outcome.simulated_s / report.wall_time_s : 0.0);
+  std::printf("delta-sim run: %s, %s simulated in %s wall (%s)\n", outcome.status(), duration_text(outcome.simulated_s).c_str(),
+              duration_text(report.wall_time_s).c_str(),
+              speed_text(report.wall_time_s > 0 ? outcome.simulated_s / report.wall_time_s : 0.0).c_str());
   const std::string settled =
       m.settled() ? "rms " + millimetres(m.settled_rms) + ", max " + millimetres(m.settled_max)
                   : "none (no sample reached it: settled_rms and settled_max are null)";
@@ -281,7 +314,7 @@ int main(int argc, char** argv) {
                       "Override a config value by dotted path, VALUE as JSON: --set controller.kp=2500 "
                       "--set controller.kd=[10,10,12] --set plant.model=lumped (repeatable)");
   run_app->add_option("--out", run.out,
-                      "Output folder (default: output.directory from the config, else out/<config name>)");
+                      "Output folder (default: output.directory from the config, else out/<config name>)")->check(kNotEmpty);
   run_app->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
   run_app->add_flag("--wait", run.wait,
                     "If another delta-sim is writing the same output folder, wait for it instead of "
@@ -313,7 +346,7 @@ int main(int argc, char** argv) {
   identify_app->add_option("--loss", identify.loss,
                            "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m)")
       ->capture_default_str();
-  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)");
+  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)")->check(kNotEmpty);
   identify_app->add_flag("--strict", identify.request.read.strict,
                          "Refuse (exit 2) a log whose dtheta/ddtheta columns disagree with the derivatives of its theta "
                          "(by default a warning, and the report's derivatives.check)");
@@ -346,7 +379,7 @@ int main(int argc, char** argv) {
       "constraints the mujoco plant simulates, with the config's initial state as keyframe \"initial\".\n"
       "Open it in MuJoCo's viewer (simulate FILE) to look at it.");
   export_app->add_option("CONFIG", export_options.config, "Config file (JSON)")->required();
-  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default: standard output)");
+  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default: standard output)")->check(kNotEmpty);
   export_app->add_option("--set", export_options.overrides, "Override a value by dotted path, as for run (repeatable)");
 
   SweepCliOptions sweep;
@@ -366,7 +399,7 @@ int main(int argc, char** argv) {
                         "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
                         "each; gather them with --merge")
       ->capture_default_str();
-  sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)");
+  sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)")->check(kNotEmpty);
   sweep_app->add_flag("--merge", sweep.merge,
                       "Gather the results of shards: delta-sim sweep --merge DIR... --out DIR");
   sweep_app->add_flag("--quiet,-q", sweep.quiet, "No progress and no closing line, only errors");
@@ -385,7 +418,8 @@ int main(int argc, char** argv) {
       "See docs/plotting.md.");
   plot_app->add_option("INPUT", plot.inputs, "log.csv | run folder | summary.json | report.json | results.csv | sweep folder")
       ->required();
-  plot_app->add_option("--out", plot.out, "Folder for the images (default: the input's folder; required for several inputs)");
+  plot_app->add_option("--out", plot.out, "Folder for the images (default: the input's folder; required for several inputs)")
+      ->check(kNotEmpty);
   plot_app->add_option("--format", plot.format, "png, svg or pdf")->capture_default_str();
   plot_app->add_option("--size", plot.size, "Image size WxH in pixels (pdf: 100 px per inch), default 1000x750");
   plot_app->add_option("--metric", plot.metric,
@@ -401,7 +435,10 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& error) {
     if (error.get_exit_code() == 0) return app.exit(error);  // --help, --version
-    std::cerr << "delta-sim: " << error.what() << " (see delta-sim --help)\n";
+    // Point to the help of the subcommand the user was typing, if any.
+    std::string help = "delta-sim --help";
+    for (const CLI::App* sub : app.get_subcommands()) help = "delta-sim " + sub->get_name() + " --help";
+    std::cerr << "delta-sim: " << error.what() << " (see " << help << ")\n";
     return delta::kExitBadInput;
   }
 

@@ -426,8 +426,8 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   JsonReader plant = root.object("plant");
   const std::string plant_type = plant.text("model", "rigid", {"rigid", "lumped", "mujoco"});
   if (plant_type == "mujoco" && !kHaveMujoco) {
-    plant.fail("model", "\"mujoco\" needs a build with MuJoCo, and this one has none (install libmujoco-dev "
-                        "and rebuild, or use rigid or lumped)");
+    plant.fail_value("model", plant_type, "needs a build with MuJoCo, and this one has none (install libmujoco-dev "
+                                          "and rebuild, or use rigid or lumped)");
   }
   // A MuJoCo plant is the rigid-body mechanism built of bodies: its reference model is the rigid one.
   ModelDescription plant_model = read_model_description(plant, plant_type, ModelDescription{});
@@ -524,6 +524,9 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   {
     JsonReader output = root.object("output");
     config.output.directory = output.optional_text("directory");
+    if (config.output.directory && config.output.directory->empty()) {
+      output.fail_value("directory", "", "expected a folder name, got an empty string");
+    }
     scenario.decimation = output.integer("decimation", 1, Range::closed(1, 1e9));
     config.output.check_free_space = output.boolean("check_free_space", true);
     output.finish();

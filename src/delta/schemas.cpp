@@ -252,6 +252,26 @@ std::string violation(const Json& root, const Json* node, const Json& value) {
 
 // ---- The walk for unknown keys (valijson names only the first per object) ----------------------
 
+// A key that belongs one or two levels down (`kp` given at the top for `controller.kp`): the
+// dotted path from `schemas` to a property of that name, or empty.
+std::string deeper_key(const Json& root, const std::vector<const Json*>& schemas, const std::string& key, int levels) {
+  if (levels == 0) return {};
+  for (const Json* s : schemas) {
+    if (!s->contains("properties")) continue;
+    for (const auto& [name, rule] : (*s)["properties"].items()) {
+      const Json* child = resolve(root, &rule);
+      if (!child || !child->is_object()) continue;
+      const std::vector<const Json*> inner = object_schemas(root, child, Json::object());
+      for (const Json* c : inner) {
+        if (c->contains("properties") && (*c)["properties"].contains(key)) return name + "." + key;
+      }
+      const std::string deeper = deeper_key(root, inner, key, levels - 1);
+      if (!deeper.empty()) return name + "." + deeper;
+    }
+  }
+  return {};
+}
+
 void find_unknown_keys(const Json& root, const Json* node, const Json& value, const std::string& path,
                        std::vector<std::string>& problems) {
   node = resolve(root, node);
@@ -269,7 +289,11 @@ void find_unknown_keys(const Json& root, const Json* node, const Json& value, co
     for (const auto& [key, member] : value.items()) {
       const Json* child = property_schema(root, schemas, key);
       if (!child && closed && std::find(candidates.begin(), candidates.end(), key) == candidates.end()) {
-        const std::string near = nearest_word(key, candidates);
+        std::string near = nearest_word(key, candidates);
+        if (near.empty()) {
+          const std::string deeper = deeper_key(root, schemas, key, 2);
+          if (!deeper.empty()) near = join_path(path, deeper);
+        }
         problems.push_back(join_path(path, key) + ": unknown key" +
                            (near.empty() ? std::string() : " (did you mean `" + near + "`?)"));
       } else if (child) {
