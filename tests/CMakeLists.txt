@@ -1,5 +1,6 @@
 add_executable(delta_sim_tests
   allocation_test.cpp
+  conventions_test.cpp
   bad_input_test.cpp
   cli_test.cpp
   output_test.cpp

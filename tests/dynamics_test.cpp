@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <map>
+
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -27,6 +29,35 @@ Eigen::Vector3d point_velocity(const std::function<Eigen::Vector3d(const Eigen::
   return (point(theta + h * dtheta) - point(theta - h * dtheta)) / (2 * h);
 }
 
+// A closed half ring (arc + diameter, uniform) of mass m and radius R, by summing many small
+// pieces: its centroid's distance from the diameter's middle and its moment of inertia about the
+// axis there, normal to its plane. Independent of the closed forms in the code.
+struct HalfRingBySummation {
+  double centroid = 0, inertia = 0;
+  HalfRingBySummation(double m, double r) {
+    const int n = 200000;
+    const double arc = std::numbers::pi * r, diameter = 2 * r, density = m / (arc + diameter);
+    double first_moment = 0;
+    for (int k = 0; k < n; ++k) {
+      const double angle = (k + 0.5) * std::numbers::pi / n;  // arc piece at distance r
+      const double piece = density * arc / n;
+      first_moment += piece * r * std::sin(angle);
+      inertia += piece * r * r;
+      const double s = -r + (k + 0.5) * diameter / n;  // diameter piece, on the line through the middle
+      inertia += density * diameter / n * s * s;
+    }
+    centroid = first_moment / m;
+  }
+};
+
+// Summed once per (m, R): the sums are long.
+const HalfRingBySummation& summed_half_ring(double m, double r) {
+  static std::map<std::pair<double, double>, HalfRingBySummation> cache;
+  auto it = cache.find({m, r});
+  if (it == cache.end()) it = cache.emplace(std::make_pair(m, r), HalfRingBySummation(m, r)).first;
+  return it->second;
+}
+
 // docs/model.md §2b body by body: half disks rotate (I_d), top short rods ride at B_i, each long rod has
 // T = m/6 (|Ḃ|² + Ḃ·Ṗ + |Ṗ|²) and its weight at its midpoint, platform + bottom rods move with P.
 struct IndependentRigidModel {
@@ -34,7 +65,7 @@ struct IndependentRigidModel {
   MassProperties masses;
   double gravity = 9.81;
 
-  double disk_inertia() const { return half_ring_inertia(masses.half_disk, geometry.disk_radius); }
+  double disk_inertia() const { return summed_half_ring(masses.half_disk, geometry.disk_radius).inertia; }
 
   Eigen::Vector3d platform(const Eigen::Vector3d& theta) const { return forward_kinematics(geometry, theta); }
 
@@ -54,7 +85,7 @@ struct IndependentRigidModel {
 
   double potential(const Eigen::Vector3d& theta) const {
     const Eigen::Vector3d p = platform(theta);
-    const double r_c = half_ring_centroid(geometry.disk_radius);
+    const double r_c = summed_half_ring(masses.half_disk, geometry.disk_radius).centroid;
     double v = (masses.platform + 3 * masses.short_rod) * p.z();
     for (int arm = 0; arm < 3; ++arm) {
       const Eigen::Vector3d b = arm_tip(geometry, arm, theta[arm]);
@@ -86,6 +117,10 @@ TEST(Dynamics, HalfRingConstantsAreTheCorrectedFormulas) {
   EXPECT_NEAR(half_ring_inertia(m, r), m_arc * r * r + m_dia * 4 * r * r / 12, 1e-15);
   // Centroid: arc at 2R/π, diameter at 0.
   EXPECT_NEAR(half_ring_centroid(r), m_arc * 2 * r / std::numbers::pi / m, 1e-15);
+  // And both against the ring summed piece by piece (midpoint rule: error ~1e-11 relative).
+  const HalfRingBySummation summed(m, r);
+  EXPECT_NEAR(half_ring_inertia(m, r), summed.inertia, 1e-10 * summed.inertia);
+  EXPECT_NEAR(half_ring_centroid(r), summed.centroid, 1e-10 * summed.centroid);
 }
 
 TEST(Dynamics, RigidEnergiesMatchTheBodyByBodyModel) {
