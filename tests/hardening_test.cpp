@@ -106,5 +106,20 @@ TEST(Hardening, AParallelSingularityCrossedBetweenTicksStopsTheRunAtTheLastRegul
   }
 }
 
+// Messages a person reads: a 100 KB value is not echoed whole; durations and speed at a glance.
+TEST(Hardening, MessagesAreReadableAtAGlance) {
+  const fs::path dir = scratch("hardening_messages");
+  const Result echoed = run("validate " + kPaper + " --set controller.type=" + std::string(100000, 'a'), dir);
+  EXPECT_EQ(echoed.exit_code, 2);
+  EXPECT_LT(echoed.err.size(), 400u) << echoed.err.substr(0, 400);
+  EXPECT_NE(echoed.err.find("aaaa..."), std::string::npos) << echoed.err.substr(0, 400);
+
+  const Result long_run = run("run " + kPaper + " --set duration=200 --set output.decimation=100 --out " + (dir / "out").string(), dir);
+  ASSERT_EQ(long_run.exit_code, 0) << long_run.err;
+  EXPECT_NE(long_run.out.find("delta-sim run: ok, 200 s (3 min 20 s) simulated in "), std::string::npos) << long_run.out;
+  EXPECT_NE(long_run.out.find("x real time)"), std::string::npos) << long_run.out;
+  EXPECT_EQ(long_run.out.find("e+0"), std::string::npos) << long_run.out;
+}
+
 }  // namespace
 }  // namespace delta
