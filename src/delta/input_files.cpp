@@ -44,28 +44,38 @@ std::string read_text_file(const fs::path& file, std::size_t max_bytes) {
 }
 
 TextLines::TextLines(std::istream& in, std::string source, std::size_t max_line_bytes)
-    : in_(in), source_(std::move(source)), buffer_(max_line_bytes + 2) {}
+    : in_(in), source_(std::move(source)), max_line_bytes_(max_line_bytes), chunk_(std::size_t{1} << 16) {}
+
+bool TextLines::refill() {
+  if (ended_) return false;
+  in_.read(chunk_.data(), static_cast<std::streamsize>(chunk_.size()));
+  if (in_.bad()) throw InputError(system_reason(source_ + ":" + std::to_string(line_number_ + 1) + ": cannot read", errno));
+  position_ = 0;
+  filled_ = static_cast<std::size_t>(in_.gcount());
+  if (filled_ < chunk_.size()) ended_ = true;  // end of file (read() set eofbit and failbit)
+  return filled_ > 0;
+}
 
 bool TextLines::next(std::string& line) {
-  if (in_.eof()) return false;
-  in_.getline(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
-  const auto count = static_cast<std::size_t>(in_.gcount());
-  const std::string where = source_ + ":" + std::to_string(line_number_ + 1);
-  if (in_.bad()) throw InputError(system_reason(where + ": cannot read", errno));
-  const bool too_long = in_.fail() && !in_.eof();
-  if (count == 0 && in_.eof()) return false;
-  // The delimiter counts in gcount() when it was read, i.e. unless the file ended first (or the
-  // line was cut at the cap).
-  const std::size_t length = in_.eof() || too_long ? count : count - 1;
-  if (std::memchr(buffer_.data(), '\0', length) != nullptr) {
-    throw InputError(where + ": a NUL byte (binary data, not CSV text)");
+  line.clear();
+  bool any = false;
+  while (position_ < filled_ || refill()) {
+    any = true;
+    const char* start = chunk_.data() + position_;
+    const std::size_t available = filled_ - position_;
+    const char* newline = static_cast<const char*>(std::memchr(start, '\n', available));
+    const std::size_t length = newline ? static_cast<std::size_t>(newline - start) : available;
+    const std::string where = source_ + ":" + std::to_string(line_number_ + 1);
+    if (std::memchr(start, '\0', length) != nullptr) throw InputError(where + ": a NUL byte (binary data, not CSV text)");
+    if (line.size() + length > max_line_bytes_) {
+      throw InputError(where + ": a line longer than " + std::to_string(max_line_bytes_ >> 10) +
+                       " KiB (binary data, or not a CSV file?)");
+    }
+    line.append(start, length);
+    position_ += length + (newline ? 1 : 0);
+    if (newline) break;
   }
-  if (too_long) {
-    throw InputError(where + ": a line longer than " + std::to_string((buffer_.size() - 2) >> 10) +
-                     " KiB (binary data, or not a CSV file?)");
-  }
-  in_.clear(in_.rdstate() & std::ios::eofbit);
-  line.assign(buffer_.data(), length);
+  if (!any) return false;
   ++line_number_;
   return true;
 }

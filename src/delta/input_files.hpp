@@ -39,9 +39,13 @@ class TextLines {
   const std::string& source() const { return source_; }
 
  private:
+  bool refill();  // reads the next chunk; false at the end of the file
   std::istream& in_;
   std::string source_;
-  std::vector<char> buffer_;
+  std::size_t max_line_bytes_;
+  std::vector<char> chunk_;      // what was read and not yet returned: [position_, filled_)
+  std::size_t position_ = 0, filled_ = 0;
+  bool ended_ = false;
   long line_number_ = 0;
 };
 
