@@ -4,17 +4,25 @@
 #                           figures (delta-sim plot out/paper)
 #   scripts/setup.sh test   run the whole test suite (what CI runs): the release build's tests,
 #                           then the same tests built with AddressSanitizer + UBSan (preset asan)
-#   scripts/setup.sh build  just build
+#   scripts/setup.sh build  install and build everything test builds (tests, benchmarks), run nothing
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 mode="${1:-run}"
+case "$mode" in run|test|build) ;; *) echo "usage: scripts/setup.sh [run|test|build]" >&2; exit 2 ;; esac
+
+# What running needs: the compiler, the libraries, gnuplot for `delta-sim plot`.
 packages=(build-essential cmake g++ pkg-config
-          libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev libgtest-dev
-          libbenchmark-dev libvalijson-dev zlib1g-dev libmujoco-dev
-          gnuplot-nox fonts-dejavu-core                 # delta-sim plot
-          clang libclang-rt-14-dev hyperfine time   # scripts/fuzz.sh (libFuzzer), scripts/bench_*.sh
-          jq parallel slurm-wlm munge)              # examples/ and their tests (scripts/test_*.sh)
+          libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev
+          libvalijson-dev zlib1g-dev libmujoco-dev
+          gnuplot-nox fonts-dejavu-core)
+# What testing adds: GoogleTest, Google Benchmark, clang (sanitizers, libFuzzer: scripts/fuzz.sh),
+# the measurement and example tools (scripts/bench_*.sh, examples/ and their tests), python3
+# (scripts/mutants.sh, scripts/integrator_accuracy.sh).
+if [ "$mode" != run ]; then
+  packages+=(libgtest-dev libbenchmark-dev clang libclang-rt-14-dev hyperfine time
+             jq parallel slurm-wlm munge python3)
+fi
 
 missing=()
 for package in "${packages[@]}"; do
@@ -28,8 +36,14 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 
 jobs="$(nproc 2>/dev/null || echo 2)"
-cmake --preset release >/dev/null
-cmake --build --preset release -j "$jobs"
+if [ "$mode" != run ]; then
+  cmake --preset release -DDELTA_BUILD_TESTS=ON -DDELTA_BUILD_BENCHMARKS=ON >/dev/null
+  cmake --build --preset release -j "$jobs"
+else
+  # Only the library and the program: the tests and benchmarks belong to `test`.
+  cmake --preset release -DDELTA_BUILD_TESTS=OFF -DDELTA_BUILD_BENCHMARKS=OFF >/dev/null
+  cmake --build --preset release -j "$jobs" --target delta-sim
+fi
 
 case "$mode" in
   run)   ./build/release/apps/delta-sim run data/paper.json
@@ -41,5 +55,4 @@ case "$mode" in
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
            ctest --preset asan -j "$jobs" -E '^Examples[.]' ;;
   build) ;;
-  *) echo "usage: scripts/setup.sh [run|test|build]" >&2; exit 2 ;;
 esac
