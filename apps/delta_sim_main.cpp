@@ -329,9 +329,13 @@ int main(int argc, char** argv) {
                            "Log CSV with a header: needs t, theta1..3, tau1..3; dtheta1..3 and ddtheta1..3 "
                            "are used when present, else estimated")
       ->required();
+  identify_app->add_option("--set", identify.request.overrides,
+                           "Override a value of the --config by dotted path, as for run (repeatable): "
+                           "the mechanism the log was made with");
   identify_app->add_option("--config", identify.config,
-                           "Config of the mechanism (geometry, gravity, plant masses): needed for the split "
-                           "test; default the default mechanism of docs/model.md §1");
+                           "Config of the mechanism (geometry, gravity, plant masses), needed for the split test: a "
+                           "config, or a run's config.json or summary.json; default the run's config beside the log, "
+                           "else the default mechanism of docs/model.md §1");
   identify_app->add_option("--validate", identify.validate,
                            "A second log, not used in the fit: report each model's torque error on it "
                            "(same window and differentiator)");

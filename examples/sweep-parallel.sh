@@ -21,7 +21,7 @@ parallel "${hosts[@]}" --halt never --joblog "$out/joblog.tsv" \
 {
   echo "kp,status,settled_max_m,max_abs_torque_Nm1"
   for summary in "$out"/kp-*/summary.json; do
-    jq -r '[.config.controller.kp[0], .status, .tracking_error_m.settled_max, .max_abs_torque_Nm[0]] | @csv' "$summary"
+    jq -r '[.config.controller.kp, .status, .tracking_error_m.settled_max, .max_abs_torque_Nm[0]] | @csv' "$summary"
   done
 } > "$out/table.csv"
 echo "wrote $out/table.csv"

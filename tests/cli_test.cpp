@@ -36,7 +36,7 @@ TEST(Cli, RunsThePaperScenarioAndWritesLogAndSummary) {
   for (const char* key : {"duration", "wall_time_s", "max_abs_torque_Nm", "settled_max_abs_torque_Nm", "config", "version"}) {
     EXPECT_TRUE(summary.contains(key)) << key;
   }
-  EXPECT_EQ(summary["config"]["controller"]["kp"], nlohmann::json({1900.0, 1900.0, 1900.0}));
+  EXPECT_EQ(summary["config"]["controller"]["kp"], 1900.0);  // as the config gives it: a scalar
   EXPECT_FALSE(fs::exists(dir / "out" / "log.csv.tmp"));
   EXPECT_EQ(summary["log"]["rows"], 5001);
 }
@@ -48,7 +48,7 @@ TEST(Cli, SetOverridesByDottedPath) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(r.out.empty());  // --quiet
   const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "out" / "summary.json"));
-  EXPECT_EQ(summary["config"]["controller"]["kp"], nlohmann::json({2500.0, 2500.0, 2500.0}));
+  EXPECT_EQ(summary["config"]["controller"]["kp"], 2500.0);
   EXPECT_EQ(summary["config"]["controller"]["kd"], nlohmann::json({10.0, 11.0, 12.0}));
   EXPECT_EQ(summary["steps"], 500);
 }
@@ -193,6 +193,48 @@ TEST(Cli, IdentifyBadInputGetsExitTwoAndOneLine) {
   for (const BadInput& c : cases) {
     expect_bad_input(c, dir, " --out " + (dir / "report.json").string());
     EXPECT_FALSE(fs::exists(dir / "report.json")) << c.name;
+  }
+}
+
+
+// From a run to its identification without re-typing the mechanism: a run made with --set is
+// identified against its own config (its summary.json, its config.json, or found beside the log),
+// giving what the shipped config with the same --set gives, not the shipped config's answer.
+TEST(Cli, IdentifyTakesTheMechanismOfTheRunThatMadeTheLog) {
+  const fs::path dir = scratch("identify_run_config");
+  const std::string config = (kSourceDir / "data/identify-rigid.json").string();
+  ASSERT_EQ(run("run " + config + " -q --set duration=2 --set plant.masses.long_rod=0.06 --out " + (dir / "run").string(), dir).exit_code, 0);
+  ASSERT_TRUE(fs::exists(dir / "run/config.json"));
+  const std::string log = (dir / "run/log.csv").string();
+  auto identified = [&](const std::string& options, const std::string& name) {
+    const Result r = run("identify " + log + " -q " + options + " --out " + (dir / (name + ".json")).string(), dir);
+    EXPECT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    return nlohmann::json::parse(slurp(dir / (name + ".json")));
+  };
+  const nlohmann::json matching = identified("--config " + config + " --set plant.masses.long_rod=0.06", "matching");
+  const nlohmann::json shipped = identified("--config " + config, "shipped");
+  const nlohmann::json from_summary = identified("--config " + (dir / "run/summary.json").string(), "summary");
+  const nlohmann::json from_config = identified("--config " + (dir / "run/config.json").string(), "config");
+  const nlohmann::json beside = identified("", "beside");
+  const double alpha = matching["rod_split"]["joint"]["value"].get<double>();
+  EXPECT_GT(std::abs(shipped["rod_split"]["joint"]["value"].get<double>() - alpha), 0.05);  // the wrong masses
+  for (const nlohmann::json* report : {&from_summary, &from_config, &beside}) {
+    EXPECT_NEAR((*report)["rod_split"]["joint"]["value"].get<double>(), alpha, 1e-12);
+    EXPECT_EQ((*report)["mechanism"]["masses"]["long_rod"], 0.06);
+  }
+  EXPECT_NE(beside["statements"][0].get<std::string>().find("no --config: the mechanism is that of the run that wrote the log"),
+            std::string::npos) << beside["statements"];
+}
+
+TEST(Cli, AScalarGainStaysAScalarInTheResolvedConfig) {
+  const fs::path dir = scratch("scalar_form");
+  ASSERT_EQ(run("run " + kPaper + " -q --set duration=0.1 --set controller.kp=2500 --set controller.kd=[10,11,12] --out " +
+                    (dir / "out").string(), dir).exit_code, 0);
+  for (const char* file : {"summary.json", "config.json"}) {
+    const nlohmann::json document = nlohmann::json::parse(slurp(dir / "out" / file));
+    const nlohmann::json& controller = std::string(file) == "summary.json" ? document["config"]["controller"] : document["controller"];
+    EXPECT_EQ(controller["kp"], 2500) << file;
+    EXPECT_EQ(controller["kd"], nlohmann::json::parse("[10, 11, 12]")) << file;
   }
 }
 

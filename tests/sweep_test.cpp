@@ -98,7 +98,7 @@ TEST(Sweep, AThreeByThreeGridGivesNineRowsWithTheSweptValues) {
     EXPECT_EQ(row.at("error"), "");
     // The run used those values.
     const Json summary = Json::parse(slurp(dir / "out" / row.at("run") / "summary.json"));
-    EXPECT_EQ(summary["config"]["controller"]["kp"][0], std::stod(kp[i / 3]));
+    EXPECT_EQ(summary["config"]["controller"]["kp"], std::stod(kp[i / 3]));
     EXPECT_EQ(summary["config"]["plant"]["masses"]["long_rod"], std::stod(rod[i % 3]));
     EXPECT_TRUE(summary["log"].is_null());  // keep_logs is off by default
     EXPECT_FALSE(fs::exists(dir / "out" / row.at("run") / "log.csv"));

@@ -82,14 +82,25 @@ nlohmann::json geometry_json(const Geometry& geometry) {
 
 }  // namespace
 
-Mechanism load_mechanism(const std::optional<std::filesystem::path>& config) {
+Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, const std::vector<std::string>& overrides) {
   Mechanism mechanism;
   if (!config) {
+    if (!overrides.empty()) throw InputError("--set " + overrides.front() + ": needs a --config to apply it to");
     mechanism.geometry = make_geometry(GeometryParameters{});
     mechanism.source = "default mechanism (docs/model.md §1): no --config given";
     return mechanism;
   }
-  const LoadedConfig loaded = load_config(*config);
+  // A run's summary.json carries the config it ran as `config`.
+  nlohmann::json document = read_json_file(*config);
+  if (document.is_object() && document.contains("tracking_error_m") && document.contains("config") &&
+      document["config"].is_object()) {
+    document = nlohmann::json(document["config"]);
+  }
+  if (!document.is_object()) throw InputError(config->string() + ": expected a JSON object at the top level");
+  for (const std::string& assignment : overrides) apply_override(document, assignment);
+  // Only the mechanism matters here: what the run did (and the files it read) does not.
+  for (const char* key : {"trajectory", "controller", "initial", "duration", "output", "metrics", "sensors"}) document.erase(key);
+  const LoadedConfig loaded = read_config(document, config->string(), config->parent_path());
   const Plant& plant = loaded.scenario.plant;
   mechanism.geometry = plant.model.geometry;
   mechanism.gravity = plant.model.gravity;
@@ -98,7 +109,17 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config) {
   mechanism.rotor_inertia = plant.actuator.rotor_inertia.mean();
   mechanism.coulomb_velocity = plant.actuator.coulomb_velocity;
   mechanism.source = config->string();
+  for (const std::string& assignment : overrides) mechanism.source += " --set " + shown_text(assignment);
   return mechanism;
+}
+
+std::optional<std::filesystem::path> run_config_beside(const std::filesystem::path& log) {
+  std::error_code error;
+  for (const char* name : {"config.json", "summary.json"}) {
+    const std::filesystem::path candidate = log.parent_path() / name;
+    if (std::filesystem::is_regular_file(candidate, error)) return candidate;
+  }
+  return std::nullopt;
 }
 
 nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechanism& mechanism,
@@ -185,12 +206,18 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
 
 IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const auto start = std::chrono::steady_clock::now();
-  Mechanism mechanism = load_mechanism(request.config);
+  // No --config: the mechanism of the run that wrote the log, if its folder says.
+  const std::optional<std::filesystem::path> beside = request.config ? std::nullopt : run_config_beside(request.log);
+  Mechanism mechanism = load_mechanism(request.config ? request.config : beside, request.overrides);
   if (request.coulomb_velocity) mechanism.coulomb_velocity = *request.coulomb_velocity;
   const IdentificationSamples samples = read_identification_log(request.log, request.read);
   IdentifyOutcome outcome;
   outcome.result = identify(samples, mechanism, request.options);
-  if (!request.config) {
+  if (beside) {
+    outcome.result.statements.insert(outcome.result.statements.begin(),
+                                     "no --config: the mechanism is that of the run that wrote the log, from " +
+                                         beside->string());
+  } else if (!request.config) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
                                      "no --config: the regressor and the split test assume the default mechanism of docs/model.md §1 "
                                      "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");

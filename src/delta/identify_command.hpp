@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -13,7 +14,10 @@ namespace delta {
 
 struct IdentifyRequest {
   std::filesystem::path log;
-  std::optional<std::filesystem::path> config;    // the mechanism; default docs/model.md §1's
+  std::optional<std::filesystem::path> config;    // the mechanism: a config, a run's config.json or
+                                                  // summary.json; default the run's beside the log,
+                                                  // else docs/model.md §1's
+  std::vector<std::string> overrides;             // --set KEY=VALUE on that config, as for run
   std::optional<std::filesystem::path> validate;  // a second log, not used in the fit
   std::optional<double> coulomb_velocity;         // ω_s [rad/s]; default the config's or 0.01
   LogReadOptions read;
@@ -31,7 +35,14 @@ struct IdentifyOutcome {
 
 /// The mechanism described by a config's geometry, gravity and plant (masses, disk
 /// overrides, rotor inertia, Coulomb smoothing), or docs/model.md §1's when no config is given.
-Mechanism load_mechanism(const std::optional<std::filesystem::path>& config);
+/// `config` may be a config, the config.json a run writes, or a run's summary.json (its resolved
+/// config); `overrides` are applied to it as `run --set` does.
+Mechanism load_mechanism(const std::optional<std::filesystem::path>& config,
+                         const std::vector<std::string>& overrides = {});
+
+/// The config of the run that wrote `log`, if its folder holds one (config.json, else
+/// summary.json), for an identify given no --config.
+std::optional<std::filesystem::path> run_config_beside(const std::filesystem::path& log);
 
 /// Reads the log(s), identifies, and builds the report. Throws InputError for bad input.
 IdentifyOutcome run_identification(const IdentifyRequest& request);

@@ -211,7 +211,12 @@ Eigen::Vector3d JsonReader::vector3(const std::string& key, const Eigen::Vector3
                                   "an array of 3 numbers");
     }
   }
-  resolved_[key] = {x[0], x[1], x[2]};
+  // The user's form is kept: a scalar given stays a scalar in the resolved config.
+  if (value && allow_scalar && value->is_number()) {
+    resolved_[key] = x[0];
+  } else {
+    resolved_[key] = {x[0], x[1], x[2]};
+  }
   return x;
 }
 

@@ -22,6 +22,7 @@ namespace {
 
 constexpr const char* kLogName = "log.csv";
 constexpr const char* kSummaryName = "summary.json";
+constexpr const char* kConfigName = "config.json";  // the resolved config: `identify --config` takes it
 
 class CsvLogSink final : public LogSink {
  public:
@@ -145,11 +146,11 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
     for (std::string& line : problems) line = config.source + ": " + line;
     throw InputProblems(std::move(problems));
   }
-  StagedFolder staged(directory, options.wait, {kLogName, kSummaryName});
+  StagedFolder staged(directory, options.wait, {kLogName, kSummaryName, kConfigName});
   if (options.keep_log && config.output.check_free_space) require_room_for_log(config, staged.staging());
   std::vector<std::pair<std::filesystem::path, std::string>> inputs{{config.source, "the config"}};
   for (const std::filesystem::path& file : config.input_files) inputs.emplace_back(file, "a file the config reads");
-  for (const char* name : {kLogName, kSummaryName}) refuse_output_that_is_an_input(staged.folder() / name, inputs);
+  for (const char* name : {kLogName, kSummaryName, kConfigName}) refuse_output_that_is_an_input(staged.folder() / name, inputs);
   RunReport report;
   report.folder = staged.folder();
   report.summary_file = report.folder / kSummaryName;
@@ -168,6 +169,9 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   report.summary = make_summary(config, report.outcome, report.wall_time_s,
                                 options.keep_log ? &log_digest : nullptr, log_rows);
+  write_new_file(staged.staging() / kConfigName,
+                 config.resolved.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
+                 (report.folder / kConfigName).string());
   write_new_file(staged.staging() / kSummaryName,
                  report.summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n",
                  report.summary_file.string());
