@@ -94,7 +94,7 @@ void print_run_report(const delta::LoadedConfig& config, const delta::RunReport&
               millimetres(m.max).c_str(), config.scenario.settle_time_s, settled.c_str());
   std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
               m.max_abs_torque[2]);
-  std::printf("  wrote %s and %s\n", report.log_file.string().c_str(), report.summary_file.string().c_str());
+  std::printf("  wrote %s, summary.json and config.json beside it\n", report.log_file.string().c_str());
 }
 
 int run_command(const RunOptions& options) {

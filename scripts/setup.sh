@@ -46,7 +46,14 @@ else
 fi
 
 case "$mode" in
-  run)   ./build/release/apps/delta-sim run data/paper.json
+  run)   # On PATH, so the README's `delta-sim run ...` works as typed (as root: /usr/local/bin).
+         if [ "$(id -u)" -eq 0 ]; then
+           cmake --install build/release --prefix /usr/local >/dev/null
+           echo "setup: installed $(command -v delta-sim || echo /usr/local/bin/delta-sim)"
+         else
+           echo "setup: not root, so not installed: add $PWD/build/release/apps to PATH"
+         fi
+         ./build/release/apps/delta-sim run data/paper.json
          ./build/release/apps/delta-sim plot out/paper ;;
   test)  ctest --preset release -j "$jobs"
          cmake --preset asan >/dev/null
