@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "delta/csv.hpp"
 #include "delta/errors.hpp"
 #include "delta/schemas.hpp"
 #include "delta/sweep.hpp"
@@ -20,43 +21,13 @@ using namespace delta::test;
 using Json = nlohmann::json;
 using Table = std::vector<std::map<std::string, std::string>>;
 
-// results.csv as rows of column -> cell (RFC 4180 quotes handled).
+// results.csv as rows of column -> cell (the library's RFC 4180 reader).
 Table read_results(const fs::path& file) {
-  std::vector<std::vector<std::string>> records;
-  const std::string text = slurp(file);
-  std::vector<std::string> record;
-  std::string cell;
-  bool quoted = false;
-  for (std::size_t i = 0; i < text.size(); ++i) {
-    const char c = text[i];
-    if (quoted) {
-      if (c == '"' && i + 1 < text.size() && text[i + 1] == '"') {
-        cell += '"';
-        ++i;
-      } else if (c == '"') {
-        quoted = false;
-      } else {
-        cell += c;
-      }
-    } else if (c == '"') {
-      quoted = true;
-    } else if (c == ',') {
-      record.push_back(cell);
-      cell.clear();
-    } else if (c == '\n') {
-      record.push_back(cell);
-      cell.clear();
-      records.push_back(record);
-      record.clear();
-    } else {
-      cell += c;
-    }
-  }
+  const CsvRecords records = read_csv_records(file);
   Table table;
-  for (std::size_t r = 1; r < records.size(); ++r) {
-    EXPECT_EQ(records[r].size(), records[0].size()) << "row " << r;
+  for (const std::vector<std::string>& record : records.rows) {
     std::map<std::string, std::string>& row = table.emplace_back();
-    for (std::size_t c = 0; c < records[0].size() && c < records[r].size(); ++c) row[records[0][c]] = records[r][c];
+    for (std::size_t c = 0; c < records.header.size(); ++c) row[records.header[c]] = record[c];
   }
   return table;
 }

@@ -133,6 +133,12 @@ std::string image_extension(ImageFormat format) {
   return {};
 }
 
+fs::path require_gnuplot() {
+  fs::path gnuplot = find_gnuplot();
+  if (gnuplot.empty()) throw InputError(kMissingGnuplot);
+  return gnuplot;
+}
+
 fs::path find_gnuplot() {
   const char* path = std::getenv("PATH");
   std::istringstream folders(path ? path : "");
@@ -149,8 +155,7 @@ fs::path find_gnuplot() {
 
 std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const ImageStyle& style,
                                      const fs::path& folder) {
-  const fs::path gnuplot = find_gnuplot();
-  if (gnuplot.empty()) throw InputError(kMissingGnuplot);
+  const fs::path gnuplot = require_gnuplot();
   TemporaryFolder scratch;
   const std::string extension = image_extension(style.format);
   std::string script = terminal_command(style);
@@ -195,6 +200,17 @@ std::string gnuplot_string(const std::string& text) {
   std::string out = "'";
   for (char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
   return out + "'";
+}
+
+std::string gnuplot_number(double value, const char* format) {
+  char text[48];
+  std::snprintf(text, sizeof text, format, value);
+  return text;
+}
+
+std::string stacked_panels(int panels, const std::string& title, double left, double top) {
+  return "set multiplot layout " + std::to_string(panels) + ",1 title " + title + " font ',11' margins " +
+         gnuplot_number(left) + ",0.97,0.105," + gnuplot_number(top) + " spacing 0,0.035\n";
 }
 
 PlotData decimate_envelope(std::vector<std::vector<double>> columns, std::size_t max_rows) {

@@ -41,11 +41,20 @@ std::vector<std::filesystem::path> render_figures(const std::vector<Figure>& fig
 
 /// The executable gnuplot found on PATH, or an empty path.
 std::filesystem::path find_gnuplot();
+/// find_gnuplot(), or InputError naming the package when it is not there.
+std::filesystem::path require_gnuplot();
 
 // ---- writing scripts ----------------------------------------------------------------------------
 
 /// `text` as a gnuplot single-quoted string ('it''s').
 std::string gnuplot_string(const std::string& text);
+
+/// A number for a script or a label, printf-formatted.
+std::string gnuplot_number(double value, const char* format = "%.6g");
+
+/// `set multiplot` of `panels` panels stacked in one column sharing the time axis, under `title`
+/// (a gnuplot string), the panels inside [left, right] × [bottom, top] of the image.
+std::string stacked_panels(int panels, const std::string& title, double left, double top);
 
 /// Columns of equal length, drawn against the first.
 struct PlotData {

@@ -65,10 +65,10 @@ bool TextLines::next(std::string& line) {
     const std::size_t available = filled_ - position_;
     const char* newline = static_cast<const char*>(std::memchr(start, '\n', available));
     const std::size_t length = newline ? static_cast<std::size_t>(newline - start) : available;
-    const std::string where = source_ + ":" + std::to_string(line_number_ + 1);
-    if (std::memchr(start, '\0', length) != nullptr) throw InputError(where + ": a NUL byte (binary data, not CSV text)");
+    auto where = [&] { return source_ + ":" + std::to_string(line_number_ + 1); };  // only on an error
+    if (std::memchr(start, '\0', length) != nullptr) throw InputError(where() + ": a NUL byte (binary data, not CSV text)");
     if (line.size() + length > max_line_bytes_) {
-      throw InputError(where + ": a line longer than " + std::to_string(max_line_bytes_ >> 10) +
+      throw InputError(where() + ": a line longer than " + std::to_string(max_line_bytes_ >> 10) +
                        " KiB (binary data, or not a CSV file?)");
     }
     line.append(start, length);

@@ -80,12 +80,11 @@ PlotInputKind plot_input_kind(const fs::path& input) {
 PlotOutcome run_plot(const PlotRequest& request) {
   const auto start = std::chrono::steady_clock::now();
   if (request.inputs.empty()) throw InputError("plot: expected an input (a log, a report or a results.csv)");
-  if (find_gnuplot().empty()) {
-    throw InputError("gnuplot not found on PATH: delta-sim plot draws with gnuplot; install it (Debian: apt-get install gnuplot-nox)");
-  }
+  require_gnuplot();  // before reading anything
   PlotOutcome outcome;
   outcome.kind = plot_input_kind(request.inputs.front());
-  for (const fs::path& input : request.inputs) {
+  for (std::size_t i = 1; i < request.inputs.size(); ++i) {
+    const fs::path& input = request.inputs[i];
     const PlotInputKind kind = plot_input_kind(input);
     if (kind != outcome.kind) {
       throw InputError(input.string() + ": is " + kind_name(kind) + ", but " + request.inputs.front().string() +

@@ -124,16 +124,8 @@ TorquePredictions predict(const fs::path& log, const Mechanism& mechanism, const
   return result;
 }
 
-std::string number(double value, const char* format = "%.6g") {
-  char text[48];
-  std::snprintf(text, sizeof text, format, value);
-  return text;
-}
-
-std::string stacked(int panels, const std::string& title) {
-  return "set multiplot layout " + std::to_string(panels) + ",1 title " + gnuplot_string(title) +
-         " font ',11' margins 0.10,0.97,0.105,0.86 spacing 0,0.035\n";
-}
+// Room above the panels for the legend row.
+std::string stacked(int panels, const std::string& title) { return stacked_panels(panels, gnuplot_string(title), 0.10, 0.86); }
 
 double rms(const std::vector<double>& a, const std::vector<double>& b) {
   double sum = 0;
@@ -182,7 +174,7 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
       torques += ", $" + block + " using 1:" + column(4 + 3 * m + i) + " title " + gnuplot_string(p.models[m]) +
                  " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
       std::string rms_text;
-      for (std::size_t j = 0; j < 3; ++j) rms_text += (j ? " / " : "") + number(1e3 * rms(p.predicted[m][j], p.tau[j]), "%.3g");
+      for (std::size_t j = 0; j < 3; ++j) rms_text += (j ? " / " : "") + gnuplot_number(1e3 * rms(p.predicted[m][j], p.tau[j]), "%.3g");
       residuals += std::string(m ? ", " : "") + "$" + block + " using 1:" + column(4 + 3 * models + 3 * m + i) +
                    " title " + gnuplot_string(p.models[m] + " " + rms_text) +
                    " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
@@ -219,24 +211,24 @@ Figure split_figure(const Json& report, const std::string& title) {
     const double a = estimate["ci95"][0].get<double>(), b = estimate["ci95"][1].get<double>();
     low = std::min(low, a);
     high = std::max(high, b);
-    rows += std::to_string(i) + " " + number(value, "%.10g") + " " + number(a, "%.10g") + " " + number(b, "%.10g") + "\n";
-    const std::string at = " at " + std::to_string(i) + ".08, first " + number(value, "%.10g") + " left font ',9'";
-    labels += "set label " + gnuplot_string(number(value, "%.4f") + " +- " + number(0.5 * (b - a), "%.2g")) + at + " offset 0,0.6\n";
+    rows += std::to_string(i) + " " + gnuplot_number(value, "%.10g") + " " + gnuplot_number(a, "%.10g") + " " + gnuplot_number(b, "%.10g") + "\n";
+    const std::string at = " at " + std::to_string(i) + ".08, first " + gnuplot_number(value, "%.10g") + " left font ',9'";
+    labels += "set label " + gnuplot_string(gnuplot_number(value, "%.4f") + " +- " + gnuplot_number(0.5 * (b - a), "%.2g")) + at + " offset 0,0.6\n";
     labels += "set label " + gnuplot_string(verdict) + at + " offset 0,-0.6\n";
   }
   const double pad = 0.12 * (high - low);
   std::string s;
   s += "set title " + gnuplot_string(title + ": rod split estimates with 95 % intervals, verdicts on the paper's 2/3") + "\n";
-  s += "set xrange [-0.5:2.7]\nset yrange [" + number(low - pad) + ":" + number(high + pad) + "]\n";
+  s += "set xrange [-0.5:2.7]\nset yrange [" + gnuplot_number(low - pad) + ":" + gnuplot_number(high + pad) + "]\n";
   s += "set xtics (";
   for (int i = 0; i < 3; ++i) s += std::string(i ? ", " : "") + gnuplot_string(names[i]) + " " + std::to_string(i);
   s += ")\nset ylabel 'fraction of each long rod''s mass lumped at the arm'\nset grid ytics\n";
   s += "set key right center box opaque font ',9'\n";
-  s += "set object 1 rect from graph 0, first " + number(paper - tolerance) + " to graph 1, first " +
-       number(paper + tolerance) + " behind fillcolor rgb '#dbe9f6' fillstyle solid 1.0 noborder\n";
+  s += "set object 1 rect from graph 0, first " + gnuplot_number(paper - tolerance) + " to graph 1, first " +
+       gnuplot_number(paper + tolerance) + " behind fillcolor rgb '#dbe9f6' fillstyle solid 1.0 noborder\n";
   s += labels;
   if (!rows.empty()) s += "$split << EOD\n" + rows + "EOD\n";
-  s += "plot " + number(paper, "%.10g") + " title " + gnuplot_string("the paper's 2/3 (band: tolerance +-" + number(tolerance) + ")") +
+  s += "plot " + gnuplot_number(paper, "%.10g") + " title " + gnuplot_string("the paper's 2/3 (band: tolerance +-" + gnuplot_number(tolerance) + ")") +
        " with lines linewidth 2 linecolor rgb '#0072b2', \\\n  0.5 title \"a rigid rod's centre of mass, 1/2\" with lines "
        "linewidth 2 dashtype 2 linecolor rgb '#d55e00'";
   if (!rows.empty()) {

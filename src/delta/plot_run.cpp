@@ -28,12 +28,6 @@ enum Column : int {
   kColumnCount = kTau3
 };
 
-std::string number(double value) {
-  char text[32];
-  std::snprintf(text, sizeof text, "%.6g", value);
-  return text;
-}
-
 // The block's columns (t first) from a log table.
 std::vector<std::vector<double>> run_columns(const CsvTable& table) {
   const std::size_t n = table.rows();
@@ -99,7 +93,7 @@ bool has_settled_window(const std::vector<RunLog>& runs) {
 // The grey band over t >= settle time, and its label (nothing when no run gets there).
 std::string settled_band(const std::vector<RunLog>& runs) {
   if (!has_settled_window(runs)) return {};
-  const std::string t = number(runs.front().settle_time_s);
+  const std::string t = gnuplot_number(runs.front().settle_time_s);
   return "set object 1 rect from first " + t + ", graph 0 to graph 1, graph 1 behind fillcolor rgb '#ececec' "
          "fillstyle solid 1.0 noborder\n"
          "set label 1 " + gnuplot_string("settled (t >= " + t + " s)") + " at first " + t +
@@ -107,21 +101,18 @@ std::string settled_band(const std::vector<RunLog>& runs) {
 }
 
 // Multiplot of `panels` stacked panels sharing the time axis, titled.
-std::string stacked(int panels, const std::string& title) {
-  return "set multiplot layout " + std::to_string(panels) + ",1 title " + title +
-         " font ',11' margins 0.09,0.97,0.105,0.92 spacing 0,0.035\n";
-}
+std::string stacked(int panels, const std::string& title) { return stacked_panels(panels, title, 0.09, 0.92); }
 
 // A panel placed by its edges, as fractions of the image (for layouts `layout` cannot make).
 std::string panel(double left, double right, double bottom, double top) {
-  return "set lmargin at screen " + number(left) + "; set rmargin at screen " + number(right) +
-         "; set bmargin at screen " + number(bottom) + "; set tmargin at screen " + number(top) + "\n";
+  return "set lmargin at screen " + gnuplot_number(left) + "; set rmargin at screen " + gnuplot_number(right) +
+         "; set bmargin at screen " + gnuplot_number(bottom) + "; set tmargin at screen " + gnuplot_number(top) + "\n";
 }
 
 // The panel of the settled window alone (t >= settle time, its own y range) drawing `curves`, or,
 // when no run gets there, the panel saying so. Leaves the x range and the title as they were.
 std::string settled_panel(const std::vector<RunLog>& runs, const std::string& curves, bool titled) {
-  const std::string t = number(runs.front().settle_time_s);
+  const std::string t = gnuplot_number(runs.front().settle_time_s);
   std::string s = "unset object 1; unset label 1\nset ylabel ''\nunset key\n";
   s += titled ? "set title " + gnuplot_string("settled window, t >= " + t + " s") + " font ',9'\n" : "unset title\n";
   if (has_settled_window(runs)) return s + "set xrange [" + t + ":*]\nplot " + curves + "\nset xrange [*:*]\nunset title\n";

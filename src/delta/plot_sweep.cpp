@@ -37,12 +37,6 @@ std::optional<double> parse_number(const std::string& text) {
   return value;
 }
 
-std::string number(double value, const char* format = "%.6g") {
-  char text[48];
-  std::snprintf(text, sizeof text, format, value);
-  return text;
-}
-
 // One swept parameter's values: numbers, or (arrays, text) categories drawn at 0, 1, 2, ...
 struct Axis {
   std::string name;
@@ -142,8 +136,8 @@ std::string points_block(const std::string& name, const Axis& x, const SweepTabl
   std::stable_sort(rows.begin(), rows.end(), [&](std::size_t a, std::size_t b) { return x.positions[a] < x.positions[b]; });
   std::string s = "$" + name + " << EOD\n";
   for (std::size_t r : rows) {
-    s += number(x.positions[r], "%.10g") + " " + (y ? number(y->positions[r], "%.10g") + " " : "") +
-         (std::isnan(table.metric[r]) ? "0" : number(table.metric[r], "%.10g")) + "\n";
+    s += gnuplot_number(x.positions[r], "%.10g") + " " + (y ? gnuplot_number(y->positions[r], "%.10g") + " " : "") +
+         (std::isnan(table.metric[r]) ? "0" : gnuplot_number(table.metric[r], "%.10g")) + "\n";
   }
   return s + "EOD\n";
 }
@@ -179,7 +173,7 @@ std::string log_tics(const char* which, const std::vector<double>& values) {
     for (double mantissa : {1.0, 2.0, 5.0}) {
       if (mantissa > 1 && high > 1000 * low) continue;  // many decades: the powers of ten are enough
       const double tic = mantissa * std::pow(10.0, decade);
-      tics += (tics.empty() ? "" : ", ") + number(tic, "%g");
+      tics += (tics.empty() ? "" : ", ") + gnuplot_number(tic, "%g");
     }
   }
   return std::string("set logscale ") + which + "\nset " + which + "tics (" + tics + ")\nset m" + which + "tics 10\n";
@@ -189,7 +183,7 @@ std::string axis_settings(const Axis& axis, const char* which, bool logarithmic)
   std::string s = std::string("set ") + which + "label " + gnuplot_string(axis.name) + "\n";
   if (!axis.numeric) {
     s += std::string("set ") + which + "tics " + axis.tics() + "\n";
-    s += std::string("set ") + which + "range [-0.5:" + number(static_cast<double>(axis.categories.size()) - 0.5) + "]\n";
+    s += std::string("set ") + which + "range [-0.5:" + gnuplot_number(static_cast<double>(axis.categories.size()) - 0.5) + "]\n";
   } else if (logarithmic) {
     s += log_tics(which, axis.positions);
   }
@@ -222,12 +216,12 @@ Figure heat_map(const SweepTable& table, const Axis& x, const Axis& y, const Swe
   // Cells by index (so uneven or logarithmic steps still make square cells), labelled with the value.
   std::string cells = "$cells << EOD\n", labels = "$labels << EOD\n";
   for (std::size_t r = 0; r < table.outcomes.size(); ++r) {
-    const std::string at = number(index(xs, x.positions[r])) + " " + number(index(ys, y.positions[r]));
+    const std::string at = gnuplot_number(index(xs, x.positions[r])) + " " + gnuplot_number(index(ys, y.positions[r]));
     const double v = table.metric[r];
-    cells += at + " " + (std::isnan(v) ? "NaN" : number(v, "%.10g")) + "\n";
+    cells += at + " " + (std::isnan(v) ? "NaN" : gnuplot_number(v, "%.10g")) + "\n";
     const std::string text = table.outcomes[r] == Outcome::failed ? "failed"
                              : table.outcomes[r] == Outcome::not_finished ? "not run"
-                             : std::isnan(v) ? "n/a" : number(v, "%.3g");
+                             : std::isnan(v) ? "n/a" : gnuplot_number(v, "%.3g");
     labels += at + " \"" + text + "\"\n";  // a quoted field of a data block is one column
   }
   std::string s = cells + "EOD\n" + labels + "EOD\n";
@@ -236,15 +230,15 @@ Figure heat_map(const SweepTable& table, const Axis& x, const Axis& y, const Swe
   auto tics = [&](const Axis& axis, const std::vector<double>& levels) {
     std::string t = "(";
     for (std::size_t i = 0; i < levels.size(); ++i) {
-      const std::string name = axis.numeric ? number(levels[i], "%.4g") : axis.categories[static_cast<std::size_t>(levels[i])];
+      const std::string name = axis.numeric ? gnuplot_number(levels[i], "%.4g") : axis.categories[static_cast<std::size_t>(levels[i])];
       t += std::string(i ? ", " : "") + gnuplot_string(name) + " " + std::to_string(i);
     }
     return t + ")";
   };
   s += "set xlabel " + gnuplot_string(x.name) + "\nset ylabel " + gnuplot_string(y.name) + "\n";
   s += "set xtics " + tics(x, xs) + "\nset ytics " + tics(y, ys) + "\n";
-  s += "set xrange [-0.5:" + number(static_cast<double>(xs.size()) - 0.5) + "]\n";
-  s += "set yrange [-0.5:" + number(static_cast<double>(ys.size()) - 0.5) + "]\n";
+  s += "set xrange [-0.5:" + gnuplot_number(static_cast<double>(xs.size()) - 0.5) + "]\n";
+  s += "set yrange [-0.5:" + gnuplot_number(static_cast<double>(ys.size()) - 0.5) + "]\n";
   s += "set cblabel " + gnuplot_string(display.label) + "\nset palette defined (0 '#fff7ec', 0.5 '#fdbb84', 1 '#e34a33')\n";
   s += "set tics out nomirror\nunset key\n";
   s += "plot $cells using 1:2:3 with image, \\\n  $labels using 1:2:3 with labels font ',10' textcolor rgb '#000000'\n";

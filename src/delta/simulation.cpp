@@ -3,6 +3,7 @@
 #include <cmath>
 #include <iomanip>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <sstream>
 
@@ -111,6 +112,27 @@ long tick_count(const Scenario& scenario) {
   return n;
 }
 
+namespace {
+
+// The first tick in [first, last] at which the desired motion is out of reach or singular, as
+// "trajectory: t = ...: why", or nothing.
+std::optional<std::string> trajectory_problem(const Scenario& scenario, long first, long last,
+                                              const std::function<void(double)>& progress = {}) {
+  const long report_every = std::max(1L, last / 100);
+  for (long k = first; k <= last; ++k) {
+    const double t = static_cast<double>(k) * scenario.controller.period_s;
+    try {
+      scenario.trajectory->at(scenario.plant.model.geometry, t);
+    } catch (const KinematicError& error) {
+      return "trajectory: " + at_time(t) + error.what();
+    }
+    if (progress && k % report_every == 0) progress(static_cast<double>(k) / static_cast<double>(last));
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryCheck check,
                                            const std::function<void(double)>& progress) {
   std::vector<std::string> problems;
@@ -128,17 +150,8 @@ std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryC
     return problems;
   }
   if (check == TrajectoryCheck::none) return problems;
-  const long report_every = std::max(1L, ticks / 100);
-  for (long k = 0; k <= ticks; ++k) {
-    const double t = static_cast<double>(k) * scenario.controller.period_s;
-    try {
-      scenario.trajectory->at(geometry, t);
-    } catch (const KinematicError& error) {
-      problems.push_back("trajectory: " + at_time(t) + error.what());
-      break;  // the first time it fails; later ones follow from it
-    }
-    if (progress && k % report_every == 0) progress(static_cast<double>(k) / static_cast<double>(ticks));
-  }
+  // The first time it fails; later ones follow from it.
+  if (const auto problem = trajectory_problem(scenario, 0, ticks, progress)) problems.push_back(*problem);
   return problems;
 }
 
@@ -283,14 +296,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   // A run that failed before the end: if the desired motion is out of reach later, that is what
   // is wrong (bad input, as validate would say), not the failure it led to.
   if (!outcome.ok && !outcome.interrupted_by) {
-    for (long k = outcome.steps + 1; k <= ticks; ++k) {
-      const double later = static_cast<double>(k) * period;
-      try {
-        scenario.trajectory->at(geometry, later);
-      } catch (const KinematicError& error) {
-        throw InputError("trajectory: " + at_time(later) + error.what());
-      }
-    }
+    if (const auto problem = trajectory_problem(scenario, outcome.steps + 1, ticks)) throw InputError(*problem);
   }
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
