@@ -15,17 +15,13 @@
 #include "delta/mujoco_plant.hpp"
 #include "delta/run.hpp"
 #include "delta/simulation.hpp"
+#include "test_support.hpp"
 
 namespace delta {
 namespace {
 
 using namespace delta::test;
 constexpr double kDegree = M_PI / 180.0;
-
-struct RecordingSink final : LogSink {
-  std::vector<LogRow> rows;
-  void write(const LogRow& row) override { rows.push_back(row); }
-};
 
 struct Trace {
   RunOutcome outcome;

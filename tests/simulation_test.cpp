@@ -11,16 +11,13 @@
 
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
+#include "test_support.hpp"
 
 namespace delta {
 namespace {
 
+using test::RecordingSink;
 const std::string kPaper = std::string(DELTA_SOURCE_DIR) + "/data/paper.json";
-
-struct RecordingSink final : LogSink {
-  std::vector<LogRow> rows;
-  void write(const LogRow& row) override { rows.push_back(row); }
-};
 
 // Total energy T + V of the plant at each logged row (ideal sensors: logged = true state).
 std::vector<double> energies(const Scenario& scenario, const std::vector<LogRow>& rows) {

@@ -1,11 +1,13 @@
 #pragma once
-// Helpers shared by the tests: the default geometry and a grid over the paper's workspace.
+// Helpers shared by the tests: the default geometry, a grid over the paper's workspace, a log sink
+// that keeps the rows.
 #include <vector>
 
 #include <Eigen/Core>
 
 #include "delta/dynamics.hpp"
 #include "delta/geometry.hpp"
+#include "delta/simulation.hpp"
 
 namespace delta::test {
 
@@ -26,5 +28,11 @@ inline std::vector<Eigen::Vector3d> workspace_grid() {
 inline Eigen::Vector3d test_rate(const Eigen::Vector3d& p) {
   return Eigen::Vector3d(0.7 + 10 * p.y(), -1.1 + 5 * p.z(), 0.4 - 3 * p.x());
 }
+
+/// Keeps every logged row in memory (the simulation's LogSink).
+struct RecordingSink final : LogSink {
+  std::vector<LogRow> rows;
+  void write(const LogRow& row) override { rows.push_back(row); }
+};
 
 }  // namespace delta::test

@@ -125,7 +125,7 @@ TorquePredictions predict(const fs::path& log, const Mechanism& mechanism, const
 }
 
 // Room above the panels for the legend row.
-std::string stacked(int panels, const std::string& title) { return stacked_panels(panels, gnuplot_string(title), 0.10, 0.86); }
+std::string report_panels(int panels, const std::string& title) { return stacked_panels(panels, gnuplot_string(title), 0.10, 0.86); }
 
 double rms(const std::vector<double>& a, const std::vector<double>& b) {
   double sum = 0;
@@ -154,8 +154,8 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
   const std::string note = corner_note({decimation_note(data), "log: " + p.log});
   auto column = [](std::size_t c) { return std::to_string(c + 1); };
 
-  std::string torques = block_script + note + stacked(3, title + ": measured and predicted joint torques");
-  std::string residuals = note + stacked(3, title + ": torque residuals (predicted - measured), rms per joint in the key");
+  std::string torques = block_script + note + report_panels(3, title + ": measured and predicted joint torques");
+  std::string residuals = note + report_panels(3, title + ": torque residuals (predicted - measured), rms per joint in the key");
   // One legend for the three panels, in a row under the title.
   for (std::string* script : {&torques, &residuals}) {
     *script += "set grid\nset key at screen 0.5, screen 0.93 center top horizontal maxcols 3 font ',9' samplen 2\n"

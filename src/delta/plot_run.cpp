@@ -101,7 +101,7 @@ std::string settled_band(const std::vector<RunLog>& runs) {
 }
 
 // Multiplot of `panels` stacked panels sharing the time axis, titled.
-std::string stacked(int panels, const std::string& title) { return stacked_panels(panels, title, 0.09, 0.92); }
+std::string run_panels(int panels, const std::string& title) { return stacked_panels(panels, title, 0.09, 0.92); }
 
 // A panel placed by its edges, as fractions of the image (for layouts `layout` cannot make).
 std::string panel(double left, double right, double bottom, double top) {
@@ -183,7 +183,7 @@ Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
 // Fig. 6: Cartesian errors X_d − X per axis [mm], and |X_d − X| on a log scale with the 3 mm mark.
 Figure cartesian_errors(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks + settled_band(runs);
-  s += stacked(4, title_of(runs, "Cartesian tracking errors (paper Fig. 6)"));
+  s += run_panels(4, title_of(runs, "Cartesian tracking errors (paper Fig. 6)"));
   s += "set grid\n" + key_for(runs) + "set format x ''\n";
   const char* axes[] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
