@@ -1,4 +1,4 @@
-cmake_minimum_required(VERSION 3.25)
+cmake_minimum_required(VERSION 3.22)  # Ubuntu 22.04; presets file version 3 (CMake 3.21)
 project(delta-sim VERSION 0.1.0 LANGUAGES CXX
         DESCRIPTION "Closed-loop simulation and identification of a cable-driven modified delta manipulator")
 
@@ -42,6 +42,7 @@ target_compile_options(delta_warnings INTERFACE -Wall -Wextra -Wpedantic
   # GCC 12 reports false -Wrestrict on std::string concatenation ("." + name + "..."), GCC PR 105329.
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
+include(GNUInstallDirs)   # install destinations (bin, lib, include, share/...)
 add_subdirectory(src)
 add_subdirectory(apps)
 

@@ -1,10 +1,28 @@
 add_executable(delta-sim delta_sim_main.cpp)
 target_link_libraries(delta-sim PRIVATE delta_sim CLI11::CLI11 delta_warnings)
 
-# `cmake --install build/release [--prefix P]`: the program, the schemas it validates against, and
-# the documentation (the library, its headers and a package config are not installed yet).
-include(GNUInstallDirs)
+# The man page, from the program's own --help (scripts/make_manpage.sh, Debian: help2man).
+find_program(DELTA_HELP2MAN help2man)
+set(delta_manpage ${CMAKE_CURRENT_BINARY_DIR}/delta-sim.1)
+if(DELTA_HELP2MAN)
+  add_custom_command(OUTPUT ${delta_manpage}
+    COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/make_manpage.sh $<TARGET_FILE:delta-sim> ${delta_manpage}
+    DEPENDS delta-sim ${PROJECT_SOURCE_DIR}/scripts/make_manpage.sh
+    COMMENT "Writing the man page delta-sim.1 (help2man)")
+  add_custom_target(delta-sim-manpage ALL DEPENDS ${delta_manpage})
+else()
+  message(STATUS "delta-sim: help2man not found (Debian: help2man): no man page")
+  add_custom_target(delta-sim-manpage)
+endif()
+
+# `cmake --install build/release [--prefix P]`: the program, its man page and bash completion, the
+# schemas it validates against and the documentation (the library: src/CMakeLists.txt).
 install(TARGETS delta-sim RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+if(DELTA_HELP2MAN)
+  install(FILES ${delta_manpage} DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+endif()
+install(FILES delta-sim-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
+        RENAME delta-sim)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/delta-sim/schemas)
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -302,7 +302,8 @@ int main(int argc, char** argv) {
       "mounted modified delta manipulator (SI units throughout).\n"
       "Exit codes: 0 ok, 1 the run failed after writing what it had (a sweep: it was interrupted),\n"
       "2 bad usage or input, 3 the outputs could not be written (disk full, permissions),\n"
-      "130/143 a run stopped by SIGINT/SIGTERM after writing what it had."};
+      "130/143 a run stopped by SIGINT/SIGTERM after writing what it had.",
+      "delta-sim"};  // the name in every usage line, however the program was started
   app.set_version_flag("--version", std::string("delta-sim ") + delta::kVersion);
   app.require_subcommand(1);
 
@@ -412,12 +413,12 @@ int main(int argc, char** argv) {
   PlotCliOptions plot;
   CLI::App* plot_app = app.add_subcommand(
       "plot",
-      "Draw figures with gnuplot (Debian: gnuplot-nox). What INPUT is decides what is drawn:\n"
-      "  a run's log.csv, its folder or its summary.json: the paper's Figs. 4-8 (x tracking, y-z path,\n"
-      "    Cartesian errors, joint angles and errors, joint torques); several runs overlay on the same axes;\n"
-      "  an identification report (identify --out): measured vs predicted torques, residuals, and the\n"
-      "    rod-split estimates against 2/3 and 1/2 (and the validation log's, if it has one);\n"
-      "  a sweep's results.csv or its folder: --metric against one swept parameter, or a heat map of two.\n"
+      "Draw figures with gnuplot (Debian: gnuplot-nox). What INPUT is decides what is drawn.\n"
+      "A run's log.csv, its folder or its summary.json: the paper's Figs. 4-8 (x tracking, y-z path,\n"
+      "Cartesian errors, joint angles and errors, joint torques); several runs overlay on the same axes.\n"
+      "An identification report (identify --out): measured vs predicted torques, residuals, and the\n"
+      "rod-split estimates against 2/3 and 1/2 (and the validation log's, if it has one).\n"
+      "A sweep's results.csv or its folder: --metric against one swept parameter, or a heat map of two.\n"
       "Long logs are decimated for drawing (min and max of each bucket), and the figure says so.\n"
       "See docs/plotting.md.");
   plot_app->add_option("INPUT", plot.inputs, "log.csv | run folder | summary.json | report.json | results.csv | sweep folder")

@@ -11,11 +11,12 @@ cd "$(dirname "$0")/.."
 mode="${1:-run}"
 case "$mode" in run|test|build) ;; *) echo "usage: scripts/setup.sh [run|test|build]" >&2; exit 2 ;; esac
 
-# What running needs: the compiler, the libraries, gnuplot for `delta-sim plot`.
+# What running needs: the compiler, the libraries, gnuplot for `delta-sim plot`, help2man for the
+# man page the install puts beside the program.
 packages=(build-essential cmake g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev
           libvalijson-dev zlib1g-dev libmujoco-dev
-          gnuplot-nox fonts-dejavu-core)
+          gnuplot-nox fonts-dejavu-core help2man)
 # What testing adds: GoogleTest, Google Benchmark, clang (sanitizers, libFuzzer: scripts/fuzz.sh),
 # the measurement and example tools (scripts/bench_*.sh, examples/ and their tests), python3
 # (scripts/mutants.sh, scripts/integrator_accuracy.sh).
@@ -46,7 +47,7 @@ if [ "$mode" != run ]; then
 else
   # Only the library and the program: the tests and benchmarks belong to `test`.
   cmake --preset release "${unity[@]}" -DDELTA_BUILD_TESTS=OFF -DDELTA_BUILD_BENCHMARKS=OFF >/dev/null
-  cmake --build --preset release -j "$jobs" --target delta-sim
+  cmake --build --preset release -j "$jobs" --target delta-sim delta-sim-manpage
 fi
 
 case "$mode" in
@@ -62,8 +63,9 @@ case "$mode" in
   test)  ctest --preset release -j "$jobs"
          cmake --preset asan "${unity[@]}" >/dev/null
          cmake --build --preset asan -j "$jobs"
-         # The example scripts (Examples.*) ran above; their code paths are the Sweep.* tests here.
+         # The example scripts (Examples.*) and the packaging (Install.*) ran above; the examples'
+         # code paths are the Sweep.* tests here.
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-           ctest --preset asan -j "$jobs" -E '^Examples[.]' ;;
+           ctest --preset asan -j "$jobs" -E '^(Examples|Install)[.]' ;;
   build) ;;
 esac

@@ -42,13 +42,17 @@ add_library(delta_sim STATIC
   delta/sweep_command.cpp
   delta/trajectory.cpp
 )
+add_library(delta_sim::delta_sim ALIAS delta_sim)
 target_include_directories(delta_sim PUBLIC
-  ${CMAKE_CURRENT_SOURCE_DIR}
-  ${CMAKE_CURRENT_BINARY_DIR}/generated)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
 target_compile_features(delta_sim PUBLIC cxx_std_20)
+# The public headers need Eigen and nlohmann_json only; the rest is private (a static library's
+# consumers still link it: the package config finds it again, see cmake/delta_simConfig.cmake.in).
 target_link_libraries(delta_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Boost::headers Ceres::ceres ZLIB::ZLIB Threads::Threads delta_warnings)
+  PRIVATE Boost::headers Ceres::ceres ZLIB::ZLIB Threads::Threads $<BUILD_INTERFACE:delta_warnings>)
 
 
 # The MuJoCo plant, when MuJoCo is there (Debian libmujoco-dev); everything else builds without it.
@@ -58,3 +62,18 @@ if(DELTA_MUJOCO_FOUND)
   target_include_directories(delta_sim PRIVATE ${DELTA_MUJOCO_INCLUDE_DIR})
   target_link_libraries(delta_sim PRIVATE ${DELTA_MUJOCO_LIBRARY})
 endif()
+
+# `cmake --install`: the library, its headers (src/delta/*.hpp and the generated version.hpp) and a
+# package config, so that another project can find_package(delta_sim) and link delta_sim::delta_sim.
+install(TARGETS delta_sim EXPORT delta_sim_targets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY delta/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/delta FILES_MATCHING PATTERN "*.hpp")
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/generated/delta/version.hpp DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/delta)
+set(delta_config_dir ${CMAKE_INSTALL_LIBDIR}/cmake/delta_sim)
+install(EXPORT delta_sim_targets NAMESPACE delta_sim:: FILE delta_simTargets.cmake DESTINATION ${delta_config_dir})
+include(CMakePackageConfigHelpers)
+configure_package_config_file(${PROJECT_SOURCE_DIR}/cmake/delta_simConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/delta_simConfig.cmake INSTALL_DESTINATION ${delta_config_dir})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/delta_simConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/delta_simConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/delta_simConfigVersion.cmake
+        DESTINATION ${delta_config_dir})

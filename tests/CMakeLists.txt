@@ -38,4 +38,6 @@ set_tests_properties(Examples.ShellLoopAndGnuParallel Examples.SlurmJobArrayAndM
                      SKIP_RETURN_CODE 77 TIMEOUT 180)
 add_test(NAME Repository.ExplainsItself COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_self_contained.sh)
 set_tests_properties(Repository.ExplainsItself PROPERTIES SKIP_RETURN_CODE 77)
-add_test(NAME Install.ProgramSchemasAndDocs COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_install.sh ${PROJECT_BINARY_DIR})
+add_test(NAME Install.ProgramLibraryAndPackageConfig COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_install.sh ${PROJECT_BINARY_DIR})
+add_test(NAME Install.BashCompletionMatchesTheHelp
+         COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/test_completion.sh $<TARGET_FILE:delta-sim>)

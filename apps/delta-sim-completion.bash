@@ -1,0 +1,74 @@
+# bash completion for delta-sim: subcommands, each subcommand's options, the values of the options
+# that take a fixed set, and file names by what each subcommand reads (configs *.json, logs *.csv).
+# Installed as share/bash-completion/completions/delta-sim (bash-completion loads it on first use);
+# or source it from ~/.bashrc. scripts/test_completion.sh checks it against the program's --help.
+
+_delta_sim_options() {
+  case $1 in
+    run)         echo "--help -h --set --out --quiet -q --wait" ;;
+    identify)    echo "--help -h --set --config --validate --friction --from --to --split-tolerance --loss --out
+                       --strict --estimate-derivatives --sg-half-width --sg-order --coulomb-velocity --quiet -q" ;;
+    validate)    echo "--help -h --set" ;;
+    export-mjcf) echo "--help -h --out -o --set" ;;
+    sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
+    plot)        echo "--help -h --out --format --size --metric --x --y --log --quiet -q" ;;
+  esac
+}
+
+# Files ending in one of the extensions (a space-separated list), and folders to descend into.
+_delta_sim_files() {
+  local cur=$1 extension
+  shift
+  local IFS=$'\n'
+  COMPREPLY=()
+  for extension in "$@"; do
+    COMPREPLY+=($(compgen -f -X "!*.$extension" -- "$cur"))
+  done
+  COMPREPLY+=($(compgen -d -- "$cur"))
+  compopt -o filenames 2>/dev/null
+}
+
+_delta_sim() {
+  local cur=${COMP_WORDS[COMP_CWORD]} prev=${COMP_WORDS[COMP_CWORD - 1]}
+  local command="" i
+  for ((i = 1; i < COMP_CWORD; i++)); do
+    case ${COMP_WORDS[i]} in
+      run | identify | validate | export-mjcf | sweep | plot) command=${COMP_WORDS[i]}; break ;;
+    esac
+  done
+  if [ -z "$command" ]; then
+    COMPREPLY=($(compgen -W "run identify validate export-mjcf sweep plot --help -h --version" -- "$cur"))
+    return
+  fi
+
+  # The value of an option.
+  case $command:$prev in
+    plot:--format)  COMPREPLY=($(compgen -W "png svg pdf" -- "$cur")); return ;;
+    plot:--log)     COMPREPLY=($(compgen -W "x y xy" -- "$cur")); return ;;
+    plot:--metric)  COMPREPLY=($(compgen -W "rms max settled_rms settled_max max_abs_torque_Nm1 max_abs_torque_Nm2
+                                            max_abs_torque_Nm3 wall_time_s" -- "$cur")); return ;;
+    identify:--loss) COMPREPLY=($(compgen -W "none huber: cauchy:" -- "$cur")); compopt -o nospace 2>/dev/null; return ;;
+    identify:--config) _delta_sim_files "$cur" json; return ;;
+    identify:--validate) _delta_sim_files "$cur" csv gz; return ;;
+    export-mjcf:--out | export-mjcf:-o) _delta_sim_files "$cur" xml; return ;;
+    *:--out)        COMPREPLY=($(compgen -d -- "$cur")); compopt -o filenames 2>/dev/null
+                    [ "$command" = identify ] && _delta_sim_files "$cur" json
+                    return ;;
+    *:--set | *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--coulomb-velocity | \
+    *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y)
+                    return ;;  # a value the user types
+  esac
+
+  if [[ $cur == -* ]]; then
+    COMPREPLY=($(compgen -W "$(_delta_sim_options "$command")" -- "$cur"))
+    return
+  fi
+  # The positional arguments.
+  case $command in
+    run | validate | export-mjcf | sweep) _delta_sim_files "$cur" json ;;
+    identify) _delta_sim_files "$cur" csv gz ;;
+    plot)     _delta_sim_files "$cur" csv gz json ;;
+  esac
+}
+
+complete -F _delta_sim delta-sim
