@@ -147,7 +147,10 @@ struct IdentifyCliOptions {
 std::filesystem::path report_path(const IdentifyCliOptions& cli) {
   if (!cli.out.empty()) return cli.out;
   const std::filesystem::path log(cli.log);
-  return log.parent_path() / (log.stem().string() + "-identify.json");
+  // log.csv and log.csv.gz both give log-identify.json.
+  std::filesystem::path name = log.filename();
+  if (name.extension() == ".gz") name = name.stem();
+  return log.parent_path() / (name.stem().string() + "-identify.json");
 }
 
 int identify_command(IdentifyCliOptions& cli) {
@@ -309,7 +312,8 @@ int main(int argc, char** argv) {
 
   RunOptions run;
   CLI::App* run_app = app.add_subcommand(
-      "run", "Simulate a config: writes log.csv (one row per control tick) and summary.json.");
+      "run", "Simulate a config: writes log.csv (one row per control tick; log.csv.gz with output.format \"csv.gz\"),\n"
+             "summary.json and config.json (the resolved config).");
   run_app->add_option("CONFIG", run.config, "Config file (JSON), e.g. data/paper.json")->required();
   run_app->add_option("--set", run.overrides,
                       "Override a config value by dotted path, VALUE as JSON: --set controller.kp=2500 "
@@ -327,8 +331,8 @@ int main(int argc, char** argv) {
       "Fit the lumped model's masses and inertias to a log (Ceres least squares) and test the\n"
       "paper's 2/3-1/3 rod split; writes a report JSON (docs/model.md §4, §5).");
   identify_app->add_option("LOG", identify.log,
-                           "Log CSV with a header: needs t, theta1..3, tau1..3; dtheta1..3 and ddtheta1..3 "
-                           "are used when present, else estimated")
+                           "Log CSV with a header (or the same gzip-compressed, log.csv.gz): needs t, theta1..3, "
+                           "tau1..3; dtheta1..3 and ddtheta1..3 are used when present, else estimated")
       ->required();
   identify_app->add_option("--set", identify.request.overrides,
                            "Override a value of the --config by dotted path, as for run (repeatable): "

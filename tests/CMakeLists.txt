@@ -6,6 +6,7 @@ add_executable(delta_sim_tests
   output_test.cpp
   plot_test.cpp
   hardening_test.cpp
+  log_format_test.cpp
   identify_test.cpp
   dynamics_test.cpp
   kinematics_test.cpp

@@ -350,7 +350,7 @@ TEST(Outputs, ALogLargerThanTheFreeSpaceIsRefusedBeforeItStarts) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("duration = 1e+06 s: the log would be about 410 GB (1e+09 rows of ~410 bytes), more than the "),
             std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("; shorten the run, raise output.decimation, or free space"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("; shorten the run, raise output.decimation, write output.format \"csv.gz\" or fewer output.precision digits, or free space"), std::string::npos) << r.err;
   EXPECT_EQ(slurp(dir / "out/log.csv"), log);
   // The duration itself is checked first: 10^12 ticks is not a run.
   const Result absurd = run("run " + kPaper + " -q --set duration=1e18 --out " + (dir / "out").string(), dir);

@@ -529,6 +529,9 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     }
     scenario.decimation = output.integer("decimation", 1, Range::closed(1, 1e9));
     config.output.check_free_space = output.boolean("check_free_space", true);
+    // Absent: the shortest text that reads back to the same double (up to 17 digits).
+    if (output.has("precision")) config.output.precision = static_cast<int>(output.integer("precision", 17, Range::closed(1, 17)));
+    config.output.gzip = output.text("format", "csv", {"csv", "csv.gz"}) == "csv.gz";
     output.finish();
   }
   {

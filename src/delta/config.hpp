@@ -17,6 +17,8 @@ namespace delta {
 struct OutputSettings {
   std::optional<std::string> directory;  // output.directory (relative to the working directory)
   bool check_free_space = true;          // output.check_free_space
+  int precision = 0;                     // output.precision: significant digits, 0 = shortest exact
+  bool gzip = false;                     // output.format "csv.gz": the log is log.csv.gz
 };
 
 struct LoadedConfig {

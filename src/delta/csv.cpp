@@ -231,9 +231,24 @@ void require_increasing(const CsvTable& table, const std::string& column) {
   }
 }
 
+struct CsvWriter::Deflate {
+  z_stream stream{};
+};
+
 CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header,
-                     std::string shown_as)
-    : shown_as_(shown_as.empty() ? file.string() : std::move(shown_as)) {
+                     std::string shown_as, CsvFormat format)
+    : shown_as_(shown_as.empty() ? file.string() : std::move(shown_as)), format_(format) {
+  if (format_.precision < 0 || format_.precision > 17) {
+    throw InputError(shown_as_ + ": precision " + std::to_string(format_.precision) + ": expected 1 to 17 digits");
+  }
+  if (format_.gzip) {
+    deflate_ = std::make_unique<Deflate>();
+    // windowBits 15 + 16: a gzip header and trailer around the deflate stream.
+    if (deflateInit2(&deflate_->stream, format_.gzip_level, Z_DEFLATED, 15 + 16, 8, Z_DEFAULT_STRATEGY) != Z_OK) {
+      throw IoError(shown_as_ + ": cannot start the gzip compressor (out of memory?)");
+    }
+    compressed_.resize(1 << 16);
+  }
   descriptor_ = create_file_exclusively(file, shown_as_);
   digest_.crc32 = static_cast<std::uint32_t>(crc32(0L, Z_NULL, 0));
   buffer_.reserve(1 << 16);
@@ -244,13 +259,17 @@ CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::s
 }
 
 CsvWriter::~CsvWriter() {
+  if (deflate_) deflateEnd(&deflate_->stream);
   if (descriptor_ >= 0) ::close(descriptor_);  // an abandoned file; its folder is not committed
 }
 
 void CsvWriter::write_row(const double* values, std::size_t count) {
   char text[32];
   for (std::size_t i = 0; i < count; ++i) {
-    const auto result = std::to_chars(text, text + sizeof text, values[i]);
+    const auto result = format_.precision == 0
+                            ? std::to_chars(text, text + sizeof text, values[i])
+                            : std::to_chars(text, text + sizeof text, values[i], std::chars_format::general,
+                                            format_.precision);
     buffer_.append(text, result.ptr);
     buffer_ += (i + 1 < count) ? ',' : '\n';
   }
@@ -258,18 +277,36 @@ void CsvWriter::write_row(const double* values, std::size_t count) {
   if (buffer_.size() > (1 << 16) - 1024) flush_buffer();
 }
 
-void CsvWriter::flush_buffer() {
-  if (buffer_.empty()) return;
+void CsvWriter::write_out(const char* data, std::size_t size) {
   digest_.crc32 = static_cast<std::uint32_t>(
-      crc32(digest_.crc32, reinterpret_cast<const Bytef*>(buffer_.data()), static_cast<uInt>(buffer_.size())));
-  digest_.bytes += buffer_.size();
-  write_all(descriptor_, buffer_.data(), buffer_.size(), shown_as_);
+      crc32(digest_.crc32, reinterpret_cast<const Bytef*>(data), static_cast<uInt>(size)));
+  digest_.bytes += size;
+  write_all(descriptor_, data, size, shown_as_);
+}
+
+void CsvWriter::flush_buffer(bool finish) {
+  if (!deflate_) {
+    if (!buffer_.empty()) write_out(buffer_.data(), buffer_.size());
+    buffer_.clear();
+    return;
+  }
+  z_stream& stream = deflate_->stream;
+  stream.next_in = reinterpret_cast<Bytef*>(buffer_.data());
+  stream.avail_in = static_cast<uInt>(buffer_.size());
+  int status = Z_OK;
+  do {  // until deflate has taken all the input (and, finishing, written the trailer)
+    stream.next_out = reinterpret_cast<Bytef*>(compressed_.data());
+    stream.avail_out = static_cast<uInt>(compressed_.size());
+    status = deflate(&stream, finish ? Z_FINISH : Z_NO_FLUSH);
+    if (status == Z_STREAM_ERROR) throw IoError(shown_as_ + ": gzip compression failed");
+    write_out(compressed_.data(), compressed_.size() - stream.avail_out);
+  } while (finish ? status != Z_STREAM_END : stream.avail_out == 0);
   buffer_.clear();
 }
 
 FileDigest CsvWriter::close() {
   if (descriptor_ < 0) return digest_;
-  flush_buffer();
+  flush_buffer(/*finish=*/true);
   const int descriptor = descriptor_;
   descriptor_ = -1;
   if (::close(descriptor) != 0) throw IoError(system_reason(shown_as_ + ": cannot write", errno));

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iosfwd>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -53,28 +54,41 @@ CsvRecords read_csv_records(const std::filesystem::path& file);
 /// Throws InputError unless the column is strictly increasing, naming the first bad line.
 void require_increasing(const CsvTable& table, const std::string& column);
 
+/// How a CsvWriter writes numbers and bytes.
+struct CsvFormat {
+  int precision = 0;  // significant digits (1..17); 0: the shortest text that reads back exactly
+  bool gzip = false;  // compress (gzip, what `gzip -d` and zcat read); TextLines reads it back
+  int gzip_level = 1; // zlib's level when gzip (1 fastest .. 9 smallest)
+};
+
 /// Streams rows of numbers to a new file, created exclusively (never through a symlink), with
-/// a running CRC-32 so the file's digest is known when it is closed. Failures are IoError naming
-/// `shown_as` (the name the user knows; default the file) and the reason.
+/// a running CRC-32 of the bytes written (compressed, if gzip) so the file's digest is known when
+/// it is closed. Failures are IoError naming `shown_as` (the name the user knows; default the
+/// file) and the reason.
 class CsvWriter {
  public:
   CsvWriter(const std::filesystem::path& file, const std::vector<std::string>& header,
-            std::string shown_as = {});
+            std::string shown_as = {}, CsvFormat format = {});
   ~CsvWriter();
   CsvWriter(const CsvWriter&) = delete;
   CsvWriter& operator=(const CsvWriter&) = delete;
 
-  /// Appends one row of `count` numbers (shortest round-trip form).
+  /// Appends one row of `count` numbers.
   void write_row(const double* values, std::size_t count);
-  /// Flushes and closes; the bytes and CRC-32 of everything written.
+  /// Flushes and closes; the bytes and CRC-32 of the file written.
   FileDigest close();
   long rows() const { return rows_; }
 
  private:
-  void flush_buffer();
+  void flush_buffer(bool finish = false);
+  void write_out(const char* data, std::size_t size);
   std::string shown_as_;
+  CsvFormat format_;
   int descriptor_ = -1;
-  std::string buffer_;
+  std::string buffer_;      // text not yet written (or compressed)
+  std::string compressed_;  // gzip: deflate's output buffer
+  struct Deflate;           // zlib's stream, when gzip
+  std::unique_ptr<Deflate> deflate_;
   long rows_ = 0;
   FileDigest digest_;
 };

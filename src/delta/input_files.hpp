@@ -2,11 +2,13 @@
 // Reading what a user hands in, safely: only regular files (a folder, a FIFO or a device such as
 // /dev/zero is refused before it is opened, so nothing blocks or reads forever), text files capped
 // in size, text read line by line with a cap on a line's length, and binary data (a NUL byte) or
-// a read error reported with the line, never taken for the end of the file.
+// a read error reported with the line, never taken for the end of the file. Text lines may come
+// gzip-compressed (log.csv.gz): TextLines recognises gzip by its first bytes and inflates it.
 #include <cstddef>
 #include <filesystem>
 #include <fstream>
 #include <istream>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,11 +30,17 @@ std::ifstream open_input_file(const std::filesystem::path& file);
 std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes = kMaxJsonFileBytes);
 
 /// Lines of a text stream, without their '\n' (a trailing '\r' is kept for the caller to trim).
+/// A stream that starts with gzip's magic bytes (1f 8b) is decompressed on the fly (one gzip
+/// member or several, as `cat a.gz b.gz` makes), and line numbers count decompressed lines.
 class TextLines {
  public:
   TextLines(std::istream& in, std::string source, std::size_t max_line_bytes = kMaxCsvLineBytes);
+  ~TextLines();
+  TextLines(const TextLines&) = delete;
+  TextLines& operator=(const TextLines&) = delete;
   /// The next line; false at the end of the file. InputError "SOURCE:LINE: ..." for a NUL byte
-  /// (binary data), a line longer than the cap, or a read error.
+  /// (binary data), a line longer than the cap, a read error, or gzip data that is corrupt or
+  /// ends early (a truncated file).
   bool next(std::string& line);
   /// 1-based number of the line last returned.
   long line_number() const { return line_number_; }
@@ -40,12 +48,19 @@ class TextLines {
 
  private:
   bool refill();  // reads the next chunk; false at the end of the file
+  std::size_t read_raw(char* data, std::size_t size);  // from the stream; sets raw_ended_
+  bool inflate_chunk();  // gzip: decompresses into chunk_; false at the end of the data
+  std::string where() const;  // "SOURCE:LINE" of the line being read
   std::istream& in_;
   std::string source_;
   std::size_t max_line_bytes_;
   std::vector<char> chunk_;      // what was read and not yet returned: [position_, filled_)
   std::size_t position_ = 0, filled_ = 0;
   bool ended_ = false;
+  bool started_ = false;    // the first bytes have been read (and looked at for gzip's magic)
+  bool raw_ended_ = false;  // the stream has no more bytes
+  struct Inflate;           // zlib's stream and its compressed input, for gzip
+  std::unique_ptr<Inflate> inflate_;
   long line_number_ = 0;
 };
 

@@ -7,6 +7,7 @@
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/input_files.hpp"
+#include "delta/run.hpp"
 
 namespace delta {
 
@@ -35,8 +36,8 @@ std::string first_line(const fs::path& file) {
 // the log beside it.
 fs::path data_file(const fs::path& input, PlotInputKind kind) {
   std::error_code error;
-  if (fs::is_directory(input, error)) return input / (kind == PlotInputKind::sweep_results ? "results.csv" : "log.csv");
-  if (kind == PlotInputKind::run_log && input.extension() == ".json") return input.parent_path() / "log.csv";
+  if (fs::is_directory(input, error)) return kind == PlotInputKind::sweep_results ? input / "results.csv" : run_log_in(input);
+  if (kind == PlotInputKind::run_log && input.extension() == ".json") return run_log_in(input.parent_path());
   return input;
 }
 
@@ -58,9 +59,9 @@ fs::path default_out(const PlotRequest& request) {
 PlotInputKind plot_input_kind(const fs::path& input) {
   std::error_code error;
   if (fs::is_directory(input, error)) {
-    if (fs::exists(input / "log.csv", error)) return PlotInputKind::run_log;
+    if (fs::exists(run_log_in(input), error)) return PlotInputKind::run_log;
     if (fs::exists(input / "results.csv", error)) return PlotInputKind::sweep_results;
-    throw InputError(input.string() + ": a folder with neither log.csv (a run) nor results.csv (a sweep)");
+    throw InputError(input.string() + ": a folder with neither log.csv or log.csv.gz (a run) nor results.csv (a sweep)");
   }
   if (!fs::exists(input, error)) throw InputError(input.string() + ": no such file or folder");
   if (!fs::is_regular_file(input, error)) throw InputError(input.string() + ": not a regular file");

@@ -8,6 +8,7 @@
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/plot.hpp"
+#include "delta/run.hpp"
 
 namespace delta {
 
@@ -278,9 +279,9 @@ const std::vector<std::string>& run_plot_columns() {
 RunLog read_run_log(const fs::path& log_or_folder) {
   std::error_code error;
   RunLog run;
-  run.file = fs::is_directory(log_or_folder, error) ? log_or_folder / "log.csv" : log_or_folder;
+  run.file = fs::is_directory(log_or_folder, error) ? run_log_in(log_or_folder) : log_or_folder;
   if (!fs::exists(run.file, error)) {
-    throw InputError(run.file.string() + ": no such file (expected a run's log.csv, or the folder holding it)");
+    throw InputError(run.file.string() + ": no such file (expected a run's log.csv or log.csv.gz, or the folder holding it)");
   }
   run.table = read_csv(run.file, run_plot_columns());
   if (run.table.rows() < 2) throw InputError(run.file.string() + ": expected at least 2 rows of samples, got " + std::to_string(run.table.rows()));

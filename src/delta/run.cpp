@@ -21,13 +21,14 @@ namespace delta {
 namespace {
 
 constexpr const char* kLogName = "log.csv";
+constexpr const char* kCompressedLogName = "log.csv.gz";
 constexpr const char* kSummaryName = "summary.json";
 constexpr const char* kConfigName = "config.json";  // the resolved config: `identify --config` takes it
 
 class CsvLogSink final : public LogSink {
  public:
-  CsvLogSink(const std::filesystem::path& file, const std::string& shown_as)
-      : writer_(file, log_columns(), shown_as) {}
+  CsvLogSink(const std::filesystem::path& file, const std::string& shown_as, const OutputSettings& output)
+      : writer_(file, log_columns(), shown_as, CsvFormat{output.precision, output.gzip}) {}
   void write(const LogRow& row) override {
     double values[22];
     flatten(row, values);
@@ -55,6 +56,20 @@ void write_new_file(const std::filesystem::path& file, const std::string& conten
 
 }  // namespace
 
+const char* log_file_name(const OutputSettings& output) { return output.gzip ? kCompressedLogName : kLogName; }
+
+std::filesystem::path run_log_in(const std::filesystem::path& folder) {
+  std::error_code error;
+  if (!std::filesystem::exists(folder / kLogName, error) && std::filesystem::exists(folder / kCompressedLogName, error)) {
+    return folder / kCompressedLogName;
+  }
+  return folder / kLogName;
+}
+
+bool is_run_log_name(const std::filesystem::path& file) {
+  return file.filename() == kLogName || file.filename() == kCompressedLogName;
+}
+
 std::string config_hash(const LoadedConfig& config) {
   Fnv1a hash;
   hash.add(kVersion);
@@ -69,23 +84,29 @@ std::string config_hash(const LoadedConfig& config) {
 
 namespace {
 
-// A log's row is about this long (the paper's run: 407 bytes per row).
-constexpr double kLogBytesPerRow = 410;
+// About how long a log's row is [bytes] (docs/formats.md, log size: the paper's run, 22 columns):
+// 407 at full precision; about 3 more than the digits per number with output.precision; gzip
+// (level 1) halves it or better.
+double log_bytes_per_row(const OutputSettings& output) {
+  const double plain = output.precision == 0 ? 410.0 : 22.0 * (output.precision + 3);
+  return output.gzip ? plain / 2 : plain;
+}
 
 // InputError, before anything is written, when the log would not fit on the output's file system.
 void require_room_for_log(const LoadedConfig& config, const std::filesystem::path& folder) {
   const Scenario& scenario = config.scenario;
   const double rows = static_cast<double>(tick_count(scenario) / scenario.decimation + 1);
-  const double bytes = rows * kLogBytesPerRow;
+  const double bytes_per_row = log_bytes_per_row(config.output);
+  const double bytes = rows * bytes_per_row;
   struct statvfs space {};
   if (statvfs(folder.c_str(), &space) != 0) return;  // unknown: the write itself will say
   const double free_bytes = static_cast<double>(space.f_bavail) * static_cast<double>(space.f_frsize);
   if (bytes <= free_bytes) return;
   std::ostringstream message;
   message << config.source << ": duration = " << scenario.duration_s << " s: the log would be about "
-          << format_bytes(bytes) << " (" << std::setprecision(3) << rows << " rows of ~" << kLogBytesPerRow
+          << format_bytes(bytes) << " (" << std::setprecision(3) << rows << " rows of ~" << bytes_per_row
           << " bytes), more than the " << format_bytes(free_bytes) << " free on " << folder.parent_path().string()
-          << "; shorten the run, raise output.decimation, or free space";
+          << "; shorten the run, raise output.decimation, write output.format \"csv.gz\" or fewer output.precision digits, or free space";
   throw InputError(message.str());
 }
 
@@ -126,7 +147,7 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
   summary["right_hand_side_evaluations"] = outcome.right_hand_side_evaluations;
   if (config.scenario.plant.mujoco) summary["constraint_violation_m"] = outcome.constraint_violation_m;
   if (log) {
-    summary["log"] = {{"file", kLogName}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};
+    summary["log"] = {{"file", log_file_name(config.output)}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};
   } else {
     summary["log"] = nullptr;
   }
@@ -146,11 +167,13 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
     for (std::string& line : problems) line = config.source + ": " + line;
     throw InputProblems(std::move(problems));
   }
-  StagedFolder staged(directory, options.wait, {kLogName, kSummaryName, kConfigName});
+  // Both log names are the run's: a csv.gz run replaces an earlier run's log.csv, and back.
+  const std::vector<std::string> owned{kLogName, kCompressedLogName, kSummaryName, kConfigName};
+  StagedFolder staged(directory, options.wait, owned);
   if (options.keep_log && config.output.check_free_space) require_room_for_log(config, staged.staging());
   std::vector<std::pair<std::filesystem::path, std::string>> inputs{{config.source, "the config"}};
   for (const std::filesystem::path& file : config.input_files) inputs.emplace_back(file, "a file the config reads");
-  for (const char* name : {kLogName, kSummaryName, kConfigName}) refuse_output_that_is_an_input(staged.folder() / name, inputs);
+  for (const std::string& name : owned) refuse_output_that_is_an_input(staged.folder() / name, inputs);
   RunReport report;
   report.folder = staged.folder();
   report.summary_file = report.folder / kSummaryName;
@@ -158,8 +181,9 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   FileDigest log_digest;
   long log_rows = 0;
   if (options.keep_log) {
-    report.log_file = report.folder / kLogName;
-    CsvLogSink sink(staged.staging() / kLogName, report.log_file.string());
+    const char* log_name = log_file_name(config.output);
+    report.log_file = report.folder / log_name;
+    CsvLogSink sink(staged.staging() / log_name, report.log_file.string(), config.output);
     report.outcome = simulate_input_checked(config, &sink, progress, options.stop);
     log_digest = sink.close();
     log_rows = sink.rows();

@@ -49,7 +49,14 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
                            const std::function<void(double)>& progress = {},
                            const RunOutputOptions& options = {});
 
-/// Empty if `folder`/log.csv is the log its summary describes (bytes and CRC-32), else why not.
+/// The log's file name in a run's folder: log.csv, or log.csv.gz (output.format "csv.gz").
+const char* log_file_name(const OutputSettings& output);
+/// A run folder's log: log.csv, else log.csv.gz if only that exists (else log.csv, for the message).
+std::filesystem::path run_log_in(const std::filesystem::path& folder);
+/// True for log.csv and log.csv.gz, the names a run gives its log.
+bool is_run_log_name(const std::filesystem::path& file);
+
+/// Empty if the log in `folder` is the one its summary describes (bytes and CRC-32), else why not.
 std::string log_mismatch(const std::filesystem::path& folder, const nlohmann::json& summary);
 
 }  // namespace delta
