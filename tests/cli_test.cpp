@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "delta/json_reader.hpp"
 
 namespace {
 
@@ -224,6 +225,42 @@ TEST(Cli, IdentifyTakesTheMechanismOfTheRunThatMadeTheLog) {
   }
   EXPECT_NE(beside["statements"][0].get<std::string>().find("no --config: the mechanism is that of the run that wrote the log"),
             std::string::npos) << beside["statements"];
+}
+
+TEST(Cli, AStartupTransientGetsAHintWithTheSplitBothWaysAndTheReportRecordsIt) {
+  const fs::path dir = scratch("identify_transient");
+  // The paper's run starts at theta = 0, 0.9 rad from its desired motion.
+  ASSERT_EQ(run("run " + kPaper + " -q --out " + (dir / "run").string(), dir).exit_code, 0);
+  const std::string log = (dir / "run/log.csv").string();
+  const Result whole = run("identify " + log + " --out " + (dir / "whole.json").string(), dir);
+  ASSERT_EQ(whole.exit_code, 0) << whole.err;
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "whole.json"));
+  const nlohmann::json& transient = report["startup_transient"];
+  ASSERT_TRUE(transient.is_object()) << report.dump(1);
+  EXPECT_GT(transient["peak_error_rad"].get<double>(), 0.5);
+  EXPECT_GT(transient["settles_at_s"].get<double>(), 0.5);
+  EXPECT_LT(transient["settles_at_s"].get<double>(), 2.0);
+  const double from = transient["suggested_from_s"].get<double>();
+  EXPECT_GE(from, transient["settles_at_s"].get<double>());
+  // One line with both estimates and the --from to give.
+  const std::string from_text = delta::format_number(from, 3);
+  const std::size_t hint = whole.out.find("hint: the log starts with a tracking transient");
+  ASSERT_NE(hint, std::string::npos) << whole.out;
+  const std::string line = whole.out.substr(hint, whole.out.find('\n', hint) - hint);
+  EXPECT_NE(line.find("alpha = " + delta::format_number(report["rod_split"]["joint"]["value"].get<double>(), 5) + " +- "),
+            std::string::npos) << line;
+  EXPECT_NE(line.find("add --from " + from_text), std::string::npos) << line;
+
+  // The steady estimate is what identify --from gives, and then there is no hint.
+  const Result steady = run("identify " + log + " --from " + from_text + " --out " + (dir / "steady.json").string(), dir);
+  ASSERT_EQ(steady.exit_code, 0) << steady.err;
+  const nlohmann::json steady_report = nlohmann::json::parse(slurp(dir / "steady.json"));
+  EXPECT_NEAR(transient["joint_split_from_suggested"]["value"].get<double>(),
+              steady_report["rod_split"]["joint"]["value"].get<double>(), 1e-12);
+  EXPECT_GT(std::abs(transient["joint_split_from_suggested"]["value"].get<double>() -
+                     report["rod_split"]["joint"]["value"].get<double>()), 0.05);
+  EXPECT_TRUE(steady_report["startup_transient"].is_null());
+  EXPECT_EQ(steady.out.find("hint:"), std::string::npos) << steady.out;
 }
 
 TEST(Cli, AScalarGainStaysAScalarInTheResolvedConfig) {

@@ -13,6 +13,7 @@
 
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
+#include "delta/identification_data.hpp"
 #include "delta/identify_command.hpp"
 #include "delta/kinematics.hpp"
 #include "delta/simulation.hpp"
@@ -480,6 +481,34 @@ TEST(Identify, RecoversFrictionFromNoiseFreeLumpedData) {
         << parameter_info()[static_cast<std::size_t>(j)].name;
   }
   EXPECT_NEAR(r.joint.value, 0.62, 1e-8);
+}
+
+// The start-up transient: an error that decays onto a plateau settles where it enters twice the
+// plateau; a flat error, a small bump, or a log without theta_d has none.
+TEST(StartupTransient, SettlesWhereTheErrorEntersTwiceItsLevelOverTheLastHalf) {
+  IdentificationSamples samples;
+  for (int k = 0; k <= 4000; ++k) {
+    const double t = 1e-3 * k;
+    samples.push_back(t, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(),
+                      Eigen::Vector3d::Zero(), k + 2);
+    samples.tracking_error.push_back(0.01 + 0.5 * std::exp(-t / 0.1));  // 0.51 rad, then 0.01
+  }
+  const std::optional<StartupTransient> found = find_startup_transient(samples);
+  ASSERT_TRUE(found.has_value());
+  // 0.5 exp(-t/0.1) <= 0.01 (the band 2 * 0.01 less the plateau): t = 0.1 ln 50 = 0.391 s.
+  EXPECT_NEAR(found->settles_at_s, 0.1 * std::log(50.0), 1e-3);
+  EXPECT_NEAR(found->settled_rad, 0.01, 1e-8);
+  EXPECT_NEAR(found->peak_rad, 0.51, 1e-9);
+  EXPECT_NEAR(found->suggested_from_s, 0.40, 1e-12);  // 0.3912 rounded up to 2 digits
+  EXPECT_EQ(samples.from(found->suggested_from_s).t.front(), 0.4);
+  EXPECT_EQ(samples.from(found->suggested_from_s).size(), 3601u);
+
+  for (std::size_t k = 0; k < samples.size(); ++k) {  // a bump of at most 6 times the level
+    samples.tracking_error[k] = 0.01 + 0.05 * std::exp(-samples.t[k] / 0.1);
+  }
+  EXPECT_FALSE(find_startup_transient(samples).has_value());
+  samples.tracking_error.clear();
+  EXPECT_FALSE(find_startup_transient(samples).has_value());
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "delta/identification_data.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -14,6 +15,7 @@ namespace {
 const std::vector<std::string> kRequired = {"t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"};
 const std::vector<std::string> kDerivatives = {"dtheta1", "dtheta2", "dtheta3",
                                                "ddtheta1", "ddtheta2", "ddtheta3"};
+const std::vector<std::string> kDesired = {"theta1_d", "theta2_d", "theta3_d"};
 
 // Relative deviation from the mean spacing beyond which the differentiator refuses a log.
 constexpr double kSpacingTolerance = 1e-3;
@@ -21,8 +23,8 @@ constexpr double kSpacingTolerance = 1e-3;
 // The three columns prefix1..3 of a table, looked up once.
 struct Columns3 {
   const std::vector<double>* c[3];
-  Columns3(const CsvTable& table, const std::string& prefix)
-      : c{&table.column(prefix + "1"), &table.column(prefix + "2"), &table.column(prefix + "3")} {}
+  Columns3(const CsvTable& table, const std::string& prefix, const std::string& suffix = "")
+      : c{&table.column(prefix + "1" + suffix), &table.column(prefix + "2" + suffix), &table.column(prefix + "3" + suffix)} {}
   Eigen::Vector3d operator[](std::size_t row) const { return {(*c[0])[row], (*c[1])[row], (*c[2])[row]}; }
 };
 
@@ -68,8 +70,46 @@ void IdentificationSamples::push_back(double time, const Eigen::Vector3d& theta_
   lines.push_back(line);
 }
 
+IdentificationSamples IdentificationSamples::from(double from_s) const {
+  IdentificationSamples kept = *this;
+  const auto first = static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), from_s) - t.begin());
+  const auto cut = [first](auto& values) {
+    if (!values.empty()) values.erase(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(first));
+  };
+  cut(kept.t);
+  cut(kept.theta);
+  cut(kept.dtheta);
+  cut(kept.ddtheta);
+  cut(kept.tau);
+  cut(kept.lines);
+  cut(kept.tracking_error);
+  return kept;
+}
+
+std::optional<StartupTransient> find_startup_transient(const IdentificationSamples& samples) {
+  const std::vector<double>& error = samples.tracking_error;
+  const std::size_t n = error.size();
+  if (n < 20 || n != samples.size()) return std::nullopt;
+  StartupTransient transient;
+  transient.settled_rad = *std::max_element(error.begin() + static_cast<std::ptrdiff_t>(n / 2), error.end());
+  const double band = 2 * transient.settled_rad;
+  std::size_t settled = n;  // the first sample from which the error stays within the band
+  while (settled > 0 && error[settled - 1] <= band) --settled;
+  if (settled == 0) return std::nullopt;  // within the band from the start
+  transient.peak_rad = *std::max_element(error.begin(), error.begin() + static_cast<std::ptrdiff_t>(settled));
+  if (!(transient.peak_rad > 10 * transient.settled_rad)) return std::nullopt;
+  transient.settles_at_s = samples.t[settled];
+  // Rounded up to 2 significant digits, so that --from lands after the transient.
+  const double t = transient.settles_at_s;
+  const double unit = t > 0 ? std::pow(10.0, std::floor(std::log10(t)) - 1) : 1.0;
+  transient.suggested_from_s = t > 0 ? std::ceil(t / unit - 1e-9) * unit : t;
+  return transient;
+}
+
 std::pair<std::vector<std::string>, std::vector<std::string>> identification_log_columns() {
-  return {kRequired, kDerivatives};
+  std::vector<std::string> optional = kDerivatives;
+  optional.insert(optional.end(), kDesired.begin(), kDesired.end());
+  return {kRequired, optional};
 }
 
 IdentificationSamples read_identification_log(const std::filesystem::path& file,
@@ -78,7 +118,8 @@ IdentificationSamples read_identification_log(const std::filesystem::path& file,
     throw InputError("--from " + format_number(*options.from_s) + " must be less than --to " +
                      format_number(*options.to_s));
   }
-  return identification_samples(read_csv(file, kRequired, kDerivatives), options);
+  const auto [required, optional] = identification_log_columns();
+  return identification_samples(read_csv(file, required, optional), options);
 }
 
 namespace {
@@ -193,6 +234,8 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
   IdentificationSamples samples;
   samples.source = table.source;
   const std::vector<double>& t = table.column("t");
+  std::optional<Columns3> desired;
+  if (table.has("theta1_d") && table.has("theta2_d") && table.has("theta3_d")) desired.emplace(table, "theta", "_d");
   samples.sample_period_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
   if (logged) {
     samples.derivatives = DerivativeSource::logged;
@@ -206,6 +249,7 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
     for (std::size_t row = 0; row < table.rows(); ++row) {
       if (!in_window(t[row], options)) continue;
       samples.push_back(t[row], theta[row], dtheta[row], ddtheta[row], tau[row], table.lines[row]);
+      if (desired) samples.tracking_error.push_back((theta[row] - (*desired)[row]).norm());
     }
   } else {
     samples.derivatives = DerivativeSource::estimated;
@@ -244,6 +288,10 @@ IdentificationSamples identification_samples(const CsvTable& table, const LogRea
         tau[j] = filter.apply(tau_at_samples.data() + j, k, 0, dt, 3);
       }
       samples.push_back(t[row], theta, dtheta, ddtheta, tau, table.lines[row]);
+      if (desired) {
+        const Eigen::Vector3d logged(theta_columns[0][row], theta_columns[1][row], theta_columns[2][row]);
+        samples.tracking_error.push_back((logged - (*desired)[row]).norm());
+      }
     }
   }
 

@@ -47,8 +47,13 @@ struct IdentificationSamples {
   double sample_period_s = 0;            // mean spacing of the samples read
   double cutoff_hz = 0;                  // the differentiator's -3 dB frequency, if estimated
   DerivativeAgreement logged_check;      // when derivatives == logged
+  /// |θ − θ_d| of each sample [rad] (the logged angles against theta1_d..3), when the log has
+  /// the desired angles (a delta-sim run's log does); empty otherwise.
+  std::vector<double> tracking_error;
 
   std::size_t size() const { return t.size(); }
+  /// The samples with t >= from (the same samples, derivatives and all: no re-differentiation).
+  IdentificationSamples from(double from_s) const;
   void reserve(std::size_t n);
   void push_back(double time, const Eigen::Vector3d& theta_k, const Eigen::Vector3d& dtheta_k,
                  const Eigen::Vector3d& ddtheta_k, const Eigen::Vector3d& tau_k, long line);
@@ -62,6 +67,19 @@ struct LogReadOptions {
   long minimum_samples = 20;  // fewer in the window is an InputError
   bool strict = false;        // logged derivatives that disagree with theta: InputError, not a warning
 };
+
+/// A log that starts far from its desired motion (a run started off the trajectory): its first
+/// torques are the controller's transient, not the steady motion the split test is about.
+struct StartupTransient {
+  double peak_rad = 0;      // largest |θ − θ_d| before it settles
+  double settled_rad = 0;   // largest |θ − θ_d| over the last half of the samples
+  double settles_at_s = 0;  // from then on |θ − θ_d| <= 2 settled_rad
+  double suggested_from_s = 0;  // settles_at_s rounded up to 2 significant digits
+};
+/// The start-up transient of samples with a tracking error, if there is a large one: the error
+/// peaks at more than 10 times its settled level and settles after the first sample. The error
+/// settles, by this definition, within the first half of the samples.
+std::optional<StartupTransient> find_startup_transient(const IdentificationSamples& samples);
 
 /// Reads a log CSV: header-named columns in any order, extra columns ignored; needs t,
 /// theta1..3, tau1..3. When any of dtheta1..3 / ddtheta1..3 is missing (or
@@ -77,7 +95,8 @@ IdentificationSamples read_identification_log(const std::filesystem::path& file,
 struct CsvTable;
 /// The same from a table read by read_csv with identification_log_columns().
 IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options);
-/// {required, optional} columns of an identification log.
+/// {required, optional} columns of an identification log (optional: the derivatives, and the
+/// desired angles theta1_d..3 for the tracking error).
 std::pair<std::vector<std::string>, std::vector<std::string>> identification_log_columns();
 
 }  // namespace delta

@@ -199,6 +199,16 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
                             {"samples", outcome.validation_samples},
                             {"models", models_json(*outcome.validation, false)}};
   }
+  if (outcome.transient) {
+    const StartupTransient& t = outcome.transient->transient;
+    report["startup_transient"] = {{"peak_error_rad", t.peak_rad},
+                                   {"settled_error_rad", t.settled_rad},
+                                   {"settles_at_s", t.settles_at_s},
+                                   {"suggested_from_s", t.suggested_from_s},
+                                   {"joint_split_from_suggested", split_json(outcome.transient->steady_joint)}};
+  } else {
+    report["startup_transient"] = nullptr;
+  }
   report["ceres"] = {{"iterations", r.ceres_iterations}, {"restarted_from_active_set", r.ceres_restarted}};
   report["wall_time_s"] = outcome.wall_time_s;
   return report;
@@ -213,6 +223,15 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const IdentificationSamples samples = read_identification_log(request.log, request.read);
   IdentifyOutcome outcome;
   outcome.result = identify(samples, mechanism, request.options);
+  // A log fitted from its start that starts with a tracking transient: fit without it too.
+  if (!request.read.from_s) {
+    if (const std::optional<StartupTransient> transient = find_startup_transient(samples)) {
+      const IdentificationSamples steady = samples.from(transient->suggested_from_s);
+      if (static_cast<long>(steady.size()) >= request.read.minimum_samples) {
+        outcome.transient = TransientHint{*transient, identify(steady, mechanism, request.options).joint};
+      }
+    }
+  }
   if (beside) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
                                      "no --config: the mechanism is that of the run that wrote the log, from " +
@@ -274,7 +293,24 @@ std::string identify_summary_text(const IdentifyOutcome& outcome) {
   }
   for (const std::string& statement : r.statements) out << "  note: " << statement << "\n";
   out << r.split_statement << "\n";
+  const std::string hint = transient_hint_text(outcome);
+  if (!hint.empty()) out << hint << "\n";
   return out.str();
+}
+
+std::string transient_hint_text(const IdentifyOutcome& outcome) {
+  if (!outcome.transient) return {};
+  const StartupTransient& t = outcome.transient->transient;
+  const auto split = [](const SplitEstimate& s) {
+    return s.identifiable ? format_number(s.value, 5) + " +- " + format_number(s.ci95_high - s.value, 2) + " (" + s.verdict + ")"
+                          : std::string("not identifiable");
+  };
+  const std::string from = format_number(t.suggested_from_s, 3);
+  return "hint: the log starts with a tracking transient (|theta - theta_d| " + format_number(t.peak_rad, 3) +
+         " rad, within " + format_number(2 * t.settled_rad, 2) + " rad from t = " + format_number(t.settles_at_s, 4) +
+         " s): alpha = " + split(outcome.result.joint) + " from t = " + format_number(outcome.result.t_from, 4) +
+         ", " + split(outcome.transient->steady_joint) + " with --from " + from +
+         "; to fit the steady motion only, add --from " + from + " (docs/identification.md)";
 }
 
 }  // namespace delta

@@ -24,8 +24,15 @@ struct IdentifyRequest {
   IdentifyOptions options;
 };
 
+/// A start-up transient found in a log fitted from its start, and the split fitted without it.
+struct TransientHint {
+  StartupTransient transient;
+  SplitEstimate steady_joint;  // the joint split fitted from transient.suggested_from_s
+};
+
 struct IdentifyOutcome {
   IdentificationResult result;
+  std::optional<TransientHint> transient;  // only when no --from was given
   std::optional<std::vector<ModelFit>> validation;  // the models evaluated on the other log
   long validation_samples = 0;
   nlohmann::json report;
@@ -53,5 +60,8 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
 
 /// A few lines for the terminal.
 std::string identify_summary_text(const IdentifyOutcome& outcome);
+
+/// One line, when the log starts with a transient: the split both ways and the --from to give.
+std::string transient_hint_text(const IdentifyOutcome& outcome);
 
 }  // namespace delta
