@@ -16,11 +16,12 @@
 #include <thread>
 #include <vector>
 
+#include "test_support.hpp"
+
 namespace delta::test {
 
 namespace fs = std::filesystem;
 inline const std::string kExe = DELTA_SIM_EXE;
-inline const fs::path kSourceDir = DELTA_SOURCE_DIR;
 inline const std::string kPaper = (kSourceDir / "data/paper.json").string();
 
 struct Result {

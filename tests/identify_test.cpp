@@ -23,8 +23,8 @@ namespace delta {
 namespace {
 
 namespace fs = std::filesystem;
-const fs::path kSource = DELTA_SOURCE_DIR;
-const fs::path kGolden = kSource / "tests/data/identify";
+using test::kSourceDir;
+const fs::path kGolden = kSourceDir / "tests/data/identify";
 
 Eigen::Vector3d random_rate(std::mt19937& rng, double scale) {
   std::uniform_real_distribution<double> u(-scale, scale);
@@ -306,7 +306,7 @@ nlohmann::json truth() {
 IdentifyOutcome identify_golden(const std::string& log, const std::string& config, bool estimate = false) {
   IdentifyRequest request;
   request.log = kGolden / log;
-  request.config = kSource / config;
+  request.config = kSourceDir / config;
   request.read.estimate_derivatives = estimate;
   return run_identification(request);
 }
@@ -433,7 +433,7 @@ TEST(GoldenLogs, NoMotionIsNotIdentifiable) {
 TEST(GoldenLogs, ValidationOnAnotherExcitation) {
   IdentifyRequest request;
   request.log = kGolden / "rigid.csv";
-  request.config = kSource / "data/identify-rigid.json";
+  request.config = kSourceDir / "data/identify-rigid.json";
   request.validate = kGolden / "rigid-validate.csv";
   const IdentifyOutcome outcome = run_identification(request);
   ASSERT_TRUE(outcome.validation.has_value());
@@ -463,14 +463,14 @@ class SampleSink final : public LogSink {
 
 TEST(Identify, RecoversFrictionFromNoiseFreeLumpedData) {
   const LoadedConfig config = load_config(
-      kSource / "data/identify-rigid.json",
+      kSourceDir / "data/identify-rigid.json",
       {"plant.model=lumped", "plant.rod_split=0.62", "plant.actuator.viscous_friction=[0.002,0.003,0.001]",
        "plant.actuator.coulomb_friction=[0.004,0.002,0.003]", "plant.actuator.coulomb_velocity=0.05",
        "plant.integrator.method=dopri5", "duration=2"});
   SampleSink sink;
   sink.samples.source = "simulated";
   ASSERT_TRUE(simulate(config.scenario, &sink).ok);
-  Mechanism mechanism = load_mechanism(kSource / "data/identify-rigid.json");
+  Mechanism mechanism = load_mechanism(kSourceDir / "data/identify-rigid.json");
   mechanism.coulomb_velocity = 0.05;
   IdentifyOptions options;
   options.friction = true;

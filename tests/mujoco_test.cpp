@@ -21,7 +21,6 @@ namespace delta {
 namespace {
 
 using namespace delta::test;
-constexpr double kDegree = M_PI / 180.0;
 
 struct Trace {
   RunOutcome outcome;

@@ -13,17 +13,18 @@
 #include "delta/identify_command.hpp"
 #include "delta/run.hpp"
 #include "delta/schemas.hpp"
+#include "test_support.hpp"
 
 namespace delta {
 namespace {
 
 namespace fs = std::filesystem;
 using Json = nlohmann::json;
-const fs::path kSource = DELTA_SOURCE_DIR;
+using test::kSourceDir;
 
 std::vector<fs::path> data_configs() {
   std::vector<fs::path> files;
-  for (const auto& entry : fs::directory_iterator(kSource / "data")) {
+  for (const auto& entry : fs::directory_iterator(kSourceDir / "data")) {
     if (entry.path().extension() == ".json") files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
@@ -50,11 +51,11 @@ TEST(ConfigSchema, TheLoadersResolvedConfigsValidate) {
   const std::vector<Json> trajectories = {
       Json::parse(R"({"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1})"),
       Json::parse(R"({"type": "fourier", "period": 4, "a": [[0.1],[0.1],[0.1]], "b": [[0],[0],[0]]})"),
-      Json::parse(R"({"type": "csv", "file": ")" + (kSource / "tests/fuzz/corpus/csv/trajectory.csv").string() + R"("})")};
+      Json::parse(R"({"type": "csv", "file": ")" + (kSourceDir / "tests/fuzz/corpus/csv/trajectory.csv").string() + R"("})")};
   for (const Json& trajectory : trajectories) {
-    documents.push_back(read_config(Json{{"trajectory", trajectory}, {"duration", 1.0}}, "test", kSource).resolved);
+    documents.push_back(read_config(Json{{"trajectory", trajectory}, {"duration", 1.0}}, "test", kSourceDir).resolved);
   }
-  documents.push_back(read_config(Json::object(), "empty", kSource).resolved);
+  documents.push_back(read_config(Json::object(), "empty", kSourceDir).resolved);
   for (const Json& resolved : documents) {
     EXPECT_TRUE(schema_problems(resolved, SchemaId::config).empty())
         << joined(schema_problems(resolved, SchemaId::config)) << resolved.dump(1);
@@ -90,12 +91,12 @@ void expect_defaults(const Json& schema, const Json& node, const Json& resolved,
 TEST(ConfigSchema, SchemaDefaultsAreTheLoadersDefaults) {
   const Json& schema = schema_document(SchemaId::config);
   int checked = 0;
-  const Json resolved = read_config(Json::object(), "empty", kSource).resolved;
+  const Json resolved = read_config(Json::object(), "empty", kSourceDir).resolved;
   expect_defaults(schema, schema, resolved, "", checked);
   expect_defaults(schema, schema["definitions"]["sinusoid"], resolved["trajectory"], "trajectory", checked);
-  const Json fourier = read_config(Json::parse(R"({"trajectory": {"type": "fourier", "period": 4, "a": [[0.1],[0.1],[0.1]], "b": [[0],[0],[0]]}})"), "fourier", kSource).resolved;
+  const Json fourier = read_config(Json::parse(R"({"trajectory": {"type": "fourier", "period": 4, "a": [[0.1],[0.1],[0.1]], "b": [[0],[0],[0]]}})"), "fourier", kSourceDir).resolved;
   expect_defaults(schema, schema["definitions"]["fourier"], fourier["trajectory"], "trajectory", checked);
-  const Json p2p = read_config(Json::parse(R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1}, "duration": 1})"), "p2p", kSource).resolved;
+  const Json p2p = read_config(Json::parse(R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1}, "duration": 1})"), "p2p", kSourceDir).resolved;
   expect_defaults(schema, schema["definitions"]["point_to_point"], p2p["trajectory"], "trajectory", checked);
   EXPECT_EQ(checked, 54);  // every default in the schema (54 today: update when adding one)
 }
@@ -131,7 +132,7 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
   document.erase("initial");
   document["initial"] = {{"theta_deg", {0, 0, 0}}, {"dtheta", {0, 0, 0}}};
   EXPECT_TRUE(schema_problems(document, SchemaId::config).empty()) << joined(schema_problems(document, SchemaId::config));
-  EXPECT_NO_THROW(read_config(document, "everything", kSource)) << document.dump(1);
+  EXPECT_NO_THROW(read_config(document, "everything", kSourceDir)) << document.dump(1);
 }
 
 TEST(ConfigSchema, ProblemsNameThePathTheValueAndTheRule) {
@@ -157,14 +158,14 @@ TEST(ConfigSchema, ProblemsNameThePathTheValueAndTheRule) {
 TEST(OutputSchemas, SummariesValidate) {
   const fs::path dir = fs::temp_directory_path() / "delta_sim_schema_test";
   fs::remove_all(dir);
-  const RunReport ok = run_to_directory(load_config(kSource / "data/paper.json", {"duration=0.5"}), dir / "ok");
+  const RunReport ok = run_to_directory(load_config(kSourceDir / "data/paper.json", {"duration=0.5"}), dir / "ok");
   ASSERT_TRUE(ok.outcome.ok);
   const RunReport failed = run_to_directory(
-      load_config(kSource / "data/paper.json", {"controller.type=none", "duration=1"}), dir / "failed");
+      load_config(kSourceDir / "data/paper.json", {"controller.type=none", "duration=1"}), dir / "failed");
   ASSERT_FALSE(failed.outcome.ok);
   std::vector<const RunReport*> reports{&ok, &failed};
 #ifdef DELTA_HAVE_MUJOCO
-  const RunReport mujoco = run_to_directory(load_config(kSource / "data/paper.json", {"duration=0.2", "plant.model=mujoco"}), dir / "mujoco");
+  const RunReport mujoco = run_to_directory(load_config(kSourceDir / "data/paper.json", {"duration=0.2", "plant.model=mujoco"}), dir / "mujoco");
   EXPECT_GT(mujoco.summary["constraint_violation_m"].get<double>(), 0.0);
   reports.push_back(&mujoco);
 #endif
@@ -180,7 +181,7 @@ TEST(OutputSchemas, SummariesValidate) {
 }
 
 TEST(OutputSchemas, IdentifyReportsValidate) {
-  const fs::path golden = kSource / "tests/data/identify";
+  const fs::path golden = kSourceDir / "tests/data/identify";
   struct Case {
     std::string log, config;
     bool friction, estimate;
@@ -193,7 +194,7 @@ TEST(OutputSchemas, IdentifyReportsValidate) {
                                          {"lumped-paper.csv", "", false, false, ""}}) {
     IdentifyRequest request;
     request.log = golden / c.log;
-    if (!c.config.empty()) request.config = kSource / "data" / c.config;
+    if (!c.config.empty()) request.config = kSourceDir / "data" / c.config;
     if (!c.validate.empty()) request.validate = golden / c.validate;
     request.options.friction = c.friction;
     request.read.estimate_derivatives = c.estimate;

@@ -1,6 +1,8 @@
 #pragma once
 // Helpers shared by the tests: the default geometry, a grid over the paper's workspace, a log sink
 // that keeps the rows.
+#include <filesystem>
+#include <numbers>
 #include <vector>
 
 #include <Eigen/Core>
@@ -10,6 +12,10 @@
 #include "delta/simulation.hpp"
 
 namespace delta::test {
+
+/// The repository (for data/ and tests/data/).
+inline const std::filesystem::path kSourceDir = DELTA_SOURCE_DIR;
+inline constexpr double kDegree = std::numbers::pi / 180;  // [rad]
 
 inline Geometry default_geometry() { return make_geometry(GeometryParameters{}); }
 

@@ -13,8 +13,6 @@ namespace delta {
 
 namespace {
 
-nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
-
 nlohmann::json split_json(const SplitEstimate& split) {
   nlohmann::json out;
   out["verdict"] = split.verdict;

@@ -28,6 +28,9 @@ struct Range {
   std::string violation(double x) const;
 };
 
+/// Three numbers as a JSON array (summaries and reports).
+inline nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
+
 /// A number as messages print it (`precision` significant digits).
 std::string format_number(double x, int precision = 10);
 /// A JSON value as messages print it (compact, cut at 60 characters, invalid UTF-8 replaced).

@@ -14,6 +14,7 @@
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
 #include "delta/hash.hpp"
+#include "delta/json_reader.hpp"
 #include "delta/version.hpp"
 
 namespace delta {
@@ -40,8 +41,6 @@ class CsvLogSink final : public LogSink {
  private:
   CsvWriter writer_;
 };
-
-nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
 
 void write_new_file(const std::filesystem::path& file, const std::string& content, const std::string& shown_as) {
   const int descriptor = create_file_exclusively(file, shown_as);
