@@ -34,6 +34,7 @@ add_library(delta_sim STATIC
   delta/plot_run.cpp
   delta/plot_sweep.cpp
   delta/regressor.cpp
+  delta/robust_covariance.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp
   delta/schemas.cpp

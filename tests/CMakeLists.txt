@@ -1,6 +1,7 @@
 add_executable(delta_sim_tests
   allocation_test.cpp
   conventions_test.cpp
+  coverage_test.cpp
   bad_input_test.cpp
   cli_test.cpp
   output_test.cpp

@@ -10,6 +10,7 @@
 #include "delta/errors.hpp"
 #include "delta/json_reader.hpp"
 #include "delta/kinematics.hpp"
+#include "delta/robust_covariance.hpp"
 
 namespace delta {
 
@@ -80,12 +81,15 @@ ParameterVector split_parameters(const Mechanism& mechanism, double inertial, do
 }
 
 // The verdict rule of docs/model.md §5 on one split estimate.
-SplitEstimate judge_split(double value, double std, double tolerance) {
+SplitEstimate judge_split(double value, double std, double std_ordinary, double tolerance) {
   SplitEstimate split;
   split.value = value;
   split.std = std;
+  split.std_ordinary = std_ordinary;
   split.ci95_low = value - kZ95 * std;
   split.ci95_high = value + kZ95 * std;
+  split.ci95_ordinary_low = value - kZ95 * std_ordinary;
+  split.ci95_ordinary_high = value + kZ95 * std_ordinary;
   if (!std::isfinite(value) || !std::isfinite(std) || kZ95 * std > 0.5) {
     split.reason = "its 95% interval (+-" + format(kZ95 * std) +
                    ") is wider than half the physical range [0, 1]";
@@ -107,9 +111,18 @@ SplitEstimate not_identifiable(const std::string& reason) {
 struct ColumnFit {
   LinearSolution solution;
   Eigen::VectorXd residual;
+  Eigen::MatrixXd honest_covariance;  // Newey–West, at the fit's lag
+  /// Honest and ordinary standard errors of parameter i (infinite when the covariance is singular).
+  double std(long i) const {
+    return solution.covariance_ok && std::isfinite(honest_covariance(i, i)) ? std::sqrt(std::max(honest_covariance(i, i), 0.0))
+                                                                            : kInfinity;
+  }
+  double std_ordinary(long i) const {
+    return solution.covariance_ok ? std::sqrt(std::max(solution.covariance(i, i), 0.0)) : kInfinity;
+  }
 };
 ColumnFit fit_columns(const RowMajorMatrix& columns, const Eigen::VectorXd& target, int unbounded,
-                      const LossSettings& loss) {
+                      const LossSettings& loss, long lag) {
   LinearProblem problem;
   problem.design = columns;
   problem.target = target;
@@ -118,6 +131,7 @@ ColumnFit fit_columns(const RowMajorMatrix& columns, const Eigen::VectorXd& targ
   ColumnFit fit;
   fit.solution = solve_linear(problem, loss);
   fit.residual = target - columns * fit.solution.value;
+  fit.honest_covariance = newey_west_covariance(columns, fit.residual, problem.rows_per_block, lag, loss);
   return fit;
 }
 
@@ -164,6 +178,12 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
   result.samples = static_cast<long>(samples.size());
   result.t_from = samples.t.front();
   result.t_to = samples.t.back();
+  // Residuals of derivatives from a Savitzky–Golay window of 2M+1 samples share errors up to
+  // 2M samples apart (docs/identification.md, "Intervals").
+  const long correlated = samples.derivatives == DerivativeSource::estimated ? 2L * samples.differentiator.half_width : 0L;
+  const long lag = newey_west_lag(static_cast<long>(samples.size()), correlated);
+  result.covariance_lag = lag;
+  result.covariance_correlated = correlated;
   result.torque_rms = joint_rms(data.torque);
   result.residual_rms = result.torque_rms;  // until a fit explains some of it
   const auto& info = parameter_info();
@@ -231,13 +251,16 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
     problem.target = data.torque;
     problem.lower = Eigen::VectorXd::Zero(static_cast<long>(columns.size()));
     const LinearSolution solution = solve_linear(problem, options.loss);
+    const Eigen::MatrixXd honest = newey_west_covariance(problem.design, problem.target - problem.design * solution.value,
+                                                         problem.rows_per_block, lag, options.loss);
     result.ceres_iterations = solution.iterations;
     result.ceres_restarted = solution.restarted;
     for (std::size_t c = 0; c < columns.size(); ++c) {
       ParameterEstimate& p = result.parameters[static_cast<std::size_t>(columns[c])];
       const auto i = static_cast<long>(c);
       p.value = solution.value[i];
-      p.std = std::sqrt(std::max(solution.covariance(i, i), 0.0));
+      p.std = std::sqrt(std::max(honest(i, i), 0.0));
+      p.std_ordinary = std::sqrt(std::max(solution.covariance(i, i), 0.0));
       p.at_bound = solution.value[i] <= problem.lower[i];
       if (!solution.covariance_ok && p.reason.empty()) p.reason = "the covariance is singular";
       // A result is never a non-finite number: say why instead.
@@ -302,16 +325,15 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
   {
     const Eigen::VectorXd target = data.torque - data.design * split_parameters(mechanism, kPaperRodSplit, kPaperRodSplit);
     ParameterVector friction = ParameterVector::Zero();
-    if (!friction_columns.empty()) friction = friction_of(fit_columns(friction_design, target, 0, options.loss).solution, 0);
+    if (!friction_columns.empty()) friction = friction_of(fit_columns(friction_design, target, 0, options.loss, lag).solution, 0);
     split_models.push_back(split_model("paper_split", "lumped model, the paper's alpha = 2/3, component masses from the mechanism",
                                        kPaperRodSplit, kPaperRodSplit, friction, static_cast<int>(friction_columns.size())));
   }
   // Joint split: one α in every term.
   if (inertial_excited && gravity_excited) {
     const Eigen::VectorXd y_joint = y_inertial + y_gravity;
-    const ColumnFit fit = fit_columns(with_friction({&y_joint}), split_target, 1, options.loss);
-    const double std = fit.solution.covariance_ok ? std::sqrt(fit.solution.covariance(0, 0)) : kInfinity;
-    result.joint = judge_split(fit.solution.value[0], std, tolerance);
+    const ColumnFit fit = fit_columns(with_friction({&y_joint}), split_target, 1, options.loss, lag);
+    result.joint = judge_split(fit.solution.value[0], fit.std(0), fit.std_ordinary(0), tolerance);
     if (result.joint.identifiable) {
       split_models.push_back(split_model("fitted_split", "lumped model, one fitted alpha in every term",
                                          result.joint.value, result.joint.value, friction_of(fit.solution, 1),
@@ -331,20 +353,17 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
       result.gravity = not_identifiable(reason);
     } else if (!pair.empty()) {
       const RowMajorMatrix design = pair.size() == 2 ? with_friction({pair[0], pair[1]}) : with_friction({pair[0]});
-      const ColumnFit fit = fit_columns(design, split_target, static_cast<int>(pair.size()), options.loss);
-      auto std_of = [&](long i) {
-        return fit.solution.covariance_ok ? std::sqrt(fit.solution.covariance(i, i)) : kInfinity;
-      };
+      const ColumnFit fit = fit_columns(design, split_target, static_cast<int>(pair.size()), options.loss, lag);
       long index = 0;
       double inertial_value = kPaperRodSplit, gravity_value = kPaperRodSplit;
       if (inertial_excited) {
-        result.inertial = judge_split(fit.solution.value[index], std_of(index), tolerance);
+        result.inertial = judge_split(fit.solution.value[index], fit.std(index), fit.std_ordinary(index), tolerance);
         inertial_value = fit.solution.value[index++];
       } else {
         result.inertial = not_identifiable(no_inertial);
       }
       if (gravity_excited) {
-        result.gravity = judge_split(fit.solution.value[index], std_of(index), tolerance);
+        result.gravity = judge_split(fit.solution.value[index], fit.std(index), fit.std_ordinary(index), tolerance);
         gravity_value = fit.solution.value[index++];
       } else {
         result.gravity = not_identifiable(no_gravity);
@@ -394,7 +413,7 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
     rigid.rod_coupling = mechanism.masses.long_rod / 3.0;
     if (!friction_columns.empty()) {
       const Eigen::VectorXd target = data.torque - data.design * rigid.parameters - rigid.rod_coupling * data.coupling;
-      rigid.parameters += friction_of(fit_columns(friction_design, target, 0, options.loss).solution, 0);
+      rigid.parameters += friction_of(fit_columns(friction_design, target, 0, options.loss, lag).solution, 0);
       rigid.fitted_parameters = static_cast<int>(friction_columns.size());
     }
     result.models.push_back(rigid);

@@ -48,15 +48,18 @@ struct ParameterEstimate {
   bool fitted = false;        // part of this fit (friction only with IdentifyOptions::friction)
   bool identifiable = false;  // false: value and std are meaningless and not reported
   double value = 0;
-  double std = 0;
+  double std = 0;             // honest (Newey–West, correlated residuals): what intervals use
+  double std_ordinary = 0;    // σ̂ √((AᵀA)⁻¹): independent residuals assumed
   bool at_bound = false;      // held at its lower bound (0): std is that of the free quadratic
   std::string reason;         // why not identifiable
 };
 
 struct SplitEstimate {
   bool identifiable = false;
-  double value = 0, std = 0;
+  double value = 0, std = 0;           // std: honest (Newey–West); the verdict uses it
   double ci95_low = 0, ci95_high = 0;
+  double std_ordinary = 0;             // independent residuals assumed, for comparison
+  double ci95_ordinary_low = 0, ci95_ordinary_high = 0;
   std::string verdict = "not identifiable";  // "consistent" | "rejected" | "not identifiable"
   std::string reason;
 };
@@ -84,6 +87,8 @@ RegressionData build_regression(const IdentificationSamples& samples, const Mech
 struct IdentificationResult {
   long samples = 0;
   double t_from = 0, t_to = 0;  // window of the samples used [s]
+  long covariance_lag = 0;         // Newey–West bandwidth of every interval [samples] (newey_west_lag)
+  long covariance_correlated = 0;  // samples apart that share an error by construction (2M for SG derivatives)
   std::array<ParameterEstimate, kParameterCount> parameters;
   double condition_number = 0;  // column-scaled regressor of the excited, fitted columns
   Eigen::Vector3d residual_rms = Eigen::Vector3d::Zero();  // free lumped fit [N·m]

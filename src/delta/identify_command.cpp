@@ -20,6 +20,8 @@ nlohmann::json split_json(const SplitEstimate& split) {
     out["value"] = split.value;
     out["std"] = split.std;
     out["ci95"] = {split.ci95_low, split.ci95_high};
+    out["std_ordinary"] = split.std_ordinary;
+    out["ci95_ordinary"] = {split.ci95_ordinary_low, split.ci95_ordinary_high};
   } else {
     out["value"] = nullptr;
     out["std"] = nullptr;
@@ -156,6 +158,10 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   report["requested_window"] = {optional_number(request.read.from_s), optional_number(request.read.to_s)};
   report["loss"] = {{"type", loss_name(request.options.loss)}, {"scale", request.options.loss.scale}};
   report["friction"] = request.options.friction;
+  report["covariance"] = {{"method", "newey-west bartlett"},
+                          {"lag_samples", r.covariance_lag},
+                          {"lag_s", static_cast<double>(r.covariance_lag) * samples.sample_period_s},
+                          {"correlated_samples", r.covariance_correlated}};
 
   nlohmann::json parameters = nlohmann::json::object();
   nlohmann::json not_identifiable = nlohmann::json::array();
@@ -169,6 +175,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
     if (p.identifiable) {
       entry["value"] = p.value;
       entry["std"] = p.std;
+      entry["std_ordinary"] = p.std_ordinary;
       entry["at_bound"] = p.at_bound;
     } else {
       entry["value"] = nullptr;

@@ -1,0 +1,139 @@
+// Do the 95 % intervals contain the truth 95 % of the time? Many logs of the lumped plant with
+// known parameters (rod split 1/2, torque noise 3 mN·m, one noise seed each) are fitted, with and
+// without the derivative columns (then from the default Savitzky–Golay filter); the honest
+// (Newey–West) interval must cover every base parameter and split in 90 % to 99 % of them.
+// The ordinary interval's coverage is printed beside it (docs/identification.md, "Intervals").
+#include <gtest/gtest.h>
+
+#include <array>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "delta/config.hpp"
+#include "delta/csv.hpp"
+#include "delta/identification_data.hpp"
+#include "delta/identify.hpp"
+#include "delta/identify_command.hpp"
+#include "delta/regressor.hpp"
+#include "delta/simulation.hpp"
+#include "test_support.hpp"
+
+namespace delta {
+namespace {
+
+using test::kSourceDir;
+using test::RecordingSink;
+
+constexpr int kLogs = 200;
+constexpr double kTrueSplit = 0.5;
+const std::string kConfig = (kSourceDir / "data/identify-lumped-0.60.json").string();
+
+std::vector<std::string> log_settings(int seed, long encoder_counts = 0) {
+  return {"plant.rod_split=0.5", "sensors.tau_noise_std=0.003", "sensors.seed=" + std::to_string(seed), "duration=2",
+          "sensors.encoder_counts_per_rev=" + std::to_string(encoder_counts)};
+}
+
+// The log's rows as the table `identify` reads, with or without the derivative columns.
+CsvTable table_of(const std::vector<LogRow>& rows, bool with_derivatives) {
+  CsvTable table;
+  table.source = "coverage.csv";
+  table.names = {"t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"};
+  if (with_derivatives) {
+    for (const char* name : {"dtheta1", "dtheta2", "dtheta3", "ddtheta1", "ddtheta2", "ddtheta3"}) table.names.push_back(name);
+  }
+  table.data.assign(table.names.size(), {});
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const LogRow& row = rows[k];
+    std::vector<double> values = {row.t, row.theta[0], row.theta[1], row.theta[2], row.tau[0], row.tau[1], row.tau[2]};
+    if (with_derivatives) {
+      for (int j = 0; j < 3; ++j) values.push_back(row.dtheta[j]);
+      for (int j = 0; j < 3; ++j) values.push_back(row.ddtheta[j]);
+    }
+    for (std::size_t c = 0; c < values.size(); ++c) table.data[c].push_back(values[c]);
+    table.lines.push_back(static_cast<long>(k) + 2);
+  }
+  return table;
+}
+
+struct Coverage {
+  std::array<int, kMassParameterCount + 3> honest{}, ordinary{};  // the 5 base parameters, then 3 splits
+  std::array<double, kMassParameterCount + 3> mean_std{};          // honest std, mean over the logs
+  int logs = 0;
+};
+
+void count(Coverage& coverage, std::size_t i, double value, double std, double std_ordinary, double truth) {
+  constexpr double z = 1.959963984540054;
+  coverage.mean_std[i] += std / kLogs;
+  if (std::abs(value - truth) <= z * std) ++coverage.honest[i];
+  if (std::abs(value - truth) <= z * std_ordinary) ++coverage.ordinary[i];
+}
+
+Coverage measure(bool with_derivatives, int half_width = SavitzkyGolaySettings{}.half_width, int logs = kLogs,
+                 long encoder_counts = 0) {
+  Coverage coverage;
+  const Mechanism mechanism = load_mechanism(kConfig, log_settings(0));
+  const ParameterVector truth =
+      parameter_vector(lumped_parameters(mechanism.geometry, mechanism.masses, RodSplit{kTrueSplit, kTrueSplit}, mechanism.disk),
+                       ActuatorParameters{});
+  LogReadOptions read;
+  read.differentiator.half_width = half_width;
+  for (int seed = 1; seed <= logs; ++seed) {
+    const LoadedConfig config = load_config(kConfig, log_settings(seed, encoder_counts));
+    RecordingSink sink;
+    const RunOutcome outcome = simulate(config.scenario, &sink);
+    EXPECT_TRUE(outcome.ok) << outcome.error;
+    const IdentificationSamples samples = identification_samples(table_of(sink.rows, with_derivatives), read);
+    const IdentificationResult r = identify(samples, mechanism, IdentifyOptions{});
+    for (int j = 0; j < kMassParameterCount; ++j) {
+      const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(j)];
+      EXPECT_TRUE(p.identifiable) << j;
+      count(coverage, static_cast<std::size_t>(j), p.value, p.std, p.std_ordinary, truth[j]);
+    }
+    std::size_t i = kMassParameterCount;
+    for (const SplitEstimate* split : {&r.joint, &r.inertial, &r.gravity}) {
+      count(coverage, i++, split->value, split->std, split->std_ordinary, kTrueSplit);
+    }
+    ++coverage.logs;
+  }
+  return coverage;
+}
+
+void expect_honest(const Coverage& coverage, const char* what) {
+  const std::array<const char*, kMassParameterCount + 3> names = {"m_e", "m_e_grav", "I_arm", "g_arm", "g_disk",
+                                                                  "alpha", "alpha_I", "alpha_G"};
+  std::printf("coverage of the 95%% intervals over %d logs, %s (honest / ordinary):\n", coverage.logs, what);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const double honest = 100.0 * coverage.honest[i] / coverage.logs;
+    const double ordinary = 100.0 * coverage.ordinary[i] / coverage.logs;
+    std::printf("  %-9s %5.1f %% / %5.1f %%\n", names[i], honest, ordinary);
+    EXPECT_GE(honest, 90.0) << names[i] << ", " << what;
+    EXPECT_LE(honest, 99.0) << names[i] << ", " << what;
+  }
+}
+
+TEST(Coverage, HonestIntervalsCoverTheTruthOfLogsWithDerivativeColumns) {
+  expect_honest(measure(true), "logged derivatives");
+}
+
+TEST(Coverage, HonestIntervalsCoverTheTruthOfLogsWithoutDerivativeColumns) {
+  expect_honest(measure(false), "Savitzky-Golay derivatives (default filter)");
+}
+
+// The filter-width study of docs/identification.md (run by hand: --gtest_also_run_disabled_tests
+// --gtest_filter='*FilterWidth*'): honest interval widths and coverage per Savitzky–Golay half-width.
+TEST(Coverage, DISABLED_FilterWidthStudy) {
+  for (long counts : {0L, 16384L}) {
+  for (int m : {10, 20, 30, 40, 60, 80}) {
+    const Coverage c = measure(false, m, 100, counts);
+    std::printf("counts %5ld, M = %2d:", counts, m);
+    for (std::size_t i = 0; i < c.mean_std.size(); ++i) {
+      std::printf("  %.3g (%.0f%%)", 1.96 * c.mean_std[i] * kLogs / c.logs, 100.0 * c.honest[i] / c.logs);
+    }
+    std::printf("\n");
+  }
+  }
+}
+
+}  // namespace
+}  // namespace delta
