@@ -136,7 +136,8 @@ int run_command(const RunOptions& options) {
 }
 
 struct IdentifyCliOptions {
-  std::string log, config, validate, out, loss = "none";
+  std::vector<std::string> logs;
+  std::string config, validate, out, loss = "none";
   double from = std::numeric_limits<double>::quiet_NaN();
   double to = std::numeric_limits<double>::quiet_NaN();
   double coulomb_velocity = std::numeric_limits<double>::quiet_NaN();
@@ -146,7 +147,11 @@ struct IdentifyCliOptions {
 
 std::filesystem::path report_path(const IdentifyCliOptions& cli) {
   if (!cli.out.empty()) return cli.out;
-  const std::filesystem::path log(cli.log);
+  if (cli.logs.size() > 1) {
+    throw delta::InputError("identify: " + std::to_string(cli.logs.size()) +
+                            " logs are fitted together into one report: give --out REPORT.json");
+  }
+  const std::filesystem::path log(cli.logs.front());
   // log.csv and log.csv.gz both give log-identify.json.
   std::filesystem::path name = log.filename();
   if (name.extension() == ".gz") name = name.stem();
@@ -155,7 +160,8 @@ std::filesystem::path report_path(const IdentifyCliOptions& cli) {
 
 int identify_command(IdentifyCliOptions& cli) {
   delta::IdentifyRequest& request = cli.request;
-  request.log = cli.log;
+  request.log = cli.logs.front();
+  request.pooled_with.assign(cli.logs.begin() + 1, cli.logs.end());
   if (!cli.config.empty()) request.config = cli.config;
   if (!cli.validate.empty()) request.validate = cli.validate;
   if (!std::isnan(cli.from)) request.read.from_s = cli.from;
@@ -163,7 +169,8 @@ int identify_command(IdentifyCliOptions& cli) {
   if (!std::isnan(cli.coulomb_velocity)) request.coulomb_velocity = cli.coulomb_velocity;
   request.options.loss = delta::parse_loss(cli.loss);
   const std::filesystem::path file = report_path(cli);
-  std::vector<std::pair<std::filesystem::path, std::string>> inputs{{cli.log, "the log"}};
+  std::vector<std::pair<std::filesystem::path, std::string>> inputs;
+  for (const std::string& log : cli.logs) inputs.emplace_back(log, cli.logs.size() == 1 ? "the log" : "a log");
   if (!cli.validate.empty()) inputs.emplace_back(cli.validate, "the --validate log");
   if (!cli.config.empty()) inputs.emplace_back(cli.config, "the --config");
   delta::refuse_output_that_is_an_input(file, inputs);
@@ -330,9 +337,11 @@ int main(int argc, char** argv) {
       "identify",
       "Fit the lumped model's masses and inertias to a log (Ceres least squares) and test the\n"
       "paper's 2/3-1/3 rod split; writes a report JSON (docs/model.md §4, §5).");
-  identify_app->add_option("LOG", identify.log,
+  identify_app->add_option("LOG", identify.logs,
                            "Log CSV with a header (or the same gzip-compressed, log.csv.gz): needs t, theta1..3, "
-                           "tau1..3; dtheta1..3 and ddtheta1..3 are used when present, else estimated")
+                           "tau1..3; dtheta1..3 and ddtheta1..3 are used when present, else estimated. Several logs "
+                           "of one mechanism: each is fitted alone and all together, and the report says whether "
+                           "each split is the same on every log (give --out)")
       ->required();
   identify_app->add_option("--set", identify.request.overrides,
                            "Override a value of the --config by dotted path, as for run (repeatable): "

@@ -263,6 +263,42 @@ TEST(Cli, AStartupTransientGetsAHintWithTheSplitBothWaysAndTheReportRecordsIt) {
   EXPECT_EQ(steady.out.find("hint:"), std::string::npos) << steady.out;
 }
 
+TEST(Cli, SeveralLogsAreFittedEachAloneAndPooledAndTheSplitsComparedAcrossThem) {
+  const fs::path dir = scratch("identify_several");
+  const std::string config = (kSourceDir / "data/identify-rigid.json").string();
+  const std::string a = (kSourceDir / "tests/data/identify/rigid.csv").string();
+  const std::string b = (kSourceDir / "tests/data/identify/rigid-validate.csv").string();
+  const Result none = run("identify " + a + " " + b + " --config " + config, dir);
+  EXPECT_EQ(none.exit_code, 2);
+  EXPECT_NE(none.err.find("2 logs are fitted together into one report: give --out"), std::string::npos) << none.err;
+
+  const Result both = run("identify " + a + " " + b + " --config " + config + " --out " + (dir / "both.json").string(), dir);
+  ASSERT_EQ(both.exit_code, 0) << both.err;
+  const nlohmann::json report = nlohmann::json::parse(slurp(dir / "both.json"));
+  ASSERT_EQ(report["logs"].size(), 2u);
+  long samples = 0;
+  for (const std::string& log : {a, b}) {
+    // Each log's entry is what identifying it alone gives.
+    const std::string name = fs::path(log).stem().string();
+    ASSERT_EQ(run("identify " + log + " -q --config " + config + " --out " + (dir / (name + ".json")).string(), dir).exit_code, 0);
+    const nlohmann::json alone = nlohmann::json::parse(slurp(dir / (name + ".json")));
+    const nlohmann::json& entry = report["logs"][log == a ? 0 : 1];
+    EXPECT_EQ(entry["log"], log);
+    EXPECT_EQ(entry["samples"], alone["samples"]);
+    for (const char* split : {"joint", "inertial", "gravity"}) {
+      EXPECT_NEAR(entry[split]["value"].get<double>(), alone["rod_split"][split]["value"].get<double>(), 1e-12) << split;
+      EXPECT_NEAR(entry[split]["std"].get<double>(), alone["rod_split"][split]["std"].get<double>(), 1e-15) << split;
+    }
+    samples += alone["samples"].get<long>();
+  }
+  EXPECT_EQ(report["samples"], samples);  // the pooled fit has them all
+  // The rigid plant's inertial split moves with the motion (0.663 and 0.687), its gravity split does not.
+  EXPECT_FALSE(report["across_logs"]["inertial"]["consistent"].get<bool>()) << report["across_logs"].dump(1);
+  EXPECT_TRUE(report["across_logs"]["gravity"]["consistent"].get<bool>()) << report["across_logs"].dump(1);
+  EXPECT_NE(both.out.find("across the 2 logs: inertial split 0.6628 to 0.687"), std::string::npos) << both.out;
+  EXPECT_NE(both.out.find("Pooled: The data reject"), std::string::npos) << both.out;
+}
+
 TEST(Cli, AScalarGainStaysAScalarInTheResolvedConfig) {
   const fs::path dir = scratch("scalar_form");
   ASSERT_EQ(run("run " + kPaper + " -q --set duration=0.1 --set controller.kp=2500 --set controller.kd=[10,11,12] --out " +

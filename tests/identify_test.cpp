@@ -511,5 +511,27 @@ TEST(StartupTransient, SettlesWhereTheErrorEntersTwiceItsLevelOverTheLastHalf) {
   EXPECT_FALSE(find_startup_transient(samples).has_value());
 }
 
+TEST(SplitAgreement, ChiSquareOfTheEstimatesAboutTheirWeightedMean) {
+  SplitEstimate a, b, c;
+  for (SplitEstimate* e : {&a, &b, &c}) e->identifiable = true;
+  a.value = 0.50, a.std = 0.01;
+  b.value = 0.52, b.std = 0.01;
+  const SplitAgreement two = split_agreement({&a, &b}, 0.001);
+  ASSERT_TRUE(two.tested);
+  EXPECT_NEAR(two.weighted_mean, 0.51, 1e-15);
+  EXPECT_NEAR(two.chi2, 2.0, 1e-12);
+  EXPECT_EQ(two.degrees_of_freedom, 1);
+  EXPECT_NEAR(two.p_value, 0.157299207050285, 1e-12);  // P(chi2_1 > 2) = erfc(1)
+  EXPECT_TRUE(two.consistent);
+  c.value = 0.60, c.std = 0.005;  // weight 4: mean (50 + 52 + 4*60)/6 = 57
+  const SplitAgreement three = split_agreement({&a, &b, &c}, 0.001);
+  EXPECT_NEAR(three.weighted_mean, 0.57, 1e-14);
+  EXPECT_NEAR(three.chi2, 49.0 + 25.0 + 36.0, 1e-9);
+  EXPECT_FALSE(three.consistent);
+  EXPECT_TRUE(split_agreement({&a, &b, &c}, 0.2).consistent);  // all within the tolerance of each other
+  SplitEstimate unknown;
+  EXPECT_FALSE(split_agreement({&a, &unknown}, 0.01).tested);
+}
+
 }  // namespace
 }  // namespace delta

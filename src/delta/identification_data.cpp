@@ -86,6 +86,23 @@ IdentificationSamples IdentificationSamples::from(double from_s) const {
   return kept;
 }
 
+void IdentificationSamples::append(const IdentificationSamples& other) {
+  const bool errors = tracking_error.size() == size() && other.tracking_error.size() == other.size();
+  const auto join = [](auto& into, const auto& more) { into.insert(into.end(), more.begin(), more.end()); };
+  join(t, other.t);
+  join(theta, other.theta);
+  join(dtheta, other.dtheta);
+  join(ddtheta, other.ddtheta);
+  join(tau, other.tau);
+  join(lines, other.lines);
+  if (errors) {
+    join(tracking_error, other.tracking_error);
+  } else {
+    tracking_error.clear();
+  }
+  source += " + " + other.source;
+}
+
 std::optional<StartupTransient> find_startup_transient(const IdentificationSamples& samples) {
   const std::vector<double>& error = samples.tracking_error;
   const std::size_t n = error.size();

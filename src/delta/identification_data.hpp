@@ -54,6 +54,8 @@ struct IdentificationSamples {
   std::size_t size() const { return t.size(); }
   /// The samples with t >= from (the same samples, derivatives and all: no re-differentiation).
   IdentificationSamples from(double from_s) const;
+  /// These samples followed by `other`'s (a pooled fit over several logs; time restarts).
+  void append(const IdentificationSamples& other);
   void reserve(std::size_t n);
   void push_back(double time, const Eigen::Vector3d& theta_k, const Eigen::Vector3d& dtheta_k,
                  const Eigen::Vector3d& ddtheta_k, const Eigen::Vector3d& tau_k, long line);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <sstream>
 
+#include <boost/math/special_functions/gamma.hpp>
+
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/json_reader.hpp"
@@ -204,6 +206,27 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
                             {"samples", outcome.validation_samples},
                             {"models", models_json(*outcome.validation, false)}};
   }
+  if (!outcome.per_log.empty()) {
+    nlohmann::json logs = nlohmann::json::array();
+    for (const LogSplits& log : outcome.per_log) {
+      logs.push_back({{"log", log.log},
+                      {"samples", log.samples},
+                      {"window", {log.t_from, log.t_to}},
+                      {"joint", split_json(log.joint)},
+                      {"inertial", split_json(log.inertial)},
+                      {"gravity", split_json(log.gravity)}});
+    }
+    report["logs"] = logs;
+    const auto agreement_json = [](const SplitAgreement& a) {
+      if (!a.tested) return nlohmann::json{{"tested", false}};
+      return nlohmann::json{{"tested", true}, {"range", {a.low, a.high}}, {"weighted_mean", a.weighted_mean},
+                            {"chi2", a.chi2}, {"degrees_of_freedom", a.degrees_of_freedom}, {"p_value", a.p_value},
+                            {"consistent", a.consistent}};
+    };
+    report["across_logs"] = {{"inertial", agreement_json(outcome.inertial_agreement)},
+                             {"gravity", agreement_json(outcome.gravity_agreement)},
+                             {"statement", outcome.agreement_statement}};
+  }
   if (outcome.transient) {
     const StartupTransient& t = outcome.transient->transient;
     report["startup_transient"] = {{"peak_error_rad", t.peak_rad},
@@ -219,17 +242,93 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   return report;
 }
 
+SplitAgreement split_agreement(const std::vector<const SplitEstimate*>& estimates, double tolerance) {
+  SplitAgreement agreement;
+  double weights = 0, weighted = 0;
+  std::vector<const SplitEstimate*> known;
+  for (const SplitEstimate* estimate : estimates) {
+    if (estimate->identifiable && estimate->std > 0) known.push_back(estimate);
+  }
+  if (known.size() < 2) return agreement;
+  agreement.tested = true;
+  agreement.low = agreement.high = known.front()->value;
+  for (const SplitEstimate* estimate : known) {
+    const double w = 1.0 / (estimate->std * estimate->std);
+    weights += w;
+    weighted += w * estimate->value;
+    agreement.low = std::min(agreement.low, estimate->value);
+    agreement.high = std::max(agreement.high, estimate->value);
+  }
+  agreement.weighted_mean = weighted / weights;
+  for (const SplitEstimate* estimate : known) {
+    const double z = (estimate->value - agreement.weighted_mean) / estimate->std;
+    agreement.chi2 += z * z;
+  }
+  agreement.degrees_of_freedom = static_cast<int>(known.size()) - 1;
+  agreement.p_value = boost::math::gamma_q(0.5 * agreement.degrees_of_freedom, 0.5 * agreement.chi2);
+  agreement.consistent = agreement.p_value >= 0.05 || agreement.high - agreement.low <= tolerance;
+  return agreement;
+}
+
+namespace {
+
+std::string agreement_text(std::size_t logs, const SplitAgreement& inertial, const SplitAgreement& gravity,
+                           double tolerance) {
+  const auto one = [tolerance](const char* name, const SplitAgreement& a) {
+    if (!a.tested) return std::string(name) + " split: identifiable on fewer than two logs";
+    const std::string verdict = !a.consistent       ? "it differs between the logs"
+                                : a.p_value >= 0.05 ? "the same on every log"
+                                                    : "the same on every log within the tolerance " + format_number(tolerance, 3);
+    return std::string(name) + " split " + format_number(a.low, 4) + " to " + format_number(a.high, 4) + " (chi2 = " +
+           format_number(a.chi2, 3) + " on " + std::to_string(a.degrees_of_freedom) + " dof, p = " +
+           format_number(a.p_value, 2) + "): " + verdict;
+  };
+  return "across the " + std::to_string(logs) + " logs: " + one("inertial", inertial) + "; " + one("gravity", gravity) +
+         (inertial.tested && !inertial.consistent ? "; the effective inertial split depends on the motion (docs/identification.md)" : "");
+}
+
+}  // namespace
+
 IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const auto start = std::chrono::steady_clock::now();
   // No --config: the mechanism of the run that wrote the log, if its folder says.
   const std::optional<std::filesystem::path> beside = request.config ? std::nullopt : run_config_beside(request.log);
   Mechanism mechanism = load_mechanism(request.config ? request.config : beside, request.overrides);
   if (request.coulomb_velocity) mechanism.coulomb_velocity = *request.coulomb_velocity;
-  const IdentificationSamples samples = read_identification_log(request.log, request.read);
+  IdentificationSamples samples = read_identification_log(request.log, request.read);
   IdentifyOutcome outcome;
-  outcome.result = identify(samples, mechanism, request.options);
+  if (!request.pooled_with.empty()) {
+    // Several logs: each alone, then all together.
+    auto splits_of = [&](const IdentificationSamples& log) {
+      const IdentificationResult alone = identify(log, mechanism, request.options);
+      return LogSplits{log.source, alone.samples, alone.t_from, alone.t_to, alone.joint, alone.inertial, alone.gravity};
+    };
+    outcome.per_log.push_back(splits_of(samples));
+    IdentificationSamples pooled = samples;
+    for (const std::filesystem::path& file : request.pooled_with) {
+      const IdentificationSamples other = read_identification_log(file, request.read);
+      if (!other.logged_check.agree()) {
+        outcome.warnings.push_back(other.source + ": " + derivative_disagreement(other.logged_check));
+      }
+      outcome.per_log.push_back(splits_of(other));
+      pooled.append(other);
+    }
+    samples = std::move(pooled);
+    outcome.result = identify(samples, mechanism, request.options);
+    const double tolerance = request.options.split_tolerance;
+    std::vector<const SplitEstimate*> inertial, gravity;
+    for (const LogSplits& log : outcome.per_log) {
+      inertial.push_back(&log.inertial);
+      gravity.push_back(&log.gravity);
+    }
+    outcome.inertial_agreement = split_agreement(inertial, tolerance);
+    outcome.gravity_agreement = split_agreement(gravity, tolerance);
+    outcome.agreement_statement = agreement_text(outcome.per_log.size(), outcome.inertial_agreement, outcome.gravity_agreement, tolerance);
+  } else {
+    outcome.result = identify(samples, mechanism, request.options);
+  }
   // A log fitted from its start that starts with a tracking transient: fit without it too.
-  if (!request.read.from_s) {
+  if (!request.read.from_s && request.pooled_with.empty()) {
     if (const std::optional<StartupTransient> transient = find_startup_transient(samples)) {
       const IdentificationSamples steady = samples.from(transient->suggested_from_s);
       if (static_cast<long>(steady.size()) >= request.read.minimum_samples) {
@@ -296,8 +395,16 @@ std::string identify_summary_text(const IdentifyOutcome& outcome) {
       out << "  validation " << model.name << ": relative torque rms " << format_number(model.relative_rms, 3) << "\n";
     }
   }
+  for (const LogSplits& log : outcome.per_log) {
+    const auto split = [](const SplitEstimate& e) {
+      return e.identifiable ? format_number(e.value, 4) + " +- " + format_number(e.ci95_high - e.value, 2) : std::string("n/a");
+    };
+    out << "  log " << log.log << ": " << log.samples << " samples, alpha " << split(log.joint) << ", alpha_I "
+        << split(log.inertial) << ", alpha_G " << split(log.gravity) << "\n";
+  }
   for (const std::string& statement : r.statements) out << "  note: " << statement << "\n";
-  out << r.split_statement << "\n";
+  if (!outcome.agreement_statement.empty()) out << "  " << outcome.agreement_statement << "\n";
+  out << (outcome.per_log.empty() ? "" : "Pooled: ") << r.split_statement << "\n";
   const std::string hint = transient_hint_text(outcome);
   if (!hint.empty()) out << hint << "\n";
   return out.str();

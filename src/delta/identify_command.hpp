@@ -14,6 +14,8 @@ namespace delta {
 
 struct IdentifyRequest {
   std::filesystem::path log;
+  std::vector<std::filesystem::path> pooled_with;  // more logs of the same mechanism: fitted
+                                                   // each alone and all together (pooled)
   std::optional<std::filesystem::path> config;    // the mechanism: a config, a run's config.json or
                                                   // summary.json; default the run's beside the log,
                                                   // else docs/model.md §1's
@@ -30,8 +32,30 @@ struct TransientHint {
   SplitEstimate steady_joint;  // the joint split fitted from transient.suggested_from_s
 };
 
+/// One log's splits when several are identified together.
+struct LogSplits {
+  std::string log;
+  long samples = 0;
+  double t_from = 0, t_to = 0;
+  SplitEstimate joint, inertial, gravity;
+};
+
+/// Whether one split is the same on every log: the inverse-variance weighted mean, χ² of the
+/// estimates about it (k − 1 degrees of freedom) and its p-value; consistent when p >= 0.05 or
+/// the estimates all lie within the split tolerance of each other.
+struct SplitAgreement {
+  bool tested = false;  // at least two logs had the split identifiable
+  double low = 0, high = 0, weighted_mean = 0, chi2 = 0, p_value = 1;
+  int degrees_of_freedom = 0;
+  bool consistent = false;
+};
+SplitAgreement split_agreement(const std::vector<const SplitEstimate*>& estimates, double tolerance);
+
 struct IdentifyOutcome {
-  IdentificationResult result;
+  IdentificationResult result;          // the one log's, or with several the pooled fit's
+  std::vector<LogSplits> per_log;       // with several logs: each alone
+  SplitAgreement inertial_agreement, gravity_agreement;
+  std::string agreement_statement;      // with several logs: one line on the splits across them
   std::optional<TransientHint> transient;  // only when no --from was given
   std::optional<std::vector<ModelFit>> validation;  // the models evaluated on the other log
   long validation_samples = 0;
