@@ -16,6 +16,7 @@ find_package(Boost 1.74 REQUIRED)            # header-only: Boost.Odeint
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(CLI11 REQUIRED)
 find_package(Ceres 2.1 REQUIRED)             # identify: bounded least squares, covariance
+find_package(NLopt 2.7 REQUIRED)             # excite: COBYLA, derivative-free with constraints
 option(DELTA_WITH_MUJOCO "Build the MuJoCo plant if MuJoCo is found" ON)
 set(DELTA_MUJOCO_FOUND OFF)
 if(DELTA_WITH_MUJOCO)

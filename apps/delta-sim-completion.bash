@@ -10,6 +10,7 @@ _delta_sim_options() {
                        --strict --estimate-derivatives --sg-half-width --sg-order --coulomb-velocity --quiet -q" ;;
     validate)    echo "--help -h --set" ;;
     export-mjcf) echo "--help -h --out -o --set" ;;
+    excite)      echo "--help -h --set --harmonics --period --criterion --seed --starts --evaluations --out --quiet -q" ;;
     sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
     plot)        echo "--help -h --out --format --size --metric --x --y --log --quiet -q" ;;
   esac
@@ -33,11 +34,11 @@ _delta_sim() {
   local command="" i
   for ((i = 1; i < COMP_CWORD; i++)); do
     case ${COMP_WORDS[i]} in
-      run | identify | validate | export-mjcf | sweep | plot) command=${COMP_WORDS[i]}; break ;;
+      run | identify | validate | export-mjcf | excite | sweep | plot) command=${COMP_WORDS[i]}; break ;;
     esac
   done
   if [ -z "$command" ]; then
-    COMPREPLY=($(compgen -W "run identify validate export-mjcf sweep plot --help -h --version" -- "$cur"))
+    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite sweep plot --help -h --version" -- "$cur"))
     return
   fi
 
@@ -48,6 +49,8 @@ _delta_sim() {
     plot:--metric)  COMPREPLY=($(compgen -W "rms max settled_rms settled_max max_abs_torque_Nm1 max_abs_torque_Nm2
                                             max_abs_torque_Nm3 wall_time_s" -- "$cur")); return ;;
     identify:--loss) COMPREPLY=($(compgen -W "none huber: cauchy:" -- "$cur")); compopt -o nospace 2>/dev/null; return ;;
+    excite:--criterion) COMPREPLY=($(compgen -W "cond logdet split" -- "$cur")); return ;;
+    excite:--out)   _delta_sim_files "$cur" json; return ;;
     identify:--config) _delta_sim_files "$cur" json; return ;;
     identify:--validate) _delta_sim_files "$cur" csv gz; return ;;
     export-mjcf:--out | export-mjcf:-o) _delta_sim_files "$cur" xml; return ;;
@@ -55,7 +58,8 @@ _delta_sim() {
                     [ "$command" = identify ] && _delta_sim_files "$cur" json
                     return ;;
     *:--set | *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--coulomb-velocity | \
-    *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y)
+    *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y | *:--harmonics | *:--period | *:--seed | *:--starts | \
+    *:--evaluations)
                     return ;;  # a value the user types
   esac
 
@@ -65,7 +69,7 @@ _delta_sim() {
   fi
   # The positional arguments.
   case $command in
-    run | validate | export-mjcf | sweep) _delta_sim_files "$cur" json ;;
+    run | validate | export-mjcf | excite | sweep) _delta_sim_files "$cur" json ;;
     identify) _delta_sim_files "$cur" csv gz ;;
     plot)     _delta_sim_files "$cur" csv gz json ;;
   esac

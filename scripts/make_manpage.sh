@@ -30,7 +30,7 @@ subcommand_roff() {
 
 {
   echo "[SUBCOMMANDS]"
-  for command in run identify validate export-mjcf sweep plot; do
+  for command in $("$exe" --help | sed -n '/^Subcommands:/,$p' | sed -n -E 's/^  ([a-z][a-z-]*) .*/\1/p'); do
     echo ".SS $command"
     "$exe" "$command" --help | subcommand_roff
   done

@@ -15,7 +15,7 @@ case "$mode" in run|test|build) ;; *) echo "usage: scripts/setup.sh [run|test|bu
 # man page the install puts beside the program.
 packages=(build-essential cmake g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev
-          libvalijson-dev zlib1g-dev libmujoco-dev
+          libvalijson-dev zlib1g-dev libmujoco-dev libnlopt-dev
           gnuplot-nox fonts-dejavu-core help2man)
 # What testing adds: GoogleTest, Google Benchmark, clang (sanitizers, libFuzzer: scripts/fuzz.sh),
 # the measurement and example tools (scripts/bench_*.sh, examples/ and their tests), python3

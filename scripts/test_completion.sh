@@ -26,9 +26,12 @@ expect() {  # LINE EXPECTED
   fi
 }
 
-expect "delta-sim " "--help --version -h export-mjcf identify plot run sweep validate"
+# The subcommands `delta-sim --help` lists: a new one must be added to the completion.
+commands=$("$exe" --help | sed -n '/^Subcommands:/,$p' | sed -n -E 's/^  ([a-z][a-z-]*) .*/\1/p')
+expect "delta-sim " "$(printf '%s\n' --help --version -h $commands | sort -u | tr '\n' ' ' | sed 's/ $//')"
 expect "delta-sim id" "identify"
-for command in run identify validate export-mjcf sweep plot; do
+expect "delta-sim excite data/identify-rigid.json --criterion " "cond logdet split"
+for command in $commands; do
   # The options of `delta-sim COMMAND --help`: the first column of its option lines, split at commas.
   from_help=$("$exe" "$command" --help | sed -n -E 's/^  (-[^ ]+).*/\1/p' | tr ',' '\n' | sort -u | tr '\n' ' ' | sed 's/ $//')
   expect "delta-sim $command -" "$from_help"

@@ -14,6 +14,7 @@ add_library(delta_sim STATIC
   delta/config.cpp
   delta/controller.cpp
   delta/csv.cpp
+  delta/excite.cpp
   delta/dynamics.cpp
   delta/geometry.cpp
   delta/gnuplot.cpp
@@ -53,7 +54,7 @@ target_compile_features(delta_sim PUBLIC cxx_std_20)
 # consumers still link it: the package config finds it again, see cmake/delta_simConfig.cmake.in).
 target_link_libraries(delta_sim
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
-  PRIVATE Boost::headers Ceres::ceres ZLIB::ZLIB Threads::Threads $<BUILD_INTERFACE:delta_warnings>)
+  PRIVATE Boost::headers Ceres::ceres NLopt::nlopt ZLIB::ZLIB Threads::Threads $<BUILD_INTERFACE:delta_warnings>)
 
 
 # The MuJoCo plant, when MuJoCo is there (Debian libmujoco-dev); everything else builds without it.

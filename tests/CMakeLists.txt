@@ -10,6 +10,7 @@ add_executable(delta_sim_tests
   log_format_test.cpp
   identify_test.cpp
   dynamics_test.cpp
+  excite_test.cpp
   kinematics_test.cpp
   schema_test.cpp
   trajectory_test.cpp

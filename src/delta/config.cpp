@@ -535,6 +535,20 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     output.finish();
   }
   {
+    JsonReader excitation = root.object("excitation");
+    ExcitationLimits& e = config.excitation;
+    e.max_joint_speed = excitation.number("max_joint_speed", e.max_joint_speed, Range::positive());
+    e.max_torque = excitation.number("max_torque", e.max_torque, Range::positive());
+    e.max_jacobian_condition = excitation.number("max_jacobian_condition", e.max_jacobian_condition, Range::closed(1, 1e6));
+    e.min_theta_deg = excitation.number("min_theta_deg", e.min_theta_deg, Range::closed(-180, 180));
+    e.max_theta_deg = excitation.number("max_theta_deg", e.max_theta_deg, Range::closed(-180, 180));
+    e.max_regressor_condition = excitation.number("max_regressor_condition", e.max_regressor_condition, Range::closed(1, 1e6));
+    if (!(e.min_theta_deg < e.max_theta_deg)) {
+      excitation.fail("max_theta_deg", "must be greater than min_theta_deg (" + format_number(e.min_theta_deg) + ")");
+    }
+    excitation.finish();
+  }
+  {
     JsonReader metrics = root.object("metrics");
     scenario.settle_time_s = metrics.number("settle_time", 2.0, Range::non_negative());
     metrics.finish();

@@ -21,9 +21,19 @@ struct OutputSettings {
   bool gzip = false;                     // output.format "csv.gz": the log is log.csv.gz
 };
 
+/// Limits a designed excitation keeps to (config `excitation`; `delta-sim excite`).
+struct ExcitationLimits {
+  double max_joint_speed = 3.0;         // |θ̇_i| [rad/s]
+  double max_torque = 0.5;              // |τ_i| of the controller's model along the motion [N·m]
+  double max_jacobian_condition = 3.5;  // cond(∂X/∂θ): away from serial and parallel singularities
+  double min_theta_deg = -25.0, max_theta_deg = 80.0;  // joint range [deg]
+  double max_regressor_condition = 1e6;  // of the column-scaled lumped regressor (criterion split)
+};
+
 struct LoadedConfig {
   Scenario scenario;
   OutputSettings output;
+  ExcitationLimits excitation;
   MassProperties plant_masses;  // plant.masses, as resolved (identify's split test needs them)
   DiskOverrides plant_disk;     // plant.disk_centroid / disk_inertia, if given
   nlohmann::json resolved;  // the config as used, defaults included

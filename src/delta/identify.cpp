@@ -71,14 +71,6 @@ ScaledSpectrum scaled_spectrum(const RowMajorMatrix& a) {
   return spectrum;
 }
 
-// π of the lumped model with the mechanism's component masses and a split (α_I, α_G).
-ParameterVector split_parameters(const Mechanism& mechanism, double inertial, double gravity) {
-  ParameterVector pi = parameter_vector(
-      lumped_parameters(mechanism.geometry, mechanism.masses, RodSplit{inertial, gravity}, mechanism.disk),
-      ActuatorParameters{});
-  pi[2] += mechanism.rotor_inertia;
-  return pi;
-}
 
 // The verdict rule of docs/model.md §5 on one split estimate.
 SplitEstimate judge_split(double value, double std, double std_ordinary, double tolerance) {
@@ -136,6 +128,14 @@ ColumnFit fit_columns(const RowMajorMatrix& columns, const Eigen::VectorXd& targ
 }
 
 }  // namespace
+
+ParameterVector split_parameters(const Mechanism& mechanism, double inertial, double gravity) {
+  ParameterVector pi = parameter_vector(
+      lumped_parameters(mechanism.geometry, mechanism.masses, RodSplit{inertial, gravity}, mechanism.disk),
+      ActuatorParameters{});
+  pi[2] += mechanism.rotor_inertia;
+  return pi;
+}
 
 RegressionData build_regression(const IdentificationSamples& samples, const Mechanism& mechanism) {
   const long n = static_cast<long>(samples.size());

@@ -101,6 +101,10 @@ struct IdentificationResult {
   bool ceres_restarted = false;  // Ceres stalled on a bound and was restarted (see linear_fit.hpp)
 };
 
+/// π of the lumped model with the mechanism's component masses and a split (α_I in the inertial,
+/// α_G in the gravity terms); rotor inertia included, no friction.
+ParameterVector split_parameters(const Mechanism& mechanism, double inertial, double gravity);
+
 IdentificationResult identify(const IdentificationSamples& samples, const Mechanism& mechanism,
                               const IdentifyOptions& options);
 

@@ -103,6 +103,14 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, con
   // Only the mechanism matters here: what the run did (and the files it read) does not.
   for (const char* key : {"trajectory", "controller", "initial", "duration", "output", "metrics", "sensors"}) document.erase(key);
   const LoadedConfig loaded = read_config(document, config->string(), config->parent_path());
+  mechanism = mechanism_of(loaded);
+  mechanism.source = config->string();
+  for (const std::string& assignment : overrides) mechanism.source += " --set " + shown_text(assignment);
+  return mechanism;
+}
+
+Mechanism mechanism_of(const LoadedConfig& loaded) {
+  Mechanism mechanism;
   const Plant& plant = loaded.scenario.plant;
   mechanism.geometry = plant.model.geometry;
   mechanism.gravity = plant.model.gravity;
@@ -110,8 +118,7 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, con
   mechanism.disk = loaded.plant_disk;
   mechanism.rotor_inertia = plant.actuator.rotor_inertia.mean();
   mechanism.coulomb_velocity = plant.actuator.coulomb_velocity;
-  mechanism.source = config->string();
-  for (const std::string& assignment : overrides) mechanism.source += " --set " + shown_text(assignment);
+  mechanism.source = loaded.source;
   return mechanism;
 }
 

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "delta/config.hpp"
 #include "delta/identify.hpp"
 
 namespace delta {
@@ -70,6 +71,9 @@ struct IdentifyOutcome {
 /// config); `overrides` are applied to it as `run --set` does.
 Mechanism load_mechanism(const std::optional<std::filesystem::path>& config,
                          const std::vector<std::string>& overrides = {});
+
+/// The mechanism of a loaded config's plant (its geometry, gravity, masses, disk, actuator).
+Mechanism mechanism_of(const LoadedConfig& loaded);
 
 /// The config of the run that wrote `log`, if its folder holds one (config.json, else
 /// summary.json), for an identify given no --config.
