@@ -43,19 +43,26 @@ bool ExcitationMeasures::within(const ExcitationLimits& limits, double tolerance
 }
 
 ExcitationMeasures measure_excitation(const LoadedConfig& config, const FourierCoefficients& fourier, int samples_per_period) {
+  const FourierTrajectory trajectory(fourier.period_s, fourier.q0, fourier.a, fourier.b);
+  return measure_trajectory(config, trajectory, fourier.period_s, samples_per_period);
+}
+
+ExcitationMeasures measure_trajectory(const LoadedConfig& config, const Trajectory& trajectory, double duration_s, int samples) {
   const Scenario& scenario = config.scenario;
   const Geometry& geometry = scenario.plant.model.geometry;
-  const FourierTrajectory trajectory(fourier.period_s, fourier.q0, fourier.a, fourier.b);
+  const int samples_per_period = samples;
   ExcitationMeasures m;
   m.min_theta_deg = std::numeric_limits<double>::infinity();
   m.max_theta_deg = -std::numeric_limits<double>::infinity();
   Eigen::Matrix<double, kMassParameterCount, kMassParameterCount> information =
       Eigen::Matrix<double, kMassParameterCount, kMassParameterCount>::Zero();
   for (int k = 0; k < samples_per_period; ++k) {
-    const double t = fourier.period_s * k / samples_per_period;
-    const JointSample joint = trajectory.joint(t);
+    const double t = duration_s * k / samples_per_period;
+    JointSample joint;
     ChainState chain;
     try {
+      const DesiredMotion desired = trajectory.at(geometry, t);
+      joint = desired.joint;
       chain = evaluate_chain(geometry, joint.theta, joint.dtheta);
     } catch (const KinematicError& error) {
       m.problem = "t = " + format_number(t, 4) + " s: " + error.what();
@@ -271,8 +278,11 @@ ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
   // The starts: the config's own Fourier trajectory if it has this shape and starts at rest at
   // the initial pose, then random coefficients (seeded), small enough to stay near the pose.
   std::vector<std::vector<double>> starts;
+  // Before: the config's own desired motion over its duration (whatever its type).
+  const double duration = config.scenario.duration_s;
+  const int before_samples = static_cast<int>(std::ceil(kCheckFactor * options.samples_per_period * duration / options.period_s));
+  outcome.before = measure_trajectory(config, *config.scenario.trajectory, duration, std::max(before_samples, 2));
   if (const std::optional<FourierCoefficients> own = config_fourier(config)) {
-    outcome.before = measure_excitation(config, *own, kCheckFactor * options.samples_per_period);
     const bool same_shape = own->a.cols() == options.harmonics && std::abs(own->period_s - options.period_s) < 1e-12;
     if (same_shape) {
       const std::vector<double> x = parametrisation.variables(*own);

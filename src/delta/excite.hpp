@@ -18,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "delta/config.hpp"
+#include "delta/trajectory.hpp"
 
 namespace delta {
 
@@ -67,12 +68,14 @@ struct ExcitationMeasures {
 std::string describe_excitation(const ExcitationMeasures& m);
 
 ExcitationMeasures measure_excitation(const LoadedConfig& config, const FourierCoefficients& fourier, int samples_per_period);
+/// The same for any desired motion over [0, duration) (its joint angles, rates and accelerations).
+ExcitationMeasures measure_trajectory(const LoadedConfig& config, const Trajectory& trajectory, double duration_s, int samples);
 
 /// The config's trajectory as Fourier coefficients, if it is a Fourier series.
 std::optional<FourierCoefficients> config_fourier(const LoadedConfig& config);
 
 struct ExciteOutcome {
-  std::optional<ExcitationMeasures> before;  // the config's own trajectory, if Fourier
+  std::optional<ExcitationMeasures> before;  // the config's own desired motion over its duration
   ExcitationMeasures after;  // before and after: measured at 10 times samples_per_period
   FourierCoefficients best;
   int starts = 0;             // starts run
