@@ -29,9 +29,9 @@ constexpr int kLogs = 200;
 constexpr double kTrueSplit = 0.5;
 const std::string kConfig = (kSourceDir / "data/identify-lumped-0.60.json").string();
 
-std::vector<std::string> log_settings(int seed, long encoder_counts = 0) {
+std::vector<std::string> log_settings(int seed, long encoder_counts = 0, int decimation = 2) {
   return {"plant.rod_split=0.5", "sensors.tau_noise_std=0.003", "sensors.seed=" + std::to_string(seed), "duration=2",
-          "sensors.encoder_counts_per_rev=" + std::to_string(encoder_counts)};
+          "sensors.encoder_counts_per_rev=" + std::to_string(encoder_counts), "output.decimation=" + std::to_string(decimation)};
 }
 
 // The log's rows as the table `identify` reads, with or without the derivative columns.
@@ -70,7 +70,7 @@ void count(Coverage& coverage, std::size_t i, double value, double std, double s
 }
 
 Coverage measure(bool with_derivatives, int half_width = SavitzkyGolaySettings{}.half_width, int logs = kLogs,
-                 long encoder_counts = 0) {
+                 long encoder_counts = 0, int decimation = 2) {
   Coverage coverage;
   const Mechanism mechanism = load_mechanism(kConfig, log_settings(0));
   const ParameterVector truth =
@@ -79,7 +79,7 @@ Coverage measure(bool with_derivatives, int half_width = SavitzkyGolaySettings{}
   LogReadOptions read;
   read.differentiator.half_width = half_width;
   for (int seed = 1; seed <= logs; ++seed) {
-    const LoadedConfig config = load_config(kConfig, log_settings(seed, encoder_counts));
+    const LoadedConfig config = load_config(kConfig, log_settings(seed, encoder_counts, decimation));
     RecordingSink sink;
     const RunOutcome outcome = simulate(config.scenario, &sink);
     EXPECT_TRUE(outcome.ok) << outcome.error;
@@ -123,14 +123,16 @@ TEST(Coverage, HonestIntervalsCoverTheTruthOfLogsWithoutDerivativeColumns) {
 // The filter-width study of docs/identification.md (run by hand: --gtest_also_run_disabled_tests
 // --gtest_filter='*FilterWidth*'): honest interval widths and coverage per Savitzky–Golay half-width.
 TEST(Coverage, DISABLED_FilterWidthStudy) {
+  for (int decimation : {2, 1}) {
   for (long counts : {0L, 16384L}) {
   for (int m : {10, 20, 30, 40, 60, 80}) {
-    const Coverage c = measure(false, m, 100, counts);
-    std::printf("counts %5ld, M = %2d:", counts, m);
+    const Coverage c = measure(false, m, 100, counts, decimation);
+    std::printf("%4d Hz, counts %5ld, M = %2d:", 1000 / decimation, counts, m);
     for (std::size_t i = 0; i < c.mean_std.size(); ++i) {
       std::printf("  %.3g (%.0f%%)", 1.96 * c.mean_std[i] * kLogs / c.logs, 100.0 * c.honest[i] / c.logs);
     }
     std::printf("\n");
+  }
   }
   }
 }
