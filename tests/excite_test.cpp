@@ -31,29 +31,32 @@ ExciteOptions small_budget(ExcitationCriterion criterion = ExcitationCriterion::
 }
 
 TEST(Excite, TheDesignStartsAtRestAtTheInitialPoseAndKeepsEveryLimit) {
-  const LoadedConfig config = load_config(kRigid);
-  const ExciteOutcome outcome = excite(config, small_budget());
-  const FourierCoefficients& f = outcome.best;
-  const FourierTrajectory trajectory(f.period_s, f.q0, f.a, f.b);
-  const JointSample start = trajectory.joint(0.0);
-  EXPECT_LT((start.theta - config.scenario.initial.theta).norm(), 1e-12);
-  EXPECT_LT(start.dtheta.norm(), 1e-12);
-  const ExcitationLimits& limits = config.excitation;
-  const Geometry& geometry = config.scenario.plant.model.geometry;
-  for (int k = 0; k <= 4000; ++k) {
-    const double t = f.period_s * k / 4000;
-    const JointSample s = trajectory.joint(t);
-    const ChainState chain = evaluate_chain(geometry, s.theta, s.dtheta);  // throws if unreachable or singular
-    ASSERT_LE(s.dtheta.cwiseAbs().maxCoeff(), limits.max_joint_speed * 1.01) << "t = " << t;
-    ASSERT_LE(inverse_dynamics(config.scenario.controller.model, chain, s.ddtheta).cwiseAbs().maxCoeff(), limits.max_torque * 1.01) << t;
-    const Eigen::Vector3d sigma = Eigen::JacobiSVD<Eigen::Matrix3d>(chain.jacobian).singularValues();
-    ASSERT_LE(sigma[0] / sigma[2], limits.max_jacobian_condition * 1.01) << t;
-    ASSERT_GE(s.theta.minCoeff() * 180 / M_PI, limits.min_theta_deg - 1.1) << t;
-    ASSERT_LE(s.theta.maxCoeff() * 180 / M_PI, limits.max_theta_deg + 1.1) << t;
+  for (const std::string& file : {kRigid, kPaper}) {
+    SCOPED_TRACE(file);
+    const LoadedConfig config = load_config(file);
+    const ExciteOutcome outcome = excite(config, small_budget());
+    const FourierCoefficients& f = outcome.best;
+    const FourierTrajectory trajectory(f.period_s, f.q0, f.a, f.b);
+    const JointSample start = trajectory.joint(0.0);
+    EXPECT_LT((start.theta - config.scenario.initial.theta).norm(), 1e-12);
+    EXPECT_LT(start.dtheta.norm(), 1e-12);
+    const ExcitationLimits& limits = config.excitation;
+    const Geometry& geometry = config.scenario.plant.model.geometry;
+    for (int k = 0; k <= 4000; ++k) {
+      const double t = f.period_s * k / 4000;
+      const JointSample s = trajectory.joint(t);
+      const ChainState chain = evaluate_chain(geometry, s.theta, s.dtheta);  // throws if unreachable or singular
+      ASSERT_LE(s.dtheta.cwiseAbs().maxCoeff(), limits.max_joint_speed * 1.01) << "t = " << t;
+      ASSERT_LE(inverse_dynamics(config.scenario.controller.model, chain, s.ddtheta).cwiseAbs().maxCoeff(), limits.max_torque * 1.01) << t;
+      const Eigen::Vector3d sigma = Eigen::JacobiSVD<Eigen::Matrix3d>(chain.jacobian).singularValues();
+      ASSERT_LE(sigma[0] / sigma[2], limits.max_jacobian_condition * 1.01) << t;
+      ASSERT_GE(s.theta.minCoeff() * 180 / M_PI, limits.min_theta_deg - 1.1) << t;
+      ASSERT_LE(s.theta.maxCoeff() * 180 / M_PI, limits.max_theta_deg + 1.1) << t;
+    }
+    // The written config runs the new trajectory from the same pose.
+    EXPECT_EQ(outcome.config["trajectory"]["type"], "fourier");
+    EXPECT_EQ(outcome.config["initial"], config.resolved["initial"]);
   }
-  // The written config runs the new trajectory from the same pose.
-  EXPECT_EQ(outcome.config["trajectory"]["type"], "fourier");
-  EXPECT_EQ(outcome.config["initial"], config.resolved["initial"]);
 }
 
 TEST(Excite, ItBeatsTheShippedExcitationsConditionNumberUnderTheSameLimits) {
