@@ -12,7 +12,6 @@
 namespace delta {
 namespace {
 
-using test::kDegree;
 
 TEST(Conventions, DesiredJointAnglesAtTheStartOfThePapersTrajectory) {
   // Eq. 26 at t = 0: X_d = (0.2, 0.08, 0) m. Arm 1 (phi = 0) is the top one, arm 2 (phi = 120°)

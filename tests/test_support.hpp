@@ -15,7 +15,6 @@ namespace delta::test {
 
 /// The repository (for data/ and tests/data/).
 inline const std::filesystem::path kSourceDir = DELTA_SOURCE_DIR;
-inline constexpr double kDegree = std::numbers::pi / 180;  // [rad]
 
 inline Geometry default_geometry() { return make_geometry(GeometryParameters{}); }
 

@@ -20,7 +20,6 @@ namespace delta {
 
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
 #ifdef DELTA_HAVE_MUJOCO
 constexpr bool kHaveMujoco = true;
 #else

@@ -26,7 +26,6 @@ namespace delta {
 
 namespace {
 
-constexpr double kDegree = std::numbers::pi / 180.0;
 constexpr double kInfeasible = 1e3;  // a constraint's value where the motion cannot be evaluated
 constexpr int kCheckFactor = 10;       // a result is checked at this many times the optimiser's samples
 constexpr double kCheckTolerance = 0.01;  // ... and may exceed a limit there by this fraction

@@ -3,11 +3,15 @@
 // World frame W: origin at the centre of the fixed base, x along the delta's axis toward the
 // user, z up, y = z × x. The base plane is the y-z plane.
 #include <array>
+#include <numbers>
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
 namespace delta {
+
+/// One degree [rad]: configs give angles in degrees where a key ends in `_deg`.
+inline constexpr double kDegree = std::numbers::pi / 180.0;
 
 /// Dimensions as a user gives them; defaults are docs/model.md §1's (`data/paper.json`).
 struct GeometryParameters {
