@@ -457,8 +457,9 @@ int main(int argc, char** argv) {
       "excite",
       "Design an excitation for identification: a joint-space Fourier trajectory that starts at rest at the\n"
       "config's initial pose and minimises the condition number of the lumped regressor (or maximises its\n"
-      "log det), within the config's excitation limits (joint speed, model torque, Jacobian condition, joint\n"
-      "range). NLopt COBYLA from seeded starts. Writes the config with the new trajectory: run it, then identify.\n"
+      "log det, or narrows the rod-split estimates), within the config's excitation limits (joint speed, model\n"
+      "torque, Jacobian condition, joint range). NLopt COBYLA from seeded starts. Writes the config with the new\n"
+      "trajectory: run it, then identify.\n"
       "See docs/identification.md.");
   excite_app->add_option("CONFIG", excite.config, "Config file (JSON): the mechanism, the controller model, the initial pose, the limits")
       ->required();
