@@ -10,6 +10,7 @@ _delta_sim_options() {
                        --strict --estimate-derivatives --sg-half-width --sg-order --coulomb-velocity --quiet -q" ;;
     validate)    echo "--help -h --set" ;;
     export-mjcf) echo "--help -h --out -o --set" ;;
+    workspace)   echo "--help -h --set --grid --slice --force --out --quiet -q" ;;
     excite)      echo "--help -h --set --harmonics --period --criterion --seed --starts --evaluations --out --quiet -q" ;;
     sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
     plot)        echo "--help -h --out --format --size --metric --x --y --log --quiet -q" ;;
@@ -34,11 +35,11 @@ _delta_sim() {
   local command="" i
   for ((i = 1; i < COMP_CWORD; i++)); do
     case ${COMP_WORDS[i]} in
-      run | identify | validate | export-mjcf | excite | sweep | plot) command=${COMP_WORDS[i]}; break ;;
+      run | identify | validate | export-mjcf | excite | workspace | sweep | plot) command=${COMP_WORDS[i]}; break ;;
     esac
   done
   if [ -z "$command" ]; then
-    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite sweep plot --help -h --version" -- "$cur"))
+    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot --help -h --version" -- "$cur"))
     return
   fi
 
@@ -59,7 +60,7 @@ _delta_sim() {
                     return ;;
     *:--set | *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--coulomb-velocity | \
     *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y | *:--harmonics | *:--period | *:--seed | *:--starts | \
-    *:--evaluations)
+    *:--evaluations | *:--grid | *:--slice | *:--force)
                     return ;;  # a value the user types
   esac
 
@@ -69,7 +70,7 @@ _delta_sim() {
   fi
   # The positional arguments.
   case $command in
-    run | validate | export-mjcf | excite | sweep) _delta_sim_files "$cur" json ;;
+    run | validate | export-mjcf | excite | workspace | sweep) _delta_sim_files "$cur" json ;;
     identify) _delta_sim_files "$cur" csv gz ;;
     plot)     _delta_sim_files "$cur" csv gz json ;;
   esac

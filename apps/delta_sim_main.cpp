@@ -27,6 +27,7 @@
 #include "delta/run.hpp"
 #include "delta/sweep_command.hpp"
 #include "delta/version.hpp"
+#include "delta/workspace.hpp"
 
 namespace {
 
@@ -285,6 +286,43 @@ int excite_command(ExciteCliOptions& cli) {
   return delta::kExitOk;
 }
 
+struct WorkspaceCliOptions {
+  std::string config, out, slice;
+  std::vector<std::string> overrides;
+  double force = std::numeric_limits<double>::quiet_NaN();
+  bool quiet = false;
+  delta::WorkspaceRequest request;
+};
+
+int workspace_command(WorkspaceCliOptions& cli) {
+  const delta::LoadedConfig config = delta::load_config(cli.config, cli.overrides);
+  if (!cli.slice.empty()) {
+    const std::size_t equals = cli.slice.find('=');
+    const std::string axis = cli.slice.substr(0, equals);
+    if (equals == std::string::npos || (axis != "x" && axis != "y" && axis != "z")) {
+      throw delta::InputError("workspace: --slice " + cli.slice + ": expected x=VALUE, y=VALUE or z=VALUE [m]");
+    }
+    char* end = nullptr;
+    const std::string value = cli.slice.substr(equals + 1);
+    const double number = std::strtod(value.c_str(), &end);
+    if (value.empty() || *end != '\0' || !std::isfinite(number)) {
+      throw delta::InputError("workspace: --slice " + cli.slice + ": expected a number of metres after =");
+    }
+    cli.request.slice = std::make_pair(axis == "x" ? 0 : axis == "y" ? 1 : 2, number);
+  }
+  if (!std::isnan(cli.force)) cli.request.force_threshold = cli.force;
+  const std::filesystem::path out = !cli.out.empty() ? std::filesystem::path(cli.out)
+                                                     : std::filesystem::path("out") /
+                                                           (std::filesystem::path(cli.config).stem().string() + "-workspace");
+  const delta::WorkspaceOutcome outcome = delta::map_workspace(config, cli.request, out);
+  if (!cli.quiet) {
+    std::printf("delta-sim workspace: %ld points, %ld reachable, %s s\n  wrote %s and %s\n", outcome.points, outcome.reachable,
+                delta::format_number(outcome.wall_time_s, 3).c_str(), outcome.csv_file.string().c_str(),
+                outcome.summary_file.string().c_str());
+  }
+  return delta::kExitOk;
+}
+
 struct ExportOptions {
   std::string config, out;
   std::vector<std::string> overrides;
@@ -476,6 +514,20 @@ int main(int argc, char** argv) {
   excite_app->add_option("--out", excite.out, "The config to write (default: out/<config name>-excitation.json)")->check(kNotEmpty);
   excite_app->add_flag("--quiet,-q", excite.quiet, "Print nothing but errors");
 
+  WorkspaceCliOptions workspace;
+  CLI::App* workspace_app = app.add_subcommand(
+      "workspace",
+      "Map the workspace on a grid (the box the arms reach): reachability, singularity margins, Jacobian\n"
+      "condition, the force the motors hold in every direction (needs plant.actuator.torque_limit), the mass the\n"
+      "hand feels, position resolution and gravity torques; writes workspace.csv and workspace-summary.json.");
+  workspace_app->add_option("CONFIG", workspace.config, "Config file (JSON)")->required();
+  workspace_app->add_option("--set", workspace.overrides, "Override a value by dotted path, as for run (repeatable)");
+  workspace_app->add_option("--grid", workspace.request.grid, "Points per axis")->capture_default_str();
+  workspace_app->add_option("--slice", workspace.slice, "One plane only: x=VALUE, y=VALUE or z=VALUE [m]");
+  workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N]");
+  workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);
+  workspace_app->add_flag("--quiet,-q", workspace.quiet, "Print nothing but errors");
+
   SweepCliOptions sweep;
   CLI::App* sweep_app = app.add_subcommand(
       "sweep",
@@ -544,6 +596,7 @@ int main(int argc, char** argv) {
     if (sweep_app->parsed()) code = sweep_command(sweep);
     if (export_app->parsed()) code = export_mjcf_command(export_options);
     if (excite_app->parsed()) code = excite_command(excite);
+    if (workspace_app->parsed()) code = workspace_command(workspace);
     if (plot_app->parsed()) code = plot_command(plot);
     // What went to standard output must have arrived: a full or closed stdout is an error, not silence.
     if (std::fflush(stdout) != 0 || std::ferror(stdout)) {

@@ -21,7 +21,7 @@ done
 "$prefix/bin/delta-sim" --version | grep -q '^delta-sim ' || { echo "test_install: the installed program does not run" >&2; exit 1; }
 "$prefix/bin/delta-sim" validate data/paper.json >/dev/null
 # The man page reads as one (every subcommand has its section).
-for command in run identify validate export-mjcf excite sweep plot; do
+for command in run identify validate export-mjcf excite workspace sweep plot; do
   grep -q "^\.SS $command\$" "$prefix/share/man/man1/delta-sim.1" ||
     { echo "test_install: the man page has no section for $command" >&2; exit 1; }
 done

@@ -43,6 +43,7 @@ add_library(delta_sim STATIC
   delta/sweep.cpp
   delta/sweep_command.cpp
   delta/trajectory.cpp
+  delta/workspace.cpp
 )
 add_library(delta_sim::delta_sim ALIAS delta_sim)
 target_include_directories(delta_sim PUBLIC

@@ -14,6 +14,7 @@ add_executable(delta_sim_tests
   kinematics_test.cpp
   schema_test.cpp
   trajectory_test.cpp
+  workspace_test.cpp
   simulation_test.cpp
   sweep_test.cpp
 )
