@@ -58,13 +58,13 @@ CsvTable table_of(const std::vector<LogRow>& rows, bool with_derivatives) {
 
 struct Coverage {
   std::array<int, kMassParameterCount + 3> honest{}, ordinary{};  // the 5 base parameters, then 3 splits
-  std::array<double, kMassParameterCount + 3> mean_std{};          // honest std, mean over the logs
+  std::array<double, kMassParameterCount + 3> sum_std{};           // honest std, summed over the logs
   int logs = 0;
 };
 
 void count(Coverage& coverage, std::size_t i, double value, double std, double std_ordinary, double truth) {
   constexpr double z = 1.959963984540054;
-  coverage.mean_std[i] += std / kLogs;
+  coverage.sum_std[i] += std;
   if (std::abs(value - truth) <= z * std) ++coverage.honest[i];
   if (std::abs(value - truth) <= z * std_ordinary) ++coverage.ordinary[i];
 }
@@ -128,8 +128,8 @@ TEST(Coverage, DISABLED_FilterWidthStudy) {
   for (int m : {10, 20, 30, 40, 60, 80}) {
     const Coverage c = measure(false, m, 100, counts, decimation);
     std::printf("%4d Hz, counts %5ld, M = %2d:", 1000 / decimation, counts, m);
-    for (std::size_t i = 0; i < c.mean_std.size(); ++i) {
-      std::printf("  %.3g (%.0f%%)", 1.96 * c.mean_std[i] * kLogs / c.logs, 100.0 * c.honest[i] / c.logs);
+    for (std::size_t i = 0; i < c.sum_std.size(); ++i) {
+      std::printf("  %.3g (%.0f%%)", 1.96 * c.sum_std[i] / c.logs, 100.0 * c.honest[i] / c.logs);
     }
     std::printf("\n");
   }

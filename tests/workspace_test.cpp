@@ -22,6 +22,12 @@ using namespace delta::test;
 
 const std::vector<Eigen::Vector3d> kPoints = {{0.19, 0.03, -0.05}, {0.22, -0.06, 0.02}, {0.17, 0.05, 0.07}};
 
+// The k-th of n directions spread evenly over the unit sphere (a golden-angle spiral).
+Eigen::Vector3d sphere_direction(int k, int n) {
+  const double u = 2.0 * k / n - 1, phi = 2.399963 * k;
+  return {std::sqrt(1 - u * u) * std::cos(phi), std::sqrt(1 - u * u) * std::sin(phi), u};
+}
+
 LoadedConfig config_with_limits() {
   return load_config(kPaper, {"plant.actuator.torque_limit=[2, 1.5, 2.5]", "plant.actuator.rotor_inertia=1e-4",
                               "sensors.encoder_counts_per_rev=16384"});
@@ -57,8 +63,7 @@ TEST(Workspace, TheApparentMassIsTheKineticEnergyOfAHandleVelocity) {
     // For a handle velocity v, θ̇ = J⁻¹ v and T = ½ vᵀ Λ v: the extreme eigenvalues bound 2T/|v|².
     double lowest = 1e9, highest = 0;
     for (int k = 0; k < 2000; ++k) {
-      const double u = 2.0 * k / 2000 - 1, phi = 2.399963 * k;  // a spiral over the sphere
-      const Eigen::Vector3d v(std::sqrt(1 - u * u) * std::cos(phi), std::sqrt(1 - u * u) * std::sin(phi), u);
+      const Eigen::Vector3d v = sphere_direction(k, 2000);
       const Eigen::Vector3d dtheta = at_rest.jacobian.inverse() * v;
       const ChainState moving = evaluate_chain(plant.model.geometry, p.theta, dtheta);
       const double energy = kinetic_energy(plant.model, moving) + 0.5 * dtheta.dot(plant.actuator.rotor_inertia.cwiseProduct(dtheta));
@@ -81,9 +86,7 @@ TEST(Workspace, EveryForceOfTheIsotropicRadiusIsHeldAndALargerOneIsNot) {
     EXPECT_LT((p.gravity_torque - gravity_torque(plant.model, chain)).norm(), 1e-15);
     double worst = 0;  // the largest torque use over forces of the radius, as a fraction of the limit
     for (int k = 0; k < 20000; ++k) {
-      const double u = 2.0 * k / 20000 - 1, phi = 2.399963 * k;
-      const Eigen::Vector3d direction(std::sqrt(1 - u * u) * std::cos(phi), std::sqrt(1 - u * u) * std::sin(phi), u);
-      const Eigen::Vector3d torque = chain.jacobian.transpose() * (p.isotropic_force * direction);
+      const Eigen::Vector3d torque = chain.jacobian.transpose() * (p.isotropic_force * sphere_direction(k, 20000));
       worst = std::max(worst, torque.cwiseQuotient(plant.actuator.torque_limit).cwiseAbs().maxCoeff());
     }
     EXPECT_LE(worst, 1 + 1e-9);  // every direction is held

@@ -41,12 +41,44 @@ bool ExcitationMeasures::within(const ExcitationLimits& limits, double tolerance
          condition <= limits.max_regressor_condition * (1 + tolerance);
 }
 
-ExcitationMeasures measure_excitation(const LoadedConfig& config, const FourierCoefficients& fourier, int samples_per_period) {
+namespace {
+
+// d_I and d_G: the change of the mass parameters π per unit of the inertial and the gravity split
+// (the split fits of docs/model.md §5 regress on Y d_I and Y d_G). A property of the mechanism:
+// computed once per design, not at every evaluation.
+using SplitDirections = Eigen::Matrix<double, kMassParameterCount, 2>;
+SplitDirections split_directions(const LoadedConfig& config) {
+  const Mechanism mechanism = mechanism_of(config);
+  const ParameterVector base = split_parameters(mechanism, 0, 0);
+  SplitDirections directions;
+  directions.col(0) = (split_parameters(mechanism, 1, 0) - base).head<kMassParameterCount>();
+  directions.col(1) = (split_parameters(mechanism, 0, 1) - base).head<kMassParameterCount>();
+  return directions;
+}
+
+ExcitationMeasures measure(const LoadedConfig& config, const SplitDirections& directions, const Trajectory& trajectory,
+                           double duration_s, int samples);
+
+ExcitationMeasures measure_fourier(const LoadedConfig& config, const SplitDirections& directions,
+                                   const FourierCoefficients& fourier, int samples_per_period) {
   const FourierTrajectory trajectory(fourier.period_s, fourier.q0, fourier.a, fourier.b);
-  return measure_trajectory(config, trajectory, fourier.period_s, samples_per_period);
+  return measure(config, directions, trajectory, fourier.period_s, samples_per_period);
+}
+
+}  // namespace
+
+ExcitationMeasures measure_excitation(const LoadedConfig& config, const FourierCoefficients& fourier, int samples_per_period) {
+  return measure_fourier(config, split_directions(config), fourier, samples_per_period);
 }
 
 ExcitationMeasures measure_trajectory(const LoadedConfig& config, const Trajectory& trajectory, double duration_s, int samples) {
+  return measure(config, split_directions(config), trajectory, duration_s, samples);
+}
+
+namespace {
+
+ExcitationMeasures measure(const LoadedConfig& config, const SplitDirections& directions, const Trajectory& trajectory,
+                           double duration_s, int samples) {
   const Scenario& scenario = config.scenario;
   const Geometry& geometry = scenario.plant.model.geometry;
   const int samples_per_period = samples;
@@ -93,12 +125,6 @@ ExcitationMeasures measure_trajectory(const LoadedConfig& config, const Trajecto
   // it rewards a larger signal for the same noise, unlike the scaled condition number).
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> raw(information / samples_per_period);
   m.log_determinant = raw.eigenvalues().array().max(1e-300).log().sum();
-  // The split fits (docs/model.md §5) regress on Y d_I and Y d_G, d the change of π per unit split.
-  const Mechanism mechanism = mechanism_of(config);
-  const ParameterVector base = split_parameters(mechanism, 0, 0);
-  Eigen::Matrix<double, kMassParameterCount, 2> directions;
-  directions.col(0) = (split_parameters(mechanism, 1, 0) - base).head<kMassParameterCount>();
-  directions.col(1) = (split_parameters(mechanism, 0, 1) - base).head<kMassParameterCount>();
   const Eigen::MatrixXd per_sample = information / samples_per_period;
   const Eigen::Matrix2d pair = directions.transpose() * per_sample * directions;
   const Eigen::Matrix<double, kMassParameterCount, 1> joint = directions.col(0) + directions.col(1);
@@ -110,6 +136,8 @@ ExcitationMeasures measure_trajectory(const LoadedConfig& config, const Trajecto
   }
   return m;
 }
+
+}  // namespace
 
 std::string describe_excitation(const ExcitationMeasures& m) {
   if (!m.reachable) return "not usable: " + m.problem;
@@ -195,6 +223,7 @@ struct Problem {
   const LoadedConfig* config;
   const Parametrisation* parametrisation;
   const ExciteOptions* options;
+  SplitDirections directions;
   std::vector<double> last_x;
   ExcitationMeasures last;
 
@@ -202,7 +231,7 @@ struct Problem {
     const auto n = static_cast<std::size_t>(parametrisation->size());
     if (last_x.size() != n || !std::equal(last_x.begin(), last_x.end(), x)) {
       last_x.assign(x, x + n);
-      last = measure_excitation(*config, parametrisation->coefficients(x), options->samples_per_period);
+      last = measure_fourier(*config, directions, parametrisation->coefficients(x), options->samples_per_period);
     }
     return last;
   }
@@ -300,7 +329,7 @@ ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
     starts.push_back(std::move(x));
   }
 
-  Problem problem{&config, &parametrisation, &options, {}, {}};
+  Problem problem{&config, &parametrisation, &options, split_directions(config), {}, {}};
   double best = std::numeric_limits<double>::infinity();
   std::vector<double> finals;
   ExcitationMeasures best_infeasible;
@@ -324,7 +353,7 @@ ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
     }
     const FourierCoefficients candidate = parametrisation.coefficients(x.data());
     // Judged between the optimiser's samples too: 10 times as many, within 1 % of each limit.
-    const ExcitationMeasures measures = measure_excitation(config, candidate, kCheckFactor * options.samples_per_period);
+    const ExcitationMeasures measures = measure_fourier(config, problem.directions, candidate, kCheckFactor * options.samples_per_period);
     if (measures.within(config.excitation, kCheckTolerance)) {
       const double criterion = criterion_of(measures, options.criterion);
       ++outcome.feasible_starts;
