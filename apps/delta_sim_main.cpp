@@ -97,6 +97,16 @@ void print_run_report(const delta::LoadedConfig& config, const delta::RunReport&
               millimetres(m.max).c_str(), config.scenario.settle_time_s, settled.c_str());
   std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
               m.max_abs_torque[2]);
+  if (config.scenario.controller.type == delta::ControllerType::virtual_wall) {
+    const delta::ContactMetrics& c = report.outcome.contact;
+    const nlohmann::json& contact = report.summary["contact"];
+    const double limit = contact["colgate_stiffness_limit_N_per_m"].is_number() ? contact["colgate_stiffness_limit_N_per_m"].get<double>() : 0.0;
+    std::printf("  wall: %ld contact(s), %ld rebound(s), peak depth %s, peak force %.4g N; energy generated %.3g J: %s, %s"
+                " (passivity limit K = %.4g N/m here)\n",
+                c.contacts, c.bounces, millimetres(c.peak_penetration_m).c_str(), c.peak_wall_force_N, c.energy_generated_J,
+                c.passive() ? "passive" : "NOT passive", c.stable() ? "stable" : "UNSTABLE (still bouncing late in the push)",
+                limit);
+  }
   std::printf("  wrote %s, summary.json and config.json beside it\n", report.log_file.string().c_str());
 }
 

@@ -44,6 +44,7 @@ add_library(delta_sim STATIC
   delta/sweep_command.cpp
   delta/trajectory.cpp
   delta/workspace.cpp
+  delta/haptics.cpp
 )
 add_library(delta_sim::delta_sim ALIAS delta_sim)
 target_include_directories(delta_sim PUBLIC

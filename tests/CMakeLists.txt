@@ -15,6 +15,7 @@ add_executable(delta_sim_tests
   schema_test.cpp
   trajectory_test.cpp
   workspace_test.cpp
+  haptics_test.cpp
   simulation_test.cpp
   sweep_test.cpp
 )

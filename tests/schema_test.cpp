@@ -124,6 +124,9 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
     (*model)["disk_inertia"] = 0.0016;
   }
   document["plant"]["actuator"]["torque_limit"] = 1.0;
+  document["controller"]["type"] = "virtual_wall";  // the wall is that controller's key
+  document["controller"]["wall"]["point"] = {0.21, 0, 0};
+  document["controller"]["wall"]["normal"] = {-1, 0, 0};
   document["output"]["directory"] = "out/everything";
   document["$schema"] = "../schemas/config.schema.json";
   document["description"] = "every key";

@@ -437,6 +437,15 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   scenario.plant.actuator = read_actuator(plant.object("actuator"));
   scenario.plant.integrator = read_integrator(plant.object("integrator"));
   const MujocoSettings mujoco = read_mujoco(plant.object("mujoco"));
+  const bool hand_given = plant.has("hand");
+  if (hand_given) {
+    JsonReader hand = plant.object("hand");
+    Hand& h = scenario.plant.hand.emplace();
+    h.mass_kg = hand.number("mass", h.mass_kg, Range::non_negative());
+    h.stiffness_N_per_m = hand.number("stiffness", h.stiffness_N_per_m, Range::non_negative());
+    h.damping_Ns_per_m = hand.number("damping", h.damping_Ns_per_m, Range::non_negative());
+    hand.finish();
+  }
   plant.finish();
   if (plant_type == "mujoco") {
     scenario.plant.mujoco = MujocoMechanism{geometry, gravity, plant_model.masses, plant_model.disk,
@@ -449,7 +458,7 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   ControllerSettings& c = scenario.controller;
   const std::string type_name = controller.text(
       "type", "computed_torque",
-      {"computed_torque", "pd", "pd_gravity", "feedforward", "none", "open_loop"});
+      {"computed_torque", "pd", "pd_gravity", "feedforward", "none", "open_loop", "virtual_wall"});
   parse_controller_type(type_name, c.type);
   c.kp = controller.vector3("kp", c.kp, Range::non_negative(), true);
   c.kd = controller.vector3("kd", c.kd, Range::non_negative(), true);
@@ -505,7 +514,26 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   } else if (torque_file) {
     controller.fail("torque_file", "only the open_loop controller replays a torque file");
   }
+  if (c.type == ControllerType::virtual_wall) {
+    if (!controller.has("wall")) controller.fail("wall", "missing (virtual_wall renders the wall {point, normal, stiffness, damping})");
+    JsonReader wall = controller.object("wall");
+    c.wall.point = wall.required_vector3("point");
+    const Eigen::Vector3d normal = wall.required_vector3("normal");
+    if (!(normal.norm() > 1e-9)) wall.fail_value("normal", vector_json(normal), "expected a non-zero vector (the side of free space)");
+    c.wall.normal = normal.normalized();
+    c.wall.stiffness_N_per_m = wall.number("stiffness", c.wall.stiffness_N_per_m, Range::non_negative());
+    c.wall.damping_Ns_per_m = wall.number("damping", c.wall.damping_Ns_per_m, Range::any());
+    wall.finish();
+  } else if (controller.has("wall")) {
+    controller.fail("wall", "only the virtual_wall controller renders a wall");
+  }
   controller.finish();
+
+  // The hand holds the handle and follows the trajectory.
+  if (hand_given) {
+    if (scenario.plant.mujoco) throw InputError(source + ": plant.hand: the MuJoCo plant has no hand; use plant.model rigid or lumped");
+    scenario.plant.hand->reference = scenario.trajectory;
+  }
 
   // Sensors, output, metrics.
   {

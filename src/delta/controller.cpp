@@ -7,13 +7,14 @@
 namespace delta {
 
 namespace {
-constexpr std::array<std::pair<ControllerType, const char*>, 6> kControllerNames{{
+constexpr std::array<std::pair<ControllerType, const char*>, 7> kControllerNames{{
     {ControllerType::computed_torque, "computed_torque"},
     {ControllerType::pd, "pd"},
     {ControllerType::pd_gravity, "pd_gravity"},
     {ControllerType::feedforward, "feedforward"},
     {ControllerType::none, "none"},
     {ControllerType::open_loop, "open_loop"},
+    {ControllerType::virtual_wall, "virtual_wall"},
 }};
 }  // namespace
 
@@ -41,6 +42,16 @@ const Eigen::Vector3d& TorqueTable::at(double t) const {
   return torques_Nm[index];
 }
 
+WallContact wall_contact(const VirtualWall& wall, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) {
+  WallContact contact;
+  contact.penetration_m = (wall.point - position).dot(wall.normal);
+  if (contact.penetration_m > 0) {
+    contact.force_N = std::max(0.0, wall.stiffness_N_per_m * contact.penetration_m -
+                                        wall.damping_Ns_per_m * velocity.dot(wall.normal));
+  }
+  return contact;
+}
+
 Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
                                const ChainState& measured, const DesiredMotion& desired) {
   const Eigen::Vector3d error = desired.joint.theta - measured.theta;         // e [rad]
@@ -60,6 +71,11 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
       return Eigen::Vector3d::Zero();
     case ControllerType::open_loop:
       return controller.open_loop.at(t);
+    case ControllerType::virtual_wall: {
+      const WallContact contact = wall_contact(controller.wall, measured.position, measured.velocity);
+      return measured.jacobian.transpose() * (contact.force_N * controller.wall.normal) +
+             gravity_torque(controller.model, measured);
+    }
   }
   return Eigen::Vector3d::Zero();
 }

@@ -18,6 +18,7 @@ enum class ControllerType {
   feedforward,      // τ = M̂(θ_d) θ̈_d + Ĉ(θ_d, θ̇_d) θ̇_d + Ĝ(θ_d) + K_p e + K_d ė   (Codourey)
   none,             // τ = 0
   open_loop,        // τ replayed from a table (t, tau1..3), zero-order hold
+  virtual_wall,     // τ = Jᵀ n f_wall + Ĝ(θ): a wall rendered at the handle (docs/haptics.md)
 };
 
 /// Parses "computed_torque", "pd", ...; returns false for an unknown name.
@@ -33,6 +34,24 @@ struct TorqueTable {
   const Eigen::Vector3d& at(double t) const;
 };
 
+/// A virtual wall: the half-space behind the plane through `point` [m, W] with unit `normal`
+/// pointing out of the wall, into free space. Inside, at depth d = (point - P)·n > 0, it pushes the
+/// handle along n with f = max(0, K d - B Ṗ·n) [N]: a spring and a damper that push, never pull.
+struct VirtualWall {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = -Eigen::Vector3d::UnitX();
+  double stiffness_N_per_m = 1000.0;  // K
+  double damping_Ns_per_m = 0.0;      // B
+};
+
+struct WallContact {
+  double penetration_m = 0;  // d = (point - P)·n: > 0 inside the wall, < 0 the distance to it
+  double force_N = 0;        // f >= 0, along the normal
+};
+
+/// The wall at the handle's position P [m] and velocity Ṗ [m/s] (W).
+WallContact wall_contact(const VirtualWall& wall, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity);
+
 struct ControllerSettings {
   ControllerType type = ControllerType::computed_torque;
   /// Gains, diagonal. computed_torque: K_p [1/s²], K_d [1/s] (paper: 1900, 10). The other
@@ -42,6 +61,7 @@ struct ControllerSettings {
   double period_s = 1e-3;  // control period, zero-order hold
   DynamicModel model;      // the controller's model (M̂, Ĉ, Ĝ)
   TorqueTable open_loop;   // open_loop only
+  VirtualWall wall;        // virtual_wall only
 };
 
 /// Torque command [N·m] at time t from the measured state (a chain at θ, θ̇ as sensed) and the

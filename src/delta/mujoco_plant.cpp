@@ -84,13 +84,14 @@ void MujocoStepper::apply(const Eigen::Vector3d& applied_torque) {
   }
 }
 
-Eigen::Vector3d MujocoStepper::acceleration(const ChainState& /*chain*/, const Eigen::Vector3d& applied_torque) {
+Eigen::Vector3d MujocoStepper::acceleration(const ChainState& /*chain*/, const Eigen::Vector3d& applied_torque,
+                                            double /*t*/) {
   apply(applied_torque);
   mj_forward(model_, data_);
   return {data_->qacc[hinge_dof_[0]], data_->qacc[hinge_dof_[1]], data_->qacc[hinge_dof_[2]]};
 }
 
-void MujocoStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+void MujocoStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double /*start_s*/, double period_s,
                             const Eigen::Vector3d* /*initial_acceleration*/) {
   const long steps = std::lround(period_s / model_->opt.timestep);
   for (long k = 0; k < steps; ++k) {

@@ -33,12 +33,24 @@ Eigen::Vector3d friction_torque(const ActuatorParameters& actuator, const Eigen:
   return friction;
 }
 
+Eigen::Vector3d hand_force(const Hand& hand, const Geometry& geometry, const ChainState& chain, double t) {
+  const CartesianSample reference = hand.reference->cartesian_at(geometry, t);
+  return hand.stiffness_N_per_m * (reference.position - chain.position) +
+         hand.damping_Ns_per_m * (reference.velocity - chain.velocity);
+}
+
 Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
-                                 const Eigen::Vector3d& applied_torque) {
+                                 const Eigen::Vector3d& applied_torque, double t) {
   Eigen::Matrix3d mass = mass_matrix(plant.model, chain);
   mass.diagonal() += plant.actuator.rotor_inertia;
-  const Eigen::Vector3d net = applied_torque - friction_torque(plant.actuator, chain.dtheta) -
-                              bias_torque(plant.model, chain);
+  Eigen::Vector3d net = applied_torque - friction_torque(plant.actuator, chain.dtheta) -
+                        bias_torque(plant.model, chain);
+  if (plant.hand) {
+    const Hand& hand = *plant.hand;
+    mass.noalias() += hand.mass_kg * chain.jacobian.transpose() * chain.jacobian;
+    net.noalias() += chain.jacobian.transpose() *
+                     (hand_force(hand, plant.model.geometry, chain, t) - hand.mass_kg * chain.jacobian_dot_dtheta);
+  }
   // 3×3 symmetric solve by cofactors (one division); M is positive definite in the workspace.
   const Eigen::Vector3d m0 = mass.col(0), m1 = mass.col(1), m2 = mass.col(2);
   const Eigen::Vector3d c12 = m1.cross(m2), c20 = m2.cross(m0), c01 = m0.cross(m1);
@@ -77,11 +89,12 @@ struct PlantSystem {
   const Plant& plant;
   const Eigen::Vector3d& torque;
   long& evaluations;
+  double start_time;  // [s], the period's start (Odeint's t counts from it)
   Eigen::Vector3d reference, cos_reference, sin_reference;  // θ at the period's start
 
   PlantSystem(const Plant& plant_, const Eigen::Vector3d& torque_, long& evaluations_,
-              const PlantState& start)
-      : plant(plant_), torque(torque_), evaluations(evaluations_) {
+              const PlantState& start, double start_s)
+      : plant(plant_), torque(torque_), evaluations(evaluations_), start_time(start_s) {
     for (int i = 0; i < 3; ++i) {
       reference[i] = start[i];
       cos_reference[i] = std::cos(start[i]);
@@ -89,7 +102,7 @@ struct PlantSystem {
     }
   }
 
-  void operator()(const PlantState& x, PlantState& dxdt, double /*t*/) const {
+  void operator()(const PlantState& x, PlantState& dxdt, double t) const {
     ++evaluations;
     const Eigen::Vector3d theta(x[0], x[1], x[2]);
     const Eigen::Vector3d dtheta(x[3], x[4], x[5]);
@@ -97,7 +110,7 @@ struct PlantSystem {
     stage_trig(theta, reference, cos_reference, sin_reference, cos_theta, sin_theta);
     ChainState chain = evaluate_chain(plant.model.geometry, theta, cos_theta, sin_theta);
     set_chain_velocity(plant.model.geometry, dtheta, chain);
-    const Eigen::Vector3d ddtheta = forward_dynamics(plant, chain, torque);
+    const Eigen::Vector3d ddtheta = forward_dynamics(plant, chain, torque, start_time + t);
     for (int i = 0; i < 3; ++i) {
       dxdt[i] = dtheta[i];
       dxdt[i + 3] = ddtheta[i];
@@ -135,10 +148,10 @@ void advance_adaptive(Attempt&& attempt, double period_s, double& step_s) {
 
 PlantIntegrator::PlantIntegrator(const Plant& plant) : plant_(plant) {}
 
-void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_torque,
+void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s,
                               double period_s, const Eigen::Vector3d* initial_acceleration) {
   const IntegratorSettings& settings = plant_.integrator;
-  const PlantSystem system(plant_, applied_torque, evaluations_, state);
+  const PlantSystem system(plant_, applied_torque, evaluations_, state, start_s);
   switch (settings.method) {
     case IntegratorMethod::dopri5: {
       // First same as last, with the derivative passed explicitly: the one at the start of the
@@ -184,7 +197,7 @@ void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_
             derivative[i + 3] = (*initial_acceleration)[i];
           }
         } else {
-          system(state, derivative, 0.0);
+          system(state, derivative, k * dt);
         }
         stepper.do_step(system, state, derivative, k * dt, dt);
       }

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "delta/dynamics.hpp"
+#include "delta/trajectory.hpp"
 
 namespace delta {
 
@@ -55,11 +56,26 @@ struct MujocoMechanism {
   MujocoSettings settings;
 };
 
+/// A hand holding the handle (docs/haptics.md "The hand"): a mass m_h moving with the handle, and a
+/// spring k_h and damper b_h from the handle to where the person means the hand to be, X_h(t).
+/// It pushes on the handle with F_h = k_h (X_h - P) + b_h (Ẋ_h - Ṗ) and adds m_h to the
+/// handle's inertia (not to its weight: the arm carries the hand's own weight).
+struct Hand {
+  double mass_kg = 0.1;
+  double stiffness_N_per_m = 200.0;
+  double damping_Ns_per_m = 2.0;
+  std::shared_ptr<const Trajectory> reference;  // X_h(t): the scenario's trajectory
+};
+
+/// The force the hand applies to the handle [N], W, at the chain's state and time t [s].
+Eigen::Vector3d hand_force(const Hand& hand, const Geometry& geometry, const ChainState& chain, double t);
+
 struct Plant {
   DynamicModel model;  // the rigid-body model (for a MuJoCo plant: its geometry, and a reference)
   ActuatorParameters actuator;
   IntegratorSettings integrator;
   std::optional<MujocoMechanism> mujoco;  // set: MuJoCo integrates the plant, not Odeint
+  std::optional<Hand> hand;               // set: a hand holds the handle (native plant only)
 };
 
 /// Torque the joint limit lets through: each component clamped to ±τ_max [N·m].
@@ -68,10 +84,11 @@ Eigen::Vector3d saturate_torque(const ActuatorParameters& actuator, const Eigen:
 /// Friction torque opposing motion: b θ̇ + f_c tanh(θ̇/ω_s) [N·m].
 Eigen::Vector3d friction_torque(const ActuatorParameters& actuator, const Eigen::Vector3d& dtheta);
 
-/// θ̈ [rad/s²] of the plant at the chain's state under the applied joint torque [N·m]:
-/// (M + diag(n² J_m)) θ̈ = τ - friction - C θ̇ - G.
+/// θ̈ [rad/s²] of the plant at the chain's state and time t [s] under the applied joint torque [N·m]:
+/// (M + diag(n² J_m)) θ̈ = τ - friction - C θ̇ - G, and with a hand
+/// (M + ... + m_h JᵀJ) θ̈ = ... + Jᵀ (F_h - m_h J̇ θ̇).
 Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
-                                 const Eigen::Vector3d& applied_torque);
+                                 const Eigen::Vector3d& applied_torque, double t);
 
 /// ODE state: (θ1, θ2, θ3, θ̇1, θ̇2, θ̇3). A std::array keeps Odeint allocation-free.
 using PlantState = std::array<double, 6>;
@@ -82,9 +99,9 @@ using PlantState = std::array<double, 6>;
 class PlantIntegrator {
  public:
   explicit PlantIntegrator(const Plant& plant);
-  /// `initial_acceleration`, if given, is θ̈ at `state` under `applied_torque` (saves one
-  /// right-hand side evaluation per period).
-  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+  /// From time `start_s` to `start_s + period_s` [s]. `initial_acceleration`, if given, is θ̈ at
+  /// `state` under `applied_torque` (saves one right-hand side evaluation per period).
+  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
                const Eigen::Vector3d* initial_acceleration = nullptr);
   long right_hand_side_evaluations() const { return evaluations_; }
 
@@ -99,10 +116,10 @@ class PlantIntegrator {
 class PlantStepper {
  public:
   virtual ~PlantStepper() = default;
-  /// θ̈ [rad/s²] at `chain` (the current state) under the applied joint torque [N·m].
-  virtual Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) = 0;
-  /// One control period with the torque held; `initial_acceleration` as for PlantIntegrator.
-  virtual void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+  /// θ̈ [rad/s²] at `chain` (the current state, at time t [s]) under the applied joint torque [N·m].
+  virtual Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque, double t) = 0;
+  /// One control period from `start_s` with the torque held; `initial_acceleration` as for PlantIntegrator.
+  virtual void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
                        const Eigen::Vector3d* initial_acceleration) = 0;
   virtual long right_hand_side_evaluations() const = 0;
   /// The largest loop-closure error so far [m] (a constraint-based plant); 0 for the native one.
@@ -113,8 +130,8 @@ class PlantStepper {
 class OdeintStepper final : public PlantStepper {
  public:
   explicit OdeintStepper(const Plant& plant);
-  Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) override;
-  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+  Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque, double t) override;
+  void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
                const Eigen::Vector3d* initial_acceleration) override;
   long right_hand_side_evaluations() const override { return integrator_.right_hand_side_evaluations(); }
 

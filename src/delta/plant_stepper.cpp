@@ -9,13 +9,13 @@ namespace delta {
 
 OdeintStepper::OdeintStepper(const Plant& plant) : plant_(plant), integrator_(plant) {}
 
-Eigen::Vector3d OdeintStepper::acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque) {
-  return forward_dynamics(plant_, chain, applied_torque);
+Eigen::Vector3d OdeintStepper::acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque, double t) {
+  return forward_dynamics(plant_, chain, applied_torque, t);
 }
 
-void OdeintStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double period_s,
+void OdeintStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
                             const Eigen::Vector3d* initial_acceleration) {
-  integrator_.advance(state, applied_torque, period_s, initial_acceleration);
+  integrator_.advance(state, applied_torque, start_s, period_s, initial_acceleration);
 }
 
 std::unique_ptr<PlantStepper> make_plant_stepper(const Plant& plant, const PlantState& initial) {

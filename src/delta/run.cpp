@@ -13,6 +13,7 @@
 
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
+#include "delta/haptics.hpp"
 #include "delta/hash.hpp"
 #include "delta/json_reader.hpp"
 #include "delta/version.hpp"
@@ -28,18 +29,19 @@ constexpr const char* kConfigName = "config.json";  // the resolved config: `ide
 
 class CsvLogSink final : public LogSink {
  public:
-  CsvLogSink(const std::filesystem::path& file, const std::string& shown_as, const OutputSettings& output)
-      : writer_(file, log_columns(), shown_as, CsvFormat{output.precision, output.gzip}) {}
+  CsvLogSink(const std::filesystem::path& file, const std::string& shown_as, const LoadedConfig& config)
+      : writer_(file, log_columns(config.scenario), shown_as, CsvFormat{config.output.precision, config.output.gzip}),
+        contact_(logs_contact(config.scenario)) {}
   void write(const LogRow& row) override {
-    double values[22];
-    flatten(row, values);
-    writer_.write_row(values, 22);
+    double values[kMaxLogValues];
+    writer_.write_row(values, flatten(row, values, contact_));
   }
   FileDigest close() { return writer_.close(); }
   long rows() const { return writer_.rows(); }
 
  private:
   CsvWriter writer_;
+  bool contact_;
 };
 
 void write_new_file(const std::filesystem::path& file, const std::string& content, const std::string& shown_as) {
@@ -121,6 +123,17 @@ RunOutcome simulate_input_checked(const LoadedConfig& config, LogSink* sink, con
   }
 }
 
+nlohmann::json contact_json(const ContactMetrics& c) {
+  return {{"peak_penetration_m", c.peak_penetration_m}, {"peak_wall_force_N", c.peak_wall_force_N},
+          {"peak_hand_force_N", c.peak_hand_force_N},   {"wall_work_J", c.wall_work_J},
+          {"friction_loss_J", c.friction_loss_J},       {"stored_J", c.stored_J},
+          {"energy_generated_J", c.energy_generated_J}, {"passive", c.passive()},
+          {"contact_time_s", c.contact_time_s},         {"contacts", c.contacts},
+          {"bounces", c.bounces},                       {"stable", c.stable()},
+          {"last_bounce_s", std::isnan(c.last_bounce_s) ? nlohmann::json() : nlohmann::json(c.last_bounce_s)},
+          {"push_s", std::isnan(c.push_start_s) ? nlohmann::json() : nlohmann::json({c.push_start_s, c.push_end_s})}};
+}
+
 }  // namespace
 
 nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcome, double wall_time_s,
@@ -143,6 +156,23 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
                                  {"settled_samples", m.settled_samples}};
   summary["max_abs_torque_Nm"] = vector_json(m.max_abs_torque);
   summary["settled_max_abs_torque_Nm"] = m.settled() ? vector_json(m.settled_max_abs_torque) : undefined;
+  if (outcome.contact.present) {
+    summary["contact"] = contact_json(outcome.contact);
+    const Scenario& scenario = config.scenario;
+    if (scenario.controller.type == ControllerType::virtual_wall) {
+      // The passivity condition at the wall's point, along its normal (null when out of reach).
+      const VirtualWall& wall = scenario.controller.wall;
+      try {
+        const double b = handle_damping(scenario.plant.model.geometry, scenario.plant.actuator, wall.point, wall.normal);
+        summary["contact"]["handle_damping_Ns_per_m"] = b;
+        summary["contact"]["colgate_stiffness_limit_N_per_m"] =
+            colgate_stiffness_limit(b, wall.damping_Ns_per_m, scenario.controller.period_s);
+      } catch (const KinematicError&) {
+        summary["contact"]["handle_damping_Ns_per_m"] = nullptr;
+        summary["contact"]["colgate_stiffness_limit_N_per_m"] = nullptr;
+      }
+    }
+  }
   summary["right_hand_side_evaluations"] = outcome.right_hand_side_evaluations;
   if (config.scenario.plant.mujoco) summary["constraint_violation_m"] = outcome.constraint_violation_m;
   if (log) {
@@ -182,7 +212,7 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   if (options.keep_log) {
     const char* log_name = log_file_name(config.output);
     report.log_file = report.folder / log_name;
-    CsvLogSink sink(staged.staging() / log_name, report.log_file.string(), config.output);
+    CsvLogSink sink(staged.staging() / log_name, report.log_file.string(), config);
     report.outcome = simulate_input_checked(config, &sink, progress, options.stop);
     log_digest = sink.close();
     log_rows = sink.rows();

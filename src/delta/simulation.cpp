@@ -66,6 +66,75 @@ void accumulate(TrackingMetrics& metrics, double& sum_squares, double& settled_s
   }
 }
 
+// A wall's and a hand's bookkeeping (ContactMetrics, the log's contact columns), tick by tick.
+// The wall's work over a period is exact: the torque is held, so ∫ τ·θ̇ dt = τ·Δθ.
+class ContactTracker {
+ public:
+  explicit ContactTracker(const Scenario& scenario)
+      : scenario_(scenario), wall_(scenario.controller.type == ControllerType::virtual_wall) {}
+
+  // Tick k at time t: the sensed and the true chain, the applied torque, the hand's reference.
+  void tick(double t, const ChainState& sensed, const ChainState& truth, const Eigen::Vector3d& tau,
+            const Eigen::Vector3d& reference, ContactRow& row, ContactMetrics& metrics) {
+    constexpr double kPushingDepth = 1e-3;  // [m]: the reference this deep in the wall is still pushing
+    const Plant& plant = scenario_.plant;
+    const VirtualWall& wall = scenario_.controller.wall;
+    const double period = scenario_.controller.period_s;
+    WallContact contact;
+    Eigen::Vector3d wall_torque = Eigen::Vector3d::Zero();
+    if (wall_) {
+      contact = wall_contact(wall, sensed.position, sensed.velocity);
+      wall_torque = tau - gravity_torque(scenario_.controller.model, sensed);
+    }
+    const double friction_power = friction_torque(plant.actuator, truth.dtheta).dot(truth.dtheta);
+    const bool inside = contact.penetration_m > 0;
+    if (started_) {
+      metrics.wall_work_J += previous_wall_torque_.dot(truth.theta - previous_theta_);
+      if (inside || previous_inside_) {
+        metrics.friction_loss_J += 0.5 * period * (previous_friction_power_ + friction_power);
+        metrics.contact_time_s += period;
+      }
+    }
+    // A bounce: the handle left the wall while the hand still pushed into it, and came back.
+    const bool pushing = (wall.point - reference).dot(wall.normal) >= kPushingDepth;
+    if (inside && !previous_inside_) {
+      ++metrics.contacts;
+      if (left_while_pushing_) {
+        ++metrics.bounces;
+        metrics.last_bounce_s = t;
+      }
+    }
+    if (pushing) {
+      if (!(metrics.push_start_s <= metrics.push_end_s)) metrics.push_start_s = t;
+      metrics.push_end_s = t;
+    }
+    if (!inside) left_while_pushing_ = pushing && (left_while_pushing_ || previous_inside_);
+    const Eigen::Vector3d hand =
+        plant.hand ? hand_force(*plant.hand, plant.model.geometry, truth, t) : Eigen::Vector3d::Zero();
+    metrics.peak_penetration_m = std::max(metrics.peak_penetration_m, contact.penetration_m);
+    metrics.peak_wall_force_N = std::max(metrics.peak_wall_force_N, contact.force_N);
+    metrics.peak_hand_force_N = std::max(metrics.peak_hand_force_N, hand.norm());
+    metrics.stored_J = inside ? 0.5 * wall.stiffness_N_per_m * contact.penetration_m * contact.penetration_m : 0.0;
+    metrics.energy_generated_J = metrics.wall_work_J + metrics.stored_J - metrics.friction_loss_J;
+    row.penetration = contact.penetration_m;
+    row.wall_force = contact.force_N;
+    row.wall_work = metrics.wall_work_J;
+    row.hand_force = hand;
+    started_ = true;
+    previous_inside_ = inside;
+    previous_theta_ = truth.theta;
+    previous_wall_torque_ = wall_torque;
+    previous_friction_power_ = friction_power;
+  }
+
+ private:
+  const Scenario& scenario_;
+  const bool wall_;
+  bool started_ = false, previous_inside_ = false, left_while_pushing_ = false;
+  Eigen::Vector3d previous_theta_ = Eigen::Vector3d::Zero(), previous_wall_torque_ = Eigen::Vector3d::Zero();
+  double previous_friction_power_ = 0;
+};
+
 bool finite(const PlantState& state) {
   for (double x : state) {
     if (!std::isfinite(x)) return false;
@@ -83,7 +152,21 @@ const std::vector<std::string>& log_columns() {
   return columns;
 }
 
-void flatten(const LogRow& row, double* values) {
+bool logs_contact(const Scenario& scenario) {
+  return scenario.controller.type == ControllerType::virtual_wall || scenario.plant.hand.has_value();
+}
+
+std::vector<std::string> log_columns(const Scenario& scenario) {
+  std::vector<std::string> columns = log_columns();
+  if (logs_contact(scenario)) {
+    for (const char* name : {"wall_penetration", "wall_force", "wall_work", "hand_force_x", "hand_force_y", "hand_force_z"}) {
+      columns.emplace_back(name);
+    }
+  }
+  return columns;
+}
+
+int flatten(const LogRow& row, double* values, bool contact) {
   values[0] = row.t;
   const Eigen::Vector3d* groups[] = {&row.theta, &row.dtheta,   &row.ddtheta,   &row.tau,
                                      &row.theta_d, &row.position, &row.position_d};
@@ -91,6 +174,12 @@ void flatten(const LogRow& row, double* values) {
   for (const Eigen::Vector3d* group : groups) {
     for (int i = 0; i < 3; ++i) values[k++] = (*group)[i];
   }
+  if (!contact) return k;
+  values[k++] = row.contact.penetration;
+  values[k++] = row.contact.wall_force;
+  values[k++] = row.contact.wall_work;
+  for (int i = 0; i < 3; ++i) values[k++] = row.contact.hand_force[i];
+  return k;
 }
 
 long tick_count(const Scenario& scenario) {
@@ -185,6 +274,9 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   double previous_measure = 0, measure_before = 0;  // |det A|/L³ at the last two ticks
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
+  const bool contact_columns = logs_contact(scenario);
+  outcome.contact.present = contact_columns;
+  ContactTracker contact(scenario);
   LogRow row;
   double t = 0.0;
   try {
@@ -244,7 +336,10 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
       if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
       const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
-      const Eigen::Vector3d ddtheta = integrator->acceleration(truth, tau);
+      const Eigen::Vector3d ddtheta = integrator->acceleration(truth, tau, t);
+      if (contact_columns) {
+        contact.tick(t, sensed_chain, truth, tau, desired.cartesian.position, row.contact, outcome.contact);
+      }
 
       const double error = (truth.position - desired.cartesian.position).norm();
       accumulate(outcome.metrics, sum_squares, settled_sum_squares, error, tau,
@@ -269,7 +364,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         break;
       }
 
-      integrator->advance(state, tau, period, &ddtheta);
+      integrator->advance(state, tau, t, period, &ddtheta);
       ++outcome.steps;
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {

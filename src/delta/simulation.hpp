@@ -5,6 +5,7 @@
 #include <atomic>
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <vector>
@@ -51,6 +52,14 @@ struct Scenario {
   long decimation = 1;         // log every n-th tick
 };
 
+/// What a virtual wall or a hand adds to a log row (docs/haptics.md "The log").
+struct ContactRow {
+  double penetration = 0;  // wall_penetration [m]: the wall's depth d at the sensed handle
+  double wall_force = 0;   // [N], along the wall's normal
+  double wall_work = 0;    // ∫ τ_wall·θ̇ dt = ∫ F_wall·Ṗ dt so far [J]: > 0, the wall gave energy
+  Eigen::Vector3d hand_force = Eigen::Vector3d::Zero();  // F_h on the handle [N], W
+};
+
 /// One row of the log (docs/model.md §4 columns).
 struct LogRow {
   double t = 0;              // [s]
@@ -61,12 +70,20 @@ struct LogRow {
   Eigen::Vector3d theta_d;   // desired [rad]
   Eigen::Vector3d position;  // FK of the sensed θ [m], W
   Eigen::Vector3d position_d;  // desired [m], W
+  ContactRow contact;          // logged when the scenario has a wall or a hand
 };
 
 /// The log's column names, in order (docs/model.md §4).
 const std::vector<std::string>& log_columns();
-/// Flattens a row into log_columns() order (22 values).
-void flatten(const LogRow& row, double* values);
+/// True when the scenario renders a wall or has a hand: its log has the contact columns too.
+bool logs_contact(const Scenario& scenario);
+/// The columns of the scenario's log: log_columns(), then with a wall or a hand wall_penetration,
+/// wall_force, wall_work, hand_force_x, hand_force_y, hand_force_z.
+std::vector<std::string> log_columns(const Scenario& scenario);
+/// Most values a row has (with the contact columns).
+inline constexpr int kMaxLogValues = 28;
+/// Flattens a row into log_columns() order (22 values, or 28 with `contact`); returns the count.
+int flatten(const LogRow& row, double* values, bool contact = false);
 
 class LogSink {
  public:
@@ -85,6 +102,29 @@ struct TrackingMetrics {
   bool settled() const { return settled_samples > 0; }
 };
 
+/// A wall's or a hand's contact over a run (docs/haptics.md "Passive, stable").
+struct ContactMetrics {
+  bool present = false;  // the scenario has a wall or a hand
+  double peak_penetration_m = 0, peak_wall_force_N = 0, peak_hand_force_N = 0;
+  double wall_work_J = 0;       // ∫ F_wall·Ṗ dt over the run
+  double friction_loss_J = 0;   // ∫ friction·θ̇ dt over the periods in contact
+  double stored_J = 0;          // ½ K d² left in the wall's spring at the end
+  /// wall_work + stored - friction_loss: > 0, the device (wall and mechanism) gave the hand more
+  /// energy than it took over the contact: not passive.
+  double energy_generated_J = 0;
+  double contact_time_s = 0;
+  long contacts = 0;  // times the handle entered the wall
+  long bounces = 0;   // times it came back after leaving while the hand's reference was >= 1 mm inside
+  double last_bounce_s = std::numeric_limits<double>::quiet_NaN();  // [s], NaN: none
+  /// The hand pushes (its reference >= 1 mm inside the wall) from push_start_s to push_end_s [s]
+  /// (NaN: never).
+  double push_start_s = std::numeric_limits<double>::quiet_NaN(), push_end_s = std::numeric_limits<double>::quiet_NaN();
+  bool passive() const { return !(energy_generated_J > 0); }
+  /// No sustained oscillation: an impact may rebound a few times, but the rebounds stop within the
+  /// first half of the push (none later than its midpoint).
+  bool stable() const { return !(last_bounce_s > 0.5 * (push_start_s + push_end_s)); }
+};
+
 struct RunOutcome {
   bool ok = true;
   std::string error;      // why it failed or stopped, with the time
@@ -92,6 +132,7 @@ struct RunOutcome {
   long steps = 0;     // control ticks completed (integration intervals)
   double simulated_s = 0;
   TrackingMetrics metrics;
+  ContactMetrics contact;
   long right_hand_side_evaluations = 0;
   double constraint_violation_m = 0;  // a constraint-based plant's (MuJoCo) largest loop-closure error
   /// "ok", "failed" or "interrupted" (summary.json's status).

@@ -41,9 +41,23 @@ std::string csv_cell(const Json& value) {
   return quoted + "\"";
 }
 
+// The contact metrics (docs/haptics.md) a sweep of a wall or a hand adds to results.csv; passive and
+// stable as 1/0.
+constexpr const char* kContactMetrics[] = {"energy_generated_J", "passive", "stable", "bounces",
+                                           "peak_penetration_m", "peak_wall_force_N"};
+
+// A sweep whose base config renders a wall or has a hand.
+bool sweep_has_contact(const SweepDefinition& sweep) {
+  const Json& base = sweep.base;
+  const bool wall = base.contains("controller") && base["controller"].is_object() &&
+                    base["controller"].value("type", "") == "virtual_wall";
+  const bool hand = base.contains("plant") && base["plant"].is_object() && base["plant"].contains("hand");
+  return wall || hand;
+}
+
 // One row: run, status, the swept values as given, the metrics (empty when undefined), error.
 std::string results_line(const std::string& run, const std::string& status, const std::vector<Json>& values,
-                         const Json* summary, const std::string& error) {
+                         const Json* summary, const std::string& error, bool contact) {
   std::vector<Json> cells{run, status};
   cells.insert(cells.end(), values.begin(), values.end());
   const Json null;
@@ -54,6 +68,13 @@ std::string results_line(const std::string& run, const std::string& status, cons
   for (const char* key : {"rms", "max", "settled_rms", "settled_max"}) cells.push_back(at(tracking, key));
   const Json& torque = summary ? at(*summary, "max_abs_torque_Nm") : null;
   for (std::size_t i = 0; i < 3; ++i) cells.push_back(torque.is_array() && torque.size() == 3 ? torque[i] : null);
+  if (contact) {
+    const Json& metrics = summary ? at(*summary, "contact") : null;
+    for (const char* key : kContactMetrics) {
+      const Json& value = at(metrics, key);
+      cells.push_back(value.is_boolean() ? Json(value.get<bool>() ? 1 : 0) : value);
+    }
+  }
   cells.push_back(summary ? at(*summary, "wall_time_s") : null);
   cells.push_back(error.empty() && summary ? at(*summary, "error") : Json(error));
   std::string line;
@@ -228,7 +249,7 @@ class SweepRun {
   SweepRun(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points, const CheckedPoints& checked,
            const fs::path& folder, bool quiet)
       : sweep_(sweep), points_(points), checked_(checked), folder_(folder), quiet_(quiet),
-        columns_(results_columns(sweep)), lines_(checked.indices.size()) {}
+        columns_(results_columns(sweep)), contact_(sweep_has_contact(sweep)), lines_(checked.indices.size()) {}
 
   /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
   void resume() {
@@ -236,11 +257,11 @@ class SweepRun {
       const std::size_t i = checked_.indices[k];
       if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs)) {
         const std::string status = summary->value("status", "");
-        lines_[k] = results_line(name(i), status, points_[i], &*summary, "");
+        lines_[k] = results_line(name(i), status, points_[i], &*summary, "", contact_);
         tally_.count(status);
         ++skipped_;
       } else {
-        lines_[k] = results_line(name(i), "pending", points_[i], nullptr, "");
+        lines_[k] = results_line(name(i), "pending", points_[i], nullptr, "", contact_);
         queue_.push_back(k);
       }
     }
@@ -332,16 +353,16 @@ class SweepRun {
       run_options.stop = &stop_;
       const RunReport report = run_to_directory(config, folder_ / name(i), {}, run_options);
       status = report.outcome.status();
-      return results_line(name(i), status, points_[i], &report.summary, "");
+      return results_line(name(i), status, points_[i], &report.summary, "", contact_);
     } catch (const IoError& error) {
       status = "pending";
       const std::lock_guard<std::mutex> guard(mutex_);
       if (io_failure_.empty()) io_failure_ = error.what();
       stop_ = kStopRequested;
-      return results_line(name(i), status, points_[i], nullptr, error.what());
+      return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
     } catch (const std::exception& error) {  // e.g. its folder held by another process
       status = "failed";
-      return results_line(name(i), status, points_[i], nullptr, error.what());
+      return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
     }
   }
 
@@ -351,6 +372,7 @@ class SweepRun {
   const fs::path folder_;
   const bool quiet_;
   const std::vector<std::string> columns_;
+  const bool contact_;
   std::vector<std::string> lines_;  // results.csv's rows, one per point of the shard
   std::vector<std::size_t> queue_;  // positions in checked_ still to run
   std::size_t skipped_ = 0;
@@ -371,9 +393,12 @@ std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   std::vector<std::string> columns{"run", "status"};
   for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);
   for (const char* metric : {"rms", "max", "settled_rms", "settled_max", "max_abs_torque_Nm1", "max_abs_torque_Nm2",
-                             "max_abs_torque_Nm3", "wall_time_s", "error"}) {
+                             "max_abs_torque_Nm3"}) {
     columns.emplace_back(metric);
   }
+  if (sweep_has_contact(sweep)) columns.insert(columns.end(), std::begin(kContactMetrics), std::end(kContactMetrics));
+  columns.emplace_back("wall_time_s");
+  columns.emplace_back("error");
   return columns;
 }
 
@@ -442,7 +467,7 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
     if (status == "ok") ++outcome.ok;
     else if (status == "failed") ++outcome.failed;
     else ++outcome.other;
-    lines.push_back(results_line(name, status, points[i], found ? &*found : nullptr, ""));
+    lines.push_back(results_line(name, status, points[i], found ? &*found : nullptr, "", sweep_has_contact(*sweep)));
   }
   const FolderLock lock(out, wait);
   outcome.results_file = lock.folder() / kResultsName;

@@ -38,6 +38,8 @@ class Trajectory {
   virtual ~Trajectory() = default;
   /// Desired motion at t [s]. Throws KinematicError when the target is unreachable or singular.
   virtual DesiredMotion at(const Geometry& geometry, double t) const = 0;
+  /// Only the Cartesian part of at(geometry, t) (cheaper for a Cartesian trajectory: no IK).
+  virtual CartesianSample cartesian_at(const Geometry& geometry, double t) const { return at(geometry, t).cartesian; }
 };
 
 /// A trajectory defined in Cartesian space; `at` maps it through the inverse geometric model.
@@ -45,6 +47,7 @@ class CartesianTrajectory : public Trajectory {
  public:
   virtual CartesianSample cartesian(double t) const = 0;
   DesiredMotion at(const Geometry& geometry, double t) const final;
+  CartesianSample cartesian_at(const Geometry& /*geometry*/, double t) const final { return cartesian(t); }
 };
 
 /// X_k(t) = center_k + amplitude_k sin(2π f_k t + phase_k). Paper Eq. 26: center (0.2, 0, 0),
