@@ -300,6 +300,7 @@ struct WorkspaceCliOptions {
   std::string config, out, slice;
   std::vector<std::string> overrides;
   double force = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> joint_range;
   bool quiet = false;
   delta::WorkspaceRequest request;
 };
@@ -321,6 +322,10 @@ int workspace_command(WorkspaceCliOptions& cli) {
     cli.request.slice = std::make_pair(axis == "x" ? 0 : axis == "y" ? 1 : 2, number);
   }
   if (!std::isnan(cli.force)) cli.request.force_threshold = cli.force;
+  if (!cli.joint_range.empty()) {
+    cli.request.min_theta_deg = cli.joint_range[0];
+    cli.request.max_theta_deg = cli.joint_range[1];
+  }
   const std::filesystem::path out = !cli.out.empty() ? std::filesystem::path(cli.out)
                                                      : std::filesystem::path("out") /
                                                            (std::filesystem::path(cli.config).stem().string() + "-workspace");
@@ -535,6 +540,10 @@ int main(int argc, char** argv) {
   workspace_app->add_option("--grid", workspace.request.grid, "Points per axis")->capture_default_str();
   workspace_app->add_option("--slice", workspace.slice, "One plane only: x=VALUE, y=VALUE or z=VALUE [m]");
   workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N]");
+  workspace_app->add_option("--joint-range", workspace.joint_range,
+                            "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
+      ->expected(2)->delimiter(',');
+  workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core)")->check(CLI::PositiveNumber);
   workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);
   workspace_app->add_flag("--quiet,-q", workspace.quiet, "Print nothing but errors");
 

@@ -4,7 +4,9 @@
 #   - the paper's Figs. 4-8 for data/paper.json (computed torque);
 #   - its Cartesian errors beside data/paper-pd.json's (plain PD), overlaid;
 #   - the identification of data/identify-rigid.json's log, validated on identify-rigid-validate's:
-#     torque residuals of the five models and the rod-split estimates.
+#     torque residuals of the five models and the rod-split estimates;
+#   - a workspace map of the paper's geometry with 2 N*m motors, the plane x = 0.2 m, joints within
+#     -45..90 degrees.
 # The runs go to out/figures/ (kept, so the figures' notes name files that exist).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -31,4 +33,8 @@ cp "$work/compare/fig6-cartesian-errors.png" "$figures/paper-vs-pd-cartesian-err
 "$exe" plot "$work/identify-rigid/identify-rigid-report.json" --size "$size" --out "$work/identify-figures" --quiet
 cp "$work/identify-figures/identify-residuals.png" "$figures/identify-rigid-residuals.png"
 cp "$work/identify-figures/identify-split.png" "$figures/identify-rigid-split.png"
+"$exe" workspace data/paper.json --set plant.actuator.torque_limit=2 --slice x=0.2 --grid 81 --joint-range -45,90 \
+  --force 12 --out "$work/workspace" --quiet
+"$exe" plot "$work/workspace/workspace.csv" --out "$work/workspace" --quiet
+cp "$work/workspace/workspace-x-slice.png" "$figures/workspace-x-slice.png"
 ls -l "$figures"

@@ -34,6 +34,7 @@ add_library(delta_sim STATIC
   delta/plot_identify.cpp
   delta/plot_run.cpp
   delta/plot_sweep.cpp
+  delta/plot_workspace.cpp
   delta/regressor.cpp
   delta/robust_covariance.cpp
   delta/run.cpp

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
@@ -119,6 +120,80 @@ TEST(Workspace, TheMapWritesOneRowPerPointAndASummary) {
     EXPECT_EQ(row[static_cast<std::size_t>(force)] == "nan", !is_reachable);
   }
   EXPECT_EQ(reached, summary["reachable_points"].get<long>());
+}
+
+
+TEST(Workspace, TheJointRangeTrimsTheMapAndThreadsChangeNothing) {
+  const fs::path dir = scratch("workspace_range");
+  const std::string base = "workspace " + kPaper + " --set plant.actuator.torque_limit=2 --grid 14 ";
+  ASSERT_EQ(run(base + "--jobs 1 --out " + (dir / "one").string() + " -q", dir).exit_code, 0);
+  ASSERT_EQ(run(base + "--jobs 2 --out " + (dir / "two").string() + " -q", dir).exit_code, 0);
+  EXPECT_EQ(slurp(dir / "one/workspace.csv"), slurp(dir / "two/workspace.csv"));
+  // The range is in force: every reachable pose of the narrow map has its joints inside it, and
+  // the wide map reaches more.
+  ASSERT_EQ(run(base + "--joint-range -30,60 --out " + (dir / "narrow").string() + " -q", dir).exit_code, 0);
+  const CsvRecords narrow = read_csv_records(dir / "narrow/workspace.csv");
+  const int reachable = narrow.find("reachable");
+  long reached = 0;
+  for (const std::vector<std::string>& row : narrow.rows) {
+    if (row[static_cast<std::size_t>(reachable)] != "1") continue;
+    ++reached;
+    for (const char* joint : {"theta1", "theta2", "theta3"}) {
+      const double theta = std::stod(row[static_cast<std::size_t>(narrow.find(joint))]) / kDegree;
+      EXPECT_GE(theta, -30.0);
+      EXPECT_LE(theta, 60.0);
+    }
+  }
+  const nlohmann::json wide = nlohmann::json::parse(slurp(dir / "one/workspace-summary.json"));
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "narrow/workspace-summary.json"));
+  EXPECT_EQ(summary["reachable_points"].get<long>(), reached);
+  EXPECT_GT(reached, 0);
+  EXPECT_LT(summary["reachable_volume_m3"].get<double>(), wide["reachable_volume_m3"].get<double>());
+  EXPECT_EQ(summary["joint_range_deg"], nlohmann::json({-30.0, 60.0}));
+  const Result bad = run(base + "--joint-range 60,-30 --out " + (dir / "bad").string(), dir);
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.err.find("--joint-range 60,-30: expected MIN,MAX in degrees"), std::string::npos) << bad.err;
+}
+
+TEST(Workspace, TheInscribedDiscHoldsOnlyQualifyingPointsAndTouchesOneThatIsNot) {
+  // Checked against the map's own rows by brute force: no grid point closer to the centre than the
+  // radius is out of reach or below the threshold, and one at the radius is (or the grid ends there).
+  const fs::path dir = scratch("workspace_inscribed");
+  ASSERT_EQ(run("workspace " + kPaper + " --set plant.actuator.torque_limit=2 --grid 41 --slice x=0.2 --joint-range -45,90 "
+                "--force 12 --out " + (dir / "map").string() + " -q", dir).exit_code, 0);
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "map/workspace-summary.json"));
+  ASSERT_TRUE(summary["inscribed_disc"].is_object()) << summary.dump(1);
+  const Eigen::Vector3d centre(summary["inscribed_disc"]["center_m"][0].get<double>(), summary["inscribed_disc"]["center_m"][1].get<double>(),
+                               summary["inscribed_disc"]["center_m"][2].get<double>());
+  const double radius = summary["inscribed_disc"]["radius_m"].get<double>();
+  const CsvRecords map = read_csv_records(dir / "map/workspace.csv");
+  double nearest = std::numeric_limits<double>::infinity();
+  for (const std::vector<std::string>& row : map.rows) {
+    const Eigen::Vector3d p(std::stod(row[0]), std::stod(row[1]), std::stod(row[2]));
+    const bool qualifies = row[3] == "1" && std::stod(row[static_cast<std::size_t>(map.find("isotropic_force_N"))]) >= 12.0;
+    if (!qualifies) nearest = std::min(nearest, (p - centre).norm());
+  }
+  // The grid's edge: one step beyond the outermost points.
+  const nlohmann::json& grid = summary["grid"];
+  for (int axis = 1; axis < 3; ++axis) {
+    const double step = grid["step_m"][axis].get<double>();
+    nearest = std::min({nearest, centre[axis] - (grid["low_m"][axis].get<double>() - step),
+                        grid["high_m"][axis].get<double>() + step - centre[axis]});
+  }
+  EXPECT_NEAR(radius, nearest, 1e-7);  // the CSV holds 8 significant digits
+  EXPECT_GT(radius, 0.05);
+}
+
+TEST(Workspace, PlotDrawsTheMapsPlaneAsHeatMaps) {
+  const fs::path dir = scratch("workspace_plot");
+  ASSERT_EQ(run("workspace " + kPaper + " --set plant.actuator.torque_limit=2 --grid 9 --out " + (dir / "map").string() + " -q", dir).exit_code, 0);
+  const Result r = run("plot " + (dir / "map/workspace.csv").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "") << "gnuplot warned: the script has a mistake";
+  EXPECT_NE(r.out.find("1 figure of a workspace map"), std::string::npos) << r.out;
+  const std::string image = slurp(dir / "map/workspace-x-slice.png");
+  EXPECT_EQ(image.substr(1, 3), "PNG");
+  EXPECT_GT(image.size(), 15000u);
 }
 
 }  // namespace

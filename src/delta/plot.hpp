@@ -76,4 +76,10 @@ struct SweepPlotOptions {
 /// finish are marked and counted, not dropped. InputError for an unknown metric or parameter.
 std::vector<Figure> sweep_figures(const CsvRecords& results, const SweepPlotOptions& options);
 
+/// A workspace map (delta-sim workspace's workspace.csv): one plane of its grid (the slice it
+/// holds, else the middle x) as heat maps of the force held in every direction with gravity, the
+/// Jacobian's condition and the lightest and heaviest apparent mass. InputError for a missing
+/// column or a cell that is neither a number nor nan.
+std::vector<Figure> workspace_figures(const CsvRecords& map);
+
 }  // namespace delta

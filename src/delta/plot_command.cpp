@@ -20,6 +20,7 @@ const char* kind_name(PlotInputKind kind) {
     case PlotInputKind::run_log: return "a run's log";
     case PlotInputKind::identification_report: return "an identification report";
     case PlotInputKind::sweep_results: return "a sweep's results.csv";
+    case PlotInputKind::workspace_map: return "a workspace map";
   }
   return "";
 }
@@ -75,6 +76,7 @@ PlotInputKind plot_input_kind(const fs::path& input) {
   }
   const std::string header = first_line(input);
   if (header.rfind("run,status", 0) == 0) return PlotInputKind::sweep_results;
+  if (header.rfind("x,y,z,reachable", 0) == 0) return PlotInputKind::workspace_map;
   return PlotInputKind::run_log;
 }
 
@@ -114,6 +116,10 @@ PlotOutcome run_plot(const PlotRequest& request) {
     }
     case PlotInputKind::sweep_results: {
       figures = sweep_figures(read_csv_records(data_file(request.inputs.front(), outcome.kind)), request.sweep);
+      break;
+    }
+    case PlotInputKind::workspace_map: {
+      figures = workspace_figures(read_csv_records(request.inputs.front()));
       break;
     }
   }

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <thread>
+#include <vector>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -31,6 +33,19 @@ const std::vector<std::string>& workspace_columns() {
   return columns;
 }
 
+// A point out of reach: reachable false, NaN but for the position.
+WorkspacePoint unreachable_point(const Eigen::Vector3d& position) {
+  WorkspacePoint p;
+  p.position = position;
+  p.theta.setConstant(kNaN);
+  for (double* v : {&p.parallel_margin, &p.serial_margin, &p.jacobian_condition, &p.isotropic_force,
+                    &p.isotropic_force_with_gravity, &p.apparent_mass_min, &p.apparent_mass_max, &p.position_resolution}) {
+    *v = kNaN;
+  }
+  p.gravity_torque.setConstant(kNaN);
+  return p;
+}
+
 }  // namespace
 
 WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d& position) {
@@ -43,13 +58,7 @@ WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d
     p.theta = inverse_kinematics(geometry, position);
     chain = evaluate_chain(geometry, p.theta);
   } catch (const KinematicError&) {
-    p.theta.setConstant(kNaN);
-    for (double* v : {&p.parallel_margin, &p.serial_margin, &p.jacobian_condition, &p.isotropic_force,
-                      &p.isotropic_force_with_gravity, &p.apparent_mass_min, &p.apparent_mass_max, &p.position_resolution}) {
-      *v = kNaN;
-    }
-    p.gravity_torque.setConstant(kNaN);
-    return p;
+    return unreachable_point(position);
   }
   p.reachable = true;
   p.parallel_margin = chain.parallel_measure;
@@ -80,15 +89,17 @@ WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d
   return p;
 }
 
-std::pair<Eigen::Vector3d, Eigen::Vector3d> reach_bounds(const LoadedConfig& config) {
+std::pair<Eigen::Vector3d, Eigen::Vector3d> reach_bounds(const LoadedConfig& config, double min_theta_deg,
+                                                         double max_theta_deg) {
   const Geometry& geometry = config.scenario.plant.model.geometry;
   Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d high = -low;
-  constexpr int kSteps = 22;  // -90° to 120° by 10°
-  for (int a = 0; a < kSteps; ++a) {
-    for (int b = 0; b < kSteps; ++b) {
-      for (int c = 0; c < kSteps; ++c) {
-        const Eigen::Vector3d theta = Eigen::Vector3d(a, b, c) * (10.0 * kDegree) - Eigen::Vector3d::Constant(90.0 * kDegree);
+  const int steps = static_cast<int>(std::ceil((max_theta_deg - min_theta_deg) / 10.0)) + 1;  // <= 10° apart
+  const double step = (max_theta_deg - min_theta_deg) / (steps - 1) * kDegree;
+  for (int a = 0; a < steps; ++a) {
+    for (int b = 0; b < steps; ++b) {
+      for (int c = 0; c < steps; ++c) {
+        const Eigen::Vector3d theta = Eigen::Vector3d(a, b, c) * step + Eigen::Vector3d::Constant(min_theta_deg * kDegree);
         try {
           const Eigen::Vector3d p = evaluate_chain(geometry, theta).position;
           low = low.cwiseMin(p);
@@ -102,6 +113,83 @@ std::pair<Eigen::Vector3d, Eigen::Vector3d> reach_bounds(const LoadedConfig& con
   return {low, high};
 }
 
+namespace {
+
+// Squared distance [m²] from each cell of a grid to the nearest "bad" cell (0 there), exactly, by
+// Felzenszwalb and Huttenlocher's separable transform (one lower envelope of parabolas per line).
+// Cells just outside the grid count as bad along the axes that have more than one point.
+class DistanceTransform {
+ public:
+  DistanceTransform(const Eigen::Vector3i& counts, const Eigen::Vector3d& step) : counts_(counts), step_(step) {}
+
+  void run(std::vector<double>& f) const {
+    for (int axis = 0; axis < 3; ++axis) {
+      if (counts_[axis] < 2) continue;
+      const int n = counts_[axis];
+      std::vector<double> line(static_cast<std::size_t>(n) + 2), out(line.size());
+      const Eigen::Vector3i stride(counts_[1] * counts_[2], counts_[2], 1);
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      for (int i = 0; i < counts_[a]; ++i) {
+        for (int j = 0; j < counts_[b]; ++j) {
+          const long base = static_cast<long>(i) * stride[a] + static_cast<long>(j) * stride[b];
+          line.front() = line.back() = 0.0;  // outside the grid
+          for (int k = 0; k < n; ++k) line[static_cast<std::size_t>(k) + 1] = f[static_cast<std::size_t>(base + k * stride[axis])];
+          transform_line(line, step_[axis] * step_[axis], out);
+          for (int k = 0; k < n; ++k) f[static_cast<std::size_t>(base + k * stride[axis])] = out[static_cast<std::size_t>(k) + 1];
+        }
+      }
+    }
+  }
+
+ private:
+  // out[q] = min_p (f[p] + w (q - p)²), w the squared spacing.
+  static void transform_line(const std::vector<double>& f, double w, std::vector<double>& out) {
+    const std::size_t n = f.size();
+    std::vector<std::size_t> v(n);
+    std::vector<double> z(n + 1);
+    std::size_t k = 0;
+    const double inf = std::numeric_limits<double>::infinity();
+    while (k < n && !std::isfinite(f[k])) ++k;  // the first finite cell (there is one: the ends)
+    v[0] = k;
+    z[0] = -inf;
+    z[1] = inf;
+    std::size_t top = 0;
+    auto meet = [&](std::size_t q, std::size_t p) {
+      const double dq = static_cast<double>(q), dp = static_cast<double>(p);
+      return ((f[q] + w * dq * dq) - (f[p] + w * dp * dp)) / (2 * w * (dq - dp));
+    };
+    for (std::size_t q = k + 1; q < n; ++q) {
+      if (!std::isfinite(f[q])) continue;
+      double x = meet(q, v[top]);
+      while (x <= z[top]) {
+        --top;
+        x = meet(q, v[top]);
+      }
+      ++top;
+      v[top] = q;
+      z[top] = x;
+      z[top + 1] = inf;
+    }
+    std::size_t j = 0;
+    for (std::size_t q = 0; q < n; ++q) {
+      while (z[j + 1] < static_cast<double>(q)) ++j;
+      const double d = static_cast<double>(q) - static_cast<double>(v[j]);
+      out[q] = w * d * d + f[v[j]];
+    }
+  }
+
+  Eigen::Vector3i counts_;
+  Eigen::Vector3d step_;
+};
+
+int workspace_jobs(int requested) {
+  if (requested > 0) return requested;
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores == 0 ? 1 : static_cast<int>(cores);
+}
+
+}  // namespace
+
 WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceRequest& request, const std::filesystem::path& out) {
   const auto start = std::chrono::steady_clock::now();
   if (!config.scenario.plant.actuator.torque_limit.allFinite()) {
@@ -109,8 +197,12 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
                      "torque limits [N*m] (e.g. --set plant.actuator.torque_limit=2)");
   }
   if (request.grid < 2 || request.grid > 1000) throw InputError("workspace: --grid " + std::to_string(request.grid) + ": expected 2 to 1000");
+  if (!(request.min_theta_deg < request.max_theta_deg) || request.min_theta_deg < -180 || request.max_theta_deg > 180) {
+    throw InputError("workspace: --joint-range " + format_number(request.min_theta_deg) + "," + format_number(request.max_theta_deg) +
+                     ": expected MIN,MAX in degrees, -180 <= MIN < MAX <= 180");
+  }
   WorkspaceOutcome outcome;
-  std::tie(outcome.low, outcome.high) = reach_bounds(config);
+  std::tie(outcome.low, outcome.high) = reach_bounds(config, request.min_theta_deg, request.max_theta_deg);
   Eigen::Vector3i counts = Eigen::Vector3i::Constant(request.grid);
   if (request.slice) {
     const auto [axis, value] = *request.slice;
@@ -118,6 +210,34 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
     counts[axis] = 1;
   }
   const Eigen::Vector3d step = (outcome.high - outcome.low).cwiseQuotient((counts.array() - 1).max(1).cast<double>().matrix());
+  const std::size_t total = static_cast<std::size_t>(counts[0]) * static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
+
+  // The points, computed by `jobs` threads over interleaved x planes (workspace_point allocates nothing).
+  std::vector<WorkspacePoint> points(total);
+  const std::size_t plane = static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
+  auto compute = [&](int first, int every) {
+    for (int i = first; i < counts[0]; i += every) {
+      for (int j = 0; j < counts[1]; ++j) {
+        for (int k = 0; k < counts[2]; ++k) {
+          const Eigen::Vector3d position = outcome.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
+          WorkspacePoint& p = points[static_cast<std::size_t>(i) * plane + static_cast<std::size_t>(j * counts[2] + k)];
+          p = workspace_point(config, position);
+          if (p.reachable && ((p.theta.array() < request.min_theta_deg * kDegree).any() ||
+                              (p.theta.array() > request.max_theta_deg * kDegree).any())) {
+            p = unreachable_point(position);  // outside the joints' range
+          }
+        }
+      }
+    }
+  };
+  const int jobs = std::min(workspace_jobs(request.jobs), counts[0]);
+  {
+    std::vector<std::thread> workers;
+    for (int t = 1; t < jobs; ++t) workers.emplace_back(compute, t, jobs);
+    compute(0, jobs);
+    for (std::thread& worker : workers) worker.join();
+  }
+
   std::filesystem::create_directories(out);
   outcome.csv_file = out / "workspace.csv";
   outcome.summary_file = out / "workspace-summary.json";
@@ -131,26 +251,25 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
   std::vector<double> low_values(workspace_columns().size(), std::numeric_limits<double>::infinity());
   std::vector<double> high_values(workspace_columns().size(), -std::numeric_limits<double>::infinity());
   std::vector<double> row(workspace_columns().size());
-  for (int i = 0; i < counts[0]; ++i) {
-    for (int j = 0; j < counts[1]; ++j) {
-      for (int k = 0; k < counts[2]; ++k) {
-        const Eigen::Vector3d position = outcome.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
-        const WorkspacePoint p = workspace_point(config, position);
-        row = {p.position.x(), p.position.y(), p.position.z(), p.reachable ? 1.0 : 0.0, p.theta[0], p.theta[1], p.theta[2],
-               p.parallel_margin, p.serial_margin, p.jacobian_condition, p.isotropic_force, p.isotropic_force_with_gravity,
-               p.apparent_mass_min, p.apparent_mass_max, p.position_resolution, p.gravity_torque[0], p.gravity_torque[1],
-               p.gravity_torque[2]};
-        writer.write_row(row.data(), row.size());
-        ++outcome.points;
-        if (!p.reachable) continue;
-        ++outcome.reachable;
-        if (request.force_threshold && p.isotropic_force >= *request.force_threshold) ++strong;
-        for (std::size_t c = 0; c < row.size(); ++c) {
-          if (std::isnan(row[c])) continue;
-          low_values[c] = std::min(low_values[c], row[c]);
-          high_values[c] = std::max(high_values[c], row[c]);
-        }
-      }
+  // 0 where a point is out of reach or below the force threshold, ∞ where it qualifies.
+  std::vector<double> distance(total, 0.0);
+  for (std::size_t n = 0; n < total; ++n) {
+    const WorkspacePoint& p = points[n];
+    row = {p.position.x(), p.position.y(), p.position.z(), p.reachable ? 1.0 : 0.0, p.theta[0], p.theta[1], p.theta[2],
+           p.parallel_margin, p.serial_margin, p.jacobian_condition, p.isotropic_force, p.isotropic_force_with_gravity,
+           p.apparent_mass_min, p.apparent_mass_max, p.position_resolution, p.gravity_torque[0], p.gravity_torque[1],
+           p.gravity_torque[2]};
+    writer.write_row(row.data(), row.size());
+    ++outcome.points;
+    if (!p.reachable) continue;
+    ++outcome.reachable;
+    const bool qualifies = !request.force_threshold || p.isotropic_force >= *request.force_threshold;
+    if (request.force_threshold && qualifies) ++strong;
+    if (qualifies) distance[n] = std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c < row.size(); ++c) {
+      if (std::isnan(row[c])) continue;
+      low_values[c] = std::min(low_values[c], row[c]);
+      high_values[c] = std::max(high_values[c], row[c]);
     }
   }
   writer.close();
@@ -158,10 +277,21 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
   for (std::size_t c = 4; c < row.size(); ++c) {
     if (std::isfinite(low_values[c])) extremes[workspace_columns()[c]] = {low_values[c], high_values[c]};
   }
+  // The largest ball (a disc in a slice) centred on a grid point with no disqualified grid point
+  // inside: its radius is the distance to the nearest one (or to the grid's edge).
+  DistanceTransform(counts, step).run(distance);
+  const auto deepest = std::max_element(distance.begin(), distance.end());
+  nlohmann::json inscribed = nullptr;
+  if (*deepest > 0) {
+    const std::size_t n = static_cast<std::size_t>(deepest - distance.begin());
+    inscribed = {{"center_m", vector_json(points[n].position)}, {"radius_m", std::sqrt(*deepest)}};
+  }
+
   nlohmann::json& s = outcome.summary;
   s["config_file"] = config.source;
   s["grid"] = {{"low_m", vector_json(outcome.low)}, {"high_m", vector_json(outcome.high)},
                {"points", {counts[0], counts[1], counts[2]}}, {"step_m", vector_json(step)}};
+  s["joint_range_deg"] = {request.min_theta_deg, request.max_theta_deg};
   s["points"] = outcome.points;
   s["reachable_points"] = outcome.reachable;
   s[request.slice ? "reachable_area_m2" : "reachable_volume_m3"] = static_cast<double>(outcome.reachable) * cell;
@@ -169,8 +299,10 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
     s["force_threshold_N"] = *request.force_threshold;
     s[request.slice ? "area_above_threshold_m2" : "volume_above_threshold_m3"] = static_cast<double>(strong) * cell;
   }
+  s[request.slice ? "inscribed_disc" : "inscribed_sphere"] = inscribed;
   s["extremes"] = extremes;
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s["threads"] = jobs;
   s["wall_time_s"] = outcome.wall_time_s;
   write_file_atomically(outcome.summary_file, s.dump(2) + "\n");
   return outcome;

@@ -36,6 +36,8 @@ struct WorkspaceRequest {
   int grid = 21;                              // points per axis
   std::optional<std::pair<int, double>> slice;  // axis (0 x, 1 y, 2 z) held at a value [m]
   std::optional<double> force_threshold;      // [N]: the summary's volume where the isotropic force reaches it
+  double min_theta_deg = -90, max_theta_deg = 120;  // the joints' range: a pose outside is out of reach
+  int jobs = 0;                               // threads; 0: one per core
 };
 
 struct WorkspaceOutcome {
@@ -46,11 +48,16 @@ struct WorkspaceOutcome {
   double wall_time_s = 0;
 };
 
-/// The box the arms reach: forward kinematics over a joint grid (θ_i from −90° to 120°).
-std::pair<Eigen::Vector3d, Eigen::Vector3d> reach_bounds(const LoadedConfig& config);
+/// The box the arms reach: forward kinematics over a joint grid (θ_i over [min, max] degrees, in
+/// steps of at most 10°).
+std::pair<Eigen::Vector3d, Eigen::Vector3d> reach_bounds(const LoadedConfig& config, double min_theta_deg = -90,
+                                                         double max_theta_deg = 120);
 
-/// Maps the grid into `out`/workspace.csv and `out`/workspace-summary.json. InputError when the
-/// config has no torque limit (plant.actuator.torque_limit), which the force columns need.
+/// Maps the grid into `out`/workspace.csv and `out`/workspace-summary.json, with `request.jobs`
+/// threads. The summary's inscribed_sphere (inscribed_disc in a slice) is the largest ball
+/// centred on a grid point with no grid point inside that is out of reach (or, with a force
+/// threshold, below it), nor the grid's edge. InputError when the config has no torque limit
+/// (plant.actuator.torque_limit), which the force columns need.
 WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceRequest& request, const std::filesystem::path& out);
 
 }  // namespace delta
