@@ -10,7 +10,7 @@ _delta_sim_options() {
                        --strict --estimate-derivatives --sg-half-width --sg-order --coulomb-velocity --quiet -q" ;;
     validate)    echo "--help -h --set" ;;
     export-mjcf) echo "--help -h --out -o --set" ;;
-    workspace)   echo "--help -h --set --grid --slice --force --joint-range --jobs -j --out --quiet -q" ;;
+    workspace)   echo "--help -h --set --grid --step --low --high --slice --force --joint-range --jobs -j --out --quiet -q" ;;
     excite)      echo "--help -h --set --harmonics --period --criterion --seed --starts --evaluations --out --quiet -q" ;;
     sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
     plot)        echo "--help -h --out --format --size --metric --x --y --log --quiet -q" ;;

@@ -300,7 +300,8 @@ struct WorkspaceCliOptions {
   std::string config, out, slice;
   std::vector<std::string> overrides;
   double force = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> joint_range;
+  std::vector<double> joint_range, low, high;
+  double step = 0;
   bool quiet = false;
   delta::WorkspaceRequest request;
 };
@@ -322,6 +323,11 @@ int workspace_command(WorkspaceCliOptions& cli) {
     cli.request.slice = std::make_pair(axis == "x" ? 0 : axis == "y" ? 1 : 2, number);
   }
   if (!std::isnan(cli.force)) cli.request.force_threshold = cli.force;
+  if (cli.step != 0) cli.request.step_m = cli.step;
+  if (cli.low.empty() != cli.high.empty()) throw delta::InputError("workspace: --low and --high go together (the box's corners [m])");
+  if (!cli.low.empty()) {
+    cli.request.bounds = std::make_pair(Eigen::Vector3d(cli.low[0], cli.low[1], cli.low[2]), Eigen::Vector3d(cli.high[0], cli.high[1], cli.high[2]));
+  }
   if (!cli.joint_range.empty()) {
     cli.request.min_theta_deg = cli.joint_range[0];
     cli.request.max_theta_deg = cli.joint_range[1];
@@ -537,7 +543,12 @@ int main(int argc, char** argv) {
       "hand feels, position resolution and gravity torques; writes workspace.csv and workspace-summary.json.");
   workspace_app->add_option("CONFIG", workspace.config, "Config file (JSON)")->required();
   workspace_app->add_option("--set", workspace.overrides, "Override a value by dotted path, as for run (repeatable)");
-  workspace_app->add_option("--grid", workspace.request.grid, "Points per axis")->capture_default_str();
+  CLI::Option* grid = workspace_app->add_option("--grid", workspace.request.grid, "Points per axis")->capture_default_str();
+  workspace_app->add_option("--step", workspace.step, "Grid spacing [m], the same on every axis (instead of --grid)")
+      ->check(CLI::PositiveNumber)->excludes(grid);
+  workspace_app->add_option("--low", workspace.low, "X,Y,Z [m]: the box's lower corner (with --high; default: the box the arms reach)")
+      ->expected(3)->delimiter(',');
+  workspace_app->add_option("--high", workspace.high, "X,Y,Z [m]: the box's upper corner")->expected(3)->delimiter(',');
   workspace_app->add_option("--slice", workspace.slice, "One plane only: x=VALUE, y=VALUE or z=VALUE [m]");
   workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N]");
   workspace_app->add_option("--joint-range", workspace.joint_range,

@@ -8,6 +8,7 @@
 
 #include "delta/config.hpp"
 #include "delta/simulation.hpp"
+#include "delta/workspace.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};
@@ -76,6 +77,18 @@ TEST(Allocation, TheControlLoopDoesNotAllocate) {
   EXPECT_GT(g_allocations.load(), before);
   // Noisy sensors with a differenced velocity too.
   EXPECT_EQ(allocations_during_run({"duration=1", "sensors.theta_noise_std=1e-5", "sensors.velocity=\"difference\""}), 0);
+}
+
+TEST(Allocation, AWorkspacePointDoesNotAllocateInReachOrOutOfIt) {
+  const LoadedConfig config = load_config(std::string(DELTA_SOURCE_DIR) + "/data/paper.json", {"plant.actuator.torque_limit=2"});
+  long reachable = 0;
+  const long before = g_allocations.load();
+  for (double x = 0.0; x <= 0.4; x += 0.02) {
+    for (double y = -0.3; y <= 0.3; y += 0.05) reachable += workspace_point(config, Eigen::Vector3d(x, y, 0.01)).reachable;
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GT(reachable, 20);
+  EXPECT_LT(reachable, 21 * 13 - 20);
 }
 
 }  // namespace

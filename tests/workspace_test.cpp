@@ -196,5 +196,26 @@ TEST(Workspace, PlotDrawsTheMapsPlaneAsHeatMaps) {
   EXPECT_GT(image.size(), 15000u);
 }
 
+TEST(Workspace, AStepAndABoxGiveTheGridAsked) {
+  const fs::path dir = scratch("workspace_step");
+  const Result r = run("workspace " + kPaper + " --set plant.actuator.torque_limit=2 --low 0.15,-0.05,-0.05 --high 0.25,0.05,0.052 "
+                       "--step 0.01 --out " + (dir / "map").string() + " -q", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json summary = nlohmann::json::parse(slurp(dir / "map/workspace-summary.json"));
+  EXPECT_EQ(summary["grid"]["points"], nlohmann::json({11, 11, 11}));  // z: 0.052 ends at -0.05 + 10 * 0.01
+  for (int axis = 0; axis < 3; ++axis) EXPECT_NEAR(summary["grid"]["step_m"][axis].get<double>(), 0.01, 1e-15);
+  EXPECT_NEAR(summary["grid"]["high_m"][2].get<double>(), 0.05, 1e-15);
+  EXPECT_EQ(summary["points"], 1331);
+  EXPECT_EQ(summary["reachable_points"], 1331);  // all of this box is in reach
+  const Result both = run("workspace " + kPaper + " --grid 5 --step 0.01 --out " + (dir / "both").string(), dir);
+  EXPECT_EQ(both.exit_code, 2);
+  const Result alone = run("workspace " + kPaper + " --set plant.actuator.torque_limit=2 --low 0,0,0 --out " + (dir / "alone").string(), dir);
+  EXPECT_EQ(alone.exit_code, 2);
+  EXPECT_NE(alone.err.find("--low and --high go together"), std::string::npos) << alone.err;
+  const Result fine = run("workspace " + kPaper + " --set plant.actuator.torque_limit=2 --step 1e-5 --out " + (dir / "fine").string(), dir);
+  EXPECT_EQ(fine.exit_code, 2);
+  EXPECT_NE(fine.err.find("--step 1e-05: expected a positive spacing [m] that gives at most 1000 points per axis"), std::string::npos) << fine.err;
+}
+
 }  // namespace
 }  // namespace delta

@@ -75,12 +75,11 @@ Eigen::Vector3d forward_kinematics(const Geometry& geometry, const Eigen::Vector
   return intersect_spheres(geometry, centres, theta);
 }
 
-Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position) {
+int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta) {
   // Arm i: |Q - R d_i| = L with Q = P + (r_p - r_b) u_i gives a cos θ + b sin θ = K,
   // a = Q·u_i, b = Q·e_x, K = (|Q|² + R² - L²) / (2R).
   const double r = geometry.disk_radius;
   const double l = geometry.rod_length;
-  Eigen::Vector3d theta;
   for (int arm = 0; arm < 3; ++arm) {
     const Eigen::Vector3d q =
         position + (geometry.platform_radius - geometry.base_radius) * geometry.radial[arm];
@@ -88,15 +87,22 @@ Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector
     const double b = q.x();
     const double k = (q.squaredNorm() + r * r - l * l) / (2.0 * r);
     const double rho = std::hypot(a, b);
-    if (!(rho > 0.0) || !(std::abs(k) <= rho)) {
-      throw KinematicError(KinematicError::Kind::out_of_workspace,
-                           "inverse kinematics: position " + format_vector(position, "m") +
-                               " is out of reach of arm " + std::to_string(arm + 1));
-    }
+    if (!(rho > 0.0) || !(std::abs(k) <= rho)) return arm;
     double angle = std::atan2(b, a) - std::acos(k / rho);  // the home-pose branch
     if (angle <= -std::numbers::pi) angle += 2.0 * std::numbers::pi;
     if (angle > std::numbers::pi) angle -= 2.0 * std::numbers::pi;
     theta[arm] = angle;
+  }
+  return -1;
+}
+
+Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position) {
+  Eigen::Vector3d theta;
+  const int arm = solve_inverse_kinematics(geometry, position, theta);
+  if (arm >= 0) {
+    throw KinematicError(KinematicError::Kind::out_of_workspace,
+                         "inverse kinematics: position " + format_vector(position, "m") +
+                             " is out of reach of arm " + std::to_string(arm + 1));
   }
   return theta;
 }

@@ -62,6 +62,9 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
 /// Inverse geometric model P → θ, closed form per arm, the branch continuous with θ = 0 at the
 /// home pose; θ_i in (-π, π]. Throws KinematicError when P is out of reach.
 Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position);
+/// The same without throwing (nor allocating): fills θ and returns -1, or returns the index of
+/// the first arm that cannot reach P (θ then partly filled).
+int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta);
 
 /// Forward geometric model θ → P: intersection of the three spheres |P - (B_i - r_p u_i)| = L,
 /// the assembly mode of the home pose (P on the +x side of the sphere centres' plane).

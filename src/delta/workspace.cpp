@@ -53,11 +53,12 @@ WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d
   const Geometry& geometry = plant.model.geometry;
   WorkspacePoint p;
   p.position = position;
+  // Out of reach is the common case over a box: found without an exception (nor an allocation).
+  if (solve_inverse_kinematics(geometry, position, p.theta) >= 0) return unreachable_point(position);
   ChainState chain;
   try {
-    p.theta = inverse_kinematics(geometry, position);
     chain = evaluate_chain(geometry, p.theta);
-  } catch (const KinematicError&) {
+  } catch (const KinematicError&) {  // singular
     return unreachable_point(position);
   }
   p.reachable = true;
@@ -202,8 +203,29 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
                      ": expected MIN,MAX in degrees, -180 <= MIN < MAX <= 180");
   }
   WorkspaceOutcome outcome;
-  std::tie(outcome.low, outcome.high) = reach_bounds(config, request.min_theta_deg, request.max_theta_deg);
+  if (request.bounds) {
+    std::tie(outcome.low, outcome.high) = *request.bounds;
+    if (!(outcome.low.array() < outcome.high.array()).all()) {
+      throw InputError("workspace: --low " + format_number(outcome.low.x()) + "," + format_number(outcome.low.y()) + "," +
+                       format_number(outcome.low.z()) + " must be below --high on every axis");
+    }
+  } else {
+    std::tie(outcome.low, outcome.high) = reach_bounds(config, request.min_theta_deg, request.max_theta_deg);
+  }
   Eigen::Vector3i counts = Eigen::Vector3i::Constant(request.grid);
+  if (request.step_m) {
+    const double step = *request.step_m;
+    for (int axis = 0; axis < 3; ++axis) {
+      const double points = std::floor((outcome.high[axis] - outcome.low[axis]) / step + 1e-9) + 1;
+      if (!(step > 0) || !(points <= 1000)) {
+        throw InputError("workspace: --step " + format_number(step) + ": expected a positive spacing [m] that gives at most 1000 "
+                         "points per axis (the box is " + format_number(outcome.high[axis] - outcome.low[axis], 4) + " m along " +
+                         std::string(1, "xyz"[axis]) + ")");
+      }
+      counts[axis] = static_cast<int>(points);
+      outcome.high[axis] = outcome.low[axis] + (points - 1) * step;  // the grid's last point
+    }
+  }
   if (request.slice) {
     const auto [axis, value] = *request.slice;
     outcome.low[axis] = outcome.high[axis] = value;

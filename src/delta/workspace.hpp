@@ -34,6 +34,8 @@ WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d
 
 struct WorkspaceRequest {
   int grid = 21;                              // points per axis
+  std::optional<double> step_m;               // instead of `grid`: the spacing [m], the same on every axis
+  std::optional<std::pair<Eigen::Vector3d, Eigen::Vector3d>> bounds;  // the box [m], W; default: the reach
   std::optional<std::pair<int, double>> slice;  // axis (0 x, 1 y, 2 z) held at a value [m]
   std::optional<double> force_threshold;      // [N]: the summary's volume where the isotropic force reaches it
   double min_theta_deg = -90, max_theta_deg = 120;  // the joints' range: a pose outside is out of reach
