@@ -7,7 +7,8 @@
 # each run marked passive or not (the device gave the hand no net energy over the contact) and
 # stable or not (rebounds stop in the push's first half), with Colgate and Schenkel's line
 # b > K T / 2 + |B| drawn over it (b: the joints' viscous friction felt at the wall, from a run's
-# summary). Also prints, per period, the largest passive K against the line's.
+# summary). Also prints, per period, the largest passive K against the line's, and draws
+# docs/figures/wall-contact.png: the contact of K = 1000 N/m (passive) and 5000 N/m (buzzing).
 #   bash scripts/zwidth_study.sh [PATH/TO/delta-sim]      (after a release build; needs jq, gnuplot)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,6 +19,11 @@ mkdir -p "$out" docs/figures
 "$exe" sweep examples/wall-zwidth.json --out "$out/map" --quiet
 "$exe" sweep examples/wall-rate.json --out "$out/rate" --quiet
 b=$(jq '.contact.handle_damping_Ns_per_m' "$out/map/run-0000/summary.json")
+# One passive wall and one that buzzes, side by side: docs/figures/wall-contact.png.
+"$exe" run data/wall.json --out "$out/K1000" --quiet
+"$exe" run data/wall.json --set controller.wall.stiffness=5000 --out "$out/K5000" --quiet
+"$exe" plot "$out/K1000" "$out/K5000" --out "$out/contact" --size 900x675 --quiet
+cp "$out/contact/fig9-contact.png" docs/figures/wall-contact.png
 
 # results.csv -> "x y passive stable" for two named columns (the swept parameters).
 columns() {  # FILE X-COLUMN Y-COLUMN

@@ -181,6 +181,18 @@ TEST(PlotCommand, ARunGivesThePapersFiveFiguresAndItsFolderAndLogGiveTheSameImag
   }
 }
 
+TEST(PlotCommand, AWallRunAddsTheContactFigureAndAFlatPathDrawsWithoutWarning) {
+  const fs::path dir = scratch("plot_wall");
+  ASSERT_EQ(run("run " + (kSourceDir / "data/wall.json").string() + " --out " + (dir / "wall").string() + " -q", dir).exit_code, 0);
+  const Result r = run("plot " + (dir / "wall").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.err, "") << "gnuplot warned (the y-z path of a push along x is flat)";
+  EXPECT_NE(r.out.find("6 figures of a run's log"), std::string::npos) << r.out;
+  std::vector<std::string> names = kRunFigures;
+  names.push_back("fig9-contact.png");
+  expect_png_files(dir / "wall", names);
+}
+
 TEST(PlotCommand, SvgAndPdfAreWhatTheyClaimToBe) {
   const fs::path dir = scratch("plot_formats");
   ASSERT_EQ(run("run " + kPaper + " --set duration=0.5 --out " + (dir / "run").string() + " -q", dir).exit_code, 0);

@@ -34,12 +34,15 @@ struct RunLog {
 
 /// The log columns the run figures need (all of them required).
 const std::vector<std::string>& run_plot_columns();
+/// The contact columns (a wall or a hand), drawn when the log has them (Fig. 9).
+const std::vector<std::string>& contact_plot_columns();
 
 /// Reads `log.csv` (or the folder holding it) and the summary beside it. InputError naming the
 /// file and line, or the missing column.
 RunLog read_run_log(const std::filesystem::path& log_or_folder);
 
-/// Figs. 4–8 for one run, or for several overlaid (labels made unique).
+/// Figs. 4–8 for one run, or for several overlaid (labels made unique); Fig. 9 too when a log has
+/// the contact columns.
 std::vector<Figure> run_figures(std::vector<RunLog> runs);
 
 // ---- identification -----------------------------------------------------------------------------

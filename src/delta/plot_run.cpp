@@ -168,7 +168,21 @@ Figure x_tracking(const std::vector<RunLog>& runs, const std::string& blocks) {
 Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks;
   s += "set title " + title_of(runs, "path in the y-z plane, desired vs actual (paper Fig. 5)") + "\n";
-  s += "set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\nset size ratio -1\nset key outside right top box\n";
+  // Equal scales, unless the path is (nearly) a line along one axis: gnuplot cannot draw that.
+  double span_y = 0, span_z = 0;
+  for (const RunLog& run : runs) {
+    for (const char* name : {"y", "y_d"}) {
+      const auto [low, high] = std::minmax_element(run.table.column(name).begin(), run.table.column(name).end());
+      span_y = std::max(span_y, *high - *low);
+    }
+    for (const char* name : {"z", "z_d"}) {
+      const auto [low, high] = std::minmax_element(run.table.column(name).begin(), run.table.column(name).end());
+      span_z = std::max(span_z, *high - *low);
+    }
+  }
+  const bool flat = std::min(span_y, span_z) < 0.02 * std::max(span_y, span_z);
+  s += std::string("set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
+       "set key outside right top box\n";
   s += "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
   s += "plot $path0 using 3:4 title 'desired' " + std::string(kDesiredStyle);
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -246,6 +260,57 @@ Figure joint_torques(const std::vector<RunLog>& runs, const std::string& blocks)
   return {"fig8-joint-torques", s};
 }
 
+// Fig. 9 (a wall or a hand): the wall's depth, the wall's and the hand's forces, and the wall's
+// work against time, for the runs that have them. Its own data blocks $contact<i>.
+Figure contact_figure(const std::vector<RunLog>& runs) {
+  std::string s;
+  std::vector<std::size_t> shown;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const CsvTable& table = runs[i].table;
+    if (!table.has("wall_penetration")) continue;
+    shown.push_back(i);
+    const std::size_t n = table.rows();
+    std::vector<std::vector<double>> c(5, std::vector<double>(n));
+    c[0] = table.column("t");
+    const auto& depth = table.column("wall_penetration");
+    const auto& force = table.column("wall_force");
+    const auto& work = table.column("wall_work");
+    const auto &fx = table.column("hand_force_x"), &fy = table.column("hand_force_y"), &fz = table.column("hand_force_z");
+    for (std::size_t row = 0; row < n; ++row) {
+      c[1][row] = kMillimetres * depth[row];
+      c[2][row] = force[row];
+      c[3][row] = std::sqrt(fx[row] * fx[row] + fy[row] * fy[row] + fz[row] * fz[row]);
+      c[4][row] = 1e3 * work[row];  // [mJ]
+    }
+    append_data_block(s, "contact" + std::to_string(i), decimate_envelope(std::move(c), kMaxPlotRows));
+  }
+  s += "set multiplot title " + title_of(runs, "contact with the virtual wall") + " font ',11'\n";
+  s += "set grid\nset key top right box opaque font ',8'\n";
+  const char* labels[] = {"depth in the wall [mm]", "force [N]", "wall's work on the hand [mJ]"};
+  const double top = 0.91, bottom = 0.105, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  for (int p = 0; p < 3; ++p) {
+    const double panel_top = top - p * (height + gap);
+    s += p == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
+    s += panel(0.09, 0.97, panel_top - height, panel_top) + "set ylabel " + gnuplot_string(labels[p]) + "\nplot ";
+    for (std::size_t k = 0; k < shown.size(); ++k) {
+      const std::size_t i = shown[k];
+      const std::string block = "$contact" + std::to_string(i);
+      const std::string who = runs.size() > 1 ? ", " + runs[i].label : "";
+      if (k) s += ", ";
+      if (p == 0) {
+        s += block + " using 1:2 title " + gnuplot_string("handle's depth" + who) + line(k);
+      } else if (p == 1) {
+        s += block + " using 1:3 title " + gnuplot_string("wall" + who) + line(k) + ", " + block + " using 1:4 title " +
+             gnuplot_string("hand |F_h|" + who) + line(k, "2");
+      } else {
+        s += block + " using 1:5 title " + gnuplot_string("integral of F_wall . v" + who) + line(k);
+      }
+    }
+    s += p == 0 ? ", 0 notitle with lines linewidth 1 linecolor rgb '#888888'\n" : "\n";
+  }
+  return {"fig9-contact", s + "unset multiplot\n"};
+}
+
 // Legend names: the config's file stem, else the folder's name, else numbered.
 void make_labels_unique(std::vector<RunLog>& runs) {
   auto unique = [&] {
@@ -269,6 +334,12 @@ void make_labels_unique(std::vector<RunLog>& runs) {
 
 }  // namespace
 
+const std::vector<std::string>& contact_plot_columns() {
+  static const std::vector<std::string> columns{"wall_penetration", "wall_force", "wall_work",
+                                                "hand_force_x", "hand_force_y", "hand_force_z"};
+  return columns;
+}
+
 const std::vector<std::string>& run_plot_columns() {
   static const std::vector<std::string> columns{
       "t",        "theta1",   "theta2",   "theta3", "tau1", "tau2", "tau3", "theta1_d",
@@ -283,7 +354,7 @@ RunLog read_run_log(const fs::path& log_or_folder) {
   if (!fs::exists(run.file, error)) {
     throw InputError(run.file.string() + ": no such file (expected a run's log.csv or log.csv.gz, or the folder holding it)");
   }
-  run.table = read_csv(run.file, run_plot_columns());
+  run.table = read_csv(run.file, run_plot_columns(), contact_plot_columns());
   if (run.table.rows() < 2) throw InputError(run.file.string() + ": expected at least 2 rows of samples, got " + std::to_string(run.table.rows()));
   require_increasing(run.table, "t");
   run.config_name = run.file.string();
@@ -315,6 +386,9 @@ std::vector<Figure> run_figures(std::vector<RunLog> runs) {
   std::vector<Figure> figures{x_tracking(runs, blocks), yz_path(runs, ""), cartesian_errors(runs, ""),
                               joint_angles(runs, ""), joint_torques(runs, "")};
   for (Figure& figure : figures) figure.commands = corner + figure.commands;
+  if (std::any_of(runs.begin(), runs.end(), [](const RunLog& run) { return run.table.has("wall_penetration"); })) {
+    figures.push_back(contact_figure(runs));
+  }
   return figures;
 }
 
