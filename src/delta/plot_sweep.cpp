@@ -27,6 +27,12 @@ MetricDisplay display_of(const std::string& metric) {
   if (metric == "settled_max") return {"settled max tracking error [mm]", 1e3};
   if (metric.rfind("max_abs_torque_Nm", 0) == 0) return {"max |tau" + metric.substr(17) + "| [N*m]", 1};
   if (metric == "wall_time_s") return {"wall time per run [s]", 1};
+  if (metric == "energy_generated_J") return {"energy the device generated over the contact [mJ]", 1e3};
+  if (metric == "peak_penetration_m") return {"deepest into the wall [mm]", 1e3};
+  if (metric == "peak_wall_force_N") return {"peak wall force [N]", 1};
+  if (metric == "passive") return {"passive (1) or not (0)", 1};
+  if (metric == "stable") return {"stable (1) or still bouncing late (0)", 1};
+  if (metric == "bounces") return {"rebounds into the wall", 1};
   return {metric, 1};
 }
 
