@@ -71,6 +71,34 @@ TEST(LogFormat, ACompressedLogIsTheSameTextAndIdentifiesToTheSameNumbers) {
   EXPECT_EQ(a["samples"], b["samples"]);
 }
 
+TEST(LogFormat, ChosenColumnsAreTheFullLogsColumnsAndIdentifyTheSame) {
+  const fs::path dir = scratch("log_columns");
+  const fs::path full = run_paper(dir, "full", "");
+  const fs::path lean = run_paper(dir, "lean", "--set output.columns=identify");
+  const fs::path picked = run_paper(dir, "picked", "--set 'output.columns=[\"tau2\",\"t\",\"z_d\"]'");
+  const CsvRecords all = read_csv_records(full / "log.csv");
+  for (const fs::path& folder : {lean, picked}) {
+    const CsvRecords part = read_csv_records(folder / "log.csv");
+    ASSERT_EQ(part.rows.size(), all.rows.size());
+    for (std::size_t c = 0; c < part.header.size(); ++c) {
+      const int source = all.find(part.header[c]);
+      ASSERT_GE(source, 0) << part.header[c];
+      for (std::size_t r = 0; r < part.rows.size(); r += 97) {
+        EXPECT_EQ(part.rows[r][c], all.rows[r][static_cast<std::size_t>(source)]) << part.header[c] << " row " << r;
+      }
+    }
+  }
+  EXPECT_EQ(read_csv_records(picked / "log.csv").header, (std::vector<std::string>{"tau2", "t", "z_d"}));
+  EXPECT_EQ(read_csv_records(lean / "log.csv").header.size(), 13u);
+  EXPECT_LT(fs::file_size(lean / "log.csv"), 0.62 * static_cast<double>(fs::file_size(full / "log.csv")));
+  // identify reads what it needs from either: the same fit.
+  for (const fs::path& folder : {full, lean}) ASSERT_EQ(run("identify " + (folder / "log.csv").string() + " -q --from 1", dir).exit_code, 0);
+  const Json a = Json::parse(slurp(full / "log-identify.json"));
+  const Json b = Json::parse(slurp(lean / "log-identify.json"));
+  EXPECT_EQ(a["rod_split"], b["rod_split"]);
+  EXPECT_EQ(a["models"], b["models"]);
+}
+
 TEST(LogFormat, ARunsFolderHoldsOneLogWhicheverFormatItWasWrittenIn) {
   const fs::path dir = scratch("switch_format");
   run_paper(dir, "out", "");

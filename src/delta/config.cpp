@@ -403,6 +403,41 @@ void set_config_value(nlohmann::json& document, const std::string& path, const n
   }
 }
 
+const std::vector<std::string>& identify_log_columns() {
+  static const std::vector<std::string> columns{"t",        "theta1",   "theta2",   "theta3",  "dtheta1",
+                                                "dtheta2",  "dtheta3",  "ddtheta1", "ddtheta2", "ddtheta3",
+                                                "tau1",     "tau2",     "tau3"};
+  return columns;
+}
+
+namespace {
+
+// output.columns: "all" (empty: every column), "identify", or a list of the log's column names.
+std::vector<std::string> read_log_columns(JsonReader& output, const Scenario& scenario) {
+  if (!output.has("columns") || !output.raw("columns")->is_array()) {
+    return output.text("columns", "all", {"all", "identify"}) == "identify" ? identify_log_columns() : std::vector<std::string>{};
+  }
+  const nlohmann::json* value = output.raw("columns");
+  const std::vector<std::string> available = log_columns(scenario);
+  std::string known;
+  for (const std::string& column : available) known += (known.empty() ? "" : ", ") + column;
+  std::vector<std::string> columns;
+  for (std::size_t i = 0; i < value->size(); ++i) {
+    const nlohmann::json& item = (*value)[i];
+    const std::string where = "columns[" + std::to_string(i) + "]";
+    if (!item.is_string() || std::find(available.begin(), available.end(), item.get<std::string>()) == available.end()) {
+      output.fail_value(where, item, "expected one of this run's log columns: " + known);
+    }
+    if (std::find(columns.begin(), columns.end(), item.get<std::string>()) != columns.end()) {
+      output.fail_value(where, item, "a column named twice");
+    }
+    columns.push_back(item.get<std::string>());
+  }
+  return columns;
+}
+
+}  // namespace
+
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
                          const std::filesystem::path& base_directory) {
   if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
@@ -559,6 +594,7 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     // Absent: the shortest text that reads back to the same double (up to 17 digits).
     if (output.has("precision")) config.output.precision = static_cast<int>(output.integer("precision", 17, Range::closed(1, 17)));
     config.output.gzip = output.text("format", "csv", {"csv", "csv.gz"}) == "csv.gz";
+    config.output.columns = read_log_columns(output, scenario);
     output.finish();
   }
   {

@@ -19,7 +19,11 @@ struct OutputSettings {
   bool check_free_space = true;          // output.check_free_space
   int precision = 0;                     // output.precision: significant digits, 0 = shortest exact
   bool gzip = false;                     // output.format "csv.gz": the log is log.csv.gz
+  std::vector<std::string> columns;      // output.columns: the log's columns, in order; empty: all
 };
+
+/// The columns output.columns "identify" keeps: what `identify` reads, derivatives included.
+const std::vector<std::string>& identify_log_columns();
 
 /// Limits a designed excitation keeps to (config `excitation`; `delta-sim excite`).
 struct ExcitationLimits {

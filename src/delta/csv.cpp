@@ -251,11 +251,15 @@ CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::s
   }
   descriptor_ = create_file_exclusively(file, shown_as_);
   digest_.crc32 = static_cast<std::uint32_t>(crc32(0L, Z_NULL, 0));
-  buffer_.reserve(1 << 16);
+  buffer_.resize(kBufferBytes);
+  std::string line;
   for (std::size_t i = 0; i < header.size(); ++i) {
-    buffer_ += header[i];
-    buffer_ += (i + 1 < header.size()) ? ',' : '\n';
+    line += header[i];
+    line += (i + 1 < header.size()) ? ',' : '\n';
   }
+  if (line.size() > buffer_.size()) buffer_.resize(line.size());
+  std::copy(line.begin(), line.end(), buffer_.begin());
+  used_ = line.size();
 }
 
 CsvWriter::~CsvWriter() {
@@ -264,17 +268,24 @@ CsvWriter::~CsvWriter() {
 }
 
 void CsvWriter::write_row(const double* values, std::size_t count) {
-  char text[32];
-  for (std::size_t i = 0; i < count; ++i) {
-    const auto result = format_.precision == 0
-                            ? std::to_chars(text, text + sizeof text, values[i])
-                            : std::to_chars(text, text + sizeof text, values[i], std::chars_format::general,
-                                            format_.precision);
-    buffer_.append(text, result.ptr);
-    buffer_ += (i + 1 < count) ? ',' : '\n';
+  // Straight into the buffer: at most 25 characters and a separator per number.
+  constexpr std::size_t kMaxField = 26;
+  if (buffer_.size() - used_ < count * kMaxField) {
+    flush_buffer();
+    if (buffer_.size() < count * kMaxField) buffer_.resize(count * kMaxField);
   }
+  char* out = buffer_.data() + used_;
+  char* const end = buffer_.data() + buffer_.size();
+  for (std::size_t i = 0; i < count; ++i) {
+    out = format_.precision == 0
+              ? std::to_chars(out, end, values[i]).ptr
+              : std::to_chars(out, end, values[i], std::chars_format::general, format_.precision).ptr;
+    *out++ = ',';
+  }
+  if (count == 0) *out++ = ',';
+  out[-1] = '\n';
+  used_ = static_cast<std::size_t>(out - buffer_.data());
   ++rows_;
-  if (buffer_.size() > (1 << 16) - 1024) flush_buffer();
 }
 
 void CsvWriter::write_out(const char* data, std::size_t size) {
@@ -286,13 +297,13 @@ void CsvWriter::write_out(const char* data, std::size_t size) {
 
 void CsvWriter::flush_buffer(bool finish) {
   if (!deflate_) {
-    if (!buffer_.empty()) write_out(buffer_.data(), buffer_.size());
-    buffer_.clear();
+    if (used_ > 0) write_out(buffer_.data(), used_);
+    used_ = 0;
     return;
   }
   z_stream& stream = deflate_->stream;
   stream.next_in = reinterpret_cast<Bytef*>(buffer_.data());
-  stream.avail_in = static_cast<uInt>(buffer_.size());
+  stream.avail_in = static_cast<uInt>(used_);
   int status = Z_OK;
   do {  // until deflate has taken all the input (and, finishing, written the trailer)
     stream.next_out = reinterpret_cast<Bytef*>(compressed_.data());
@@ -301,7 +312,7 @@ void CsvWriter::flush_buffer(bool finish) {
     if (status == Z_STREAM_ERROR) throw IoError(shown_as_ + ": gzip compression failed");
     write_out(compressed_.data(), compressed_.size() - stream.avail_out);
   } while (finish ? status != Z_STREAM_END : stream.avail_out == 0);
-  buffer_.clear();
+  used_ = 0;
 }
 
 FileDigest CsvWriter::close() {

@@ -85,7 +85,9 @@ class CsvWriter {
   std::string shown_as_;
   CsvFormat format_;
   int descriptor_ = -1;
-  std::string buffer_;      // text not yet written (or compressed)
+  static constexpr std::size_t kBufferBytes = 1 << 17;  // one write (or deflate call) per 128 KiB
+  std::vector<char> buffer_;  // text not yet written (or compressed): the first used_ bytes
+  std::size_t used_ = 0;
   std::string compressed_;  // gzip: deflate's output buffer
   struct Deflate;           // zlib's stream, when gzip
   std::unique_ptr<Deflate> deflate_;

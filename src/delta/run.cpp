@@ -3,6 +3,7 @@
 #include <sys/statvfs.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -27,21 +28,38 @@ constexpr const char* kCompressedLogName = "log.csv.gz";
 constexpr const char* kSummaryName = "summary.json";
 constexpr const char* kConfigName = "config.json";  // the resolved config: `identify --config` takes it
 
+// The log's rows, all columns or output.columns' choice, in its order.
 class CsvLogSink final : public LogSink {
  public:
   CsvLogSink(const std::filesystem::path& file, const std::string& shown_as, const LoadedConfig& config)
-      : writer_(file, log_columns(config.scenario), shown_as, CsvFormat{config.output.precision, config.output.gzip}),
-        contact_(logs_contact(config.scenario)) {}
+      : writer_(file, chosen_columns(config), shown_as, CsvFormat{config.output.precision, config.output.gzip}),
+        contact_(logs_contact(config.scenario)) {
+    const std::vector<std::string> all = log_columns(config.scenario);
+    for (const std::string& name : config.output.columns) {
+      picked_.push_back(static_cast<int>(std::find(all.begin(), all.end(), name) - all.begin()));
+    }
+  }
   void write(const LogRow& row) override {
     double values[kMaxLogValues];
-    writer_.write_row(values, flatten(row, values, contact_));
+    const int count = flatten(row, values, contact_);
+    if (picked_.empty()) {
+      writer_.write_row(values, static_cast<std::size_t>(count));
+      return;
+    }
+    double chosen[kMaxLogValues];
+    for (std::size_t i = 0; i < picked_.size(); ++i) chosen[i] = values[picked_[i]];
+    writer_.write_row(chosen, picked_.size());
   }
   FileDigest close() { return writer_.close(); }
   long rows() const { return writer_.rows(); }
 
  private:
+  static std::vector<std::string> chosen_columns(const LoadedConfig& config) {
+    return config.output.columns.empty() ? log_columns(config.scenario) : config.output.columns;
+  }
   CsvWriter writer_;
   bool contact_;
+  std::vector<int> picked_;  // positions in the full row of output.columns, empty: all
 };
 
 void write_new_file(const std::filesystem::path& file, const std::string& content, const std::string& shown_as) {
@@ -86,10 +104,11 @@ std::string config_hash(const LoadedConfig& config) {
 namespace {
 
 // About how long a log's row is [bytes] (docs/formats.md, log size: the paper's run, 22 columns):
-// 407 at full precision; about 3 more than the digits per number with output.precision; gzip
-// (level 1) halves it or better.
+// 407 at full precision (about 18.6 a number); about 3 more than the digits per number with
+// output.precision; gzip (level 1) halves it or better.
 double log_bytes_per_row(const OutputSettings& output) {
-  const double plain = output.precision == 0 ? 410.0 : 22.0 * (output.precision + 3);
+  const double columns = output.columns.empty() ? 22.0 : static_cast<double>(output.columns.size());
+  const double plain = columns * (output.precision == 0 ? 410.0 / 22.0 : output.precision + 3.0);
   return output.gzip ? plain / 2 : plain;
 }
 
