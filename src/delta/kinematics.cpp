@@ -75,7 +75,8 @@ Eigen::Vector3d forward_kinematics(const Geometry& geometry, const Eigen::Vector
   return intersect_spheres(geometry, centres, theta);
 }
 
-int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta) {
+int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta,
+                             Eigen::Vector3d* cos_theta, Eigen::Vector3d* sin_theta) {
   // Arm i: |Q - R d_i| = L with Q = P + (r_p - r_b) u_i gives a cos θ + b sin θ = K,
   // a = Q·u_i, b = Q·e_x, K = (|Q|² + R² - L²) / (2R).
   const double r = geometry.disk_radius;
@@ -86,12 +87,19 @@ int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& po
     const double a = q.dot(geometry.radial[arm]);
     const double b = q.x();
     const double k = (q.squaredNorm() + r * r - l * l) / (2.0 * r);
-    const double rho = std::hypot(a, b);
+    const double rho = std::sqrt(a * a + b * b);  // |a|, |b| < 1 m: no overflow to guard against
     if (!(rho > 0.0) || !(std::abs(k) <= rho)) return arm;
-    double angle = std::atan2(b, a) - std::acos(k / rho);  // the home-pose branch
+    const double ratio = k / rho;
+    double angle = std::atan2(b, a) - std::acos(ratio);  // the home-pose branch: θ = φ - ψ
     if (angle <= -std::numbers::pi) angle += 2.0 * std::numbers::pi;
     if (angle > std::numbers::pi) angle -= 2.0 * std::numbers::pi;
     theta[arm] = angle;
+    if (cos_theta) {  // cos(φ - ψ), sin(φ - ψ) from cos φ = a/ρ, sin φ = b/ρ, cos ψ = K/ρ, sin ψ >= 0
+      const double cos_phi = a / rho, sin_phi = b / rho;
+      const double sin_psi = std::sqrt(std::max((1.0 - ratio) * (1.0 + ratio), 0.0));
+      (*cos_theta)[arm] = cos_phi * ratio + sin_phi * sin_psi;
+      (*sin_theta)[arm] = sin_phi * ratio - cos_phi * sin_psi;
+    }
   }
   return -1;
 }
@@ -118,6 +126,11 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
 
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta,
                           const Eigen::Vector3d& cos_theta, const Eigen::Vector3d& sin_theta) {
+  return evaluate_chain(geometry, theta, cos_theta, sin_theta, nullptr);
+}
+
+ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta, const Eigen::Vector3d& cos_theta,
+                          const Eigen::Vector3d& sin_theta, const Eigen::Vector3d* position) {
   ChainState chain;
   chain.theta = theta;
   const double r = geometry.disk_radius;
@@ -133,7 +146,7 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
     chain.arm_tangent.row(arm) = (-s * u + c * kAxialDirection).transpose();
     centres[arm] = (geometry.base_radius - geometry.platform_radius) * u + r * d;
   }
-  chain.position = intersect_spheres(geometry, centres, theta);
+  chain.position = position ? *position : intersect_spheres(geometry, centres, theta);
   double serial = 1.0;
   for (int arm = 0; arm < 3; ++arm) {
     const Eigen::Vector3d rod = chain.position - centres[arm];

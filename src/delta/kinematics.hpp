@@ -51,6 +51,10 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
 /// the period's start by the angle-addition formulas, which is cheaper than libm).
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta,
                           const Eigen::Vector3d& cos_theta, const Eigen::Vector3d& sin_theta);
+/// The same when P is known to be FK(θ) (θ came from inverse kinematics of it): no sphere
+/// intersection. `position` may be null (then it is computed).
+ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta, const Eigen::Vector3d& cos_theta,
+                          const Eigen::Vector3d& sin_theta, const Eigen::Vector3d* position);
 
 /// Adds the velocity-level terms (θ̇, Ṗ, J̇ θ̇) to a state from evaluate_chain(geometry, θ).
 void set_chain_velocity(const Geometry& geometry, const Eigen::Vector3d& dtheta, ChainState& chain);
@@ -63,8 +67,10 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
 /// home pose; θ_i in (-π, π]. Throws KinematicError when P is out of reach.
 Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position);
 /// The same without throwing (nor allocating): fills θ and returns -1, or returns the index of
-/// the first arm that cannot reach P (θ then partly filled).
-int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta);
+/// the first arm that cannot reach P (θ then partly filled). With `cos_theta` and `sin_theta`
+/// also cos θ_i and sin θ_i, from the solution's own terms (no trigonometric call).
+int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta,
+                             Eigen::Vector3d* cos_theta = nullptr, Eigen::Vector3d* sin_theta = nullptr);
 
 /// Forward geometric model θ → P: intersection of the three spheres |P - (B_i - r_p u_i)| = L,
 /// the assembly mode of the home pose (P on the +x side of the sphere centres' plane).

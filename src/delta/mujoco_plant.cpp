@@ -92,7 +92,7 @@ Eigen::Vector3d MujocoStepper::acceleration(const ChainState& /*chain*/, const E
 }
 
 void MujocoStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double /*start_s*/, double period_s,
-                            const Eigen::Vector3d* /*initial_acceleration*/) {
+                            const PeriodStart& /*known*/) {
   const long steps = std::lround(period_s / model_->opt.timestep);
   for (long k = 0; k < steps; ++k) {
     apply(applied_torque);

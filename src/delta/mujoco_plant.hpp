@@ -23,7 +23,7 @@ class MujocoStepper final : public PlantStepper {
   Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque, double t) override;
   /// Steps MuJoCo period / timestep times; RunError if MuJoCo reports a bad state.
   void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
-               const Eigen::Vector3d* initial_acceleration) override;
+               const PeriodStart& known) override;
   long right_hand_side_evaluations() const override { return steps_; }
   double constraint_violation_m() const override { return max_violation_; }
 

@@ -93,12 +93,12 @@ struct PlantSystem {
   Eigen::Vector3d reference, cos_reference, sin_reference;  // θ at the period's start
 
   PlantSystem(const Plant& plant_, const Eigen::Vector3d& torque_, long& evaluations_,
-              const PlantState& start, double start_s)
+              const PlantState& start, double start_s, const ChainState* start_chain)
       : plant(plant_), torque(torque_), evaluations(evaluations_), start_time(start_s) {
     for (int i = 0; i < 3; ++i) {
       reference[i] = start[i];
-      cos_reference[i] = std::cos(start[i]);
-      sin_reference[i] = std::sin(start[i]);
+      cos_reference[i] = start_chain ? start_chain->cos_theta[i] : std::cos(start[i]);
+      sin_reference[i] = start_chain ? start_chain->sin_theta[i] : std::sin(start[i]);
     }
   }
 
@@ -149,9 +149,10 @@ void advance_adaptive(Attempt&& attempt, double period_s, double& step_s) {
 PlantIntegrator::PlantIntegrator(const Plant& plant) : plant_(plant) {}
 
 void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s,
-                              double period_s, const Eigen::Vector3d* initial_acceleration) {
+                              double period_s, const PeriodStart& known) {
   const IntegratorSettings& settings = plant_.integrator;
-  const PlantSystem system(plant_, applied_torque, evaluations_, state, start_s);
+  const PlantSystem system(plant_, applied_torque, evaluations_, state, start_s, known.chain);
+  const Eigen::Vector3d* initial_acceleration = known.acceleration;
   switch (settings.method) {
     case IntegratorMethod::dopri5: {
       // First same as last, with the derivative passed explicitly: the one at the start of the

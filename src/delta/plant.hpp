@@ -93,16 +93,23 @@ Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
 /// ODE state: (θ1, θ2, θ3, θ̇1, θ̇2, θ̇3). A std::array keeps Odeint allocation-free.
 using PlantState = std::array<double, 6>;
 
+/// What the caller already computed at a period's start (each optional; saves work, changes no
+/// result): θ̈ at the state under the torque to be held, and the chain at the state.
+struct PeriodStart {
+  const Eigen::Vector3d* acceleration = nullptr;
+  const ChainState* chain = nullptr;  // its θ must be the state's
+};
+
 /// Advances the plant over control periods with the torque held constant (zero-order hold).
 /// Keeps the adaptive step size from one period to the next. Throws KinematicError if a
 /// stage reaches a singular or unreachable pose, RunError if the step size collapses.
 class PlantIntegrator {
  public:
   explicit PlantIntegrator(const Plant& plant);
-  /// From time `start_s` to `start_s + period_s` [s]. `initial_acceleration`, if given, is θ̈ at
-  /// `state` under `applied_torque` (saves one right-hand side evaluation per period).
+  /// From time `start_s` to `start_s + period_s` [s]. `known.acceleration` saves one right-hand
+  /// side evaluation per period, `known.chain` the trigonometry of the start.
   void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
-               const Eigen::Vector3d* initial_acceleration = nullptr);
+               const PeriodStart& known = {});
   long right_hand_side_evaluations() const { return evaluations_; }
 
  private:
@@ -118,9 +125,9 @@ class PlantStepper {
   virtual ~PlantStepper() = default;
   /// θ̈ [rad/s²] at `chain` (the current state, at time t [s]) under the applied joint torque [N·m].
   virtual Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque, double t) = 0;
-  /// One control period from `start_s` with the torque held; `initial_acceleration` as for PlantIntegrator.
+  /// One control period from `start_s` with the torque held; `known` as for PlantIntegrator.
   virtual void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
-                       const Eigen::Vector3d* initial_acceleration) = 0;
+                       const PeriodStart& known) = 0;
   virtual long right_hand_side_evaluations() const = 0;
   /// The largest loop-closure error so far [m] (a constraint-based plant); 0 for the native one.
   virtual double constraint_violation_m() const { return 0; }
@@ -132,7 +139,7 @@ class OdeintStepper final : public PlantStepper {
   explicit OdeintStepper(const Plant& plant);
   Eigen::Vector3d acceleration(const ChainState& chain, const Eigen::Vector3d& applied_torque, double t) override;
   void advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
-               const Eigen::Vector3d* initial_acceleration) override;
+               const PeriodStart& known) override;
   long right_hand_side_evaluations() const override { return integrator_.right_hand_side_evaluations(); }
 
  private:

@@ -14,8 +14,8 @@ Eigen::Vector3d OdeintStepper::acceleration(const ChainState& chain, const Eigen
 }
 
 void OdeintStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
-                            const Eigen::Vector3d* initial_acceleration) {
-  integrator_.advance(state, applied_torque, start_s, period_s, initial_acceleration);
+                            const PeriodStart& known) {
+  integrator_.advance(state, applied_torque, start_s, period_s, known);
 }
 
 std::unique_ptr<PlantStepper> make_plant_stepper(const Plant& plant, const PlantState& initial) {

@@ -364,7 +364,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         break;
       }
 
-      integrator->advance(state, tau, t, period, &ddtheta);
+      integrator->advance(state, tau, t, period, PeriodStart{&ddtheta, &truth});
       ++outcome.steps;
       if (!finite(state)) throw RunError("diverged: the state is no longer finite");
       for (int i = 3; i < 6; ++i) {

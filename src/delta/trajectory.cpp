@@ -12,8 +12,11 @@ namespace delta {
 DesiredMotion CartesianTrajectory::at(const Geometry& geometry, double t) const {
   DesiredMotion desired;
   desired.cartesian = cartesian(t);
-  desired.joint.theta = inverse_kinematics(geometry, desired.cartesian.position);
-  desired.chain = evaluate_chain(geometry, desired.joint.theta);
+  Eigen::Vector3d cos_theta, sin_theta;
+  if (solve_inverse_kinematics(geometry, desired.cartesian.position, desired.joint.theta, &cos_theta, &sin_theta) >= 0) {
+    inverse_kinematics(geometry, desired.cartesian.position);  // throws, naming the arm
+  }
+  desired.chain = evaluate_chain(geometry, desired.joint.theta, cos_theta, sin_theta, &desired.cartesian.position);
   desired.joint.dtheta = joint_velocity(desired.chain, desired.cartesian.velocity);
   set_chain_velocity(geometry, desired.joint.dtheta, desired.chain);
   desired.joint.ddtheta = joint_velocity(
