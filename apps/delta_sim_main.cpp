@@ -550,7 +550,7 @@ int main(int argc, char** argv) {
       ->expected(3)->delimiter(',');
   workspace_app->add_option("--high", workspace.high, "X,Y,Z [m]: the box's upper corner")->expected(3)->delimiter(',');
   workspace_app->add_option("--slice", workspace.slice, "One plane only: x=VALUE, y=VALUE or z=VALUE [m]");
-  workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N]");
+  workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N], and the largest sphere where it does");
   workspace_app->add_option("--joint-range", workspace.joint_range,
                             "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
       ->expected(2)->delimiter(',');
