@@ -414,10 +414,10 @@ namespace {
 
 // output.columns: "all" (empty: every column), "identify", or a list of the log's column names.
 std::vector<std::string> read_log_columns(JsonReader& output, const Scenario& scenario) {
-  if (!output.has("columns") || !output.raw("columns")->is_array()) {
+  const nlohmann::json* value = output.raw("columns");
+  if (!value || !value->is_array()) {
     return output.text("columns", "all", {"all", "identify"}) == "identify" ? identify_log_columns() : std::vector<std::string>{};
   }
-  const nlohmann::json* value = output.raw("columns");
   const std::vector<std::string> available = log_columns(scenario);
   std::string known;
   for (const std::string& column : available) known += (known.empty() ? "" : ", ") + column;

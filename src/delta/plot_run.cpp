@@ -169,17 +169,17 @@ Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks;
   s += "set title " + title_of(runs, "path in the y-z plane, desired vs actual (paper Fig. 5)") + "\n";
   // Equal scales, unless the path is (nearly) a line along one axis: gnuplot cannot draw that.
-  double span_y = 0, span_z = 0;
-  for (const RunLog& run : runs) {
-    for (const char* name : {"y", "y_d"}) {
-      const auto [low, high] = std::minmax_element(run.table.column(name).begin(), run.table.column(name).end());
-      span_y = std::max(span_y, *high - *low);
+  auto span = [&](const char* actual, const char* desired) {  // the widest range over the runs [m]
+    double widest = 0;
+    for (const RunLog& run : runs) {
+      for (const char* name : {actual, desired}) {
+        const auto [low, high] = std::minmax_element(run.table.column(name).begin(), run.table.column(name).end());
+        widest = std::max(widest, *high - *low);
+      }
     }
-    for (const char* name : {"z", "z_d"}) {
-      const auto [low, high] = std::minmax_element(run.table.column(name).begin(), run.table.column(name).end());
-      span_z = std::max(span_z, *high - *low);
-    }
-  }
+    return widest;
+  };
+  const double span_y = span("y", "y_d"), span_z = span("z", "z_d");
   const bool flat = std::min(span_y, span_z) < 0.02 * std::max(span_y, span_z);
   s += std::string("set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
        "set key outside right top box\n";

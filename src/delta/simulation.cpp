@@ -105,7 +105,7 @@ class ContactTracker {
       }
     }
     if (pushing) {
-      if (!(metrics.push_start_s <= metrics.push_end_s)) metrics.push_start_s = t;
+      if (std::isnan(metrics.push_start_s)) metrics.push_start_s = t;
       metrics.push_end_s = t;
     }
     if (!inside) left_while_pushing_ = pushing && (left_while_pushing_ || previous_inside_);

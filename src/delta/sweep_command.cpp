@@ -119,10 +119,6 @@ void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)
   for (std::thread& thread : threads) thread.join();
 }
 
-int default_jobs() {
-  const unsigned cores = std::thread::hardware_concurrency();
-  return cores == 0 ? 1 : static_cast<int>(cores);
-}
 
 // ---- progress ---------------------------------------------------------------------------------
 
@@ -389,6 +385,11 @@ class SweepRun {
 
 }  // namespace
 
+int default_jobs() {
+  const unsigned cores = std::thread::hardware_concurrency();
+  return cores == 0 ? 1 : static_cast<int>(cores);
+}
+
 std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   std::vector<std::string> columns{"run", "status"};
   for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);
@@ -445,6 +446,7 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
     }
   }
   const std::vector<std::vector<Json>> points = sweep_points(*sweep);
+  const bool contact = sweep_has_contact(*sweep);
   MergeOutcome outcome;
   outcome.points = points.size();
   std::vector<std::string> lines;
@@ -467,7 +469,7 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
     if (status == "ok") ++outcome.ok;
     else if (status == "failed") ++outcome.failed;
     else ++outcome.other;
-    lines.push_back(results_line(name, status, points[i], found ? &*found : nullptr, "", sweep_has_contact(*sweep)));
+    lines.push_back(results_line(name, status, points[i], found ? &*found : nullptr, "", contact));
   }
   const FolderLock lock(out, wait);
   outcome.results_file = lock.folder() / kResultsName;

@@ -31,6 +31,9 @@ struct SweepOutcome {
 /// The columns of results.csv: run, status, each swept path, the metrics, error.
 std::vector<std::string> results_columns(const SweepDefinition& sweep);
 
+/// Worker threads when none are asked for: one per core (a sweep's, a workspace map's).
+int default_jobs();
+
 /// Checks every point of the shard first (InputProblems, one line per bad point naming it and the
 /// key; nothing run), locks the folder, skips points whose summary is complete with the same
 /// config hash, runs the rest. IoError when outputs cannot be written (the sweep stops).

@@ -18,6 +18,7 @@
 #include "delta/json_reader.hpp"
 #include "delta/kinematics.hpp"
 #include "delta/output_files.hpp"
+#include "delta/sweep_command.hpp"
 
 namespace delta {
 
@@ -183,12 +184,6 @@ class DistanceTransform {
   Eigen::Vector3d step_;
 };
 
-int workspace_jobs(int requested) {
-  if (requested > 0) return requested;
-  const unsigned cores = std::thread::hardware_concurrency();
-  return cores == 0 ? 1 : static_cast<int>(cores);
-}
-
 }  // namespace
 
 WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceRequest& request, const std::filesystem::path& out) {
@@ -252,7 +247,7 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
       }
     }
   };
-  const int jobs = std::min(workspace_jobs(request.jobs), counts[0]);
+  const int jobs = std::min(request.jobs > 0 ? request.jobs : default_jobs(), counts[0]);
   {
     std::vector<std::thread> workers;
     for (int t = 1; t < jobs; ++t) workers.emplace_back(compute, t, jobs);
