@@ -36,7 +36,9 @@ add_library(delta_sim STATIC
   delta/plot_sweep.cpp
   delta/plot_workspace.cpp
   delta/regressor.cpp
+  delta/row_spool.cpp
   delta/robust_covariance.cpp
+  delta/streaming_least_squares.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp
   delta/schemas.cpp

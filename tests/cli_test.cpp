@@ -227,6 +227,95 @@ TEST(Cli, IdentifyTakesTheMechanismOfTheRunThatMadeTheLog) {
             std::string::npos) << beside["statements"];
 }
 
+// Numbers agree to 1e-10 relative, or both are rounding noise (|a − b| <= 1e-12: the residual
+// of a model that is exact on its log, a split's χ² between two identical logs). Text agrees
+// word for word, the numbers in it to their printed digits. Left out: the wall time, the version,
+// Ceres' iteration count (the path to the same optimum), and in `degenerate` cases (a still log
+// at a symmetric pose: three exactly collinear gravity columns, where which one stays in the free
+// fit is decided by rounding, in the in-memory fit as in the streaming one) the reasons, the
+// condition number (infinite or beyond 1e7 either way) and the free fit with its residual.
+void expect_same_report(const nlohmann::json& want, const nlohmann::json& got, const std::string& path, bool degenerate) {
+  const auto numbers_agree = [](double a, double b, double relative) {
+    return std::abs(a - b) <= relative * std::max(std::abs(a), std::abs(b)) || std::abs(a - b) <= 1e-12;
+  };
+  if (want.is_object()) {
+    ASSERT_TRUE(got.is_object()) << path;
+    for (auto it = want.begin(); it != want.end(); ++it) {
+      const std::string& key = it.key();
+      if (key == "wall_time_s" || key == "version" || key == "iterations") continue;
+      if (degenerate && (key == "reason" || key == "condition_number" || key == "statements" || key == "free_lumped" ||
+                         key == "residual_rms_Nm")) {
+        continue;
+      }
+      ASSERT_TRUE(got.contains(key)) << path << "." << key;
+      expect_same_report(*it, got[key], path + "." + key, degenerate);
+    }
+    EXPECT_EQ(want.size(), got.size()) << path;
+  } else if (want.is_array()) {
+    ASSERT_TRUE(got.is_array()) << path;
+    ASSERT_EQ(want.size(), got.size()) << path;
+    for (std::size_t i = 0; i < want.size(); ++i) expect_same_report(want[i], got[i], path + "[" + std::to_string(i) + "]", degenerate);
+  } else if (want.is_number() && !want.is_boolean()) {
+    ASSERT_TRUE(got.is_number()) << path << ": " << got;
+    EXPECT_TRUE(numbers_agree(want.get<double>(), got.get<double>(), 1e-10)) << path << ": " << want << " vs " << got;
+  } else if (want.is_string() && got.is_string()) {
+    // Words equal; numbers within their printed precision.
+    const auto tokens = [](const std::string& text) {
+      std::vector<std::string> out;
+      std::istringstream in(text);
+      for (std::string word; in >> word;) out.push_back(word);
+      return out;
+    };
+    const std::vector<std::string> a = tokens(want.get<std::string>()), b = tokens(got.get<std::string>());
+    ASSERT_EQ(a.size(), b.size()) << path << ": " << want << " vs " << got;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      char* end_a = nullptr;
+      char* end_b = nullptr;
+      const double x = std::strtod(a[i].c_str(), &end_a), y = std::strtod(b[i].c_str(), &end_b);
+      const bool numeric = end_a != a[i].c_str() && end_b != b[i].c_str() && std::string(end_a) == std::string(end_b);
+      if (numeric) {
+        EXPECT_TRUE(numbers_agree(x, y, 1e-3) || std::abs(x - y) < 1e-20) << path << ": " << want << " vs " << got;
+      } else {
+        EXPECT_EQ(a[i], b[i]) << path;
+      }
+    }
+  } else {
+    EXPECT_EQ(want, got) << path;
+  }
+}
+
+TEST(Cli, IdentifyGivesTheReferenceReportsOfTheInMemoryFit) {
+  // tests/data/identify/reference: the reports of the golden logs before identify streamed.
+  const fs::path dir = scratch("identify_reference");
+  const fs::path reference = kSourceDir / "tests/data/identify/reference";
+  std::ifstream cases(reference / "cases.txt");
+  std::string line;
+  int checked = 0;
+  while (std::getline(cases, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::size_t bar = line.find('|');
+    const std::string name = line.substr(0, line.find(' '));
+    std::string arguments = line.substr(bar + 1);
+    for (const auto& [key, value] : {std::pair<std::string, std::string>{"{g}", (kSourceDir / "tests/data/identify").string()},
+                                     {"{d}", (kSourceDir / "data").string()}}) {
+      for (std::size_t at; (at = arguments.find(key)) != std::string::npos;) arguments.replace(at, key.size(), value);
+    }
+    const fs::path out = dir / (name + ".json");
+    const Result r = run("identify " + arguments + " -q --out " + out.string(), dir);
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+    const nlohmann::json want = nlohmann::json::parse(slurp(reference / (name + ".json")));
+    // The reference names its files relative to the source folder.
+    std::string text = slurp(out);
+    const std::string prefix = kSourceDir.string() + "/";
+    for (std::size_t at; (at = text.find(prefix)) != std::string::npos;) text.erase(at, prefix.size());
+    const nlohmann::json got = nlohmann::json::parse(text);
+    SCOPED_TRACE(name);
+    expect_same_report(want, got, name, name.rfind("still", 0) == 0);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 16);
+}
+
 TEST(Cli, AStartupTransientGetsAHintWithTheSplitBothWaysAndTheReportRecordsIt) {
   const fs::path dir = scratch("identify_transient");
   // The paper's run starts at theta = 0, 0.9 rad from its desired motion.

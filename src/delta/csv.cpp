@@ -65,86 +65,136 @@ std::string CsvTable::where(std::size_t row) const {
   return source + ":" + std::to_string(lines.at(row));
 }
 
+namespace {
+
+std::string_view trim_view(std::string_view text) {
+  const auto first = text.find_first_not_of(" \t\r\n");
+  if (first == std::string_view::npos) return {};
+  const auto last = text.find_last_not_of(" \t\r\n");
+  return text.substr(first, last - first + 1);
+}
+
+}  // namespace
+
+CsvRowReader::CsvRowReader(const std::filesystem::path& file, const std::vector<std::string>& required,
+                           const std::vector<std::string>& optional)
+    : file_(std::make_unique<std::ifstream>(open_input_file(file))), source_(file.string()) {
+  lines_ = std::make_unique<TextLines>(*file_, source_);
+  open(required, optional);
+}
+
+CsvRowReader::CsvRowReader(std::istream& in, std::string source, const std::vector<std::string>& required,
+                           const std::vector<std::string>& optional)
+    : source_(std::move(source)) {
+  lines_ = std::make_unique<TextLines>(in, source_);
+  open(required, optional);
+}
+
+CsvRowReader::~CsvRowReader() = default;
+
+void CsvRowReader::open(const std::vector<std::string>& required, const std::vector<std::string>& optional) {
+  std::vector<std::string> header;
+  while (lines_->next(text_)) {
+    if (lines_->line_number() == 1 && text_.rfind("\xEF\xBB\xBF", 0) == 0) text_.erase(0, 3);  // UTF-8 BOM
+    if (trim(text_).empty()) continue;
+    for (std::string_view field : split_fields(text_)) header.push_back(trim(field));
+    break;
+  }
+  if (header.empty()) throw InputError(source_ + ": empty file (expected a header row)");
+  const long header_line = lines_->line_number();
+  require_unique_columns(header, source_ + ":" + std::to_string(header_line));
+  fields_ = header.size();
+  column_of_field_.assign(fields_, -1);
+  auto locate = [&](const std::string& name) -> int {
+    const auto it = std::find(header.begin(), header.end(), name);
+    return it == header.end() ? -1 : static_cast<int>(it - header.begin());
+  };
+  std::string missing;
+  auto take = [&](const std::string& name) {
+    const int field = locate(name);
+    if (field < 0) return false;
+    column_of_field_[static_cast<std::size_t>(field)] = static_cast<int>(names_.size());
+    names_.push_back(name);
+    return true;
+  };
+  for (const std::string& name : required) {
+    if (!take(name)) missing += (missing.empty() ? "" : ", ") + name;
+  }
+  if (!missing.empty()) {
+    throw InputError(source_ + ":" + std::to_string(header_line) + ": missing column(s) " + missing + " in the header");
+  }
+  for (const std::string& name : optional) take(name);
+  values_.assign(names_.size(), 0.0);
+}
+
+int CsvRowReader::index(const std::string& name) const {
+  const auto it = std::find(names_.begin(), names_.end(), name);
+  return it == names_.end() ? -1 : static_cast<int>(it - names_.begin());
+}
+
+bool CsvRowReader::next() {
+  while (lines_->next(text_)) {
+    line_ = lines_->line_number();
+    const std::string_view line(text_);
+    if (trim_view(line).empty()) continue;
+    std::size_t field = 0, start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      const std::size_t stop = comma == std::string_view::npos ? line.size() : comma;
+      if (field < fields_ && column_of_field_[field] >= 0) {
+        const auto c = static_cast<std::size_t>(column_of_field_[field]);
+        const std::string_view cell = trim_view(line.substr(start, stop - start));
+        double value = 0.0;
+        const auto [ptr, ec] = std::from_chars(cell.data(), cell.data() + cell.size(), value);
+        if (cell.empty() || ec != std::errc() || ptr != cell.data() + cell.size()) {
+          throw InputError(source_ + ":" + std::to_string(line_) + ": column " + names_[c] + " = '" +
+                           shown_text(std::string(cell), 40) + "': expected a number");
+        }
+        if (!std::isfinite(value)) {
+          throw InputError(source_ + ":" + std::to_string(line_) + ": column " + names_[c] + " = " +
+                           std::string(cell) + ": expected a finite number");
+        }
+        values_[c] = value;
+      }
+      ++field;
+      if (comma == std::string_view::npos) break;
+      start = comma + 1;
+    }
+    if (field != fields_) {
+      throw InputError(source_ + ":" + std::to_string(line_) + ": expected " + std::to_string(fields_) +
+                       " fields, got " + std::to_string(field));
+    }
+    return true;
+  }
+  return false;
+}
+
+namespace {
+
+CsvTable read_table(CsvRowReader& reader) {
+  CsvTable table;
+  table.source = reader.source();
+  table.names = reader.names();
+  table.data.resize(table.names.size());
+  while (reader.next()) {
+    for (std::size_t c = 0; c < table.names.size(); ++c) table.data[c].push_back(reader.values()[c]);
+    table.lines.push_back(reader.line());
+  }
+  return table;
+}
+
+}  // namespace
+
 CsvTable read_csv(const std::filesystem::path& file, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional) {
-  std::ifstream in = open_input_file(file);
-  return read_csv(in, file.string(), required, optional);
+  CsvRowReader reader(file, required, optional);
+  return read_table(reader);
 }
 
 CsvTable read_csv(std::istream& in, const std::string& source, const std::vector<std::string>& required,
                   const std::vector<std::string>& optional) {
-  CsvTable table;
-  table.source = source;
-
-  std::string line;
-  TextLines lines(in, source);
-  std::vector<std::string> header;
-  while (lines.next(line)) {
-    const long line_number = lines.line_number();
-    if (line_number == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);  // UTF-8 BOM
-    if (trim(line).empty()) continue;
-    for (std::string_view field : split_fields(line)) header.push_back(trim(field));
-    break;
-  }
-  if (header.empty()) throw InputError(table.source + ": empty file (expected a header row)");
-  const long header_line = lines.line_number();
-  require_unique_columns(header, table.source + ":" + std::to_string(header_line));
-
-  std::vector<std::size_t> field_of;  // field index of each column read
-  std::string missing;
-  auto locate = [&](const std::string& name) -> std::optional<std::size_t> {
-    const auto it = std::find(header.begin(), header.end(), name);
-    if (it == header.end()) return std::nullopt;
-    return static_cast<std::size_t>(it - header.begin());
-  };
-  for (const std::string& name : required) {
-    const auto field = locate(name);
-    if (!field) {
-      missing += (missing.empty() ? "" : ", ") + name;
-      continue;
-    }
-    table.names.push_back(name);
-    field_of.push_back(*field);
-  }
-  if (!missing.empty()) {
-    throw InputError(table.source + ":" + std::to_string(header_line) + ": missing column(s) " +
-                     missing + " in the header");
-  }
-  for (const std::string& name : optional) {
-    if (const auto field = locate(name)) {
-      table.names.push_back(name);
-      field_of.push_back(*field);
-    }
-  }
-  table.data.resize(table.names.size());
-
-  while (lines.next(line)) {
-    const long line_number = lines.line_number();
-    if (trim(line).empty()) continue;
-    const std::vector<std::string_view> fields = split_fields(line);
-    if (fields.size() != header.size()) {
-      throw InputError(table.source + ":" + std::to_string(line_number) + ": expected " +
-                       std::to_string(header.size()) + " fields, got " + std::to_string(fields.size()));
-    }
-    for (std::size_t c = 0; c < field_of.size(); ++c) {
-      const std::string cell = trim(fields[field_of[c]]);
-      double value = 0.0;
-      const char* begin = cell.data();
-      const char* end = cell.data() + cell.size();
-      const auto [ptr, ec] = std::from_chars(begin, end, value);
-      if (cell.empty() || ec != std::errc() || ptr != end) {
-        throw InputError(table.source + ":" + std::to_string(line_number) + ": column " +
-                         table.names[c] + " = '" + shown_text(cell, 40) + "': expected a number");
-      }
-      if (!std::isfinite(value)) {
-        throw InputError(table.source + ":" + std::to_string(line_number) + ": column " +
-                         table.names[c] + " = " + cell + ": expected a finite number");
-      }
-      table.data[c].push_back(value);
-    }
-    table.lines.push_back(line_number);
-  }
-  return table;
+  CsvRowReader reader(in, source, required, optional);
+  return read_table(reader);
 }
 
 int CsvRecords::find(const std::string& name) const {

@@ -28,6 +28,47 @@ struct CsvTable {
   std::string where(std::size_t row) const;
 };
 
+class TextLines;
+
+/// Rows of numbers from a CSV file with a header row, one at a time (a log of any length in
+/// constant memory): the `required` columns (InputError naming the missing ones) and whichever
+/// `optional` columns exist, in that order. Every cell read must be a finite number
+/// ("file:line: column tau2 = x: ..."); blank lines are skipped; a row with the wrong number of
+/// fields is an error. gzip input is inflated on the fly (TextLines).
+class CsvRowReader {
+ public:
+  CsvRowReader(const std::filesystem::path& file, const std::vector<std::string>& required,
+               const std::vector<std::string>& optional = {});
+  CsvRowReader(std::istream& in, std::string source, const std::vector<std::string>& required,
+               const std::vector<std::string>& optional = {});
+  ~CsvRowReader();
+  CsvRowReader(const CsvRowReader&) = delete;
+  CsvRowReader& operator=(const CsvRowReader&) = delete;
+
+  const std::string& source() const { return source_; }
+  /// The columns read, in the order asked (the optional ones that exist after the required).
+  const std::vector<std::string>& names() const { return names_; }
+  /// Index of a column in names(), or -1.
+  int index(const std::string& name) const;
+  /// Reads the next data row; false at the end of the file.
+  bool next();
+  /// The last row's numbers, in names() order, and its line in the file (1-based).
+  const double* values() const { return values_.data(); }
+  long line() const { return line_; }
+
+ private:
+  void open(const std::vector<std::string>& required, const std::vector<std::string>& optional);
+  std::unique_ptr<std::ifstream> file_;  // when opened by name
+  std::string source_;
+  std::unique_ptr<TextLines> lines_;
+  std::vector<std::string> names_;
+  std::vector<int> column_of_field_;  // for each field of a row: its index in names_, or -1
+  std::size_t fields_ = 0;            // fields in the header
+  std::string text_;                  // the current line
+  std::vector<double> values_;
+  long line_ = 0;
+};
+
 /// Reads the `required` columns (InputError naming the missing ones) and whichever `optional`
 /// columns exist. Every cell read must be a finite number ("file:line: column tau2 = x: ...").
 /// Blank lines are skipped; a row with the wrong number of fields is an error.

@@ -7,6 +7,7 @@
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
 #include "delta/json_reader.hpp"
+#include "delta/row_spool.hpp"
 
 namespace delta {
 
@@ -20,32 +21,87 @@ const std::vector<std::string> kDesired = {"theta1_d", "theta2_d", "theta3_d"};
 // Relative deviation from the mean spacing beyond which the differentiator refuses a log.
 constexpr double kSpacingTolerance = 1e-3;
 
-// The three columns prefix1..3 of a table, looked up once.
-struct Columns3 {
-  const std::vector<double>* c[3];
-  Columns3(const CsvTable& table, const std::string& prefix, const std::string& suffix = "")
-      : c{&table.column(prefix + "1" + suffix), &table.column(prefix + "2" + suffix), &table.column(prefix + "3" + suffix)} {}
-  Eigen::Vector3d operator[](std::size_t row) const { return {(*c[0])[row], (*c[1])[row], (*c[2])[row]}; }
-};
-
-double check_uniform_spacing(const CsvTable& table) {
-  const std::vector<double>& t = table.column("t");
-  const double period = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
-  for (std::size_t row = 1; row < t.size(); ++row) {
-    const double spacing = t[row] - t[row - 1];
-    if (std::abs(spacing - period) > kSpacingTolerance * period) {
-      throw InputError(table.where(row) + ": column t = " + format_number(t[row]) + ": spacing " +
-                       format_number(spacing) + " s differs from the log's mean " + format_number(period) +
-                       " s by more than 0.1%; estimating dtheta/ddtheta needs uniform sampling "
-                       "(or log the dtheta1..3 and ddtheta1..3 columns)");
-    }
-  }
-  return period;
-}
-
 bool in_window(double t, const LogReadOptions& options) {
   return (!options.from_s || t >= *options.from_s) && (!options.to_s || t <= *options.to_s);
 }
+
+// Bounds no real log reaches; beyond them a value is corrupt, and squared in the fit it would
+// overflow (a cost of inf, a covariance of NaN) far from where the cause is.
+struct PlausibleBound {
+  const char* prefix;
+  double limit;
+  const char* unit;
+};
+constexpr PlausibleBound kPlausible[] = {
+    {"theta", 1e3, "rad"}, {"dtheta", 1e5, "rad/s"}, {"ddtheta", 1e8, "rad/s^2"}, {"tau", 1e6, "N*m"}};
+
+// The rows of a log as the spool keeps them: line, t, theta1..3, tau1..3, then dtheta1..3 and
+// ddtheta1..3 when the derivatives are taken as logged, then theta1_d..3 when present.
+constexpr int kLine = 0, kTime = 1, kTheta = 2, kTau = 5, kLogged = 8;
+
+// The last rows of a stream, contiguous in memory, for centred filters: row k (counting from 0
+// in the order pushed) is at row(k) for the newest `keep` + 1 rows at least.
+class RowWindow {
+ public:
+  RowWindow(int width, long keep)
+      : width_(width), keep_(keep), capacity_(keep + 4096), buffer_(static_cast<std::size_t>(capacity_ * width)) {}
+  double* push() {
+    if (filled_ == capacity_) {
+      std::copy(buffer_.end() - keep_ * width_, buffer_.end(), buffer_.begin());
+      base_ += capacity_ - keep_;
+      filled_ = keep_;
+    }
+    ++count_;
+    return buffer_.data() + (filled_++) * width_;
+  }
+  const double* row(long k) const { return buffer_.data() + (k - base_) * width_; }
+  long count() const { return count_; }
+
+ private:
+  int width_;
+  long keep_, capacity_;
+  std::vector<double> buffer_;
+  long base_ = 0, filled_ = 0, count_ = 0;
+};
+
+// The start-up transient rule in two passes over the tracking errors (docs/identification.md):
+// the first finds the settled level over the last half, the second where the error last exceeds
+// twice that level and the peak before.
+struct TransientScan {
+  long samples = 0;
+  double settled = 0;
+  long last_exceed = -1;
+  double running_peak = 0, peak = 0, settles_at = 0;
+  bool want_time = false;
+  void first(long i, double error) {
+    if (i >= samples / 2) settled = std::max(settled, error);
+  }
+  void second(long i, double error, double t) {
+    if (want_time) {
+      settles_at = t;
+      want_time = false;
+    }
+    running_peak = std::max(running_peak, error);
+    if (error > 2 * settled) {
+      last_exceed = i;
+      peak = running_peak;
+      want_time = true;
+    }
+  }
+  std::optional<StartupTransient> result() const {
+    if (last_exceed < 0 || !(peak > 10 * settled)) return std::nullopt;
+    StartupTransient transient;
+    transient.settled_rad = settled;
+    transient.peak_rad = peak;
+    transient.settles_at_s = settles_at;
+    // Rounded up to 2 significant digits, so that --from lands after the transient.
+    const double t = transient.settles_at_s;
+    const double unit = t > 0 ? std::pow(10.0, std::floor(std::log10(t)) - 1) : 1.0;
+    transient.suggested_from_s = t > 0 ? std::ceil(t / unit - 1e-9) * unit : t;
+    return transient;
+  }
+};
+constexpr long kTransientMinimumSamples = 20;
 
 }  // namespace
 
@@ -105,22 +161,14 @@ void IdentificationSamples::append(const IdentificationSamples& other) {
 
 std::optional<StartupTransient> find_startup_transient(const IdentificationSamples& samples) {
   const std::vector<double>& error = samples.tracking_error;
-  const std::size_t n = error.size();
-  if (n < 20 || n != samples.size()) return std::nullopt;
-  StartupTransient transient;
-  transient.settled_rad = *std::max_element(error.begin() + static_cast<std::ptrdiff_t>(n / 2), error.end());
-  const double band = 2 * transient.settled_rad;
-  std::size_t settled = n;  // the first sample from which the error stays within the band
-  while (settled > 0 && error[settled - 1] <= band) --settled;
-  if (settled == 0) return std::nullopt;  // within the band from the start
-  transient.peak_rad = *std::max_element(error.begin(), error.begin() + static_cast<std::ptrdiff_t>(settled));
-  if (!(transient.peak_rad > 10 * transient.settled_rad)) return std::nullopt;
-  transient.settles_at_s = samples.t[settled];
-  // Rounded up to 2 significant digits, so that --from lands after the transient.
-  const double t = transient.settles_at_s;
-  const double unit = t > 0 ? std::pow(10.0, std::floor(std::log10(t)) - 1) : 1.0;
-  transient.suggested_from_s = t > 0 ? std::ceil(t / unit - 1e-9) * unit : t;
-  return transient;
+  const long n = static_cast<long>(error.size());
+  if (n < kTransientMinimumSamples || n != static_cast<long>(samples.size())) return std::nullopt;
+  TransientScan scan;
+  scan.samples = n;
+  for (long i = 0; i < n; ++i) scan.first(i, error[static_cast<std::size_t>(i)]);
+  // The settled sample is within the first half (the last half is within the band).
+  for (long i = 0; i < n; ++i) scan.second(i, error[static_cast<std::size_t>(i)], samples.t[static_cast<std::size_t>(i)]);
+  return scan.result();
 }
 
 std::pair<std::vector<std::string>, std::vector<std::string>> identification_log_columns() {
@@ -129,99 +177,6 @@ std::pair<std::vector<std::string>, std::vector<std::string>> identification_log
   return {kRequired, optional};
 }
 
-IdentificationSamples read_identification_log(const std::filesystem::path& file,
-                                              const LogReadOptions& options) {
-  if (options.from_s && options.to_s && !(*options.from_s < *options.to_s)) {
-    throw InputError("--from " + format_number(*options.from_s) + " must be less than --to " +
-                     format_number(*options.to_s));
-  }
-  const auto [required, optional] = identification_log_columns();
-  return identification_samples(read_csv(file, required, optional), options);
-}
-
-namespace {
-
-// Bounds no real log reaches; beyond them a value is corrupt, and squared in the fit it would
-// overflow (a cost of inf, a covariance of NaN) far from where the cause is.
-struct PlausibleBound {
-  const char* prefix;
-  double limit;
-  const char* unit;
-};
-constexpr PlausibleBound kPlausible[] = {
-    {"theta", 1e3, "rad"}, {"dtheta", 1e5, "rad/s"}, {"ddtheta", 1e8, "rad/s^2"}, {"tau", 1e6, "N*m"}};
-
-void require_plausible(const CsvTable& table) {
-  for (const PlausibleBound& bound : kPlausible) {
-    for (int j = 1; j <= 3; ++j) {
-      const std::string name = bound.prefix + std::to_string(j);
-      if (!table.has(name)) continue;
-      const std::vector<double>& values = table.column(name);
-      for (std::size_t row = 0; row < values.size(); ++row) {
-        if (std::abs(values[row]) <= bound.limit) continue;
-        std::ostringstream message;
-        message << table.where(row) << ": column " << name << " = " << values[row] << ": beyond any physical value (|"
-                << bound.prefix << "| <= " << bound.limit << " " << bound.unit << "); is the log corrupt?";
-        throw InputError(message.str());
-      }
-    }
-  }
-}
-
-// The logged dtheta and ddtheta against the Savitzky–Golay derivatives of theta, over the rows
-// in the window that have a centred filter window. Allowed: 3 standard deviations of the
-// estimate's noise (theta's noise σ from its roughness, through the filter's weights) plus 5 %
-// of the logged signal (what smoothing a real motion changes).
-DerivativeAgreement check_logged_derivatives(const CsvTable& table, const LogReadOptions& options) {
-  DerivativeAgreement check;
-  double dt = 0;
-  try {
-    dt = check_uniform_spacing(table);
-  } catch (const InputError&) {
-    check.reason = "the samples are not evenly spaced";
-    return check;
-  }
-  const SavitzkyGolay filter(options.differentiator);
-  const long m = filter.half_width();
-  const long n = static_cast<long>(table.rows());
-  const std::vector<double>& t = table.column("t");
-  Eigen::Vector2d squared_difference = Eigen::Vector2d::Zero(), squared_logged = Eigen::Vector2d::Zero();
-  double squared_roughness = 0;
-  long count = 0;
-  for (int j = 1; j <= 3; ++j) {
-    const std::string joint = std::to_string(j);
-    const double* theta = table.column("theta" + joint).data();
-    const std::vector<double>* logged[] = {&table.column("dtheta" + joint), &table.column("ddtheta" + joint)};
-    for (long k = m; k < n - m; ++k) {
-      if (!in_window(t[static_cast<std::size_t>(k)], options)) continue;
-      squared_roughness += std::pow(theta[k] - filter.apply(theta, k, 0, dt), 2);
-      for (int d = 0; d < 2; ++d) {
-        const double value = (*logged[d])[static_cast<std::size_t>(k)];
-        squared_difference[d] += std::pow(value - filter.apply(theta, k, d + 1, dt), 2);
-        squared_logged[d] += value * value;
-      }
-      if (j == 1) ++count;
-    }
-  }
-  if (count < options.minimum_samples) {
-    check.reason = "too few samples with a full " + std::to_string(2 * m + 1) + "-sample window";
-    return check;
-  }
-  const double samples = 3.0 * static_cast<double>(count);
-  check.checked = true;
-  check.rms_difference = (squared_difference / samples).cwiseSqrt();
-  check.logged_rms = (squared_logged / samples).cwiseSqrt();
-  // The smoothing residual of white noise has variance σ² (1 − ‖w0‖²).
-  const double centre = filter.weights(0).squaredNorm();
-  check.theta_noise_rad = std::sqrt(squared_roughness / samples / std::max(1e-12, 1.0 - centre));
-  for (int d = 0; d < 2; ++d) {
-    const double noise = check.theta_noise_rad * filter.weights(d + 1).norm() / std::pow(dt, d + 1);
-    check.allowed[d] = 3 * noise + 0.05 * check.logged_rms[d] + 1e-12;
-  }
-  return check;
-}
-
-}  // namespace
 
 std::string derivative_disagreement(const DerivativeAgreement& check) {
   std::ostringstream text;
@@ -237,91 +192,352 @@ std::string derivative_disagreement(const DerivativeAgreement& check) {
   return text.str();
 }
 
-IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options) {
-  require_plausible(table);
-  if (table.rows() < 2) {
-    throw InputError(table.source + ": " + std::to_string(table.rows()) +
-                     " data row(s): expected at least " + std::to_string(options.minimum_samples));
+struct IdentificationLog::Rows {
+  RowSpool spool;
+  int width;
+  Rows(int width_, const std::string& source) : spool(width_, source), width(width_) {}
+};
+
+IdentificationLog::IdentificationLog(const std::filesystem::path& file, const LogReadOptions& options) {
+  if (options.from_s && options.to_s && !(*options.from_s < *options.to_s)) {
+    throw InputError("--from " + format_number(*options.from_s) + " must be less than --to " +
+                     format_number(*options.to_s));
   }
-  require_increasing(table, "t");
+  const auto [required, optional] = identification_log_columns();
+  CsvRowReader reader(file, required, optional);
+  read(reader.source(), reader.names(), [&reader](const double*& values, long& line) {
+    if (!reader.next()) return false;
+    values = reader.values();
+    line = reader.line();
+    return true;
+  }, options);
+}
 
+IdentificationLog::IdentificationLog(const CsvTable& table, const LogReadOptions& options) {
+  std::vector<double> values(table.names.size());
+  std::size_t row = 0;
+  read(table.source, table.names, [&](const double*& out, long& line) {
+    if (row == table.rows()) return false;
+    for (std::size_t c = 0; c < values.size(); ++c) values[c] = table.data[c][row];
+    out = values.data();
+    line = table.lines[row++];
+    return true;
+  }, options);
+}
+
+IdentificationLog::~IdentificationLog() = default;
+IdentificationLog::IdentificationLog(IdentificationLog&&) noexcept = default;
+IdentificationLog& IdentificationLog::operator=(IdentificationLog&&) noexcept = default;
+
+bool IdentificationLog::spooled_to_disk() const { return rows_->spool.on_disk(); }
+
+void IdentificationLog::read(const std::string& source, const std::vector<std::string>& names,
+                             const std::function<bool(const double*& values, long& line)>& next,
+                             const LogReadOptions& options) {
+  source_ = source;
+  options_ = options;
+  differentiator_ = options.differentiator;
+  const auto find = [&names](const std::string& name) {
+    const auto it = std::find(names.begin(), names.end(), name);
+    return it == names.end() ? -1 : static_cast<int>(it - names.begin());
+  };
   bool logged = !options.estimate_derivatives;
-  for (const std::string& name : kDerivatives) logged = logged && table.has(name);
-
-  IdentificationSamples samples;
-  samples.source = table.source;
-  const std::vector<double>& t = table.column("t");
-  std::optional<Columns3> desired;
-  if (table.has("theta1_d") && table.has("theta2_d") && table.has("theta3_d")) desired.emplace(table, "theta", "_d");
-  samples.sample_period_s = (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+  for (const std::string& name : kDerivatives) logged = logged && find(name) >= 0;
+  const bool desired = find(kDesired[0]) >= 0 && find(kDesired[1]) >= 0 && find(kDesired[2]) >= 0;
+  derivatives_ = logged ? DerivativeSource::logged : DerivativeSource::estimated;
+  // Where each spooled number comes from in a row.
+  std::vector<int> from_field = {-1, find("t")};
+  for (const char* prefix : {"theta", "tau"}) {
+    for (int j = 1; j <= 3; ++j) from_field.push_back(find(prefix + std::to_string(j)));
+  }
   if (logged) {
-    samples.derivatives = DerivativeSource::logged;
-    samples.differentiator = options.differentiator;
-    samples.logged_check = check_logged_derivatives(table, options);
-    if (options.strict && !samples.logged_check.agree()) {
-      throw InputError(table.source + ": " + derivative_disagreement(samples.logged_check) +
-                       " (--strict); use --estimate-derivatives to fit from theta alone");
+    for (const std::string& name : kDerivatives) from_field.push_back(find(name));
+  }
+  if (desired) {
+    desired_ = static_cast<int>(from_field.size());
+    for (const std::string& name : kDesired) from_field.push_back(find(name));
+  }
+  const int width = static_cast<int>(from_field.size());
+  rows_ = std::make_unique<Rows>(width, source_);
+
+  // The plausibility bound of each column read.
+  std::vector<const PlausibleBound*> bound_of(names.size(), nullptr);
+  for (const PlausibleBound& bound : kPlausible) {
+    for (int j = 1; j <= 3; ++j) {
+      const int c = find(bound.prefix + std::to_string(j));
+      if (c >= 0) bound_of[static_cast<std::size_t>(c)] = &bound;
     }
-    const Columns3 theta(table, "theta"), dtheta(table, "dtheta"), ddtheta(table, "ddtheta"), tau(table, "tau");
-    for (std::size_t row = 0; row < table.rows(); ++row) {
-      if (!in_window(t[row], options)) continue;
-      samples.push_back(t[row], theta[row], dtheta[row], ddtheta[row], tau[row], table.lines[row]);
-      if (desired) samples.tracking_error.push_back((theta[row] - (*desired)[row]).norm());
+  }
+  std::vector<double> row(static_cast<std::size_t>(width));
+  const double* values = nullptr;
+  long line = 0, count = 0, window_first = -1, window_last = -1;
+  double first_t = 0, previous_t = 0;
+  while (next(values, line)) {
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const PlausibleBound* bound = bound_of[c];
+      if (bound == nullptr || std::abs(values[c]) <= bound->limit) continue;
+      std::ostringstream message;
+      message << source_ << ":" << line << ": column " << names[c] << " = " << values[c] << ": beyond any physical value (|"
+              << bound->prefix << "| <= " << bound->limit << " " << bound->unit << "); is the log corrupt?";
+      throw InputError(message.str());
     }
+    const double t = values[from_field[kTime]];
+    if (count > 0 && !(t > previous_t)) {
+      std::ostringstream message;
+      message.precision(10);
+      message << source_ << ":" << line << ": column t = " << t << ": must be greater than the previous row's " << previous_t;
+      throw InputError(message.str());
+    }
+    if (count == 0) first_t = t;
+    previous_t = t;
+    if (in_window(t, options)) {
+      if (window_first < 0) window_first = count;
+      window_last = count + 1;
+    }
+    row[kLine] = static_cast<double>(line);
+    for (int c = 1; c < width; ++c) row[static_cast<std::size_t>(c)] = values[from_field[static_cast<std::size_t>(c)]];
+    rows_->spool.append(row.data());
+    ++count;
+  }
+  if (count < 2) {
+    throw InputError(source_ + ": " + std::to_string(count) + " data row(s): expected at least " +
+                     std::to_string(options.minimum_samples));
+  }
+  sample_period_s_ = (previous_t - first_t) / static_cast<double>(count - 1);
+  if (window_first < 0) window_first = window_last = 0;
+  if (logged) {
+    first_sample_ = window_first;
+    last_sample_ = window_last;
   } else {
-    samples.derivatives = DerivativeSource::estimated;
-    samples.differentiator = options.differentiator;
-    const SavitzkyGolay filter(options.differentiator);
-    const double dt = check_uniform_spacing(table);
-    samples.cutoff_hz = filter.cutoff_hz(dt);
+    const SavitzkyGolay filter(differentiator_);
     const long m = filter.half_width();
-    const long n = static_cast<long>(table.rows());
-    if (n < 2 * m + 1 + options.minimum_samples) {
-      throw InputError(table.source + ": " + std::to_string(n) + " data rows: the differentiator (" +
+    cutoff_hz_ = filter.cutoff_hz(sample_period_s_);
+    if (count < 2 * m + 1 + options.minimum_samples) {
+      throw InputError(source_ + ": " + std::to_string(count) + " data rows: the differentiator (" +
                        std::to_string(2 * m + 1) + "-sample window) needs at least " +
                        std::to_string(2 * m + 1 + options.minimum_samples));
     }
-    // Torque at the sample instants: the mean of the values held on either side of t_k.
-    std::vector<double> tau_at_samples(3 * static_cast<std::size_t>(n));
-    const Columns3 logged_tau(table, "tau");
-    for (long k = 0; k < n; ++k) {
-      const auto row = static_cast<std::size_t>(k);
-      const Eigen::Vector3d tau = logged_tau[row];
-      const Eigen::Vector3d before = k > 0 ? logged_tau[row - 1] : tau;
-      for (int j = 0; j < 3; ++j) tau_at_samples[3 * row + j] = 0.5 * (before[j] + tau[j]);
-    }
-    std::vector<const double*> theta_columns = {table.column("theta1").data(),
-                                                table.column("theta2").data(),
-                                                table.column("theta3").data()};
-    samples.reserve(static_cast<std::size_t>(n - 2 * m));
-    for (long k = m; k < n - m; ++k) {
-      const auto row = static_cast<std::size_t>(k);
-      if (!in_window(t[row], options)) continue;
-      Eigen::Vector3d theta, dtheta, ddtheta, tau;
-      for (int j = 0; j < 3; ++j) {
-        theta[j] = filter.apply(theta_columns[j], k, 0, dt);
-        dtheta[j] = filter.apply(theta_columns[j], k, 1, dt);
-        ddtheta[j] = filter.apply(theta_columns[j], k, 2, dt);
-        tau[j] = filter.apply(tau_at_samples.data() + j, k, 0, dt, 3);
-      }
-      samples.push_back(t[row], theta, dtheta, ddtheta, tau, table.lines[row]);
-      if (desired) {
-        const Eigen::Vector3d logged(theta_columns[0][row], theta_columns[1][row], theta_columns[2][row]);
-        samples.tracking_error.push_back((logged - (*desired)[row]).norm());
-      }
-    }
+    first_sample_ = std::max(window_first, m);
+    last_sample_ = std::max(first_sample_, std::min(window_last, count - m));
   }
-
-  if (static_cast<long>(samples.size()) < options.minimum_samples) {
+  survey(options);
+  if (logged && options.strict && !logged_check_.agree()) {
+    throw InputError(source_ + ": " + derivative_disagreement(logged_check_) +
+                     " (--strict); use --estimate-derivatives to fit from theta alone");
+  }
+  if (size() < options.minimum_samples) {
     std::string window;
     if (options.from_s || options.to_s) {
       window = " in the window [" + (options.from_s ? format_number(*options.from_s) : "start") + ", " +
                (options.to_s ? format_number(*options.to_s) : "end") + "] s";
     }
-    throw InputError(table.source + ": " + std::to_string(samples.size()) + " usable sample(s)" +
-                     window + ": expected at least " + std::to_string(options.minimum_samples));
+    throw InputError(source_ + ": " + std::to_string(size()) + " usable sample(s)" + window + ": expected at least " +
+                     std::to_string(options.minimum_samples));
   }
+}
+
+// One pass over the rows: the spacing (the differentiator needs it even), the logged derivatives
+// against the Savitzky–Golay derivatives of theta, the window's first and last time, and the
+// settled tracking error.
+void IdentificationLog::survey(const LogReadOptions& options) {
+  const int width = rows_->width;
+  const bool logged = derivatives_ == DerivativeSource::logged;
+  const SavitzkyGolay filter(differentiator_);
+  const long m = filter.half_width();
+  const long n = rows_->spool.rows();
+  const double dt = sample_period_s_;
+  bool uneven = false;
+  // Logged derivatives against the filter's (docs/identification.md): over the rows in the window
+  // that have a centred filter window. Allowed: 3 standard deviations of the estimate's noise
+  // (theta's noise σ from its roughness, through the filter's weights) plus 5 % of the logged
+  // signal (what smoothing a real motion changes).
+  Eigen::Vector2d squared_difference = Eigen::Vector2d::Zero(), squared_logged = Eigen::Vector2d::Zero();
+  double squared_roughness = 0;
+  long checked = 0;
+  RowWindow window(width, 2 * m);
+  TransientScan scan;
+  scan.samples = size();
+  double previous_t = 0;
+  const auto check_centre = [&](long k) {  // row k, whose window ends at the newest row
+    const double* row = window.row(k);
+    if (!in_window(row[kTime], options)) return;
+    const double* first = window.row(k - m);
+    for (int j = 0; j < 3; ++j) {
+      const double* theta = first + kTheta + j;
+      squared_roughness += std::pow(row[kTheta + j] - filter.apply(theta, m, 0, dt, width), 2);
+      for (int d = 0; d < 2; ++d) {
+        const double value = row[kLogged + 3 * d + j];
+        squared_difference[d] += std::pow(value - filter.apply(theta, m, d + 1, dt, width), 2);
+        squared_logged[d] += value * value;
+      }
+    }
+    ++checked;
+  };
+  rows_->spool.read([&](const double* rows, long count) {
+    for (long r = 0; r < count; ++r) {
+      const double* row = rows + r * width;
+      const long k = window.count();
+      const double t = row[kTime];
+      if (k > 0) {
+        const double spacing = t - previous_t;
+        if (std::abs(spacing - sample_period_s_) > kSpacingTolerance * sample_period_s_) {
+          if (!logged) {
+            throw InputError(source_ + ":" + std::to_string(static_cast<long>(row[kLine])) + ": column t = " +
+                             format_number(t) + ": spacing " + format_number(spacing) + " s differs from the log's mean " +
+                             format_number(sample_period_s_) +
+                             " s by more than 0.1%; estimating dtheta/ddtheta needs uniform sampling "
+                             "(or log the dtheta1..3 and ddtheta1..3 columns)");
+          }
+          uneven = true;
+        }
+      }
+      previous_t = t;
+      std::copy(row, row + width, window.push());
+      if (k == first_sample_) t_from_ = t;
+      if (k == last_sample_ - 1) t_to_ = t;
+      if (desired_ >= 0 && k >= first_sample_ && k < last_sample_) {
+        const Eigen::Vector3d error(row[kTheta] - row[desired_], row[kTheta + 1] - row[desired_ + 1],
+                                    row[kTheta + 2] - row[desired_ + 2]);
+        scan.first(k - first_sample_, error.norm());
+      }
+      if (logged && k >= 2 * m && k - m < n - m) check_centre(k - m);
+    }
+  });
+  settled_rad_ = scan.settled;
+  if (!logged) return;
+  DerivativeAgreement& check = logged_check_;
+  if (uneven) {
+    check.reason = "the samples are not evenly spaced";
+    return;
+  }
+  if (checked < options.minimum_samples) {
+    check.reason = "too few samples with a full " + std::to_string(2 * m + 1) + "-sample window";
+    return;
+  }
+  const double samples = 3.0 * static_cast<double>(checked);
+  check.checked = true;
+  check.rms_difference = (squared_difference / samples).cwiseSqrt();
+  check.logged_rms = (squared_logged / samples).cwiseSqrt();
+  // The smoothing residual of white noise has variance σ² (1 − ‖w0‖²).
+  const double centre = filter.weights(0).squaredNorm();
+  check.theta_noise_rad = std::sqrt(squared_roughness / samples / std::max(1e-12, 1.0 - centre));
+  for (int d = 0; d < 2; ++d) {
+    const double noise = check.theta_noise_rad * filter.weights(d + 1).norm() / std::pow(dt, d + 1);
+    check.allowed[d] = 3 * noise + 0.05 * check.logged_rms[d] + 1e-12;
+  }
+}
+
+void IdentificationLog::for_each(const std::function<void(const IdentificationSample* samples, long count)>& visit,
+                                 double from) const {
+  const int width = rows_->width;
+  const bool logged = derivatives_ == DerivativeSource::logged;
+  const SavitzkyGolay filter(differentiator_);
+  const long m = logged ? 0 : filter.half_width();
+  const double dt = sample_period_s_;
+  // The window's rows: the spooled row, then τ at the sample instant: the mean of the values
+  // held on either side of t_k (τ_k is held over [t_k, t_{k+1})).
+  const int tau_at = width;
+  RowWindow window(width + 3, 2 * m);
+  std::vector<IdentificationSample> block(static_cast<std::size_t>(kBlock));
+  long filled = 0;
+  const auto emit = [&](long k) {
+    const double* row = window.row(k);
+    if (k < first_sample_ || k >= last_sample_ || row[kTime] < from) return;
+    IdentificationSample& s = block[static_cast<std::size_t>(filled++)];
+    s.t = row[kTime];
+    s.line = static_cast<long>(row[kLine]);
+    if (logged) {
+      for (int j = 0; j < 3; ++j) {
+        s.theta[j] = row[kTheta + j];
+        s.dtheta[j] = row[kLogged + j];
+        s.ddtheta[j] = row[kLogged + 3 + j];
+        s.tau[j] = row[kTau + j];
+      }
+    } else {
+      const double* first = window.row(k - m);
+      for (int j = 0; j < 3; ++j) {
+        const double* theta = first + kTheta + j;
+        s.theta[j] = filter.apply(theta, m, 0, dt, width + 3);
+        s.dtheta[j] = filter.apply(theta, m, 1, dt, width + 3);
+        s.ddtheta[j] = filter.apply(theta, m, 2, dt, width + 3);
+        s.tau[j] = filter.apply(first + tau_at + j, m, 0, dt, width + 3);
+      }
+    }
+    if (desired_ >= 0) {
+      const Eigen::Vector3d error(row[kTheta] - row[desired_], row[kTheta + 1] - row[desired_ + 1],
+                                  row[kTheta + 2] - row[desired_ + 2]);
+      s.tracking_error = error.norm();
+    }
+    if (filled == kBlock) {
+      visit(block.data(), filled);
+      filled = 0;
+    }
+  };
+  const double* previous = nullptr;
+  std::vector<double> previous_tau(3);
+  rows_->spool.read([&](const double* rows, long count) {
+    for (long r = 0; r < count; ++r) {
+      const double* row = rows + r * width;
+      const long k = window.count();
+      if (k >= last_sample_ + m) return;
+      double* into = window.push();
+      std::copy(row, row + width, into);
+      for (int j = 0; j < 3; ++j) {
+        const double before = previous ? previous_tau[static_cast<std::size_t>(j)] : row[kTau + j];
+        into[tau_at + j] = 0.5 * (before + row[kTau + j]);
+        previous_tau[static_cast<std::size_t>(j)] = row[kTau + j];
+      }
+      previous = row;
+      if (k >= 2 * m) emit(k - m);
+    }
+  });
+  if (filled > 0) visit(block.data(), filled);
+}
+
+std::optional<StartupTransient> IdentificationLog::startup_transient() const {
+  if (desired_ < 0 || size() < kTransientMinimumSamples) return std::nullopt;
+  TransientScan scan;
+  scan.samples = size();
+  scan.settled = settled_rad_;
+  const int width = rows_->width;
+  long k = 0;
+  rows_->spool.read([&](const double* rows, long count) {
+    for (long r = 0; r < count; ++r, ++k) {
+      if (k < first_sample_ || k >= last_sample_) continue;
+      const double* row = rows + r * width;
+      const Eigen::Vector3d error(row[kTheta] - row[desired_], row[kTheta + 1] - row[desired_ + 1],
+                                  row[kTheta + 2] - row[desired_ + 2]);
+      scan.second(k - first_sample_, error.norm(), row[kTime]);
+    }
+  });
+  return scan.result();
+}
+
+IdentificationSamples IdentificationLog::collect(double from) const {
+  IdentificationSamples samples;
+  samples.source = source_;
+  samples.derivatives = derivatives_;
+  samples.differentiator = differentiator_;
+  samples.sample_period_s = sample_period_s_;
+  samples.cutoff_hz = cutoff_hz_;
+  samples.logged_check = logged_check_;
+  samples.reserve(static_cast<std::size_t>(size()));
+  for_each([&](const IdentificationSample* block, long count) {
+    for (long i = 0; i < count; ++i) {
+      const IdentificationSample& s = block[i];
+      samples.push_back(s.t, s.theta, s.dtheta, s.ddtheta, s.tau, s.line);
+      if (desired_ >= 0) samples.tracking_error.push_back(s.tracking_error);
+    }
+  }, from);
   return samples;
+}
+
+IdentificationSamples read_identification_log(const std::filesystem::path& file, const LogReadOptions& options) {
+  return IdentificationLog(file, options).collect();
+}
+
+IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options) {
+  return IdentificationLog(table, options).collect();
 }
 
 }  // namespace delta

@@ -2,6 +2,9 @@
 // Samples for identification (docs/model.md §4 log CSV, §5): read from a log, with θ̇ and θ̈ either as
 // logged or estimated by a Savitzky–Golay differentiator, and the time window selected.
 #include <filesystem>
+#include <functional>
+#include <limits>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -12,6 +15,8 @@
 #include "delta/savitzky_golay.hpp"
 
 namespace delta {
+
+struct CsvTable;
 
 enum class DerivativeSource {
   logged,     // the log's dtheta1..3, ddtheta1..3 columns, paired with tau as logged
@@ -83,6 +88,68 @@ struct StartupTransient {
 /// settles, by this definition, within the first half of the samples.
 std::optional<StartupTransient> find_startup_transient(const IdentificationSamples& samples);
 
+/// One sample as a pass over a log gives it.
+struct IdentificationSample {
+  double t = 0;  // [s]
+  long line = 0;  // in the file
+  Eigen::Vector3d theta, dtheta, ddtheta, tau;  // [rad], [rad/s], [rad/s²], [N·m]
+  double tracking_error = 0;  // |θ − θ_d| [rad], when the log has theta1_d..3
+};
+
+/// A log read for identification in constant memory whatever its length: parsed and checked
+/// once (its numbers kept in a RowSpool), its samples derived again, derivatives and all, on each
+/// pass (for_each). The same samples, bit for bit, as read_identification_log holds in memory.
+class IdentificationLog {
+ public:
+  /// Reads and checks the file; the InputErrors of read_identification_log.
+  IdentificationLog(const std::filesystem::path& file, const LogReadOptions& options);
+  /// The same from rows already read (a CsvTable).
+  IdentificationLog(const CsvTable& table, const LogReadOptions& options);
+  ~IdentificationLog();
+  IdentificationLog(IdentificationLog&&) noexcept;
+  IdentificationLog& operator=(IdentificationLog&&) noexcept;
+
+  const std::string& source() const { return source_; }
+  DerivativeSource derivatives() const { return derivatives_; }
+  const SavitzkyGolaySettings& differentiator() const { return differentiator_; }
+  double sample_period_s() const { return sample_period_s_; }
+  double cutoff_hz() const { return cutoff_hz_; }
+  const DerivativeAgreement& logged_check() const { return logged_check_; }
+  bool has_tracking_error() const { return desired_ >= 0; }
+  long size() const { return last_sample_ - first_sample_; }  // samples in the window
+  double t_from() const { return t_from_; }  // [s], first and last sample in the window
+  double t_to() const { return t_to_; }
+  bool spooled_to_disk() const;
+
+  /// Calls visit(samples, count) on consecutive blocks of the window's samples with t >= from,
+  /// in order. Blocks hold at most kBlock samples.
+  void for_each(const std::function<void(const IdentificationSample* samples, long count)>& visit,
+                double from = -std::numeric_limits<double>::infinity()) const;
+  static constexpr long kBlock = 1024;
+
+  /// find_startup_transient over this log's samples.
+  std::optional<StartupTransient> startup_transient() const;
+  /// The samples in memory (plots, tests), from `from`.
+  IdentificationSamples collect(double from = -std::numeric_limits<double>::infinity()) const;
+
+ private:
+  struct Rows;
+  void read(const std::string& source, const std::vector<std::string>& names,
+            const std::function<bool(const double*& values, long& line)>& next, const LogReadOptions& options);
+  void survey(const LogReadOptions& options);
+  std::string source_;
+  LogReadOptions options_;
+  std::unique_ptr<Rows> rows_;  // the spool and where each column is in it
+  DerivativeSource derivatives_ = DerivativeSource::logged;
+  SavitzkyGolaySettings differentiator_;
+  double sample_period_s_ = 0, cutoff_hz_ = 0;
+  DerivativeAgreement logged_check_;
+  int desired_ = -1;  // spool column of theta1_d, or -1
+  long first_sample_ = 0, last_sample_ = 0;  // rows [first, last) are the window's samples
+  double t_from_ = 0, t_to_ = 0;
+  double settled_rad_ = 0;  // largest tracking error over the last half of the samples
+};
+
 /// Reads a log CSV: header-named columns in any order, extra columns ignored; needs t,
 /// theta1..3, tau1..3. When any of dtheta1..3 / ddtheta1..3 is missing (or
 /// estimate_derivatives), θ̇ and θ̈ come from the Savitzky–Golay differentiator, which needs
@@ -94,7 +161,6 @@ std::optional<StartupTransient> find_startup_transient(const IdentificationSampl
 IdentificationSamples read_identification_log(const std::filesystem::path& file,
                                               const LogReadOptions& options);
 
-struct CsvTable;
 /// The same from a table read by read_csv with identification_log_columns().
 IdentificationSamples identification_samples(const CsvTable& table, const LogReadOptions& options);
 /// {required, optional} columns of an identification log (optional: the derivatives, and the

@@ -2,6 +2,7 @@
 // Identification (docs/model.md §5): the lumped model's base parameters fitted to logged torques,
 // the rod split α tested against the paper's 2/3, and the fitted models compared.
 #include <array>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -75,7 +76,20 @@ struct ModelFit {
   double relative_rms = 0;  // residual RMS / torque RMS, all joints
 };
 
-/// A set of samples turned into regression data (built once, used by every fit).
+/// The regression matrix Z = [Y | ∂τ/∂k | τ], three rows (joints) a sample: the regressor, the
+/// rigid model's rod coupling column and the measured torque. Every fit identify makes is
+/// min |Z (C x − c)| for some columns C and target c in these 13 coordinates.
+inline constexpr int kCouplingColumn = kParameterCount;
+inline constexpr int kTorqueColumn = kParameterCount + 1;
+inline constexpr int kRegressionColumns = kParameterCount + 2;
+using RegressionVector = Eigen::Matrix<double, kRegressionColumns, 1>;
+using RegressionRows = Eigen::Matrix<double, 3, kRegressionColumns, Eigen::RowMajor>;
+
+/// Z's three rows at a sample. Throws InputError (naming `source`, the line and the pose) at a
+/// singular or unreachable logged pose.
+RegressionRows regression_rows(const Mechanism& mechanism, const IdentificationSample& sample, const std::string& source);
+
+/// A set of samples turned into regression data, in memory (plots; docs/identification.md).
 struct RegressionData {
   RowMajorMatrix design;           // 3N × kParameterCount, Y of each sample stacked
   Eigen::VectorXd coupling;        // 3N, ∂τ/∂k (the rigid model's rod coupling column)
@@ -83,6 +97,95 @@ struct RegressionData {
 };
 /// Throws InputError (naming the file and line) at a singular or unreachable logged pose.
 RegressionData build_regression(const IdentificationSamples& samples, const Mechanism& mechanism);
+
+/// Everything least squares needs of Z, whatever the number of samples: per joint j the upper
+/// triangular R_j with R_jᵀ R_j = Z_jᵀ Z_j (Z_j: the rows of joint j), over the columns in use
+/// (the friction columns only when friction is fitted).
+struct RegressionFactors {
+  std::vector<int> columns;              // Z's columns kept, ascending
+  std::array<Eigen::MatrixXd, 3> joint;  // R_j
+  Eigen::MatrixXd all;                   // R of all rows
+  long samples = 0;
+  /// v on the kept columns (InputError-free: v must be zero on the others).
+  Eigen::VectorXd kept(const RegressionVector& v) const;
+  double norm(const RegressionVector& v) const;           // |Z v|
+  Eigen::Vector3d joint_rms(const RegressionVector& v) const;  // rms of Z v over the samples, per joint
+};
+
+/// One least-squares fit: min |Z (C x − c)| with x_i >= 0 for i >= unbounded.
+struct FitDesign {
+  Eigen::Matrix<double, kRegressionColumns, Eigen::Dynamic> columns;  // C
+  RegressionVector target;                                            // c
+  int unbounded = 0;
+};
+
+/// Which samples identify fits, and where their errors are shared.
+struct SampleSpan {
+  long samples = 0;
+  double t_from = 0, t_to = 0;  // [s]
+  long correlated = 0;  // samples apart that share an error by construction (2M for Savitzky–Golay derivatives)
+};
+
+/// What identify needs of its samples: their factors, the fits, and each fit's honest covariance.
+class RegressionSource {
+ public:
+  virtual ~RegressionSource() = default;
+  virtual const RegressionFactors& factors() const = 0;
+  virtual const SampleSpan& span() const = 0;
+  virtual LinearSolution solve(const FitDesign& fit, const LossSettings& loss) const = 0;
+  /// The Newey–West covariance (robust_covariance.hpp) of each fit at its solution, at `lag`.
+  virtual std::vector<Eigen::MatrixXd> honest_covariances(const std::vector<const FitDesign*>& fits,
+                                                          const std::vector<const LinearSolution*>& solutions,
+                                                          long lag, const LossSettings& loss) const = 0;
+};
+
+/// Samples of one or more logs (one after the other, as one record) with t >= from, in memory that
+/// does not grow with them: one pass now for the factors (Ceres fits the small triangular
+/// problems they give), one later for all the honest covariances. Least squares only.
+class StreamingRegression final : public RegressionSource {
+ public:
+  StreamingRegression(std::vector<const IdentificationLog*> logs, const Mechanism& mechanism, bool friction,
+                      double from = -std::numeric_limits<double>::infinity());
+  /// The logs of several parts, pooled: their factors merged, no pass over the samples.
+  StreamingRegression(const std::vector<const StreamingRegression*>& parts);
+  const RegressionFactors& factors() const override { return factors_; }
+  const SampleSpan& span() const override { return span_; }
+  LinearSolution solve(const FitDesign& fit, const LossSettings& loss) const override;
+  std::vector<Eigen::MatrixXd> honest_covariances(const std::vector<const FitDesign*>& fits,
+                                                  const std::vector<const LinearSolution*>& solutions, long lag,
+                                                  const LossSettings& loss) const override;
+
+ private:
+  std::vector<const IdentificationLog*> logs_;
+  const Mechanism* mechanism_;
+  double from_;
+  RegressionFactors factors_;
+  SampleSpan span_;
+};
+
+/// The same with Z's rows held in memory: every sample is a residual block (robust losses), and
+/// the fits and covariances are computed from the rows directly (the independent check of the
+/// streaming path).
+class InMemoryRegression final : public RegressionSource {
+ public:
+  InMemoryRegression(const IdentificationSamples& samples, const Mechanism& mechanism, bool friction);
+  /// The samples of logs, with t >= from.
+  InMemoryRegression(const std::vector<const IdentificationLog*>& logs, const Mechanism& mechanism, bool friction,
+                     double from = -std::numeric_limits<double>::infinity());
+  const RegressionFactors& factors() const override { return factors_; }
+  const SampleSpan& span() const override { return span_; }
+  LinearSolution solve(const FitDesign& fit, const LossSettings& loss) const override;
+  std::vector<Eigen::MatrixXd> honest_covariances(const std::vector<const FitDesign*>& fits,
+                                                  const std::vector<const LinearSolution*>& solutions, long lag,
+                                                  const LossSettings& loss) const override;
+
+ private:
+  void add(const RegressionRows& rows);
+  void finish(bool friction);
+  std::vector<double> rows_;  // Z, row-major, 3 rows of kRegressionColumns a sample
+  RegressionFactors factors_;
+  SampleSpan span_;
+};
 
 struct IdentificationResult {
   long samples = 0;
@@ -105,10 +208,13 @@ struct IdentificationResult {
 /// α_G in the gravity terms); rotor inertia included, no friction.
 ParameterVector split_parameters(const Mechanism& mechanism, double inertial, double gravity);
 
+IdentificationResult identify(const RegressionSource& source, const Mechanism& mechanism,
+                              const IdentifyOptions& options);
+/// The same on samples in memory (InMemoryRegression).
 IdentificationResult identify(const IdentificationSamples& samples, const Mechanism& mechanism,
                               const IdentifyOptions& options);
 
 /// Residual RMS per joint [N·m] and relative RMS of a model on other data (validation).
-ModelFit evaluate_model(const ModelFit& model, const RegressionData& data);
+ModelFit evaluate_model(const ModelFit& model, const RegressionFactors& data);
 
 }  // namespace delta

@@ -2,6 +2,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <memory>
 #include <sstream>
 
 #include <boost/math/special_functions/gamma.hpp>
@@ -132,26 +134,27 @@ std::optional<std::filesystem::path> run_config_beside(const std::filesystem::pa
 }
 
 nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechanism& mechanism,
-                                    const IdentificationSamples& samples, const IdentifyOutcome& outcome) {
+                                    const IdentificationLog& log, const std::string& source,
+                                    const IdentifyOutcome& outcome) {
   const IdentificationResult& r = outcome.result;
   const auto& info = parameter_info();
   nlohmann::json report;
   report["version"] = kVersion;
-  report["log"] = samples.source;
+  report["log"] = source;
   report["samples"] = r.samples;
   report["window"] = {r.t_from, r.t_to};
   nlohmann::json derivatives;
-  if (samples.derivatives == DerivativeSource::logged) {
+  if (log.derivatives() == DerivativeSource::logged) {
     derivatives["source"] = "logged";
-    derivatives["check"] = derivative_check_json(samples.logged_check);
+    derivatives["check"] = derivative_check_json(log.logged_check());
   } else {
     derivatives["source"] = "savitzky_golay";
-    derivatives["order"] = samples.differentiator.order;
-    derivatives["half_width"] = samples.differentiator.half_width;
-    derivatives["window_s"] = (2 * samples.differentiator.half_width + 1) * samples.sample_period_s;
-    derivatives["cutoff_hz"] = samples.cutoff_hz;
+    derivatives["order"] = log.differentiator().order;
+    derivatives["half_width"] = log.differentiator().half_width;
+    derivatives["window_s"] = (2 * log.differentiator().half_width + 1) * log.sample_period_s();
+    derivatives["cutoff_hz"] = log.cutoff_hz();
   }
-  derivatives["sample_period_s"] = samples.sample_period_s;
+  derivatives["sample_period_s"] = log.sample_period_s();
   report["derivatives"] = derivatives;
   report["mechanism"] = {{"source", mechanism.source},
                          {"gravity", mechanism.gravity},
@@ -169,7 +172,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   report["friction"] = request.options.friction;
   report["covariance"] = {{"method", "newey-west bartlett"},
                           {"lag_samples", r.covariance_lag},
-                          {"lag_s", static_cast<double>(r.covariance_lag) * samples.sample_period_s},
+                          {"lag_s", static_cast<double>(r.covariance_lag) * log.sample_period_s()},
                           {"correlated_samples", r.covariance_correlated}};
 
   nlohmann::json parameters = nlohmann::json::object();
@@ -302,44 +305,63 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const std::optional<std::filesystem::path> beside = request.config ? std::nullopt : run_config_beside(request.log);
   Mechanism mechanism = load_mechanism(request.config ? request.config : beside, request.overrides);
   if (request.coulomb_velocity) mechanism.coulomb_velocity = *request.coulomb_velocity;
-  IdentificationSamples samples = read_identification_log(request.log, request.read);
+  const IdentificationLog log(request.log, request.read);
+  // Least squares streams the samples (memory does not grow with the log); a robust loss
+  // reweights every sample at every iteration, so it holds them in memory.
+  const bool in_memory = request.options.loss.type != LossSettings::Type::none;
+  const bool friction = request.options.friction;
+  const auto source_of = [&](const std::vector<const IdentificationLog*>& logs,
+                             double from) -> std::unique_ptr<RegressionSource> {
+    if (in_memory) return std::make_unique<InMemoryRegression>(logs, mechanism, friction, from);
+    return std::make_unique<StreamingRegression>(logs, mechanism, friction, from);
+  };
+  constexpr double kAll = -std::numeric_limits<double>::infinity();
   IdentifyOutcome outcome;
+  std::string source = log.source();
+  std::vector<IdentificationLog> others;
   if (!request.pooled_with.empty()) {
     // Several logs: each alone, then all together.
-    auto splits_of = [&](const IdentificationSamples& log) {
-      const IdentificationResult alone = identify(log, mechanism, request.options);
-      return LogSplits{log.source, alone.samples, alone.t_from, alone.t_to, alone.joint, alone.inertial, alone.gravity};
-    };
-    outcome.per_log.push_back(splits_of(samples));
-    IdentificationSamples pooled = samples;
+    std::vector<const IdentificationLog*> logs = {&log};
     for (const std::filesystem::path& file : request.pooled_with) {
-      const IdentificationSamples other = read_identification_log(file, request.read);
-      if (!other.logged_check.agree()) {
-        outcome.warnings.push_back(other.source + ": " + derivative_disagreement(other.logged_check));
+      others.emplace_back(file, request.read);
+      const IdentificationLog& other = others.back();
+      if (!other.logged_check().agree()) {
+        outcome.warnings.push_back(other.source() + ": " + derivative_disagreement(other.logged_check()));
       }
-      outcome.per_log.push_back(splits_of(other));
-      pooled.append(other);
+      source += " + " + other.source();
     }
-    samples = std::move(pooled);
-    outcome.result = identify(samples, mechanism, request.options);
+    for (const IdentificationLog& other : others) logs.push_back(&other);
+    std::vector<std::unique_ptr<RegressionSource>> alone;
+    for (const IdentificationLog* each : logs) {
+      alone.push_back(source_of({each}, kAll));
+      const IdentificationResult r = identify(*alone.back(), mechanism, request.options);
+      outcome.per_log.push_back(LogSplits{each->source(), r.samples, r.t_from, r.t_to, r.joint, r.inertial, r.gravity});
+    }
+    if (in_memory) {
+      outcome.result = identify(*source_of(logs, kAll), mechanism, request.options);
+    } else {
+      std::vector<const StreamingRegression*> parts;
+      for (const auto& part : alone) parts.push_back(static_cast<const StreamingRegression*>(part.get()));
+      outcome.result = identify(StreamingRegression(parts), mechanism, request.options);
+    }
     const double tolerance = request.options.split_tolerance;
     std::vector<const SplitEstimate*> inertial, gravity;
-    for (const LogSplits& log : outcome.per_log) {
-      inertial.push_back(&log.inertial);
-      gravity.push_back(&log.gravity);
+    for (const LogSplits& each : outcome.per_log) {
+      inertial.push_back(&each.inertial);
+      gravity.push_back(&each.gravity);
     }
     outcome.inertial_agreement = split_agreement(inertial, tolerance);
     outcome.gravity_agreement = split_agreement(gravity, tolerance);
     outcome.agreement_statement = agreement_text(outcome.per_log.size(), outcome.inertial_agreement, outcome.gravity_agreement, tolerance);
   } else {
-    outcome.result = identify(samples, mechanism, request.options);
+    outcome.result = identify(*source_of({&log}, kAll), mechanism, request.options);
   }
   // A log fitted from its start that starts with a tracking transient: fit without it too.
   if (!request.read.from_s && request.pooled_with.empty()) {
-    if (const std::optional<StartupTransient> transient = find_startup_transient(samples)) {
-      const IdentificationSamples steady = samples.from(transient->suggested_from_s);
-      if (static_cast<long>(steady.size()) >= request.read.minimum_samples) {
-        outcome.transient = TransientHint{*transient, identify(steady, mechanism, request.options).joint};
+    if (const std::optional<StartupTransient> transient = log.startup_transient()) {
+      const std::unique_ptr<RegressionSource> steady = source_of({&log}, transient->suggested_from_s);
+      if (steady->span().samples >= request.read.minimum_samples) {
+        outcome.transient = TransientHint{*transient, identify(*steady, mechanism, request.options).joint};
       }
     }
   }
@@ -352,25 +374,25 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
                                      "no --config: the regressor and the split test assume the default mechanism of docs/model.md §1 "
                                      "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");
   }
-  if (!samples.logged_check.agree()) {
-    const std::string warning = samples.source + ": " + derivative_disagreement(samples.logged_check) +
+  if (!log.logged_check().agree()) {
+    const std::string warning = log.source() + ": " + derivative_disagreement(log.logged_check()) +
                                 "; the fit trusts them (--estimate-derivatives fits from theta alone, --strict refuses)";
     outcome.warnings.push_back(warning);
     outcome.result.statements.push_back(warning);
   }
   if (request.validate) {
-    const IdentificationSamples other = read_identification_log(*request.validate, request.read);
-    if (!other.logged_check.agree()) {
-      outcome.warnings.push_back(other.source + ": " + derivative_disagreement(other.logged_check));
+    const IdentificationLog other(*request.validate, request.read);
+    if (!other.logged_check().agree()) {
+      outcome.warnings.push_back(other.source() + ": " + derivative_disagreement(other.logged_check()));
     }
-    const RegressionData data = build_regression(other, mechanism);
+    const StreamingRegression data({&other}, mechanism, friction);
     std::vector<ModelFit> validation;
-    for (const ModelFit& model : outcome.result.models) validation.push_back(evaluate_model(model, data));
+    for (const ModelFit& model : outcome.result.models) validation.push_back(evaluate_model(model, data.factors()));
     outcome.validation = validation;
-    outcome.validation_samples = static_cast<long>(other.size());
+    outcome.validation_samples = other.size();
   }
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  outcome.report = make_identify_report(request, mechanism, samples, outcome);
+  outcome.report = make_identify_report(request, mechanism, log, source, outcome);
   return outcome;
 }
 

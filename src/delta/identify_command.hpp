@@ -83,8 +83,10 @@ std::optional<std::filesystem::path> run_config_beside(const std::filesystem::pa
 IdentifyOutcome run_identification(const IdentifyRequest& request);
 
 /// The report document (schemas/identify-report.schema.json).
+/// `log` is the (first) log fitted, `source` the name of what was fitted ("a.csv + b.csv" pooled).
 nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechanism& mechanism,
-                                    const IdentificationSamples& samples, const IdentifyOutcome& outcome);
+                                    const IdentificationLog& log, const std::string& source,
+                                    const IdentifyOutcome& outcome);
 
 /// A few lines for the terminal.
 std::string identify_summary_text(const IdentifyOutcome& outcome);

@@ -241,7 +241,7 @@ bool is_bounded_optimum(const RowMajorMatrix& a, const Eigen::VectorXd& b, const
 
 LinearSolution solve_linear(const LinearProblem& problem, const LossSettings& loss) {
   const long p = problem.design.cols();
-  const long rows = problem.design.rows();
+  const long rows = problem.observations > 0 ? problem.observations : problem.design.rows();
   LinearSolution solution;
   if (p == 0) return solution;
   const double degrees_of_freedom = static_cast<double>(std::max(rows - p, 1L));
@@ -265,7 +265,7 @@ LinearSolution solve_linear(const LinearProblem& problem, const LossSettings& lo
     solution = solve_with_ceres(r, projected, problem.lower, cold, p, nullptr);
     if (!problem.start && !is_bounded_optimum(r, projected, problem.lower, solution.value)) {
       const int cold_iterations = solution.iterations;
-      LinearProblem compressed{r, projected, problem.lower, static_cast<int>(p), std::nullopt};
+      LinearProblem compressed{r, projected, problem.lower, static_cast<int>(p), 0, std::nullopt};
       solution = solve_with_ceres(r, projected, problem.lower, bounded_normal_solution(compressed), p, nullptr);
       solution.iterations += cold_iterations;
       solution.restarted = true;

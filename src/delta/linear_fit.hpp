@@ -27,6 +27,10 @@ struct LinearProblem {
   Eigen::VectorXd target;     // b
   Eigen::VectorXd lower;      // p, -inf where unbounded
   int rows_per_block = 3;
+  /// Rows the problem stands for, when `design` is the triangular factor of a taller problem
+  /// (same optimum, covariance and residual sum of squares; the degrees of freedom need the
+  /// real count). 0: design.rows(). Least squares only.
+  long observations = 0;
   /// Where Ceres starts. Unset: least squares start from 0 (and, if Ceres stalls on an
   /// active bound, once more from the active-set optimum of the normal equations); with a
   /// robust loss, from that least-squares optimum. Set: only from here.

@@ -45,6 +45,13 @@ Eigen::MatrixXd newey_west_covariance(const RowMajorMatrix& design, const Eigen:
     const Eigen::MatrixXd gamma = scores.topRows(n - l).transpose() * scores.bottomRows(n - l);
     meat += weight * (gamma + gamma.transpose());
   }
+  return newey_west_sandwich(bread, meat, n, lag);
+}
+
+Eigen::MatrixXd newey_west_sandwich(const Eigen::MatrixXd& bread, const Eigen::MatrixXd& meat, long n, long lag) {
+  const long p = bread.rows();
+  const Eigen::MatrixXd undefined = Eigen::MatrixXd::Constant(p, p, std::numeric_limits<double>::quiet_NaN());
+  if (p == 0 || n <= p) return undefined;
   const Eigen::LDLT<Eigen::MatrixXd> factor(bread);
   if (factor.info() != Eigen::Success || !(factor.vectorD().minCoeff() > 0)) return undefined;
   const Eigen::MatrixXd inverse = factor.solve(Eigen::MatrixXd::Identity(p, p));

@@ -17,6 +17,10 @@ namespace delta {
 Eigen::MatrixXd newey_west_covariance(const RowMajorMatrix& design, const Eigen::VectorXd& residual,
                                       int rows_per_block, long lag, const LossSettings& loss = {});
 
+/// H⁻¹ S H⁻¹ · n/(n − p), widened by the fixed-b critical value at this lag, from the bread H and
+/// the meat S (newey_west_covariance's, or NeweyWestAccumulator's); NaNs when H is singular.
+Eigen::MatrixXd newey_west_sandwich(const Eigen::MatrixXd& bread, const Eigen::MatrixXd& meat, long samples, long lag);
+
 /// The bandwidth [samples] the fits use: the Newey–West (1994) rule ⌈4 (n/100)^(2/9)⌉, at least
 /// `correlation_samples` (how far apart two samples still share an error: for derivatives from a
 /// Savitzky–Golay window of 2M+1 samples, 2M), and at most n/4.

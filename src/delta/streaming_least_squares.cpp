@@ -1,0 +1,54 @@
+#include "delta/streaming_least_squares.hpp"
+
+namespace delta {
+
+TriangularFactor::TriangularFactor(int columns) : stack_(Eigen::MatrixXd::Zero(columns + kPendingRows, columns)) {}
+
+void TriangularFactor::compress() {
+  const int c = columns();
+  if (pending_ == 0) return;
+  qr_.compute(stack_.topRows(c + pending_));
+  stack_.topRows(c) = qr_.matrixQR().topRows(c).triangularView<Eigen::Upper>();
+  pending_ = 0;
+}
+
+void TriangularFactor::merge(const Eigen::MatrixXd& r) {
+  for (Eigen::Index i = 0; i < r.rows(); ++i) add(r.row(i));
+}
+
+Eigen::MatrixXd TriangularFactor::factor() {
+  compress();
+  return stack_.topRows(columns());
+}
+
+NeweyWestAccumulator::NeweyWestAccumulator(int parameters, long lag)
+    : lag_(lag), ring_(Eigen::MatrixXd::Zero(parameters, lag + 1)), sum_(Eigen::VectorXd::Zero(parameters)),
+      outer_(Eigen::MatrixXd::Zero(parameters, parameters)) {}
+
+void NeweyWestAccumulator::step(const Eigen::Ref<const Eigen::VectorXd>& entering, long slot) {
+  sum_ -= ring_.col(slot);
+  ring_.col(slot) = entering;
+  // The box sum afresh every L+1 steps, so that rounding does not accumulate over a long log.
+  if (slot == lag_) {
+    sum_ = ring_.rowwise().sum();
+  } else {
+    sum_ += entering;
+  }
+  outer_.selfadjointView<Eigen::Lower>().rankUpdate(sum_);
+}
+
+void NeweyWestAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& score) {
+  step(score, count_ % (lag_ + 1));
+  ++count_;
+}
+
+Eigen::MatrixXd NeweyWestAccumulator::meat() const {
+  NeweyWestAccumulator tail = *this;
+  // The boxes that start before the last score and run past it.
+  const Eigen::VectorXd zero = Eigen::VectorXd::Zero(sum_.size());
+  for (long k = count_; k < count_ + lag_; ++k) tail.step(zero, k % (lag_ + 1));
+  Eigen::MatrixXd s = tail.outer_.selfadjointView<Eigen::Lower>();
+  return s / static_cast<double>(lag_ + 1);
+}
+
+}  // namespace delta
