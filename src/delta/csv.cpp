@@ -4,11 +4,15 @@
 #include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <system_error>
 
 #include <unistd.h>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 #include <zlib.h>
 
 #include "delta/errors.hpp"
@@ -132,15 +136,53 @@ int CsvRowReader::index(const std::string& name) const {
   return it == names_.end() ? -1 : static_cast<int>(it - names_.begin());
 }
 
+namespace {
+
+// Calls field(start, stop) for each comma-separated field of a line, in order: the commas found
+// 16 bytes at a time (SSE2) where the compiler has it, else by memchr.
+template <class Field>
+void for_each_field(std::string_view line, Field&& field) {
+  const char* data = line.data();
+  const std::size_t size = line.size();
+  std::size_t start = 0;
+#if defined(__SSE2__)
+  const __m128i comma = _mm_set1_epi8(',');
+  std::size_t block = 0;
+  for (; block + 16 <= size; block += 16) {
+    unsigned mask = static_cast<unsigned>(
+        _mm_movemask_epi8(_mm_cmpeq_epi8(_mm_loadu_si128(reinterpret_cast<const __m128i*>(data + block)), comma)));
+    while (mask != 0) {
+      const std::size_t at = block + static_cast<std::size_t>(__builtin_ctz(mask));
+      field(start, at);
+      start = at + 1;
+      mask &= mask - 1;
+    }
+  }
+  for (std::size_t at = block; at < size; ++at) {
+    if (data[at] == ',') {
+      field(start, at);
+      start = at + 1;
+    }
+  }
+#else
+  while (const void* found = std::memchr(data + start, ',', size - start)) {
+    const std::size_t at = static_cast<std::size_t>(static_cast<const char*>(found) - data);
+    field(start, at);
+    start = at + 1;
+  }
+#endif
+  field(start, size);
+}
+
+}  // namespace
+
 bool CsvRowReader::next() {
-  while (lines_->next(text_)) {
+  std::string_view line;
+  while (lines_->next(line)) {
     line_ = lines_->line_number();
-    const std::string_view line(text_);
     if (trim_view(line).empty()) continue;
-    std::size_t field = 0, start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      const std::size_t stop = comma == std::string_view::npos ? line.size() : comma;
+    std::size_t field = 0;
+    for_each_field(line, [&](std::size_t start, std::size_t stop) {
       if (field < fields_ && column_of_field_[field] >= 0) {
         const auto c = static_cast<std::size_t>(column_of_field_[field]);
         const std::string_view cell = trim_view(line.substr(start, stop - start));
@@ -157,9 +199,7 @@ bool CsvRowReader::next() {
         values_[c] = value;
       }
       ++field;
-      if (comma == std::string_view::npos) break;
-      start = comma + 1;
-    }
+    });
     if (field != fields_) {
       throw InputError(source_ + ":" + std::to_string(line_) + ": expected " + std::to_string(fields_) +
                        " fields, got " + std::to_string(field));

@@ -44,7 +44,7 @@ constexpr int kLine = 0, kTime = 1, kTheta = 2, kTau = 5, kLogged = 8;
 class RowWindow {
  public:
   RowWindow(int width, long keep)
-      : width_(width), keep_(keep), capacity_(keep + 4096), buffer_(static_cast<std::size_t>(capacity_ * width)) {}
+      : width_(width), keep_(keep), capacity_(keep + 256), buffer_(static_cast<std::size_t>(capacity_ * width)) {}
   double* push() {
     if (filled_ == capacity_) {
       std::copy(buffer_.end() - keep_ * width_, buffer_.end(), buffer_.begin());
@@ -361,13 +361,13 @@ void IdentificationLog::survey(const LogReadOptions& options) {
   const auto check_centre = [&](long k) {  // row k, whose window ends at the newest row
     const double* row = window.row(k);
     if (!in_window(row[kTime], options)) return;
-    const double* first = window.row(k - m);
+    double estimate[9];  // derivative d of theta_j at 3 d + j
+    filter.apply3(window.row(k - m) + kTheta, width, 3, dt, estimate);
     for (int j = 0; j < 3; ++j) {
-      const double* theta = first + kTheta + j;
-      squared_roughness += std::pow(row[kTheta + j] - filter.apply(theta, m, 0, dt, width), 2);
+      squared_roughness += std::pow(row[kTheta + j] - estimate[j], 2);
       for (int d = 0; d < 2; ++d) {
         const double value = row[kLogged + 3 * d + j];
-        squared_difference[d] += std::pow(value - filter.apply(theta, m, d + 1, dt, width), 2);
+        squared_difference[d] += std::pow(value - estimate[3 * (d + 1) + j], 2);
         squared_logged[d] += value * value;
       }
     }
@@ -455,12 +455,13 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
       }
     } else {
       const double* first = window.row(k - m);
+      double theta[9];
+      filter.apply3(first + kTheta, width + 3, 3, dt, theta);
+      filter.apply3(first + tau_at, width + 3, 1, dt, s.tau.data());
       for (int j = 0; j < 3; ++j) {
-        const double* theta = first + kTheta + j;
-        s.theta[j] = filter.apply(theta, m, 0, dt, width + 3);
-        s.dtheta[j] = filter.apply(theta, m, 1, dt, width + 3);
-        s.ddtheta[j] = filter.apply(theta, m, 2, dt, width + 3);
-        s.tau[j] = filter.apply(first + tau_at + j, m, 0, dt, width + 3);
+        s.theta[j] = theta[j];
+        s.dtheta[j] = theta[3 + j];
+        s.ddtheta[j] = theta[6 + j];
       }
     }
     if (desired_ >= 0) {

@@ -154,4 +154,24 @@ bool TextLines::next(std::string& line) {
   return true;
 }
 
+bool TextLines::next(std::string_view& line) {
+  if (position_ < filled_) {
+    const char* start = chunk_.data() + position_;
+    const std::size_t available = filled_ - position_;
+    if (const char* newline = static_cast<const char*>(std::memchr(start, '\n', available))) {
+      const auto length = static_cast<std::size_t>(newline - start);
+      if (length <= max_line_bytes_ && std::memchr(start, '\0', length) == nullptr) {
+        position_ += length + 1;
+        ++line_number_;
+        line = std::string_view(start, length);
+        return true;
+      }
+    }
+  }
+  // A line across chunks, or one to report: the copying reader.
+  if (!next(joined_)) return false;
+  line = joined_;
+  return true;
+}
+
 }  // namespace delta

@@ -10,6 +10,7 @@
 #include <istream>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace delta {
@@ -42,6 +43,9 @@ class TextLines {
   /// (binary data), a line longer than the cap, a read error, or gzip data that is corrupt or
   /// ends early (a truncated file).
   bool next(std::string& line);
+  /// The same without a copy where it can: `line` views the reader's buffer, valid until the
+  /// next call.
+  bool next(std::string_view& line);
   /// 1-based number of the line last returned.
   long line_number() const { return line_number_; }
   const std::string& source() const { return source_; }
@@ -62,6 +66,7 @@ class TextLines {
   struct Inflate;           // zlib's stream and its compressed input, for gzip
   std::unique_ptr<Inflate> inflate_;
   long line_number_ = 0;
+  std::string joined_;  // a line that spans two chunks, for next(std::string_view&)
 };
 
 }  // namespace delta

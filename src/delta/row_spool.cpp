@@ -7,6 +7,7 @@
 #include <utility>
 
 #include <fcntl.h>
+#include <sys/mman.h>
 #include <unistd.h>
 
 #include "delta/errors.hpp"
@@ -26,26 +27,44 @@ int open_temporary_file() {
   return descriptor;
 }
 
+constexpr std::size_t kHugePage = std::size_t{2} << 20;
+
 }  // namespace
 
-RowSpool::RowSpool(int width, std::string name) : width_(width), name_(std::move(name)) {
-  buffer_.reserve(kMemoryBytes / sizeof(double));
-}
+// kMemoryBytes aligned to a huge page and advised to use them: first touching 16 MB in 4 KiB
+// pages costs thousands of page faults, which on a virtual machine is a good part of a run.
+struct RowSpool::Memory {
+  double* data;
+  Memory() : data(static_cast<double*>(std::aligned_alloc(kHugePage, kMemoryBytes))) {
+    if (data == nullptr) throw std::bad_alloc();
+#ifdef MADV_HUGEPAGE
+    ::madvise(data, kMemoryBytes, MADV_HUGEPAGE);
+#endif
+  }
+  ~Memory() { std::free(data); }
+  Memory(const Memory&) = delete;
+  Memory& operator=(const Memory&) = delete;
+};
+
+RowSpool::RowSpool(int width, std::string name) : width_(width), name_(std::move(name)), memory_(std::make_unique<Memory>()) {}
 
 RowSpool::~RowSpool() {
   if (descriptor_ >= 0) ::close(descriptor_);
 }
 
 RowSpool::RowSpool(RowSpool&& other) noexcept
-    : width_(other.width_), name_(std::move(other.name_)), buffer_(std::move(other.buffer_)), rows_(other.rows_),
-      rows_on_disk_(other.rows_on_disk_), descriptor_(std::exchange(other.descriptor_, -1)), memory_only_(other.memory_only_) {}
+    : width_(other.width_), name_(std::move(other.name_)), memory_(std::move(other.memory_)), used_(other.used_),
+      overflow_(std::move(other.overflow_)), rows_(other.rows_), rows_on_disk_(other.rows_on_disk_),
+      descriptor_(std::exchange(other.descriptor_, -1)), memory_only_(other.memory_only_) {}
 
 RowSpool& RowSpool::operator=(RowSpool&& other) noexcept {
   if (this != &other) {
     if (descriptor_ >= 0) ::close(descriptor_);
     width_ = other.width_;
     name_ = std::move(other.name_);
-    buffer_ = std::move(other.buffer_);
+    memory_ = std::move(other.memory_);
+    used_ = other.used_;
+    overflow_ = std::move(other.overflow_);
     rows_ = other.rows_;
     rows_on_disk_ = other.rows_on_disk_;
     descriptor_ = std::exchange(other.descriptor_, -1);
@@ -55,8 +74,18 @@ RowSpool& RowSpool::operator=(RowSpool&& other) noexcept {
 }
 
 void RowSpool::append(const double* row) {
-  if (!memory_only_ && buffer_.size() + static_cast<std::size_t>(width_) > kMemoryBytes / sizeof(double)) spill();
-  buffer_.insert(buffer_.end(), row, row + width_);
+  const auto width = static_cast<std::size_t>(width_);
+  if (memory_only_) {
+    overflow_.insert(overflow_.end(), row, row + width);
+  } else {
+    if (used_ + width > kMemoryBytes / sizeof(double)) spill();
+    if (memory_only_) {
+      overflow_.insert(overflow_.end(), row, row + width);
+    } else {
+      std::copy(row, row + width, memory_->data + used_);
+      used_ += width;
+    }
+  }
   ++rows_;
 }
 
@@ -68,8 +97,8 @@ void RowSpool::spill() {
       return;
     }
   }
-  const char* data = reinterpret_cast<const char*>(buffer_.data());
-  std::size_t left = buffer_.size() * sizeof(double);
+  const char* data = reinterpret_cast<const char*>(memory_->data);
+  std::size_t left = used_ * sizeof(double);
   while (left > 0) {
     const ssize_t written = ::write(descriptor_, data, left);
     if (written < 0 && errno == EINTR) continue;
@@ -80,8 +109,8 @@ void RowSpool::spill() {
     data += written;
     left -= static_cast<std::size_t>(written);
   }
-  rows_on_disk_ += static_cast<long>(buffer_.size()) / width_;
-  buffer_.clear();
+  rows_on_disk_ += static_cast<long>(used_) / width_;
+  used_ = 0;
 }
 
 void RowSpool::read(const std::function<void(const double* rows, long count)>& visit) const {
@@ -107,7 +136,8 @@ void RowSpool::read(const std::function<void(const double* rows, long count)>& v
       visit(block.data(), count);
     }
   }
-  if (!buffer_.empty()) visit(buffer_.data(), static_cast<long>(buffer_.size()) / width_);
+  if (used_ > 0) visit(memory_->data, static_cast<long>(used_) / width_);
+  if (!overflow_.empty()) visit(overflow_.data(), static_cast<long>(overflow_.size()) / width_);
 }
 
 }  // namespace delta

@@ -5,6 +5,7 @@
 // log's numbers here so that its passes over the samples parse the text only once.
 #include <cstddef>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -30,13 +31,16 @@ class RowSpool {
   void read(const std::function<void(const double* rows, long count)>& visit) const;
 
   /// Bytes kept in memory before the rest goes to the temporary file.
-  static constexpr std::size_t kMemoryBytes = std::size_t{4} << 20;
+  static constexpr std::size_t kMemoryBytes = std::size_t{16} << 20;
 
  private:
   void spill();  // writes the buffer to the file (opening it on first use)
   int width_;
   std::string name_;
-  std::vector<double> buffer_;  // rows not yet written to the file
+  struct Memory;                  // the in-memory part: kMemoryBytes, in huge pages where the system allows
+  std::unique_ptr<Memory> memory_;  // rows not yet written to the file: the first used_ numbers
+  std::size_t used_ = 0;
+  std::vector<double> overflow_;  // rows beyond the memory part when no temporary file can be made
   long rows_ = 0;
   long rows_on_disk_ = 0;
   int descriptor_ = -1;

@@ -1,5 +1,7 @@
 #include "delta/savitzky_golay.hpp"
 
+#include <algorithm>
+
 #include <cmath>
 #include <complex>
 #include <numbers>
@@ -45,6 +47,46 @@ double SavitzkyGolay::apply(const double* x, long centre, int derivative, double
   double sum = 0.0;
   for (long k = 0; k < w.size(); ++k) sum += w[k] * first[k * stride];
   return sum / std::pow(dt, derivative);
+}
+
+namespace {
+
+// Sums of D filters over three interleaved signals, each in the order apply() sums (so the same
+// numbers); D fixed at compile time keeps the 3 D sums in registers.
+template <int D>
+void filter3(const Eigen::VectorXd* weights, const double* first, long stride, double* sum) {
+  double s[D][3] = {};
+  const long taps = weights[0].size();
+  const double* w[D];
+  for (int d = 0; d < D; ++d) w[d] = weights[d].data();
+  for (long k = 0; k < taps; ++k) {
+    const double* x = first + k * stride;
+    const double x0 = x[0], x1 = x[1], x2 = x[2];
+    for (int d = 0; d < D; ++d) {
+      const double wk = w[d][k];
+      s[d][0] += wk * x0;
+      s[d][1] += wk * x1;
+      s[d][2] += wk * x2;
+    }
+  }
+  for (int d = 0; d < D; ++d) {
+    for (int c = 0; c < 3; ++c) sum[3 * d + c] = s[d][c];
+  }
+}
+
+}  // namespace
+
+void SavitzkyGolay::apply3(const double* first, long stride, int derivatives, double dt, double* out) const {
+  double sum[9];
+  switch (derivatives) {
+    case 1: filter3<1>(weights_, first, stride, sum); break;
+    case 2: filter3<2>(weights_, first, stride, sum); break;
+    default: filter3<3>(weights_, first, stride, sum); break;
+  }
+  for (int d = 0; d < std::min(derivatives, 3); ++d) {
+    const double scale = std::pow(dt, d);
+    for (int c = 0; c < 3; ++c) out[3 * d + c] = sum[3 * d + c] / scale;
+  }
 }
 
 double SavitzkyGolay::cutoff_hz(double dt) const {

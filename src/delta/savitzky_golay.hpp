@@ -30,6 +30,11 @@ class SavitzkyGolay {
   /// sample spacing dt [s]. `stride` steps through interleaved data.
   double apply(const double* x, long centre, int derivative, double dt, long stride = 1) const;
 
+  /// apply() for three signals at once, derivatives 0 .. `derivatives` − 1 of each (the same
+  /// numbers, summed in the same order): the window's first row at `first`, signal c at
+  /// first[c], rows `stride` apart. out[3 d + c] is derivative d of signal c.
+  void apply3(const double* first, long stride, int derivatives, double dt, double* out) const;
+
   /// Frequency [Hz] at which the smoothing (derivative 0) filter's gain first falls to 1/√2,
   /// for a sample spacing dt [s]: the differentiator's effective cut-off.
   double cutoff_hz(double dt) const;
