@@ -1,6 +1,7 @@
 #include "delta/identification_data.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <sstream>
 
@@ -35,9 +36,11 @@ struct PlausibleBound {
 constexpr PlausibleBound kPlausible[] = {
     {"theta", 1e3, "rad"}, {"dtheta", 1e5, "rad/s"}, {"ddtheta", 1e8, "rad/s^2"}, {"tau", 1e6, "N*m"}};
 
-// The rows of a log as the spool keeps them: line, t, theta1..3, tau1..3, then dtheta1..3 and
-// ddtheta1..3 when the derivatives are taken as logged, then theta1_d..3 when present.
-constexpr int kLine = 0, kTime = 1, kTheta = 2, kTau = 5, kLogged = 8;
+// The rows of a log as the spool keeps them: t, theta1..3, tau1..3, then dtheta1..3 and
+// ddtheta1..3 when the derivatives are taken as logged, then |theta − theta_d| when the log has
+// theta1_d..3. Line numbers are kept apart (LineNumbers): they are one more than the row
+// before's, but for blank lines.
+constexpr int kTime = 0, kTheta = 1, kTau = 4, kLogged = 7;
 
 // The last rows of a stream, contiguous in memory, for centred filters: row k (counting from 0
 // in the order pushed) is at row(k) for the newest `keep` + 1 rows at least.
@@ -192,9 +195,39 @@ std::string derivative_disagreement(const DerivativeAgreement& check) {
   return text.str();
 }
 
+// The line of each row: one more than the row before's, but where recorded (the first row, and
+// rows after blank lines).
+class LineNumbers {
+ public:
+  void add(long row, long line) {
+    if (jumps_.empty() || line != last_ + 1) jumps_.emplace_back(row, line);
+    last_ = line;
+  }
+  // Lines of the rows in order.
+  class Cursor {
+   public:
+    explicit Cursor(const LineNumbers& lines) : jumps_(lines.jumps_) {}
+    long next() {
+      if (jump_ < jumps_.size() && jumps_[jump_].first == row_) line_ = jumps_[jump_++].second - 1;
+      ++row_;
+      return ++line_;
+    }
+
+   private:
+    const std::vector<std::pair<long, long>>& jumps_;
+    std::size_t jump_ = 0;
+    long row_ = 0, line_ = 0;
+  };
+
+ private:
+  std::vector<std::pair<long, long>> jumps_;  // (row, line)
+  long last_ = 0;
+};
+
 struct IdentificationLog::Rows {
   RowSpool spool;
   int width;
+  LineNumbers lines;
   Rows(int width_, const std::string& source) : spool(width_, source), width(width_) {}
 };
 
@@ -246,16 +279,18 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
   const bool desired = find(kDesired[0]) >= 0 && find(kDesired[1]) >= 0 && find(kDesired[2]) >= 0;
   derivatives_ = logged ? DerivativeSource::logged : DerivativeSource::estimated;
   // Where each spooled number comes from in a row.
-  std::vector<int> from_field = {-1, find("t")};
+  std::vector<int> from_field = {find("t")};
   for (const char* prefix : {"theta", "tau"}) {
     for (int j = 1; j <= 3; ++j) from_field.push_back(find(prefix + std::to_string(j)));
   }
   if (logged) {
     for (const std::string& name : kDerivatives) from_field.push_back(find(name));
   }
+  std::array<int, 3> desired_fields{};
   if (desired) {
-    desired_ = static_cast<int>(from_field.size());
-    for (const std::string& name : kDesired) from_field.push_back(find(name));
+    error_ = static_cast<int>(from_field.size());
+    for (std::size_t j = 0; j < 3; ++j) desired_fields[j] = find(kDesired[j]);
+    from_field.push_back(-1);
   }
   const int width = static_cast<int>(from_field.size());
   rows_ = std::make_unique<Rows>(width, source_);
@@ -294,8 +329,15 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
       if (window_first < 0) window_first = count;
       window_last = count + 1;
     }
-    row[kLine] = static_cast<double>(line);
-    for (int c = 1; c < width; ++c) row[static_cast<std::size_t>(c)] = values[from_field[static_cast<std::size_t>(c)]];
+    for (int c = 0; c < width; ++c) {
+      if (c != error_) row[static_cast<std::size_t>(c)] = values[from_field[static_cast<std::size_t>(c)]];
+    }
+    if (error_ >= 0) {
+      const Eigen::Vector3d error(row[kTheta] - values[desired_fields[0]], row[kTheta + 1] - values[desired_fields[1]],
+                                  row[kTheta + 2] - values[desired_fields[2]]);
+      row[static_cast<std::size_t>(error_)] = error.norm();
+    }
+    rows_->lines.add(count, line);
     rows_->spool.append(row.data());
     ++count;
   }
@@ -373,16 +415,18 @@ void IdentificationLog::survey(const LogReadOptions& options) {
     }
     ++checked;
   };
+  LineNumbers::Cursor lines(rows_->lines);
   rows_->spool.read([&](const double* rows, long count) {
     for (long r = 0; r < count; ++r) {
       const double* row = rows + r * width;
       const long k = window.count();
+      const long line = lines.next();
       const double t = row[kTime];
       if (k > 0) {
         const double spacing = t - previous_t;
         if (std::abs(spacing - sample_period_s_) > kSpacingTolerance * sample_period_s_) {
           if (!logged) {
-            throw InputError(source_ + ":" + std::to_string(static_cast<long>(row[kLine])) + ": column t = " +
+            throw InputError(source_ + ":" + std::to_string(line) + ": column t = " +
                              format_number(t) + ": spacing " + format_number(spacing) + " s differs from the log's mean " +
                              format_number(sample_period_s_) +
                              " s by more than 0.1%; estimating dtheta/ddtheta needs uniform sampling "
@@ -395,11 +439,7 @@ void IdentificationLog::survey(const LogReadOptions& options) {
       std::copy(row, row + width, window.push());
       if (k == first_sample_) t_from_ = t;
       if (k == last_sample_ - 1) t_to_ = t;
-      if (desired_ >= 0 && k >= first_sample_ && k < last_sample_) {
-        const Eigen::Vector3d error(row[kTheta] - row[desired_], row[kTheta + 1] - row[desired_ + 1],
-                                    row[kTheta + 2] - row[desired_ + 2]);
-        scan.first(k - first_sample_, error.norm());
-      }
+      if (error_ >= 0 && k >= first_sample_ && k < last_sample_) scan.first(k - first_sample_, row[error_]);
       if (logged && k >= 2 * m && k - m < n - m) check_centre(k - m);
     }
   });
@@ -436,8 +476,8 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
   const double dt = sample_period_s_;
   // The window's rows: the spooled row, then τ at the sample instant: the mean of the values
   // held on either side of t_k (τ_k is held over [t_k, t_{k+1})).
-  const int tau_at = width;
-  RowWindow window(width + 3, 2 * m);
+  const int tau_at = width, line_at = width + 3, stride = width + 4;
+  RowWindow window(stride, 2 * m);
   std::vector<IdentificationSample> block(static_cast<std::size_t>(kBlock));
   long filled = 0;
   const auto emit = [&](long k) {
@@ -445,7 +485,7 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
     if (k < first_sample_ || k >= last_sample_ || row[kTime] < from) return;
     IdentificationSample& s = block[static_cast<std::size_t>(filled++)];
     s.t = row[kTime];
-    s.line = static_cast<long>(row[kLine]);
+    s.line = static_cast<long>(row[line_at]);
     if (logged) {
       for (int j = 0; j < 3; ++j) {
         s.theta[j] = row[kTheta + j];
@@ -456,19 +496,15 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
     } else {
       const double* first = window.row(k - m);
       double theta[9];
-      filter.apply3(first + kTheta, width + 3, 3, dt, theta);
-      filter.apply3(first + tau_at, width + 3, 1, dt, s.tau.data());
+      filter.apply3(first + kTheta, stride, 3, dt, theta);
+      filter.apply3(first + tau_at, stride, 1, dt, s.tau.data());
       for (int j = 0; j < 3; ++j) {
         s.theta[j] = theta[j];
         s.dtheta[j] = theta[3 + j];
         s.ddtheta[j] = theta[6 + j];
       }
     }
-    if (desired_ >= 0) {
-      const Eigen::Vector3d error(row[kTheta] - row[desired_], row[kTheta + 1] - row[desired_ + 1],
-                                  row[kTheta + 2] - row[desired_ + 2]);
-      s.tracking_error = error.norm();
-    }
+    if (error_ >= 0) s.tracking_error = row[error_];
     if (filled == kBlock) {
       visit(block.data(), filled);
       filled = 0;
@@ -476,6 +512,7 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
   };
   const double* previous = nullptr;
   std::vector<double> previous_tau(3);
+  LineNumbers::Cursor lines(rows_->lines);
   rows_->spool.read([&](const double* rows, long count) {
     for (long r = 0; r < count; ++r) {
       const double* row = rows + r * width;
@@ -483,6 +520,7 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
       if (k >= last_sample_ + m) return;
       double* into = window.push();
       std::copy(row, row + width, into);
+      into[line_at] = static_cast<double>(lines.next());
       for (int j = 0; j < 3; ++j) {
         const double before = previous ? previous_tau[static_cast<std::size_t>(j)] : row[kTau + j];
         into[tau_at + j] = 0.5 * (before + row[kTau + j]);
@@ -496,7 +534,7 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
 }
 
 std::optional<StartupTransient> IdentificationLog::startup_transient() const {
-  if (desired_ < 0 || size() < kTransientMinimumSamples) return std::nullopt;
+  if (error_ < 0 || size() < kTransientMinimumSamples) return std::nullopt;
   TransientScan scan;
   scan.samples = size();
   scan.settled = settled_rad_;
@@ -506,9 +544,7 @@ std::optional<StartupTransient> IdentificationLog::startup_transient() const {
     for (long r = 0; r < count; ++r, ++k) {
       if (k < first_sample_ || k >= last_sample_) continue;
       const double* row = rows + r * width;
-      const Eigen::Vector3d error(row[kTheta] - row[desired_], row[kTheta + 1] - row[desired_ + 1],
-                                  row[kTheta + 2] - row[desired_ + 2]);
-      scan.second(k - first_sample_, error.norm(), row[kTime]);
+      scan.second(k - first_sample_, row[error_], row[kTime]);
     }
   });
   return scan.result();
@@ -527,7 +563,7 @@ IdentificationSamples IdentificationLog::collect(double from) const {
     for (long i = 0; i < count; ++i) {
       const IdentificationSample& s = block[i];
       samples.push_back(s.t, s.theta, s.dtheta, s.ddtheta, s.tau, s.line);
-      if (desired_ >= 0) samples.tracking_error.push_back(s.tracking_error);
+      if (error_ >= 0) samples.tracking_error.push_back(s.tracking_error);
     }
   }, from);
   return samples;

@@ -115,7 +115,7 @@ class IdentificationLog {
   double sample_period_s() const { return sample_period_s_; }
   double cutoff_hz() const { return cutoff_hz_; }
   const DerivativeAgreement& logged_check() const { return logged_check_; }
-  bool has_tracking_error() const { return desired_ >= 0; }
+  bool has_tracking_error() const { return error_ >= 0; }
   long size() const { return last_sample_ - first_sample_; }  // samples in the window
   double t_from() const { return t_from_; }  // [s], first and last sample in the window
   double t_to() const { return t_to_; }
@@ -144,7 +144,7 @@ class IdentificationLog {
   SavitzkyGolaySettings differentiator_;
   double sample_period_s_ = 0, cutoff_hz_ = 0;
   DerivativeAgreement logged_check_;
-  int desired_ = -1;  // spool column of theta1_d, or -1
+  int error_ = -1;  // spool column of the tracking error, or -1
   long first_sample_ = 0, last_sample_ = 0;  // rows [first, last) are the window's samples
   double t_from_ = 0, t_to_ = 0;
   double settled_rad_ = 0;  // largest tracking error over the last half of the samples

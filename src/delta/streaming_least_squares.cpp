@@ -26,15 +26,21 @@ NeweyWestAccumulator::NeweyWestAccumulator(int parameters, long lag)
       outer_(Eigen::MatrixXd::Zero(parameters, parameters)) {}
 
 void NeweyWestAccumulator::step(const Eigen::Ref<const Eigen::VectorXd>& entering, long slot) {
-  sum_ -= ring_.col(slot);
-  ring_.col(slot) = entering;
-  // The box sum afresh every L+1 steps, so that rounding does not accumulate over a long log.
-  if (slot == lag_) {
-    sum_ = ring_.rowwise().sum();
-  } else {
-    sum_ += entering;
+  const Eigen::Index p = sum_.size();
+  double* column = ring_.col(slot).data();
+  double* sum = sum_.data();
+  for (Eigen::Index i = 0; i < p; ++i) {
+    sum[i] += entering[i] - column[i];
+    column[i] = entering[i];
   }
-  outer_.selfadjointView<Eigen::Lower>().rankUpdate(sum_);
+  // The box sum afresh every L+1 steps, so that rounding does not accumulate over a long log.
+  if (slot == lag_) sum_ = ring_.rowwise().sum();
+  // Lower triangle of Σ s sᵀ.
+  for (Eigen::Index j = 0; j < p; ++j) {
+    double* out = outer_.col(j).data();
+    const double sj = sum[j];
+    for (Eigen::Index i = j; i < p; ++i) out[i] += sum[i] * sj;
+  }
 }
 
 void NeweyWestAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& score) {
