@@ -473,7 +473,7 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
   identify_app->add_option("--loss", identify.loss,
-                           "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m)")
+                           "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m); a robust loss holds every sample in memory (least squares streams the log)")
       ->capture_default_str();
   identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)")->check(kNotEmpty);
   identify_app->add_flag("--strict", identify.request.read.strict,

@@ -16,6 +16,8 @@
 #include "delta/identification_data.hpp"
 #include "delta/identify_command.hpp"
 #include "delta/kinematics.hpp"
+#include "delta/row_spool.hpp"
+#include "delta/streaming_least_squares.hpp"
 #include "delta/simulation.hpp"
 #include "test_support.hpp"
 
@@ -532,6 +534,124 @@ TEST(SplitAgreement, ChiSquareOfTheEstimatesAboutTheirWeightedMean) {
   SplitEstimate unknown;
   EXPECT_FALSE(split_agreement({&a, &unknown}, 0.01).tested);
 }
+
+
+// ---------------------------------------------------------------------------------------------
+// Streaming least squares: each piece against the direct computation it replaces.
+
+namespace streaming {
+
+TEST(StreamingLeastSquares, TheTriangularFactorOfRowsAddedOneByOneHasTheirGramMatrix) {
+  std::mt19937 random(7);
+  std::normal_distribution<double> normal;
+  const int columns = 7;
+  const long rows = 3 * TriangularFactor::kPendingRows + 123;  // several compressions and a partial one
+  Eigen::MatrixXd a(rows, columns);
+  for (long i = 0; i < rows; ++i) {
+    for (int j = 0; j < columns; ++j) a(i, j) = normal(random) * std::pow(10.0, j - 3);  // columns 1e-3 .. 1e3
+  }
+  TriangularFactor factor(columns);
+  for (long i = 0; i < rows; ++i) factor.add(a.row(i));
+  const Eigen::MatrixXd r = factor.factor();
+  EXPECT_TRUE(r.isUpperTriangular());
+  const Eigen::MatrixXd gram = a.transpose() * a;
+  const Eigen::MatrixXd scale = gram.diagonal().cwiseSqrt().cwiseInverse().asDiagonal();
+  EXPECT_LT((scale * (r.transpose() * r - gram) * scale).cwiseAbs().maxCoeff(), 1e-13);
+  // Merging two halves' factors is the factor of all rows.
+  TriangularFactor first(columns), second(columns);
+  for (long i = 0; i < rows; ++i) (i < rows / 3 ? first : second).add(a.row(i));
+  TriangularFactor merged(columns);
+  merged.merge(first.factor());
+  merged.merge(second.factor());
+  const Eigen::MatrixXd m = merged.factor();
+  EXPECT_LT((scale * (m.transpose() * m - gram) * scale).cwiseAbs().maxCoeff(), 1e-13);
+}
+
+TEST(StreamingLeastSquares, TheMovingSumMeatIsTheBartlettLagSum) {
+  // Scores with some autocorrelation; the meat by moving sums against the lag sums of
+  // newey_west_covariance's definition, for lags 0 .. n/4.
+  std::mt19937 random(11);
+  std::normal_distribution<double> normal;
+  const int p = 4;
+  const long n = 5000;
+  Eigen::MatrixXd scores(n, p);
+  Eigen::RowVectorXd previous = Eigen::RowVectorXd::Zero(p);
+  for (long k = 0; k < n; ++k) {
+    for (int j = 0; j < p; ++j) scores(k, j) = 0.8 * previous[j] + normal(random) * (1 + j);
+    previous = scores.row(k);
+  }
+  for (const long lag : {0L, 1L, 7L, 80L, n / 4}) {
+    NeweyWestAccumulator accumulator(p, lag);
+    for (long k = 0; k < n; ++k) accumulator.add(scores.row(k).transpose());
+    Eigen::MatrixXd direct = scores.transpose() * scores;
+    for (long l = 1; l <= lag; ++l) {
+      const Eigen::MatrixXd gamma = scores.topRows(n - l).transpose() * scores.bottomRows(n - l);
+      direct += (1.0 - static_cast<double>(l) / static_cast<double>(lag + 1)) * (gamma + gamma.transpose());
+    }
+    const Eigen::MatrixXd meat = accumulator.meat();
+    EXPECT_LT((meat - direct).cwiseAbs().maxCoeff(), 1e-11 * direct.cwiseAbs().maxCoeff()) << "lag " << lag;
+    EXPECT_EQ(accumulator.count(), n);
+  }
+}
+
+TEST(StreamingLeastSquares, TheSpoolGivesBackEveryRowInOrderFromMemoryAndFromItsFile) {
+  const int width = 9;
+  const long rows = static_cast<long>(RowSpool::kMemoryBytes / sizeof(double) / width) * 2 + 17;  // spills twice
+  RowSpool spool(width, "test");
+  std::vector<double> row(width);
+  for (long r = 0; r < rows; ++r) {
+    for (int c = 0; c < width; ++c) row[static_cast<std::size_t>(c)] = static_cast<double>(r) + 0.1 * c;
+    spool.append(row.data());
+  }
+  EXPECT_TRUE(spool.on_disk());
+  EXPECT_EQ(spool.rows(), rows);
+  for (int pass = 0; pass < 2; ++pass) {
+    long next = 0;
+    bool in_order = true;
+    spool.read([&](const double* block, long count) {
+      for (long r = 0; r < count; ++r, ++next) {
+        for (int c = 0; c < width; ++c) in_order = in_order && block[r * width + c] == static_cast<double>(next) + 0.1 * c;
+      }
+    });
+    EXPECT_EQ(next, rows);
+    EXPECT_TRUE(in_order);
+  }
+}
+
+TEST(StreamingLeastSquares, StreamingAndInMemoryIdentificationAgree) {
+  // The streaming fit (factors, moving sums) against the in-memory one (every row, the lag sums)
+  // on a golden log, with friction and estimated derivatives (the Savitzky–Golay correlation lag).
+  const Mechanism mechanism = load_mechanism(kSourceDir / "data/identify-rigid.json");
+  LogReadOptions read;
+  read.estimate_derivatives = true;
+  const IdentificationLog log(kGolden / "rigid.csv", read);
+  IdentifyOptions options;
+  options.friction = true;
+  const IdentificationResult streamed = identify(StreamingRegression({&log}, mechanism, true), mechanism, options);
+  const IdentificationResult direct = identify(log.collect(), mechanism, options);
+  EXPECT_EQ(streamed.samples, direct.samples);
+  EXPECT_EQ(streamed.covariance_lag, direct.covariance_lag);
+  EXPECT_EQ(streamed.covariance_correlated, 80);
+  for (std::size_t j = 0; j < streamed.parameters.size(); ++j) {
+    const ParameterEstimate &s = streamed.parameters[j], &d = direct.parameters[j];
+    EXPECT_EQ(s.identifiable, d.identifiable) << j;
+    EXPECT_NEAR(s.value, d.value, 1e-10 * std::abs(d.value) + 1e-15) << j;
+    EXPECT_NEAR(s.std, d.std, 1e-10 * d.std) << j;
+    EXPECT_NEAR(s.std_ordinary, d.std_ordinary, 1e-10 * d.std_ordinary) << j;
+  }
+  for (const auto& [s, d] : {std::pair{&streamed.joint, &direct.joint}, {&streamed.inertial, &direct.inertial},
+                              {&streamed.gravity, &direct.gravity}}) {
+    EXPECT_NEAR(s->value, d->value, 1e-10 * std::abs(d->value));
+    EXPECT_NEAR(s->std, d->std, 1e-10 * d->std);
+  }
+  ASSERT_EQ(streamed.models.size(), direct.models.size());
+  for (std::size_t m = 0; m < streamed.models.size(); ++m) {
+    EXPECT_NEAR(streamed.models[m].relative_rms, direct.models[m].relative_rms, 1e-10 * direct.models[m].relative_rms + 1e-13)
+        << streamed.models[m].name;
+  }
+}
+
+}  // namespace streaming
 
 }  // namespace
 }  // namespace delta

@@ -4,6 +4,7 @@
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
+#include <new>
 #include <utility>
 
 #include <fcntl.h>
@@ -35,13 +36,12 @@ constexpr std::size_t kHugePage = std::size_t{2} << 20;
 // pages costs thousands of page faults, which on a virtual machine is a good part of a run.
 struct RowSpool::Memory {
   double* data;
-  Memory() : data(static_cast<double*>(std::aligned_alloc(kHugePage, kMemoryBytes))) {
-    if (data == nullptr) throw std::bad_alloc();
+  Memory() : data(static_cast<double*>(::operator new(kMemoryBytes, std::align_val_t{kHugePage}))) {
 #ifdef MADV_HUGEPAGE
     ::madvise(data, kMemoryBytes, MADV_HUGEPAGE);
 #endif
   }
-  ~Memory() { std::free(data); }
+  ~Memory() { ::operator delete(data, std::align_val_t{kHugePage}); }
   Memory(const Memory&) = delete;
   Memory& operator=(const Memory&) = delete;
 };

@@ -1,6 +1,6 @@
 // libFuzzer harness: CSV input as `delta-sim identify` reads it, through the whole pipeline
 // (columns, finite check, time order and spacing, the Savitzky–Golay differentiator, the
-// regressor and the Ceres fits), and as the trajectory/torque tables of a config read it.
+// regressor and the Ceres fits, streamed and in memory), and as the trajectory/torque tables of a config read it.
 // Bad input must end in InputError (or RunError); anything else is a bug.
 //   bash scripts/fuzz.sh 600
 #include <cstddef>
@@ -23,12 +23,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       options.estimate_derivatives = estimate;
       options.differentiator = {3, 2};
       options.minimum_samples = 4;
-      const delta::IdentificationSamples samples = delta::identification_samples(table, options);
+      // The streaming fit (what identify runs) and the in-memory one (--loss, plots).
+      const delta::IdentificationLog log(table, options);
       delta::Mechanism mechanism;
       mechanism.geometry = delta::make_geometry(delta::GeometryParameters{});
       delta::IdentifyOptions identify_options;
       identify_options.friction = estimate;
-      delta::identify(samples, mechanism, identify_options);
+      delta::identify(delta::StreamingRegression({&log}, mechanism, estimate), mechanism, identify_options);
+      delta::identify(log.collect(), mechanism, identify_options);
     } catch (const delta::InputError&) {
     } catch (const delta::RunError&) {
     }
