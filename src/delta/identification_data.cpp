@@ -406,10 +406,12 @@ void IdentificationLog::survey(const LogReadOptions& options) {
     double estimate[9];  // derivative d of theta_j at 3 d + j
     filter.apply3(window.row(k - m) + kTheta, width, 3, dt, estimate);
     for (int j = 0; j < 3; ++j) {
-      squared_roughness += std::pow(row[kTheta + j] - estimate[j], 2);
+      const double roughness = row[kTheta + j] - estimate[j];
+      squared_roughness += roughness * roughness;  // = std::pow(·, 2), both correctly rounded
       for (int d = 0; d < 2; ++d) {
         const double value = row[kLogged + 3 * d + j];
-        squared_difference[d] += std::pow(value - estimate[3 * (d + 1) + j], 2);
+        const double difference = value - estimate[3 * (d + 1) + j];
+        squared_difference[d] += difference * difference;
         squared_logged[d] += value * value;
       }
     }

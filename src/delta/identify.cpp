@@ -296,11 +296,13 @@ std::vector<Eigen::MatrixXd> StreamingRegression::honest_covariances(const std::
     weights.push_back(fits[f]->target - fits[f]->columns * solutions[f]->value);
     meats.emplace_back(static_cast<int>(fits[f]->columns.cols()), lag);
   }
-  Eigen::VectorXd score;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kRegressionColumns, 1> score;
   each_sample(logs_, *mechanism_, from_, [&](const RegressionRows& z) {
     for (std::size_t f = 0; f < fits.size(); ++f) {
-      const Eigen::Matrix<double, kRegressionColumns, 1> u = z.transpose() * (z * weights[f]);
-      score.noalias() = fits[f]->columns.transpose() * u;
+      const RegressionVector u = z.transpose() * (z * weights[f]);
+      const auto& columns = fits[f]->columns;
+      score.resize(columns.cols());
+      for (Eigen::Index i = 0; i < columns.cols(); ++i) score[i] = columns.col(i).dot(u);
       meats[f].add(score);
     }
   });

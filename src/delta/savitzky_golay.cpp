@@ -83,8 +83,10 @@ void SavitzkyGolay::apply3(const double* first, long stride, int derivatives, do
     case 2: filter3<2>(weights_, first, stride, sum); break;
     default: filter3<3>(weights_, first, stride, sum); break;
   }
+  // dt^d as apply() divides by it: std::pow(dt, 2) is dt·dt, both correctly rounded.
+  const double scales[3] = {1.0, dt, dt * dt};
   for (int d = 0; d < std::min(derivatives, 3); ++d) {
-    const double scale = std::pow(dt, d);
+    const double scale = scales[d];
     for (int c = 0; c < 3; ++c) out[3 * d + c] = sum[3 * d + c] / scale;
   }
 }
