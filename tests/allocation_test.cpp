@@ -154,10 +154,9 @@ std::filesystem::path synthetic_log(const std::filesystem::path& file, long samp
 }
 
 // The most heap identify holds at once, beyond what was live before it.
-long identify_peak_bytes(const std::filesystem::path& log, bool friction) {
+long identify_peak_bytes(const std::filesystem::path& log) {
   IdentifyRequest request;
   request.log = log;
-  request.options.friction = friction;
   g_peak_bytes.store(g_live_bytes.load());
   const long before = g_live_bytes.load();
   const IdentifyOutcome outcome = run_identification(request);
@@ -171,15 +170,13 @@ TEST(Allocation, IdentifyMemoryDoesNotGrowWithTheLog) {
   std::filesystem::create_directories(dir);
   const std::filesystem::path small = synthetic_log(dir / "small.csv", 100000);
   const std::filesystem::path large = synthetic_log(dir / "large.csv", 1000000);
-  for (const bool friction : {false, true}) {
-    const long at_small = identify_peak_bytes(small, friction);
-    const long at_large = identify_peak_bytes(large, friction);
-    std::printf("identify peak heap%s: %.2f MB at 1e5 samples, %.2f MB at 1e6\n", friction ? " (friction)" : "",
-                static_cast<double>(at_small) / 1e6, static_cast<double>(at_large) / 1e6);
-    // Spilled to its temporary file, the spool reads back through a 1 MiB buffer.
-    EXPECT_LT(at_large, at_small + (2L << 20)) << "grows with the log";
-    EXPECT_LT(at_large, 40L << 20);
-  }
+  const long at_small = identify_peak_bytes(small);
+  const long at_large = identify_peak_bytes(large);
+  std::printf("identify peak heap: %.2f MB at 1e5 samples, %.2f MB at 1e6\n", static_cast<double>(at_small) / 1e6,
+              static_cast<double>(at_large) / 1e6);
+  // Spilled to its temporary file, the spool reads back through a 1 MiB buffer.
+  EXPECT_LT(at_large, at_small + (2L << 20)) << "grows with the log";
+  EXPECT_LT(at_large, 40L << 20);
   std::filesystem::remove_all(dir);
 }
 

@@ -145,23 +145,6 @@ IdentificationSamples IdentificationSamples::from(double from_s) const {
   return kept;
 }
 
-void IdentificationSamples::append(const IdentificationSamples& other) {
-  const bool errors = tracking_error.size() == size() && other.tracking_error.size() == other.size();
-  const auto join = [](auto& into, const auto& more) { into.insert(into.end(), more.begin(), more.end()); };
-  join(t, other.t);
-  join(theta, other.theta);
-  join(dtheta, other.dtheta);
-  join(ddtheta, other.ddtheta);
-  join(tau, other.tau);
-  join(lines, other.lines);
-  if (errors) {
-    join(tracking_error, other.tracking_error);
-  } else {
-    tracking_error.clear();
-  }
-  source += " + " + other.source;
-}
-
 std::optional<StartupTransient> find_startup_transient(const IdentificationSamples& samples) {
   const std::vector<double>& error = samples.tracking_error;
   const long n = static_cast<long>(error.size());
@@ -261,8 +244,6 @@ IdentificationLog::IdentificationLog(const CsvTable& table, const LogReadOptions
 IdentificationLog::~IdentificationLog() = default;
 IdentificationLog::IdentificationLog(IdentificationLog&&) noexcept = default;
 IdentificationLog& IdentificationLog::operator=(IdentificationLog&&) noexcept = default;
-
-bool IdentificationLog::spooled_to_disk() const { return rows_->spool.on_disk(); }
 
 void IdentificationLog::read(const std::string& source, const std::vector<std::string>& names,
                              const std::function<bool(const double*& values, long& line)>& next,

@@ -59,8 +59,6 @@ struct IdentificationSamples {
   std::size_t size() const { return t.size(); }
   /// The samples with t >= from (the same samples, derivatives and all: no re-differentiation).
   IdentificationSamples from(double from_s) const;
-  /// These samples followed by `other`'s (a pooled fit over several logs; time restarts).
-  void append(const IdentificationSamples& other);
   void reserve(std::size_t n);
   void push_back(double time, const Eigen::Vector3d& theta_k, const Eigen::Vector3d& dtheta_k,
                  const Eigen::Vector3d& ddtheta_k, const Eigen::Vector3d& tau_k, long line);
@@ -119,7 +117,6 @@ class IdentificationLog {
   long size() const { return last_sample_ - first_sample_; }  // samples in the window
   double t_from() const { return t_from_; }  // [s], first and last sample in the window
   double t_to() const { return t_to_; }
-  bool spooled_to_disk() const;
 
   /// Calls visit(samples, count) on consecutive blocks of the window's samples with t >= from,
   /// in order. Blocks hold at most kBlock samples.
