@@ -367,7 +367,6 @@ void IdentificationLog::survey(const LogReadOptions& options) {
   const bool logged = derivatives_ == DerivativeSource::logged;
   const SavitzkyGolay filter(differentiator_);
   const long m = filter.half_width();
-  const long n = rows_->spool.rows();
   const double dt = sample_period_s_;
   bool uneven = false;
   // Logged derivatives against the filter's (docs/identification.md): over the rows in the window
@@ -399,10 +398,10 @@ void IdentificationLog::survey(const LogReadOptions& options) {
     ++checked;
   };
   LineNumbers::Cursor lines(rows_->lines);
+  long k = 0;  // the row
   rows_->spool.read([&](const double* rows, long count) {
-    for (long r = 0; r < count; ++r) {
+    for (long r = 0; r < count; ++r, ++k) {
       const double* row = rows + r * width;
-      const long k = window.count();
       const long line = lines.next();
       const double t = row[kTime];
       if (k > 0) {
@@ -419,11 +418,12 @@ void IdentificationLog::survey(const LogReadOptions& options) {
         }
       }
       previous_t = t;
-      std::copy(row, row + width, window.push());
       if (k == first_sample_) t_from_ = t;
       if (k == last_sample_ - 1) t_to_ = t;
       if (error_ >= 0 && k >= first_sample_ && k < last_sample_) scan.first(k - first_sample_, row[error_]);
-      if (logged && k >= 2 * m && k - m < n - m) check_centre(k - m);
+      if (!logged) continue;  // only the logged-derivative check needs the rows around each one
+      std::copy(row, row + width, window.push());
+      if (k >= 2 * m) check_centre(k - m);  // the row whose window ends here
     }
   });
   settled_rad_ = scan.settled;

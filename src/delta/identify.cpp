@@ -58,11 +58,16 @@ ScaledSpectrum scaled_spectrum(Eigen::MatrixXd gram) {
   return spectrum;
 }
 
+// R C: a fit's columns through the factor of all rows, so that |Z C x − Z c| = |R C x − R c|.
+Eigen::MatrixXd factored_design(const RegressionFactors& factors, const FitDesign& fit) {
+  Eigen::MatrixXd kept(static_cast<long>(factors.columns.size()), fit.columns.cols());
+  for (Eigen::Index c = 0; c < fit.columns.cols(); ++c) kept.col(c) = factors.kept(fit.columns.col(c));
+  return factors.all * kept;
+}
+
 // (Z C)ᵀ (Z C) from the factors.
 Eigen::MatrixXd gram(const RegressionFactors& factors, const FitDesign& fit) {
-  Eigen::MatrixXd kept(factors.columns.size(), fit.columns.cols());
-  for (Eigen::Index c = 0; c < fit.columns.cols(); ++c) kept.col(c) = factors.kept(fit.columns.col(c));
-  const Eigen::MatrixXd design = factors.all * kept;
+  const Eigen::MatrixXd design = factored_design(factors, fit);
   return design.transpose() * design;
 }
 
@@ -275,10 +280,8 @@ StreamingRegression::StreamingRegression(const std::vector<const StreamingRegres
 
 LinearSolution StreamingRegression::solve(const FitDesign& fit, const LossSettings& loss) const {
   if (loss.type != LossSettings::Type::none) throw RunError("a robust loss needs the samples in memory (InMemoryRegression)");
-  Eigen::MatrixXd kept(static_cast<long>(factors_.columns.size()), fit.columns.cols());
-  for (Eigen::Index c = 0; c < fit.columns.cols(); ++c) kept.col(c) = factors_.kept(fit.columns.col(c));
   LinearProblem problem;
-  problem.design = factors_.all * kept;
+  problem.design = factored_design(factors_, fit);
   problem.target = factors_.all * factors_.kept(fit.target);
   problem.lower = lower_bounds(fit);
   problem.observations = 3 * factors_.samples;

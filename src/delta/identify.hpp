@@ -106,7 +106,7 @@ struct RegressionFactors {
   std::array<Eigen::MatrixXd, 3> joint;  // R_j
   Eigen::MatrixXd all;                   // R of all rows
   long samples = 0;
-  /// v on the kept columns (InputError-free: v must be zero on the others).
+  /// v on the kept columns (its entries on the others must be zero: they are dropped).
   Eigen::VectorXd kept(const RegressionVector& v) const;
   double norm(const RegressionVector& v) const;           // |Z v|
   Eigen::Vector3d joint_rms(const RegressionVector& v) const;  // rms of Z v over the samples, per joint
