@@ -29,6 +29,7 @@ add_library(delta_sim STATIC
   delta/mujoco_model.cpp
   delta/output_files.cpp
   delta/plant.cpp
+  delta/plant_kernel.cpp
   delta/plant_stepper.cpp
   delta/plot_command.cpp
   delta/plot_identify.cpp
@@ -50,6 +51,9 @@ add_library(delta_sim STATIC
   delta/haptics.cpp
 )
 add_library(delta_sim::delta_sim ALIAS delta_sim)
+# No FMA contraction: the hot functions have an AVX2 clone beside the baseline one
+# (delta/cpu_dispatch.hpp), and both must round alike.
+target_compile_options(delta_sim PRIVATE -ffp-contract=off)
 target_include_directories(delta_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
   $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>

@@ -14,6 +14,9 @@
 #include <Eigen/Eigenvalues>
 
 #include "delta/kinematics.hpp"
+#include "delta/errors.hpp"
+#include "delta/plant.hpp"
+#include "delta/plant_kernel.hpp"
 #include "test_support.hpp"
 
 namespace delta {
@@ -256,6 +259,87 @@ TEST(Dynamics, LumpedParametersFollowThePapersCorrectedEquations) {
   const BaseParameters literal = lumped_parameters(geometry, m, RodSplit{}, DiskOverrides{0.05, 0.002});
   EXPECT_EQ(literal.disk_gravity_moment, m.half_disk * 0.05);
   EXPECT_EQ(literal.arm_inertia, 0.002 + m_p * r * r);
+}
+
+TEST(Dynamics, InverseDynamicsIsTheMassMatrixTimesTheAccelerationPlusTheBias) {
+  // inverse_dynamics never forms M; it must still equal M θ̈ + C θ̇ + G.
+  const Geometry geometry = default_geometry();
+  for (const DynamicModel& model : {rigid_model(), DynamicModel{geometry, lumped_parameters(geometry, {}, RodSplit{}, {}), 9.81}}) {
+    for (const Eigen::Vector3d& p : workspace_grid()) {
+      const ChainState chain = evaluate_chain(geometry, inverse_kinematics(geometry, p), test::test_rate(p));
+      const Eigen::Vector3d ddtheta(3.0 - 20 * p.z(), 1.5 + 10 * p.y(), -2.0 + 4 * p.x());
+      const Eigen::Vector3d expected = mass_matrix(model, chain) * ddtheta + bias_torque(model, chain);
+      EXPECT_LT((inverse_dynamics(model, chain, ddtheta) - expected).norm(), 1e-14 * (1 + expected.norm()))
+          << "P = " << p.transpose();
+    }
+  }
+}
+
+// The reference right-hand side: what the integrator's fast path replaces.
+Eigen::Vector3d reference_acceleration(const Plant& plant, const Eigen::Vector3d& theta, const Eigen::Vector3d& dtheta,
+                                       const Eigen::Vector3d& torque) {
+  return forward_dynamics(plant, evaluate_chain(plant.model.geometry, theta, dtheta), torque, 0.0);
+}
+
+TEST(PlantKernel, GivesTheReferenceAccelerationOverTheWorkspace) {
+  const Geometry geometry = default_geometry();
+  Plant rigid;
+  rigid.model = rigid_model();
+  Plant lumped;
+  lumped.model = DynamicModel{geometry, lumped_parameters(geometry, {}, RodSplit{}, {}), 9.81};
+  Plant lossy = rigid;  // friction of both kinds and reflected rotor inertia, different per joint
+  lossy.actuator.rotor_inertia = Eigen::Vector3d(1e-4, 2e-4, 3e-4);
+  lossy.actuator.viscous_friction = Eigen::Vector3d(0.01, 0.02, 0.0);
+  lossy.actuator.coulomb_friction = Eigen::Vector3d(0.05, 0.0, 0.02);
+  for (const Plant* plant : {&rigid, &lumped, &lossy}) {
+    const PlantKernel kernel(*plant);
+    ASSERT_TRUE(kernel.applies());
+    for (const Eigen::Vector3d& p : workspace_grid()) {
+      const Eigen::Vector3d theta = inverse_kinematics(geometry, p);
+      const Eigen::Vector3d dtheta = 3.0 * test::test_rate(p);
+      const Eigen::Vector3d torque(0.3 - p.y(), -0.2 + 2 * p.z(), 0.1);
+      const Eigen::Vector3d expected = reference_acceleration(*plant, theta, dtheta, torque);
+      Eigen::Vector3d ddtheta;
+      ASSERT_TRUE(kernel.acceleration(dtheta, theta.array().cos(), theta.array().sin(), torque, ddtheta));
+      EXPECT_LT((ddtheta - expected).norm(), 1e-12 * expected.norm()) << "P = " << p.transpose();
+    }
+  }
+  Plant held = rigid;
+  held.hand = Hand{};
+  EXPECT_FALSE(PlantKernel(held).applies());  // a hand takes the reference path
+}
+
+TEST(PlantKernel, DeclinesExactlyWhereTheReferenceThrows) {
+  // Over a coarse grid of joint angles, far beyond the workspace: where the reference throws
+  // (rods that cannot close, a singular pose) the kernel declines, and the integrator then asks the
+  // reference for the error; everywhere else the two agree.
+  Plant plant;
+  plant.model = rigid_model();
+  const PlantKernel kernel(plant);
+  const Eigen::Vector3d rate(0.1, -0.2, 0.3), torque(0.05, 0.0, -0.05);
+  std::map<KinematicError::Kind, int> declined;
+  int agreed = 0;
+  for (double a = -2.4; a <= 2.41; a += 0.4) {
+    for (double b = -2.4; b <= 2.41; b += 0.4) {
+      for (double c = -2.4; c <= 2.41; c += 0.4) {
+        const Eigen::Vector3d theta(a, b, c);
+        Eigen::Vector3d ddtheta;
+        const bool done = kernel.acceleration(rate, theta.array().cos(), theta.array().sin(), torque, ddtheta);
+        try {
+          const Eigen::Vector3d expected = reference_acceleration(plant, theta, rate, torque);
+          ASSERT_TRUE(done) << "theta = " << theta.transpose();
+          EXPECT_LT((ddtheta - expected).norm(), 1e-10 * expected.norm()) << "theta = " << theta.transpose();
+          ++agreed;
+        } catch (const KinematicError& error) {
+          EXPECT_FALSE(done) << "theta = " << theta.transpose() << ": " << error.what();
+          ++declined[error.kind()];
+        }
+      }
+    }
+  }
+  EXPECT_GT(agreed, 100);
+  EXPECT_GT(declined[KinematicError::Kind::out_of_workspace], 10);
+  EXPECT_GT(declined[KinematicError::Kind::parallel_singularity] + declined[KinematicError::Kind::serial_singularity], 0);
 }
 
 }  // namespace

@@ -5,6 +5,9 @@
 #include <Eigen/LU>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <limits>
+#include <numbers>
+#include <random>
 
 #include "delta/errors.hpp"
 #include "test_support.hpp"
@@ -151,6 +154,48 @@ TEST(Kinematics, PapersTrajectoryIsWellConditioned) {
   EXPECT_LE(worst_condition, 1.8);
   EXPECT_GT(min_theta * 180 / M_PI, -16.0);
   EXPECT_LT(max_theta * 180 / M_PI, 59.0);
+}
+
+TEST(Kinematics, QuickAtan2IsWithinTwoUlpOfLibm) {
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> angle(-std::numbers::pi, std::numbers::pi);
+  std::uniform_real_distribution<double> exponent(-30, 30);
+  double worst = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double a = angle(rng), scale = std::exp2(exponent(rng));
+    const double y = scale * std::sin(a), x = scale * std::cos(a);
+    const double expected = std::atan2(y, x);
+    const double ulp = std::nextafter(std::abs(expected), kInf) - std::abs(expected);
+    worst = std::max(worst, std::abs(quick_atan2(y, x) - expected) / ulp);
+  }
+  EXPECT_LE(worst, 2.0);
+  // The octant edges, the table's nodes, signed zeros, infinities and NaN.
+  for (const double y : {0.0, -0.0, 1.0, -1.0, 0.125, 0.375, 1e-300, kInf, -kInf}) {
+    for (const double x : {0.0, -0.0, 1.0, -1.0, 0.125, 3.0, -1e-300, kInf, -kInf}) {
+      const double expected = std::atan2(y, x);
+      EXPECT_NEAR(quick_atan2(y, x), expected, 4e-16 * std::abs(expected)) << "atan2(" << y << ", " << x << ")";
+      EXPECT_EQ(std::signbit(quick_atan2(y, x)), std::signbit(expected)) << "atan2(" << y << ", " << x << ")";
+    }
+  }
+  EXPECT_TRUE(std::isnan(quick_atan2(std::nan(""), 1.0)));
+  EXPECT_TRUE(std::isnan(quick_atan2(1.0, std::nan(""))));
+}
+
+TEST(Kinematics, TrigNearIsLibmToTheLastBits) {
+  const Eigen::Vector3d reference(0.3, -1.2, 2.9);
+  const Eigen::Vector3d cos_reference = reference.array().cos(), sin_reference = reference.array().sin();
+  for (const double step : {0.0, 1e-9, -3e-4, 2e-3, -0.02, 0.05, 0.051, -0.7}) {
+    const Eigen::Vector3d theta = reference + Eigen::Vector3d(step, -step, 0.5 * step);
+    Eigen::Vector3d c, s;
+    trig_near(theta, reference, cos_reference, sin_reference, c, s);
+    EXPECT_LT((c - theta.array().cos().matrix()).cwiseAbs().maxCoeff(), 3e-16) << "step " << step;
+    EXPECT_LT((s - theta.array().sin().matrix()).cwiseAbs().maxCoeff(), 3e-16) << "step " << step;
+    Eigen::Vector3d in_place_c = cos_reference, in_place_s = sin_reference;  // outputs aliasing the references
+    trig_near(theta, reference, in_place_c, in_place_s, in_place_c, in_place_s);
+    EXPECT_EQ(in_place_c, c);
+    EXPECT_EQ(in_place_s, s);
+  }
 }
 
 }  // namespace

@@ -66,7 +66,11 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
     case ControllerType::pd_gravity:
       return feedback + gravity_torque(controller.model, measured);
     case ControllerType::feedforward:
-      return inverse_dynamics(controller.model, desired.chain, desired.joint.ddtheta) + feedback;
+      return inverse_dynamics(controller.model,
+                              desired.chain ? *desired.chain
+                                            : evaluate_chain(controller.model.geometry, desired.joint.theta, desired.joint.dtheta),
+                              desired.joint.ddtheta) +
+             feedback;
     case ControllerType::none:
       return Eigen::Vector3d::Zero();
     case ControllerType::open_loop:

@@ -1,5 +1,6 @@
 #include "delta/dynamics.hpp"
 
+#include "delta/cpu_dispatch.hpp"
 #include <cmath>
 #include <numbers>
 
@@ -64,19 +65,22 @@ BaseParameters rigid_parameters(const Geometry& geometry, const MassProperties& 
   return p;
 }
 
-Eigen::Matrix3d mass_matrix(const DynamicModel& model, const ChainState& chain) {
+DELTA_CLONED Eigen::Matrix3d mass_matrix(const DynamicModel& model, const ChainState& chain) {
+  // M_ij = I_arm δ_ij + m_e J_i·J_j + k R (d_i'·J_j + d_j'·J_i), J_j the columns of J: symmetric,
+  // six entries (the plant computes one at every stage of the integrator).
   const BaseParameters& p = model.parameters;
-  const Eigen::Matrix3d& jacobian = chain.jacobian;
-  Eigen::Matrix3d mass = p.end_effector_mass * jacobian.transpose() * jacobian;
+  const Eigen::Matrix3d& j = chain.jacobian;
+  const Eigen::Matrix3d gram = j.transpose() * j;
+  Eigen::Matrix3d mass = p.end_effector_mass * gram;
   mass.diagonal().array() += p.arm_inertia;
   if (p.rod_coupling != 0.0) {
-    const Eigen::Matrix3d coupling = tip_tangents(model, chain) * jacobian;  // W J
-    mass += p.rod_coupling * (coupling + coupling.transpose());
+    const Eigen::Matrix3d coupling = (p.rod_coupling * model.geometry.disk_radius) * (chain.arm_tangent * j);  // k W J
+    mass += coupling + coupling.transpose();
   }
   return mass;
 }
 
-Eigen::Vector3d gravity_torque(const DynamicModel& model, const ChainState& chain) {
+DELTA_CLONED Eigen::Vector3d gravity_torque(const DynamicModel& model, const ChainState& chain) {
   const BaseParameters& p = model.parameters;
   const double g = model.gravity;
   // Platform: m_e,grav g Jᵀ e_z (paper Eq. 5 with the sign of G = ∂V/∂θ).
@@ -92,24 +96,45 @@ Eigen::Vector3d gravity_torque(const DynamicModel& model, const ChainState& chai
   return torque;
 }
 
-Eigen::Vector3d bias_torque(const DynamicModel& model, const ChainState& chain) {
+namespace {
+// Jᵀ (m_e P̈ + k Σ_j B̈_j) + k W P̈ + G: the torque of the platform's and rods' motion and of
+// gravity, given P̈ [m/s²] and Σ_j B̈_j [m/s²] (W: row i = R d_i'ᵀ).
+DELTA_CLONED Eigen::Vector3d platform_torque(const DynamicModel& model, const ChainState& chain, const Eigen::Vector3d& acceleration,
+                                const Eigen::Vector3d& tip_acceleration) {
   const BaseParameters& p = model.parameters;
-  const Eigen::Vector3d& jdot_dtheta = chain.jacobian_dot_dtheta;  // P̈ at θ̈ = 0
-  Eigen::Vector3d bias = p.end_effector_mass * (chain.jacobian.transpose() * jdot_dtheta);
+  Eigen::Vector3d torque = gravity_torque(model, chain);
   if (p.rod_coupling != 0.0) {
-    // Σ_j B̈_j at θ̈ = 0: -R Σ_j d_j θ̇_j².
-    const Eigen::Vector3d tip_centripetal =
-        -model.geometry.disk_radius *
-        (chain.arm_direction.transpose() * chain.dtheta.cwiseAbs2());
-    bias += p.rod_coupling * (tip_tangents(model, chain) * jdot_dtheta +
-                              chain.jacobian.transpose() * tip_centripetal);
+    torque.noalias() += (p.rod_coupling * model.geometry.disk_radius) * (chain.arm_tangent * acceleration);
+    torque.noalias() += chain.jacobian.transpose() * (p.end_effector_mass * acceleration + p.rod_coupling * tip_acceleration);
+  } else {
+    torque.noalias() += chain.jacobian.transpose() * (p.end_effector_mass * acceleration);
   }
-  return bias + gravity_torque(model, chain);
+  return torque;
 }
 
-Eigen::Vector3d inverse_dynamics(const DynamicModel& model, const ChainState& chain,
+// -R Σ_j d_j θ̇_j²: Σ_j B̈_j at θ̈ = 0.
+Eigen::Vector3d tip_centripetal(const DynamicModel& model, const ChainState& chain) {
+  return -model.geometry.disk_radius * (chain.arm_direction.transpose() * chain.dtheta.cwiseAbs2());
+}
+}  // namespace
+
+DELTA_CLONED Eigen::Vector3d inverse_dynamics(const DynamicModel& model, const ChainState& chain,
                                  const Eigen::Vector3d& ddtheta) {
-  return mass_matrix(model, chain) * ddtheta + bias_torque(model, chain);
+  // Lagrange's form without M: τ = I_arm θ̈ + Jᵀ (m_e P̈ + k Σ_j B̈_j) + k W P̈ + G, with
+  // P̈ = J θ̈ + J̇ θ̇ and Σ_j B̈_j = R Σ_j (d_j' θ̈_j - d_j θ̇_j²).
+  const BaseParameters& p = model.parameters;
+  const Eigen::Vector3d acceleration = chain.jacobian * ddtheta + chain.jacobian_dot_dtheta;
+  Eigen::Vector3d tips = Eigen::Vector3d::Zero();
+  if (p.rod_coupling != 0.0) {
+    tips = model.geometry.disk_radius * (chain.arm_tangent.transpose() * ddtheta) + tip_centripetal(model, chain);
+  }
+  return p.arm_inertia * ddtheta + platform_torque(model, chain, acceleration, tips);
+}
+
+Eigen::Vector3d bias_torque(const DynamicModel& model, const ChainState& chain) {
+  const Eigen::Vector3d tips =
+      model.parameters.rod_coupling != 0.0 ? tip_centripetal(model, chain) : Eigen::Vector3d::Zero();
+  return platform_torque(model, chain, chain.jacobian_dot_dtheta, tips);
 }
 
 double kinetic_energy(const DynamicModel& model, const ChainState& chain) {

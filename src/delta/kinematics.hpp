@@ -43,6 +43,16 @@ struct ChainState {
   double serial_measure = 0;    // min_i |(C_i - B_i)·d_i'| / L
 };
 
+/// cos θ_i and sin θ_i from those at a nearby θ_ref by the angle-addition formulas (cheaper than
+/// libm and as accurate, to 1e-16, for |θ_i - θ_ref,i| <= 0.05 rad; libm further away). The outputs
+/// may be the references.
+void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d& reference, const Eigen::Vector3d& cos_reference,
+               const Eigen::Vector3d& sin_reference, Eigen::Vector3d& cos_theta, Eigen::Vector3d& sin_theta);
+
+/// atan2(y, x) [rad] within 2 ulp of libm's (tests: kinematics_test), about four times faster; the
+/// inverse kinematics of every control tick calls it three times.
+double quick_atan2(double y, double x);
+
 /// Position-level quantities at θ (P, J, A, B); velocity terms zero. Throws KinematicError
 /// when the rods cannot close (out of workspace) or the pose is singular.
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta);
@@ -55,6 +65,13 @@ ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta
 /// intersection. `position` may be null (then it is computed).
 ChainState evaluate_chain(const Geometry& geometry, const Eigen::Vector3d& theta, const Eigen::Vector3d& cos_theta,
                           const Eigen::Vector3d& sin_theta, const Eigen::Vector3d* position);
+
+/// θ̇ = J⁻¹ Ṗ and θ̈ = J⁻¹ (P̈ - J̇ θ̇) [rad/s, rad/s²] at P = FK(θ) (θ, cos θ and sin θ as
+/// solve_inverse_kinematics gives them), without forming J: cheaper than evaluate_chain,
+/// set_chain_velocity and joint_velocity. Throws KinematicError at a singular pose as they do.
+void joint_rates(const Geometry& geometry, const Eigen::Vector3d& theta, const Eigen::Vector3d& cos_theta,
+                 const Eigen::Vector3d& sin_theta, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity,
+                 const Eigen::Vector3d& acceleration, Eigen::Vector3d& dtheta, Eigen::Vector3d& ddtheta);
 
 /// Adds the velocity-level terms (θ̇, Ṗ, J̇ θ̇) to a state from evaluate_chain(geometry, θ).
 void set_chain_velocity(const Geometry& geometry, const Eigen::Vector3d& dtheta, ChainState& chain);

@@ -64,37 +64,18 @@ Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
 
 namespace {
 
-// cos and sin of θ = θ_ref + δ from those of θ_ref: Taylor series of cos δ, sin δ for the small
-// δ of one control period (|δ| <= 0.05: truncation < 1e-17), libm otherwise.
-void stage_trig(const Eigen::Vector3d& theta, const Eigen::Vector3d& reference,
-                const Eigen::Vector3d& cos_reference, const Eigen::Vector3d& sin_reference,
-                Eigen::Vector3d& cos_theta, Eigen::Vector3d& sin_theta) {
-  for (int i = 0; i < 3; ++i) {
-    const double d = theta[i] - reference[i];
-    if (std::abs(d) > 0.05) {
-      cos_theta[i] = std::cos(theta[i]);
-      sin_theta[i] = std::sin(theta[i]);
-      continue;
-    }
-    const double d2 = d * d;
-    const double cos_d = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0 * (1.0 - d2 / 56.0)));
-    const double sin_d = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0 * (1.0 - d2 / 42.0 * (1.0 - d2 / 72.0))));
-    cos_theta[i] = cos_reference[i] * cos_d - sin_reference[i] * sin_d;
-    sin_theta[i] = sin_reference[i] * cos_d + cos_reference[i] * sin_d;
-  }
-}
-
 // dx/dt for the ODE state under a held torque.
 struct PlantSystem {
   const Plant& plant;
+  const PlantKernel& kernel;
   const Eigen::Vector3d& torque;
   long& evaluations;
   double start_time;  // [s], the period's start (Odeint's t counts from it)
   Eigen::Vector3d reference, cos_reference, sin_reference;  // θ at the period's start
 
-  PlantSystem(const Plant& plant_, const Eigen::Vector3d& torque_, long& evaluations_,
+  PlantSystem(const Plant& plant_, const PlantKernel& kernel_, const Eigen::Vector3d& torque_, long& evaluations_,
               const PlantState& start, double start_s, const ChainState* start_chain)
-      : plant(plant_), torque(torque_), evaluations(evaluations_), start_time(start_s) {
+      : plant(plant_), kernel(kernel_), torque(torque_), evaluations(evaluations_), start_time(start_s) {
     for (int i = 0; i < 3; ++i) {
       reference[i] = start[i];
       cos_reference[i] = start_chain ? start_chain->cos_theta[i] : std::cos(start[i]);
@@ -107,10 +88,13 @@ struct PlantSystem {
     const Eigen::Vector3d theta(x[0], x[1], x[2]);
     const Eigen::Vector3d dtheta(x[3], x[4], x[5]);
     Eigen::Vector3d cos_theta, sin_theta;
-    stage_trig(theta, reference, cos_reference, sin_reference, cos_theta, sin_theta);
-    ChainState chain = evaluate_chain(plant.model.geometry, theta, cos_theta, sin_theta);
-    set_chain_velocity(plant.model.geometry, dtheta, chain);
-    const Eigen::Vector3d ddtheta = forward_dynamics(plant, chain, torque, start_time + t);
+    trig_near(theta, reference, cos_reference, sin_reference, cos_theta, sin_theta);
+    Eigen::Vector3d ddtheta;
+    if (!kernel.applies() || !kernel.acceleration(dtheta, cos_theta, sin_theta, torque, ddtheta)) {
+      ChainState chain = evaluate_chain(plant.model.geometry, theta, cos_theta, sin_theta);  // throws where it failed
+      set_chain_velocity(plant.model.geometry, dtheta, chain);
+      ddtheta = forward_dynamics(plant, chain, torque, start_time + t);
+    }
     for (int i = 0; i < 3; ++i) {
       dxdt[i] = dtheta[i];
       dxdt[i + 3] = ddtheta[i];
@@ -146,12 +130,12 @@ void advance_adaptive(Attempt&& attempt, double period_s, double& step_s) {
 
 }  // namespace
 
-PlantIntegrator::PlantIntegrator(const Plant& plant) : plant_(plant) {}
+PlantIntegrator::PlantIntegrator(const Plant& plant) : plant_(plant), kernel_(plant) {}
 
 void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s,
                               double period_s, const PeriodStart& known) {
   const IntegratorSettings& settings = plant_.integrator;
-  const PlantSystem system(plant_, applied_torque, evaluations_, state, start_s, known.chain);
+  const PlantSystem system(plant_, kernel_, applied_torque, evaluations_, state, start_s, known.chain);
   const Eigen::Vector3d* initial_acceleration = known.acceleration;
   switch (settings.method) {
     case IntegratorMethod::dopri5: {

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "delta/dynamics.hpp"
+#include "delta/plant_kernel.hpp"
 #include "delta/trajectory.hpp"
 
 namespace delta {
@@ -114,6 +115,7 @@ class PlantIntegrator {
 
  private:
   const Plant& plant_;
+  PlantKernel kernel_;  // the right-hand side's fast path
   double step_s_ = 0;  // last accepted adaptive step [s], 0 before the first
   long evaluations_ = 0;
 };

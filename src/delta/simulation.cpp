@@ -278,13 +278,26 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.contact.present = contact_columns;
   ContactTracker contact(scenario);
   LogRow row;
+  constexpr long kTrigRefresh = 64;
+  Eigen::Vector3d truth_theta, truth_cos, truth_sin;  // the last tick's θ, cos θ, sin θ
+  ChainState noisy_chain;  // what imperfect sensors report
   double t = 0.0;
   try {
     for (long k = 0; k <= ticks; ++k) {
       t = static_cast<double>(k) * period;
       const Eigen::Vector3d theta(state[0], state[1], state[2]);
       const Eigen::Vector3d dtheta(state[3], state[4], state[5]);
-      const ChainState truth = evaluate_chain(geometry, theta, dtheta);
+      // cos θ, sin θ by angle addition from the last tick's, afresh from libm every
+      // kTrigRefresh ticks so that rounding cannot build up over a long run.
+      if (k % kTrigRefresh == 0) {
+        truth_cos = theta.array().cos();
+        truth_sin = theta.array().sin();
+      } else {
+        trig_near(theta, truth_theta, truth_cos, truth_sin, truth_cos, truth_sin);
+      }
+      truth_theta = theta;
+      ChainState truth = evaluate_chain(geometry, theta, truth_cos, truth_sin);
+      set_chain_velocity(geometry, dtheta, truth);
       if (k > 0) {
         // Stepped across a parallel singularity? Between two ticks the platform moves as its
         // velocity says (trapezoid rule, error O(period³): a few 1e-4 of the distance in the
@@ -312,27 +325,28 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       previous_measure = truth.parallel_measure;
 
       // Sense.
-      ChainState sensed_chain;
-      if (scenario.sensors.ideal()) {
-        sensed_chain = truth;
-      } else {
+      const ChainState* sensed_state = &truth;  // ideal sensors: the truth itself, no copy
+      if (!scenario.sensors.ideal()) {
         const Eigen::Vector3d sensed = sensors.angle(theta);
         Eigen::Vector3d sensed_rate = dtheta;
         if (scenario.sensors.velocity == VelocitySource::difference) {
           sensed_rate = first_tick ? scenario.initial.dtheta : Eigen::Vector3d((sensed - previous_sensed) / period);
         }
         previous_sensed = sensed;
-        sensed_chain = evaluate_chain(geometry, sensed, sensed_rate);
+        noisy_chain = evaluate_chain(geometry, sensed, sensed_rate);
+        sensed_state = &noisy_chain;
       }
+      const ChainState& sensed_chain = *sensed_state;
       first_tick = false;
 
       // Control, saturation, and the plant's response to the held torque.
-      DesiredMotion desired;
-      try {
-        desired = scenario.trajectory->at(geometry, t);
-      } catch (const KinematicError& error) {  // the input's fault, found as the tick is reached
-        throw InputError("trajectory: " + at_time(t) + error.what());
-      }
+      const DesiredMotion desired = [&] {
+        try {
+          return scenario.trajectory->at(geometry, t);
+        } catch (const KinematicError& error) {  // the input's fault, found as the tick is reached
+          throw InputError("trajectory: " + at_time(t) + error.what());
+        }
+      }();
       const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
       if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
       const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);

@@ -16,11 +16,8 @@ DesiredMotion CartesianTrajectory::at(const Geometry& geometry, double t) const 
   if (solve_inverse_kinematics(geometry, desired.cartesian.position, desired.joint.theta, &cos_theta, &sin_theta) >= 0) {
     inverse_kinematics(geometry, desired.cartesian.position);  // throws, naming the arm
   }
-  desired.chain = evaluate_chain(geometry, desired.joint.theta, cos_theta, sin_theta, &desired.cartesian.position);
-  desired.joint.dtheta = joint_velocity(desired.chain, desired.cartesian.velocity);
-  set_chain_velocity(geometry, desired.joint.dtheta, desired.chain);
-  desired.joint.ddtheta = joint_velocity(
-      desired.chain, desired.cartesian.acceleration - desired.chain.jacobian_dot_dtheta);
+  joint_rates(geometry, desired.joint.theta, cos_theta, sin_theta, desired.cartesian.position,
+              desired.cartesian.velocity, desired.cartesian.acceleration, desired.joint.dtheta, desired.joint.ddtheta);
   return desired;
 }
 
@@ -36,6 +33,10 @@ SinusoidTrajectory::SinusoidTrajectory(const Eigen::Vector3d& center_m,
 CartesianSample SinusoidTrajectory::cartesian(double t) const {
   CartesianSample sample;
   for (int k = 0; k < 3; ++k) {
+    if (amplitude_[k] == 0.0) {  // a still axis (the paper's x): no trigonometry
+      sample.position[k] = center_[k];
+      continue;
+    }
     const double w = angular_frequency_[k];
     const double arg = w * t + phase_rad_[k];
     sample.position[k] = center_[k] + amplitude_[k] * std::sin(arg);
@@ -161,11 +162,10 @@ JointSample FourierTrajectory::joint(double t) const {
 DesiredMotion FourierTrajectory::at(const Geometry& geometry, double t) const {
   DesiredMotion desired;
   desired.joint = joint(t);
-  desired.chain = evaluate_chain(geometry, desired.joint.theta, desired.joint.dtheta);
-  desired.cartesian.position = desired.chain.position;
-  desired.cartesian.velocity = desired.chain.velocity;
-  desired.cartesian.acceleration =
-      desired.chain.jacobian * desired.joint.ddtheta + desired.chain.jacobian_dot_dtheta;
+  const ChainState& chain = desired.chain.emplace(evaluate_chain(geometry, desired.joint.theta, desired.joint.dtheta));
+  desired.cartesian.position = chain.position;
+  desired.cartesian.velocity = chain.velocity;
+  desired.cartesian.acceleration = chain.jacobian * desired.joint.ddtheta + chain.jacobian_dot_dtheta;
   return desired;
 }
 

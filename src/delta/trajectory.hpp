@@ -1,9 +1,10 @@
 #pragma once
 // Desired motions (docs/model.md §3). Cartesian trajectories give X_d(t) and its derivatives in W; the
 // desired joint motion follows from the inverse geometric model:
-//   θ_d = IK(X_d),  θ̇_d = J⁻¹ Ẋ_d,  θ̈_d = J⁻¹ (Ẍ_d - J̇ θ̇_d).
+//   θ_d = IK(X_d),  θ̇_d = J⁻¹ Ẋ_d,  θ̈_d = J⁻¹ (Ẍ_d - J̇ θ̇_d)   (kinematics.hpp: joint_rates).
 // Joint-space trajectories (fourier) give θ_d directly and X_d = FK(θ_d).
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,11 +27,13 @@ struct JointSample {
   Eigen::Vector3d ddtheta = Eigen::Vector3d::Zero();  // θ̈_d [rad/s²]
 };
 
-/// The desired motion at one instant, in both spaces, with the chain at (θ_d, θ̇_d).
+/// The desired motion at one instant, in both spaces. `chain`, the chain at (θ_d, θ̇_d), is there
+/// when the trajectory computed it anyway (a joint-space one); a Cartesian trajectory gets the joint
+/// rates without it, and whoever needs it evaluates it (the feedforward controller).
 struct DesiredMotion {
   CartesianSample cartesian;
   JointSample joint;
-  ChainState chain;
+  std::optional<ChainState> chain;
 };
 
 class Trajectory {
