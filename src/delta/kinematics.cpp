@@ -107,7 +107,8 @@ Eigen::Vector3d forward_kinematics(const Geometry& geometry, const Eigen::Vector
   return position;
 }
 
-double quick_atan2(double y, double x) {
+namespace {
+[[gnu::always_inline]] inline double atan2_core(double y, double x) {
   // The octant reduces the argument to z = low/high in [0, 1]; then atan z = atan(k/8) + atan u with
   // u = (z - k/8)/(1 + z k/8), |u| <= 1/16, and atan u by its Taylor series (truncation below
   // 1e-19 of u). One division where atan2 from libm takes about four times as long.
@@ -131,6 +132,9 @@ double quick_atan2(double y, double x) {
   if (x < 0.0) angle = std::numbers::pi - angle;
   return std::signbit(y) ? -angle : angle;
 }
+}  // namespace
+
+double quick_atan2(double y, double x) { return atan2_core(y, x); }
 
 DELTA_CLONED int solve_inverse_kinematics(const Geometry& geometry, const Eigen::Vector3d& position, Eigen::Vector3d& theta,
                              Eigen::Vector3d* cos_theta, Eigen::Vector3d* sin_theta) {
@@ -154,7 +158,7 @@ DELTA_CLONED int solve_inverse_kinematics(const Geometry& geometry, const Eigen:
     const double sin_psi = std::sqrt(std::max((1.0 - ratio) * (1.0 + ratio), 0.0));
     const double cos_angle = cos_phi * ratio + sin_phi * sin_psi;
     const double sin_angle = sin_phi * ratio - cos_phi * sin_psi;
-    const double angle = quick_atan2(sin_angle, cos_angle);
+    const double angle = atan2_core(sin_angle, cos_angle);  // inlined into the CPU clones
     theta[arm] = angle > -std::numbers::pi ? angle : std::numbers::pi;  // atan2(-0, x < 0) = -π
     if (cos_theta) {
       (*cos_theta)[arm] = cos_angle;
@@ -186,8 +190,14 @@ DELTA_CLONED void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d&
       continue;
     }
     const double d2 = d * d;
-    const double cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
-    const double sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))));
+    double cos_d, sin_d;
+    if (d2 <= 1.0 / 65536) {  // |δ| <= 1/256, a stage's usual step: the next terms are below 5e-18
+      cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24));
+      sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120)));
+    } else {
+      cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
+      sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))));
+    }
     const double c = cos_reference[i], s = sin_reference[i];  // the outputs may be the references
     cos_theta[i] = c * cos_d - s * sin_d;
     sin_theta[i] = s * cos_d + c * sin_d;

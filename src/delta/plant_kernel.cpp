@@ -27,6 +27,8 @@ PlantKernel::PlantKernel(const Plant& plant) : applies_(!plant.hand) {
   r_ = g.disk_radius;
   l_ = g.rod_length;
   offset_ = g.base_radius - g.platform_radius;
+  parallel_limit_ = kParallelSingularityTolerance * l_ * l_ * l_;
+  serial_limit_ = kSerialSingularityTolerance * l_;
   mass_ = p.end_effector_mass;
   coupling_mass_ = p.rod_coupling;
   coupling_ = p.rod_coupling * g.disk_radius;
@@ -72,17 +74,15 @@ DELTA_CLONED bool PlantKernel::acceleration(const Eigen::Vector3d& dtheta, const
   // Rods r_i = P - S_i (the rows of A), B = diag(R r_i·d_i'), A⁻¹ by cofactors, J = A⁻¹ B.
   const Vec rod[3] = {position - centre[0], position - centre[1], position - centre[2]};
   double moment[3];
-  double serial = 1.0;
+  bool serial = false;  // |r_i·d_i'|/L below the tolerance, for some i
   for (int i = 0; i < 3; ++i) {
     const double along = dot(rod[i], t[i]);
     moment[i] = r_ * along;
-    serial = std::min(serial, std::abs(along) / l_);
+    serial = serial || std::abs(along) < serial_limit_;
   }
   const Vec cofactor[3] = {cross(rod[1], rod[2]), cross(rod[2], rod[0]), cross(rod[0], rod[1])};
   const double determinant = dot(rod[0], cofactor[0]);
-  if (std::abs(determinant) / (l_ * l_ * l_) < kParallelSingularityTolerance || serial < kSerialSingularityTolerance) {
-    return false;
-  }
+  if (std::abs(determinant) < parallel_limit_ || serial) return false;
   const double inverse_determinant = 1.0 / determinant;
   Vec inverse[3], jac[3];  // columns of A⁻¹ and of J
   for (int j = 0; j < 3; ++j) {

@@ -32,6 +32,7 @@ class PlantKernel {
   double uy_[3], uz_[3];   // u_i = (0, u_y, u_z)
   double r_ = 0, l_ = 0;   // R, L [m]
   double offset_ = 0;      // r_b - r_p [m]
+  double parallel_limit_ = 0, serial_limit_ = 0;  // the singularity tolerances times L³ [m³], L [m]
   double arm_inertia_[3];  // I_arm + n² J_m [kg·m²]
   double mass_ = 0;        // m_e [kg]
   double coupling_ = 0;    // k R [kg·m]
