@@ -12,6 +12,15 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
+// Odeint's steppers trip GCC's -Wmaybe-uninitialized in their own copy constructors.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <boost/numeric/odeint.hpp>
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
 
 #include "delta/kinematics.hpp"
 #include "delta/errors.hpp"
@@ -307,6 +316,52 @@ TEST(PlantKernel, GivesTheReferenceAccelerationOverTheWorkspace) {
   Plant held = rigid;
   held.hand = Hand{};
   EXPECT_FALSE(PlantKernel(held).applies());  // a hand takes the reference path
+}
+
+TEST(PlantIntegrator, Rk4IsOdeintsRungeKutta4OnTheReferenceRightHandSide) {
+  // The integrator writes RK4 out by hand over its fast right-hand side; Odeint's runge_kutta4
+  // over the reference one (evaluate_chain, forward_dynamics) must land on the same state, from
+  // states across the workspace, with 1 and 3 substeps over 1 ms.
+  Plant plant;
+  plant.model = rigid_model();
+  plant.actuator.viscous_friction = Eigen::Vector3d(0.01, 0.02, 0.0);
+  plant.actuator.coulomb_friction = Eigen::Vector3d(0.05, 0.0, 0.02);
+  const auto reference_system = [&](const Eigen::Vector3d& torque) {
+    return [&plant, torque](const PlantState& x, PlantState& dxdt, double) {
+      const Eigen::Vector3d theta(x[0], x[1], x[2]), dtheta(x[3], x[4], x[5]);
+      const Eigen::Vector3d ddtheta = reference_acceleration(plant, theta, dtheta, torque);
+      for (int i = 0; i < 3; ++i) {
+        dxdt[i] = x[i + 3];
+        dxdt[i + 3] = ddtheta[i];
+      }
+    };
+  };
+  const double period = 1e-3;
+  for (int substeps : {1, 3}) {
+    plant.integrator.method = IntegratorMethod::rk4;
+    plant.integrator.substeps = substeps;
+    for (const Eigen::Vector3d& p : workspace_grid()) {
+      const Eigen::Vector3d theta = inverse_kinematics(plant.model.geometry, p);
+      const Eigen::Vector3d dtheta = 3.0 * test::test_rate(p);
+      const Eigen::Vector3d torque(0.3 - p.y(), -0.2 + 2 * p.z(), 0.1);
+      PlantState start;
+      for (int i = 0; i < 3; ++i) {
+        start[i] = theta[i];
+        start[i + 3] = dtheta[i];
+      }
+      PlantState expected = start;
+      boost::numeric::odeint::runge_kutta4<PlantState> stepper;
+      const double h = period / substeps;
+      for (int k = 0; k < substeps; ++k) stepper.do_step(reference_system(torque), expected, k * h, h);
+      PlantState state = start;
+      PlantIntegrator integrator(plant);
+      integrator.advance(state, torque, 0.0, period);
+      EXPECT_EQ(integrator.right_hand_side_evaluations(), 4 * substeps);
+      for (int i = 0; i < 6; ++i) {
+        EXPECT_NEAR(state[i], expected[i], 1e-13 * (1 + std::abs(expected[i]))) << "P = " << p.transpose() << ", x" << i;
+      }
+    }
+  }
 }
 
 TEST(PlantKernel, DeclinesExactlyWhereTheReferenceThrows) {

@@ -185,7 +185,8 @@ TEST(Kinematics, QuickAtan2IsWithinTwoUlpOfLibm) {
 TEST(Kinematics, TrigNearIsLibmToTheLastBits) {
   const Eigen::Vector3d reference(0.3, -1.2, 2.9);
   const Eigen::Vector3d cos_reference = reference.array().cos(), sin_reference = reference.array().sin();
-  for (const double step : {0.0, 1e-9, -3e-4, 2e-3, -0.02, 0.05, 0.051, -0.7}) {
+  for (const double step : {0.0, 1e-9, -3e-4, 2e-3, 0.006, -0.02, 0.05, 0.051, -0.7}) {
+    // (0.006: one component within the short series' 1/256, two beyond it)
     const Eigen::Vector3d theta = reference + Eigen::Vector3d(step, -step, 0.5 * step);
     Eigen::Vector3d c, s;
     trig_near(theta, reference, cos_reference, sin_reference, c, s);

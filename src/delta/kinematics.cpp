@@ -182,6 +182,23 @@ Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector
 DELTA_CLONED void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d& reference, const Eigen::Vector3d& cos_reference,
                const Eigen::Vector3d& sin_reference, Eigen::Vector3d& cos_theta, Eigen::Vector3d& sin_theta) {
   // cos δ and sin δ by their Taylor series: for |δ| <= 0.05 the truncation is below 1e-17.
+  double step[3];
+  bool small = true;  // every |δ| <= 1/256 (a stage's usual step): the short series, whose next
+  for (int i = 0; i < 3; ++i) {  // terms are below 5e-18, for the three at once
+    step[i] = theta[i] - reference[i];
+    small &= step[i] * step[i] <= 1.0 / 65536;
+  }
+  if (small) {
+    for (int i = 0; i < 3; ++i) {
+      const double d = step[i], d2 = d * d;
+      const double cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24));
+      const double sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120)));
+      const double c = cos_reference[i], s = sin_reference[i];
+      cos_theta[i] = c * cos_d - s * sin_d;
+      sin_theta[i] = s * cos_d + c * sin_d;
+    }
+    return;
+  }
   for (int i = 0; i < 3; ++i) {
     const double d = theta[i] - reference[i];
     if (!(std::abs(d) <= 0.05)) {
@@ -190,14 +207,8 @@ DELTA_CLONED void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d&
       continue;
     }
     const double d2 = d * d;
-    double cos_d, sin_d;
-    if (d2 <= 1.0 / 65536) {  // |δ| <= 1/256, a stage's usual step: the next terms are below 5e-18
-      cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24));
-      sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120)));
-    } else {
-      cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
-      sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))));
-    }
+    const double cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
+    const double sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))));
     const double c = cos_reference[i], s = sin_reference[i];  // the outputs may be the references
     cos_theta[i] = c * cos_d - s * sin_d;
     sin_theta[i] = s * cos_d + c * sin_d;

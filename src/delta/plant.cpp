@@ -172,19 +172,29 @@ void PlantIntegrator::advance(PlantState& state, const Eigen::Vector3d& applied_
       return;
     }
     case IntegratorMethod::rk4: {
-      odeint::runge_kutta4<PlantState> stepper;
-      const double dt = period_s / settings.substeps;
+      // Classical RK4 written out: the arithmetic of Odeint's runge_kutta4 (stage factors a·h and
+      // b·h, sums left to right; its 0·k terms dropped, which changes at most the sign of a zero)
+      // without its generic algebra, which cost more than the sums themselves.
+      const double h = period_s / settings.substeps;
+      const double half = 0.5 * h, sixth = (1.0 / 6.0) * h, third = (1.0 / 3.0) * h;
       for (int k = 0; k < settings.substeps; ++k) {
-        PlantState derivative;
+        const double t0 = k * h;
+        PlantState k1, k2, k3, k4, x;
         if (k == 0 && initial_acceleration) {  // the first stage is the tick's own θ̈
           for (int i = 0; i < 3; ++i) {
-            derivative[i] = state[i + 3];
-            derivative[i + 3] = (*initial_acceleration)[i];
+            k1[i] = state[i + 3];
+            k1[i + 3] = (*initial_acceleration)[i];
           }
         } else {
-          system(state, derivative, k * dt);
+          system(state, k1, t0);
         }
-        stepper.do_step(system, state, derivative, k * dt, dt);
+        for (int i = 0; i < 6; ++i) x[i] = state[i] + half * k1[i];
+        system(x, k2, t0 + half);
+        for (int i = 0; i < 6; ++i) x[i] = state[i] + half * k2[i];
+        system(x, k3, t0 + half);
+        for (int i = 0; i < 6; ++i) x[i] = state[i] + h * k3[i];
+        system(x, k4, t0 + h);
+        for (int i = 0; i < 6; ++i) state[i] = state[i] + sixth * k1[i] + third * k2[i] + third * k3[i] + sixth * k4[i];
       }
       return;
     }
