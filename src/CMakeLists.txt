@@ -13,6 +13,7 @@ configure_file(delta/generated_schemas.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/genera
 add_library(delta_sim STATIC
   delta/config.cpp
   delta/controller.cpp
+  delta/crc32.cpp
   delta/csv.cpp
   delta/excite.cpp
   delta/dynamics.cpp
@@ -42,6 +43,7 @@ add_library(delta_sim STATIC
   delta/streaming_least_squares.cpp
   delta/run.cpp
   delta/savitzky_golay.cpp
+  delta/shortest_double.cpp
   delta/schemas.cpp
   delta/simulation.cpp
   delta/sweep.cpp

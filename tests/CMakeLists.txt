@@ -17,6 +17,7 @@ add_executable(delta_sim_tests
   workspace_test.cpp
   haptics_test.cpp
   simulation_test.cpp
+  shortest_double_test.cpp
   sweep_test.cpp
 )
 target_link_libraries(delta_sim_tests PRIVATE delta_sim GTest::gtest_main delta_warnings)

@@ -15,8 +15,10 @@
 #endif
 #include <zlib.h>
 
+#include "delta/crc32.hpp"
 #include "delta/errors.hpp"
 #include "delta/input_files.hpp"
+#include "delta/shortest_double.hpp"
 
 namespace delta {
 
@@ -340,7 +342,7 @@ CsvWriter::CsvWriter(const std::filesystem::path& file, const std::vector<std::s
     compressed_.resize(1 << 16);
   }
   descriptor_ = create_file_exclusively(file, shown_as_);
-  digest_.crc32 = static_cast<std::uint32_t>(crc32(0L, Z_NULL, 0));
+  digest_.crc32 = 0;  // the CRC-32 of nothing
   buffer_.resize(kBufferBytes);
   std::string line;
   for (std::size_t i = 0; i < header.size(); ++i) {
@@ -358,17 +360,19 @@ CsvWriter::~CsvWriter() {
 }
 
 void CsvWriter::write_row(const double* values, std::size_t count) {
-  // Straight into the buffer: at most 25 characters and a separator per number.
+  // Straight into the buffer: at most 25 characters and a separator per number, and room for the
+  // scratch bytes write_shortest may leave past the last one.
   constexpr std::size_t kMaxField = 26;
-  if (buffer_.size() - used_ < count * kMaxField) {
+  const std::size_t room = count * kMaxField + static_cast<std::size_t>(kShortestDoubleScratch);
+  if (buffer_.size() - used_ < room) {
     flush_buffer();
-    if (buffer_.size() < count * kMaxField) buffer_.resize(count * kMaxField);
+    if (buffer_.size() < room) buffer_.resize(room);
   }
   char* out = buffer_.data() + used_;
   char* const end = buffer_.data() + buffer_.size();
   for (std::size_t i = 0; i < count; ++i) {
     out = format_.precision == 0
-              ? std::to_chars(out, end, values[i]).ptr
+              ? write_shortest(out, values[i])
               : std::to_chars(out, end, values[i], std::chars_format::general, format_.precision).ptr;
     *out++ = ',';
   }
@@ -379,8 +383,7 @@ void CsvWriter::write_row(const double* values, std::size_t count) {
 }
 
 void CsvWriter::write_out(const char* data, std::size_t size) {
-  digest_.crc32 = static_cast<std::uint32_t>(
-      crc32(digest_.crc32, reinterpret_cast<const Bytef*>(data), static_cast<uInt>(size)));
+  digest_.crc32 = crc32_update(digest_.crc32, data, size);
   digest_.bytes += size;
   write_all(descriptor_, data, size, shown_as_);
 }

@@ -4,7 +4,6 @@
 #include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
-#include <zlib.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -16,6 +15,7 @@
 #include <sstream>
 #include <system_error>
 
+#include "delta/crc32.hpp"
 #include "delta/errors.hpp"
 
 namespace delta {
@@ -342,7 +342,7 @@ FileDigest digest_file(const fs::path& file) {
   const int descriptor = open(file.c_str(), O_RDONLY | O_CLOEXEC);
   if (descriptor < 0) throw IoError(system_reason(file.string() + ": cannot open", errno));
   FileDigest digest;
-  uLong crc = crc32(0L, Z_NULL, 0);
+  std::uint32_t crc = 0;  // the CRC-32 of nothing
   std::vector<unsigned char> buffer(1 << 16);
   while (true) {
     const ssize_t got = read(descriptor, buffer.data(), buffer.size());
@@ -353,11 +353,11 @@ FileDigest digest_file(const fs::path& file) {
       throw IoError(system_reason(file.string() + ": cannot read", reason));
     }
     if (got == 0) break;
-    crc = crc32(crc, buffer.data(), static_cast<uInt>(got));
+    crc = crc32_update(crc, buffer.data(), static_cast<std::size_t>(got));
     digest.bytes += static_cast<std::uint64_t>(got);
   }
   close(descriptor);
-  digest.crc32 = static_cast<std::uint32_t>(crc);
+  digest.crc32 = crc;
   return digest;
 }
 
