@@ -73,19 +73,22 @@ Decimal schubfach(int q, std::uint64_t c) {
   const std::uint64_t vb = round_to_odd(g, cb << h);  // 4 v 10^-k and the interval's ends
   const std::uint64_t vbl = round_to_odd(g, cbl << h);
   const std::uint64_t vbr = round_to_odd(g, cbr << h);
+  // Which candidate wins depends on the value's last bits, which no branch predictor can guess
+  // (a branch here cost a third of the time): every test is computed and the answer selected by
+  // masks. Normal doubles have s >= 10^15, so the paper's test s >= 100 always holds.
   const std::uint64_t s = vb >> 2;
-  if (s >= 100) {  // one digit fewer: u' = 10 floor(s/10), w' = u' + 10
-    const std::uint64_t sp10 = 10 * (s / 10), tp10 = sp10 + 10;
-    const bool upin = vbl + odd <= sp10 << 2;
-    const bool wpin = (tp10 << 2) + odd <= vbr;
-    if (upin != wpin) return {upin ? sp10 : tp10, k};
-  }
-  const std::uint64_t t = s + 1;
-  const bool uin = vbl + odd <= s << 2;
-  const bool win = (t << 2) + odd <= vbr;
-  if (uin != win) return {uin ? s : t, k};
+  const std::uint64_t sp10 = 10 * (s / 10);  // one digit fewer: u' = sp10 or w' = sp10 + 10
+  const std::uint64_t upin = vbl + odd <= sp10 << 2;
+  const std::uint64_t wpin = ((sp10 + 10) << 2) + odd <= vbr;
+  const std::uint64_t t = s + 1;  // else u = s or w = t
+  const std::uint64_t uin = vbl + odd <= s << 2;
+  const std::uint64_t win = (t << 2) + odd <= vbr;
   const auto cmp = static_cast<std::int64_t>(vb - ((s + t) << 1));  // both in: the nearer, a tie to even
-  return {cmp < 0 || (cmp == 0 && (s & 1) == 0) ? s : t, k};
+  const std::uint64_t nearer_t = static_cast<std::uint64_t>(cmp > 0) | (static_cast<std::uint64_t>(cmp == 0) & s);
+  const std::uint64_t pick_t = ((uin ^ win) & win) | (~(uin ^ win) & nearer_t & 1);
+  const std::uint64_t shorter = sp10 + 10 * (upin ^ 1), longer = s + pick_t;
+  const std::uint64_t use_shorter = 0 - (upin ^ wpin);  // all ones or zero
+  return {(shorter & use_shorter) | (longer & ~use_shorter), k};
 }
 
 constexpr std::uint64_t kPow10[] = {1ULL,
@@ -158,28 +161,25 @@ struct DigitString {
   }
 };
 
-DigitString digit_string(std::uint64_t f, int e) {
-  // f scaled up to exactly 16 digits (or, with 17, its top digit set apart), so that the vector is
-  // left-aligned; the trailing '0' bytes then count the zeros to drop, with no division.
-  const int raw = digit_count(f);
-  const int seventeen = raw > 16;
-  const std::uint64_t top = f / kTenTo16;
-  const std::uint64_t g = f * kPow10[16 - raw + seventeen] - top * kTenTo16;
+// The value top 10^(e+16) + rest 10^e (top < 10, rest < 10^16): with top = 0, rest must have 16
+// digits (scaled up if need be, e lowered to match), so that its vector is left-aligned and the
+// trailing '0' bytes count the zeros to drop, with no division.
+DigitString digit_string(bool seventeen, std::uint64_t top, std::uint64_t rest, int e) {
   DigitString string;
+  string.seventeen = seventeen;  // top != 0, known sooner by a comparison
   string.top = static_cast<char>('0' + top);
-  string.seventeen = seventeen;
-  string.rest = sixteen_digits(g);
+  string.rest = sixteen_digits(rest);
   const auto zeros = static_cast<std::uint16_t>(_mm_movemask_epi8(_mm_cmpeq_epi8(string.rest, _mm_set1_epi8('0'))));
-  string.digits = 16 + seventeen - std::countl_one(zeros);
-  string.exponent = e + raw - string.digits;
+  string.digits = 16 + string.seventeen - std::countl_one(zeros);
+  string.exponent = e + 16 + string.seventeen - string.digits;
   return string;
 }
 
 // The digit string in std::to_chars' shortest layout: fixed where it is no longer than scientific.
-char* write_decimal(char* out, std::uint64_t f, int e) {
-  const DigitString d = digit_string(f, e);
+char* write_decimal(char* out, bool seventeen, std::uint64_t top, std::uint64_t rest, int e10) {
+  const DigitString d = digit_string(seventeen, top, rest, e10);  // here, not passed in: in registers
   const int n = d.digits;
-  e = d.exponent;
+  const int e = d.exponent;
   // "0.001" and "1e-03", "10000" and "1e+04" are as long; longer digit strings move the bounds.
   const bool fixed = n == 1 ? (e >= -3 && e <= 4) : (e >= -(n + 3) && e <= 5);
   if (fixed) {
@@ -239,10 +239,15 @@ char* write_shortest(char* out, double value) {
   if (bits >> 63) *out++ = '-';
   const std::uint64_t c = kHiddenBit | (bits & (kHiddenBit - 1));
   if (q < 0 && q > -53 && (c & ((std::uint64_t{1} << -q) - 1)) == 0) {
-    return write_decimal(out, c >> -q, 0);  // an integer below 2^53: its own digits
+    const std::uint64_t f = c >> -q;  // an integer below 2^53: its own digits, at most 16
+    const int scale = 16 - digit_count(f);
+    return write_decimal(out, false, 0, f * kPow10[scale], -scale);
   }
+  // Schubfach's significand has 16 or 17 digits (10^15 < 2^52 <= s < 10 2^53 < 10^17).
   const Decimal decimal = schubfach(q, c);
-  return write_decimal(out, decimal.significand, decimal.exponent);
+  const std::uint64_t f = decimal.significand, top = f / kTenTo16;
+  const bool seventeen = f >= kTenTo16;
+  return write_decimal(out, seventeen, top, seventeen ? f - top * kTenTo16 : f, decimal.exponent);
 }
 
 #else
