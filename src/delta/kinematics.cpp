@@ -179,6 +179,17 @@ Eigen::Vector3d inverse_kinematics(const Geometry& geometry, const Eigen::Vector
   return theta;
 }
 
+namespace {
+// cos and sin of θ_ref,i + δ from those of θ_ref,i and δ; the outputs may be the references.
+[[gnu::always_inline]] inline void add_angle(int i, double cos_d, double sin_d, const Eigen::Vector3d& cos_reference,
+                                             const Eigen::Vector3d& sin_reference, Eigen::Vector3d& cos_theta,
+                                             Eigen::Vector3d& sin_theta) {
+  const double c = cos_reference[i], s = sin_reference[i];
+  cos_theta[i] = c * cos_d - s * sin_d;
+  sin_theta[i] = s * cos_d + c * sin_d;
+}
+}  // namespace
+
 DELTA_CLONED void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d& reference, const Eigen::Vector3d& cos_reference,
                const Eigen::Vector3d& sin_reference, Eigen::Vector3d& cos_theta, Eigen::Vector3d& sin_theta) {
   // cos δ and sin δ by their Taylor series: for |δ| <= 0.05 the truncation is below 1e-17.
@@ -193,9 +204,7 @@ DELTA_CLONED void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d&
       const double d = step[i], d2 = d * d;
       const double cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24));
       const double sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120)));
-      const double c = cos_reference[i], s = sin_reference[i];
-      cos_theta[i] = c * cos_d - s * sin_d;
-      sin_theta[i] = s * cos_d + c * sin_d;
+      add_angle(i, cos_d, sin_d, cos_reference, sin_reference, cos_theta, sin_theta);
     }
     return;
   }
@@ -209,9 +218,7 @@ DELTA_CLONED void trig_near(const Eigen::Vector3d& theta, const Eigen::Vector3d&
     const double d2 = d * d;
     const double cos_d = 1.0 + d2 * (-1.0 / 2 + d2 * (1.0 / 24 + d2 * (-1.0 / 720 + d2 * (1.0 / 40320))));
     const double sin_d = d * (1.0 + d2 * (-1.0 / 6 + d2 * (1.0 / 120 + d2 * (-1.0 / 5040 + d2 * (1.0 / 362880)))));
-    const double c = cos_reference[i], s = sin_reference[i];  // the outputs may be the references
-    cos_theta[i] = c * cos_d - s * sin_d;
-    sin_theta[i] = s * cos_d + c * sin_d;
+    add_angle(i, cos_d, sin_d, cos_reference, sin_reference, cos_theta, sin_theta);
   }
 }
 

@@ -1,5 +1,6 @@
 #include "delta/shortest_double.hpp"
 
+#include <array>
 #include <bit>
 #include <charconv>
 #include <cstdint>
@@ -91,28 +92,14 @@ Decimal schubfach(int q, std::uint64_t c) {
   return {(shorter & use_shorter) | (longer & ~use_shorter), k};
 }
 
-constexpr std::uint64_t kPow10[] = {1ULL,
-                                    10ULL,
-                                    100ULL,
-                                    1000ULL,
-                                    10000ULL,
-                                    100000ULL,
-                                    1000000ULL,
-                                    10000000ULL,
-                                    100000000ULL,
-                                    1000000000ULL,
-                                    10000000000ULL,
-                                    100000000000ULL,
-                                    1000000000000ULL,
-                                    10000000000000ULL,
-                                    100000000000000ULL,
-                                    1000000000000000ULL,
-                                    10000000000000000ULL,
-                                    100000000000000000ULL,
-                                    1000000000000000000ULL};
+constexpr auto kPow10 = [] {  // 10^0 .. 10^16
+  std::array<std::uint64_t, 17> powers{1};
+  for (std::size_t i = 1; i < powers.size(); ++i) powers[i] = 10 * powers[i - 1];
+  return powers;
+}();
 constexpr std::uint64_t kTenTo16 = 10000000000000000ULL;
 
-int digit_count(std::uint64_t f) {  // f in [1, 10^18)
+int digit_count(std::uint64_t f) {  // f in [1, 10^16]
   const int bits = 64 - std::countl_zero(f);
   const int n = (bits * 1233) >> 12;  // floor(bits log10 2), within one of the answer
   return n + (f >= kPow10[n]);
@@ -229,11 +216,10 @@ char* write_decimal(char* out, bool seventeen, std::uint64_t top, std::uint64_t 
 char* write_shortest(char* out, double value) {
   const auto bits = std::bit_cast<std::uint64_t>(value);
   const auto biased_exponent = static_cast<int>((bits >> 52) & 0x7ff);
-  if (biased_exponent == 0 || biased_exponent == 0x7ff) {  // zero, subnormal, infinite, NaN: rare
-    return std::to_chars(out, out + kShortestDoubleMaxChars, value).ptr;
-  }
   const int q = biased_exponent - 1075;  // value = ±c 2^q
-  if (q > 0) {  // |value| >= 2^53: to_chars writes such integers' exact digits, not the shortest padded
+  if (biased_exponent == 0 || biased_exponent == 0x7ff || q > 0) {
+    // Zero, subnormal, infinite, NaN: rare. |value| >= 2^53: to_chars writes such integers' exact
+    // digits, not the shortest ones padded with zeros.
     return std::to_chars(out, out + kShortestDoubleMaxChars, value).ptr;
   }
   if (bits >> 63) *out++ = '-';
