@@ -6,6 +6,8 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
+#include <new>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -17,6 +19,7 @@
 #include "delta/config.hpp"
 #include "delta/csv.hpp"
 #include "delta/errors.hpp"
+#include "delta/escape.hpp"
 #include "delta/excite.hpp"
 #include "delta/identify_command.hpp"
 #include "delta/interrupt.hpp"
@@ -217,6 +220,10 @@ int sweep_command(const SweepCliOptions& cli) {
                   folders.size(), merged.points, merged.ok, merged.failed, merged.other,
                   merged.results_file.string().c_str());
     }
+    for (const std::string& line : merged.refused) std::fprintf(stderr, "delta-sim sweep --merge: not merged: %s\n", line.c_str());
+    if (merged.refused_count > merged.refused.size()) {
+      std::fprintf(stderr, "delta-sim sweep --merge: ... and %zu more run folders not merged\n", merged.refused_count - merged.refused.size());
+    }
     if (merged.other > 0) {
       std::fprintf(stderr, "delta-sim sweep --merge: %zu of %zu points have no finished run in these folders "
                    "(status \"missing\" in results.csv)\n", merged.other, merged.points);
@@ -359,6 +366,7 @@ int export_mjcf_command(const ExportOptions& options) {
   if (options.out.empty() || options.out == "-") {
     std::fputs(xml.c_str(), stdout);
   } else {
+    delta::refuse_output_that_is_an_input(options.out, {{options.config, "the config"}});
     delta::write_file_atomically(options.out, xml);
     std::fprintf(stderr, "delta-sim export-mjcf: wrote %s\n", options.out.c_str());
   }
@@ -412,6 +420,7 @@ int plot_command(const PlotCliOptions& cli) {
     request.sweep.log_x = cli.log.find('x') != std::string::npos;
     request.sweep.log_y = cli.log.find('y') != std::string::npos;
   }
+  delta::install_interrupt_handlers();  // Ctrl-C ends gnuplot and removes the temporary folder
   const delta::PlotOutcome outcome = delta::run_plot(request);
   if (!cli.quiet) std::fputs(delta::plot_summary_text(outcome).c_str(), stdout);
   return delta::kExitOk;
@@ -635,19 +644,29 @@ int main(int argc, char** argv) {
     }
     return code;
   } catch (const delta::InputProblems& error) {
-    for (const std::string& problem : error.problems()) std::cerr << "delta-sim: " << problem << "\n";
+    for (const std::string& problem : error.problems()) std::cerr << "delta-sim: " << delta::visible_text(problem) << "\n";
     return delta::kExitBadInput;
   } catch (const delta::InputError& error) {
-    std::cerr << "delta-sim: " << error.what() << "\n";
+    std::cerr << "delta-sim: " << delta::visible_text(error.what()) << "\n";
     return delta::kExitBadInput;
   } catch (const delta::IoError& error) {
-    std::cerr << "delta-sim: " << error.what() << " (the previous outputs are unchanged)\n";
+    std::cerr << "delta-sim: " << delta::visible_text(error.what()) << (error.previous_outputs_unchanged() ? " (the previous outputs are unchanged)" : "") << "\n";
     return delta::kExitIoError;
+  } catch (const delta::Interrupted& error) {
+    std::cerr << "delta-sim: " << delta::visible_text(error.what()) << "\n";
+    return delta::kExitInterruptedBase + error.signal_number();
+  } catch (const std::filesystem::filesystem_error& error) {
+    // A file-system call the code did not wrap: still the outputs' problem, with its path and reason.
+    std::cerr << "delta-sim: " << delta::visible_text(error.path1().string()) << ": " << error.code().message() << "\n";
+    return delta::kExitIoError;
+  } catch (const std::bad_alloc&) {
+    std::cerr << "delta-sim: out of memory: an input asks for more than this machine has (nothing more was written)\n";
+    return delta::kExitRunFailed;
   } catch (const delta::RunError& error) {
-    std::cerr << "delta-sim: " << error.what() << "\n";
+    std::cerr << "delta-sim: " << delta::visible_text(error.what()) << "\n";
     return delta::kExitRunFailed;
   } catch (const std::exception& error) {
-    std::cerr << "delta-sim: internal error: " << error.what() << "\n";
+    std::cerr << "delta-sim: internal error: " << delta::visible_text(error.what()) << "\n";
     return delta::kExitRunFailed;
   }
   return delta::kExitOk;

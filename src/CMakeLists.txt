@@ -15,6 +15,7 @@ add_library(delta_sim STATIC
   delta/controller.cpp
   delta/crc32.cpp
   delta/csv.cpp
+  delta/escape.cpp
   delta/excite.cpp
   delta/dynamics.cpp
   delta/geometry.cpp
@@ -24,6 +25,7 @@ add_library(delta_sim STATIC
   delta/identify_command.cpp
   delta/input_files.cpp
   delta/interrupt.cpp
+  delta/threads.cpp
   delta/json_reader.cpp
   delta/kinematics.cpp
   delta/linear_fit.cpp

@@ -36,10 +36,27 @@ class RunError : public std::runtime_error {
 
 /// The outputs could not be written (disk full, permission denied, an I/O error): exit code 3.
 /// The message names the file and the operating system's reason (strerror). The previous
-/// outputs are left as they were.
+/// outputs are left as they were, unless previous_outputs_unchanged() says otherwise (a set of
+/// files of which some were replaced before the failure; the message then says which).
 class IoError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit IoError(const std::string& what, bool previous_outputs_unchanged = true)
+      : std::runtime_error(what), previous_outputs_unchanged_(previous_outputs_unchanged) {}
+  bool previous_outputs_unchanged() const { return previous_outputs_unchanged_; }
+
+ private:
+  bool previous_outputs_unchanged_ = true;
+};
+
+/// Work stopped by SIGINT/SIGTERM (interrupt.hpp) before it wrote its outputs: nothing was written,
+/// temporaries are removed, a child process is ended. Exit code 128 + the signal's number.
+class Interrupted : public std::runtime_error {
+ public:
+  Interrupted(int signal_number, const std::string& what) : std::runtime_error(what), signal_(signal_number) {}
+  int signal_number() const { return signal_; }
+
+ private:
+  int signal_;
 };
 
 /// A kinematic query that has no regular answer. Callers translate it into an InputError

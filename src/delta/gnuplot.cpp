@@ -1,5 +1,6 @@
 #include "delta/gnuplot.hpp"
 
+#include <signal.h>
 #include <spawn.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -14,9 +15,12 @@
 #include <fstream>
 #include <iterator>
 #include <sstream>
+#include <stdexcept>
 #include <system_error>
 
 #include "delta/errors.hpp"
+#include "delta/escape.hpp"
+#include "delta/interrupt.hpp"
 #include "delta/output_files.hpp"
 
 extern char** environ;
@@ -72,10 +76,12 @@ std::string terminal_command(const ImageStyle& style) {
   return {};
 }
 
-// Runs `gnuplot script` with stdout discarded and stderr into `messages`; returns its wait status.
-int run_gnuplot(const fs::path& gnuplot, const fs::path& script, const fs::path& messages) {
+// Runs `gnuplot script` in `working_folder` with stdout discarded and stderr into `messages`; returns its wait status.
+int run_gnuplot(const fs::path& gnuplot, const fs::path& working_folder, const fs::path& script,
+                const fs::path& messages) {
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addchdir_np(&actions, working_folder.c_str());
   posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
   posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, messages.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
@@ -87,10 +93,20 @@ int run_gnuplot(const fs::path& gnuplot, const fs::path& script, const fs::path&
   posix_spawn_file_actions_destroy(&actions);
   if (spawned == ENOENT) throw InputError(kMissingGnuplot);
   if (spawned != 0) throw IoError(system_reason(program + ": cannot start", spawned));
+  // SIGINT/SIGTERM (interrupt.hpp) end gnuplot too; the caller's temporary folder then goes.
   int status = 0;
-  while (waitpid(child, &status, 0) < 0) {
-    if (errno != EINTR) throw IoError(system_reason(program + ": cannot wait for it", errno));
+  bool ended = false;
+  while (true) {
+    const pid_t done = waitpid(child, &status, WNOHANG);
+    if (done == child) break;
+    if (done < 0 && errno != EINTR) throw IoError(system_reason(program + ": cannot wait for it", errno));
+    if (interrupt_flag().load() != 0 && !ended) {
+      kill(child, SIGTERM);
+      ended = true;
+    }
+    usleep(ended ? 1000 : 5000);
   }
+  throw_if_interrupted("plot");
   return status;
 }
 
@@ -153,17 +169,55 @@ fs::path find_gnuplot() {
   return {};
 }
 
+std::string safe_file_stem(const std::string& name) {
+  std::string stem;
+  for (char c : name) {
+    const bool plain = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '-' ||
+                       c == '_' || c == '+' || c == '.';
+    stem += plain ? c : '_';
+  }
+  if (stem.empty() || stem.front() == '.') stem.insert(stem.begin(), '_');
+  if (stem.size() > 120) stem.resize(120);
+  return stem;
+}
+
+void require_plain_script(const std::string& script) {
+  // Every line of a script is a statement this code wrote, or a row of numbers in a data block:
+  // a line that would run a shell command means a string reached the script unescaped (a bug).
+  std::istringstream in(script);
+  bool in_block = false;
+  std::size_t number = 0;
+  for (std::string line; std::getline(in, line);) {
+    ++number;
+    if (in_block) {
+      in_block = line != "EOD";
+      continue;
+    }
+    if (line.size() > 6 && line.compare(line.size() - 6, 6, "<< EOD") == 0) in_block = true;
+    const std::size_t first = line.find_first_not_of(" \t");
+    if (first != std::string::npos && line[first] == '!') {
+      throw std::logic_error("gnuplot script line " + std::to_string(number) + " is a shell command");
+    }
+    if (line.find('\r') != std::string::npos || line.find('\0') != std::string::npos) {
+      throw std::logic_error("gnuplot script line " + std::to_string(number) + " holds a control character");
+    }
+  }
+}
+
 std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const ImageStyle& style,
                                      const fs::path& folder) {
   const fs::path gnuplot = require_gnuplot();
   TemporaryFolder scratch;
   const std::string extension = image_extension(style.format);
+  // gnuplot runs in the scratch folder and writes figure-N there: no path or name in the script.
+  auto scratch_name = [&](std::size_t i) { return "figure-" + std::to_string(i) + extension; };
   std::string script = terminal_command(style);
-  for (const Figure& figure : figures) {
-    script += "reset\nset output " + gnuplot_string((scratch.path() / (figure.name + extension)).string()) + "\n";
-    script += figure.commands;
+  for (std::size_t i = 0; i < figures.size(); ++i) {
+    script += "reset\nset output '" + scratch_name(i) + "'\n";
+    script += figures[i].commands;
     script += "\nunset multiplot\nset output\n";
   }
+  require_plain_script(script);
   const fs::path script_file = scratch.path() / "figures.gp";
   const fs::path messages_file = scratch.path() / "gnuplot.messages";
   {
@@ -171,7 +225,7 @@ std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const I
     out << script;
     if (!out.flush()) throw IoError(system_reason(script_file.string() + ": cannot write", errno));
   }
-  const int status = run_gnuplot(gnuplot, script_file, messages_file);
+  const int status = run_gnuplot(gnuplot, scratch.path(), script_file, messages_file);
   const std::vector<std::string> messages = lines_of(read_whole(messages_file));
   if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
     std::string reason = WIFSIGNALED(status) ? "killed by signal " + std::to_string(WTERMSIG(status))
@@ -180,25 +234,29 @@ std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const I
     throw RunError("gnuplot failed (" + gnuplot.string() + ", " + reason + "); no figure was written");
   }
   for (const std::string& line : messages) std::fprintf(stderr, "delta-sim: gnuplot: %s\n", line.c_str());
-  std::vector<fs::path> written;
-  for (const Figure& figure : figures) {
-    const fs::path image = scratch.path() / (figure.name + extension);
+  std::vector<NamedContent> images;
+  for (std::size_t i = 0; i < figures.size(); ++i) {
+    const fs::path image = scratch.path() / scratch_name(i);
+    const std::string target = safe_file_stem(figures[i].name) + extension;
     std::error_code error;
     if (fs::file_size(image, error) == 0 || error) {
-      throw RunError("gnuplot made no image for " + figure.name + extension + "; no figure was written");
+      throw RunError("gnuplot made no image for " + target + "; no figure was written");
     }
+    images.push_back({target, read_whole(image)});
   }
-  for (const Figure& figure : figures) {
-    const fs::path target = folder / (figure.name + extension);
-    write_file_in_locked_folder(target, read_whole(scratch.path() / (figure.name + extension)));
-    written.push_back(target);
-  }
-  return written;
+  // All or none: a full disk halfway leaves the previous figures as they were.
+  return write_files_together(folder, images);
 }
 
 std::string gnuplot_string(const std::string& text) {
+  // Inside '...' gnuplot knows one escape, '' for a quote, and nothing ends the string but a quote
+  // or the end of the line; a string left open at the end of a line is accepted, and the next line
+  // is a command (`!cmd` a shell command). visible_text leaves no byte that ends or splits a line.
   std::string out = "'";
-  for (char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
+  for (const char c : visible_text(text)) {
+    if (c == '\'') out += '\'';
+    out += c;
+  }
   return out + "'";
 }
 

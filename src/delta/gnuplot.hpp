@@ -33,11 +33,20 @@ struct Figure {
 };
 
 /// Renders every figure with one gnuplot process and writes `<name><extension>` into `folder`
-/// (created if needed; each file written whole, under the folder's lock). Returns the files
-/// written, in order. InputError when gnuplot is not on PATH (naming the package); RunError when
+/// (created if needed; the set replaced together, under the folder's lock: all new or all as before).
+/// Names are made safe with safe_file_stem. Returns the files written, in order. InputError when gnuplot is not on PATH (naming the package); RunError when
 /// gnuplot fails (with its first message). gnuplot's warnings go to stderr, prefixed.
 std::vector<std::filesystem::path> render_figures(const std::vector<Figure>& figures, const ImageStyle& style,
                                                   const std::filesystem::path& folder);
+
+/// `name` as a file name stem that is safe anywhere: letters, digits and - _ + . kept, every other
+/// byte '_', never empty, never starting with a dot, at most 120 bytes ("sweep-../x" -> "sweep-.._x").
+std::string safe_file_stem(const std::string& name);
+
+/// std::logic_error if a line of `script` outside its data blocks would run a shell command (starts
+/// with `!`) or holds a carriage return or NUL: what an unescaped string would make. Run on every
+/// script before gnuplot sees it.
+void require_plain_script(const std::string& script);
 
 /// The executable gnuplot found on PATH, or an empty path.
 std::filesystem::path find_gnuplot();
@@ -46,7 +55,9 @@ std::filesystem::path require_gnuplot();
 
 // ---- writing scripts ----------------------------------------------------------------------------
 
-/// `text` as a gnuplot single-quoted string ('it''s').
+/// `text` as a gnuplot single-quoted string ('it''s'), safe for any bytes: the one way data enter a
+/// script. Control characters become visible escapes (a newline the two characters \n), bytes that
+/// are not UTF-8 become U+FFFD; the result is always one token on one line.
 std::string gnuplot_string(const std::string& text);
 
 /// A number for a script or a label, printf-formatted.

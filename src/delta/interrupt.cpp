@@ -2,6 +2,8 @@
 
 #include <csignal>
 
+#include "delta/errors.hpp"
+
 namespace delta {
 
 namespace {
@@ -28,6 +30,12 @@ void install_interrupt_handlers() {
 const std::atomic<int>& interrupt_flag() { return g_interrupt; }
 
 void request_interrupt(int signal_number) { record_signal(signal_number); }
+
+void throw_if_interrupted(const std::string& what) {
+  if (const int signal_number = g_interrupt.load(); signal_number != 0) {
+    throw Interrupted(signal_number, what + ": interrupted by " + signal_name(signal_number) + "; nothing written");
+  }
+}
 
 std::string signal_name(int signal_number) {
   if (signal_number == SIGINT) return "SIGINT";

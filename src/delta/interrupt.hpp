@@ -16,6 +16,9 @@ const std::atomic<int>& interrupt_flag();
 /// Sets the flag as a signal would (tests; a sweep stopping its workers).
 void request_interrupt(int signal_number);
 
+/// Throws Interrupted("<what>: interrupted by SIGINT; nothing written") if the flag is set.
+void throw_if_interrupted(const std::string& what);
+
 /// "SIGINT", "SIGTERM", else "signal N".
 std::string signal_name(int signal_number);
 

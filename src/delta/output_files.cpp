@@ -90,10 +90,21 @@ std::string system_reason(const std::string& what, int errnum) {
 
 // ---- FolderLock -------------------------------------------------------------------------------
 
-FolderLock::FolderLock(const fs::path& requested, LockWait wait, bool replaced) {
+FolderLock::FolderLock(const fs::path& requested, LockWait wait, bool replaced, bool refuse_link) {
   std::error_code error;
-  folder_ = fs::weakly_canonical(fs::absolute(requested), error);
-  if (error) folder_ = fs::absolute(requested).lexically_normal();
+  fs::path absolute = fs::absolute(requested).lexically_normal();
+  if (!absolute.has_filename() && absolute != absolute.root_path()) absolute = absolute.parent_path();
+  if (refuse_link) {
+    if (fs::is_symlink(fs::symlink_status(absolute, error))) {
+      throw InputError(requested.string() + ": is a symbolic link; delta-sim does not follow links inside its output "
+                       "folders (remove it, and the run is written there as a folder of its own)");
+    }
+    // The parent resolved, the last name as it is: a link planted later is refused by open().
+    folder_ = fs::weakly_canonical(absolute.parent_path(), error) / absolute.filename();
+  } else {
+    folder_ = fs::weakly_canonical(absolute, error);
+  }
+  if (error) folder_ = absolute;
   if (folder_.has_filename() == false && folder_ != folder_.root_path()) folder_ = folder_.parent_path();
   if (replaced) require_not_working_folder(folder_);
   while (true) {
@@ -109,9 +120,12 @@ FolderLock::FolderLock(const fs::path& requested, LockWait wait, bool replaced) 
         throw IoError(folder_.string() + ": cannot create the output folder: " + create_error.message());
       }
     }
-    descriptor_ = open(folder_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+    descriptor_ = open(folder_.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC | (refuse_link ? O_NOFOLLOW : 0));
     if (descriptor_ < 0) {
       if (errno == ENOENT) continue;  // removed meanwhile: make it again
+      if (errno == ELOOP && refuse_link) {
+        throw InputError(requested.string() + ": is a symbolic link; delta-sim does not follow links inside its output folders");
+      }
       throw IoError(system_reason(folder_.string() + ": cannot open the output folder", errno));
     }
     int locked = 0;
@@ -150,8 +164,8 @@ FolderLock::~FolderLock() {
 
 // ---- StagedFolder -----------------------------------------------------------------------------
 
-StagedFolder::StagedFolder(const fs::path& folder, LockWait wait, std::vector<std::string> owned)
-    : lock_(folder, wait, true), owned_(std::move(owned)) {
+StagedFolder::StagedFolder(const fs::path& folder, LockWait wait, std::vector<std::string> owned, bool refuse_link)
+    : lock_(folder, wait, true, refuse_link), owned_(std::move(owned)) {
   if (!lock_.created_) remove_stale_staging();
   std::string pattern = (lock_.folder().parent_path() / ("." + lock_.folder().filename().string() + ".staging-XXXXXX")).string();
   if (mkdtemp(pattern.data()) == nullptr) {
@@ -270,15 +284,16 @@ void write_all(int descriptor, const char* data, std::size_t size, const std::st
   }
 }
 
-void write_file_atomically(const fs::path& requested, const std::string& content) {
+void write_file_atomically(const fs::path& requested, const std::string& content, Links links) {
   std::error_code error;
   fs::path file = requested;
-  if (fs::is_symlink(fs::symlink_status(requested, error))) file = fs::weakly_canonical(requested, error);
-  const fs::file_status status = fs::status(file, error);
+  const bool link = fs::is_symlink(fs::symlink_status(requested, error));
+  if (link && links == Links::follow) file = fs::weakly_canonical(requested, error);
+  const fs::file_status status = link && links == Links::replace ? fs::symlink_status(file, error) : fs::status(file, error);
   if (fs::is_directory(status)) {
     throw InputError(requested.string() + ": is a folder (expected a file name)");
   }
-  if (fs::exists(status) && !fs::is_regular_file(status)) {
+  if (fs::exists(status) && !fs::is_regular_file(status) && !fs::is_symlink(status)) {
     // A device or a FIFO: write to it as it is; renaming over it would replace the node.
     const int descriptor = open(file.c_str(), O_WRONLY | O_CLOEXEC);
     if (descriptor < 0) throw IoError(system_reason(requested.string() + ": cannot open for writing", errno));
@@ -323,6 +338,56 @@ void write_file_in_locked_folder(const fs::path& file, const std::string& conten
   }
   const FolderLock lock(file.has_parent_path() ? file.parent_path() : fs::path("."), LockWait::wait);
   write_file_atomically(file, content);
+}
+
+std::vector<fs::path> write_files_together(const fs::path& folder, const std::vector<NamedContent>& files) {
+  const FolderLock lock(folder, LockWait::wait);
+  struct Temporary {
+    fs::path path;
+    fs::path target;
+  };
+  std::vector<Temporary> temporaries;
+  auto remove_temporaries = [&] {
+    for (const Temporary& t : temporaries) unlink(t.path.c_str());
+  };
+  try {
+    for (const NamedContent& file : files) {
+      const fs::path target = lock.folder() / file.name;
+      std::error_code error;
+      const fs::file_status status = fs::symlink_status(target, error);
+      if (fs::is_directory(status) || fs::is_symlink(status) || (fs::exists(status) && !fs::is_regular_file(status))) {
+        throw InputError(target.string() + ": exists and is not a regular file; not replaced (move it away)");
+      }
+      std::string pattern = (lock.folder() / ("." + file.name + ".tmp-XXXXXX")).string();
+      const int descriptor = mkstemp(pattern.data());
+      if (descriptor < 0) throw IoError(system_reason(target.string() + ": cannot create a temporary file beside it", errno));
+      temporaries.push_back({pattern, target});
+      try {
+        write_all(descriptor, file.content.data(), file.content.size(), target.string());
+        if (fchmod(descriptor, 0666 & ~process_umask()) != 0) throw IoError(system_reason(target.string() + ": cannot set permissions", errno));
+      } catch (...) {
+        close(descriptor);
+        throw;
+      }
+      if (close(descriptor) != 0) throw IoError(system_reason(target.string() + ": cannot write", errno));
+    }
+  } catch (...) {
+    remove_temporaries();
+    throw;
+  }
+  std::vector<fs::path> written;
+  for (std::size_t i = 0; i < temporaries.size(); ++i) {
+    if (rename(temporaries[i].path.c_str(), temporaries[i].target.c_str()) != 0) {
+      const int reason = errno;
+      for (std::size_t k = i; k < temporaries.size(); ++k) unlink(temporaries[k].path.c_str());
+      if (i == 0) throw IoError(system_reason(temporaries[i].target.string() + ": cannot rename into place", reason));
+      throw IoError(system_reason(temporaries[i].target.string() + ": cannot rename into place", reason) + "; " +
+                        std::to_string(i) + " of the " + std::to_string(temporaries.size()) + " files were replaced, the rest are as before",
+                    false);
+    }
+    written.push_back(temporaries[i].target);
+  }
+  return written;
 }
 
 void refuse_output_that_is_an_input(const fs::path& output,

@@ -24,7 +24,9 @@ enum class LockWait {
 /// the working folder or one of its parents. IoError when the folder cannot be created or opened.
 class FolderLock {
  public:
-  FolderLock(const std::filesystem::path& folder, LockWait wait, bool replaced = false);
+  /// `refuse_link`: a `folder` that is itself a symbolic link is refused (InputError), never
+  /// followed (a run folder inside a sweep's output folder).
+  FolderLock(const std::filesystem::path& folder, LockWait wait, bool replaced = false, bool refuse_link = false);
   ~FolderLock();
   FolderLock(const FolderLock&) = delete;
   FolderLock& operator=(const FolderLock&) = delete;
@@ -49,7 +51,7 @@ class FolderLock {
 /// removed by the next StagedFolder on the same target.
 class StagedFolder {
  public:
-  StagedFolder(const std::filesystem::path& folder, LockWait wait, std::vector<std::string> owned);
+  StagedFolder(const std::filesystem::path& folder, LockWait wait, std::vector<std::string> owned, bool refuse_link = false);
   ~StagedFolder();
   StagedFolder(const StagedFolder&) = delete;
   StagedFolder& operator=(const StagedFolder&) = delete;
@@ -69,16 +71,37 @@ class StagedFolder {
   bool committed_ = false;
 };
 
+/// What write_file_atomically does with a `file` that is a symbolic link.
+enum class Links {
+  follow,   // write the file it points to (a user's own link to where the report should go)
+  replace,  // replace the link itself with the file (inside an output folder delta-sim owns)
+};
+
 /// Writes `content` to `file` so that readers see the old file or the complete new one (a unique
-/// temporary file in the same folder, then a rename). A `file` that is a symlink is resolved first;
+/// temporary file in the same folder, then a rename). A `file` that is a symlink is resolved first
+/// (Links::follow) or replaced by the file (Links::replace);
 /// one that is a character device or a FIFO (/dev/null, /dev/stdout) is written directly, never
 /// renamed over; a folder is refused (InputError). IoError with the reason when writing fails.
-void write_file_atomically(const std::filesystem::path& file, const std::string& content);
+void write_file_atomically(const std::filesystem::path& file, const std::string& content, Links links = Links::follow);
 
 /// write_file_atomically while holding the lock of the file's folder (waiting for it), so that a
 /// run swapping that folder in at the same moment cannot drop the file (identify's report beside
 /// a log). Devices and FIFOs are written as they are, without a lock.
 void write_file_in_locked_folder(const std::filesystem::path& file, const std::string& content);
+
+/// A file's name (no folder) and its bytes.
+struct NamedContent {
+  std::string name;
+  std::string content;
+};
+
+/// Writes every file into `folder` (created if needed) under the folder's lock (waiting), as one
+/// set: each is written to a unique temporary file first, and only when all are written are they
+/// renamed into place. A failure on the way (a full disk) removes the temporaries and leaves the
+/// folder as it was; IoError names the file. A name that is a folder or a symlink there is refused
+/// (InputError). Returns the paths written, in order.
+std::vector<std::filesystem::path> write_files_together(const std::filesystem::path& folder,
+                                                        const std::vector<NamedContent>& files);
 
 /// InputError "OUTPUT: is also an input (what): ..." when `output` exists and is the same file
 /// (device and inode) as one of `inputs` (name, what it is): writing would destroy the input.

@@ -7,6 +7,7 @@
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/input_files.hpp"
+#include "delta/interrupt.hpp"
 #include "delta/run.hpp"
 
 namespace delta {
@@ -123,6 +124,7 @@ PlotOutcome run_plot(const PlotRequest& request) {
       break;
     }
   }
+  throw_if_interrupted("plot");
   outcome.files = render_figures(figures, request.style, out);
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return outcome;

@@ -217,7 +217,7 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   }
   // Both log names are the run's: a csv.gz run replaces an earlier run's log.csv, and back.
   const std::vector<std::string> owned{kLogName, kCompressedLogName, kSummaryName, kConfigName};
-  StagedFolder staged(directory, options.wait, owned);
+  StagedFolder staged(directory, options.wait, owned, options.refuse_link);
   if (options.keep_log && config.output.check_free_space) require_room_for_log(config, staged.staging());
   std::vector<std::pair<std::filesystem::path, std::string>> inputs{{config.source, "the config"}};
   for (const std::filesystem::path& file : config.input_files) inputs.emplace_back(file, "a file the config reads");

@@ -20,6 +20,7 @@ struct RunOutputOptions {
   LockWait wait = LockWait::fail;         // another process writing the same folder
   const std::atomic<int>* stop = nullptr;  // see simulate(); usually &interrupt_flag()
   bool scenario_checked = false;          // scenario_problems() already ran (a sweep checks first)
+  bool refuse_link = false;               // a `directory` that is a symlink is refused, not followed (a sweep's run folders)
 };
 
 struct RunReport {

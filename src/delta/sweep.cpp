@@ -82,58 +82,37 @@ SweepDefinition definition_from(const Json& resolved, const std::string& source)
 
 }  // namespace
 
-SweepDefinition read_sweep(const fs::path& file) {
-  const std::string source = file.string();
-  const std::string text = read_text_file(file);
-  const Json document = parse_json_text(text, source);
-  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
-  if (!document.contains("base") && !document.contains("parameters")) {
-    throw InputError(source + ": not a sweep file (it has neither `base` nor `parameters`; a config is run "
-                              "with `delta-sim run`, swept with a sweep file naming it as its base)");
-  }
-  std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
-  if (!problems.empty()) {
-    for (std::string& line : problems) line = source + ": " + line;
-    throw InputProblems(std::move(problems));
-  }
-  const std::string mode = document.value("mode", "grid");
+namespace {
+
+std::vector<std::string> prefixed(std::vector<std::string> lines, const std::string& prefix) {
+  for (std::string& line : lines) line = prefix + line;
+  return lines;
+}
+
+// The rules the schema cannot say, for a sweep file and a manifest alike: dotted paths, steps in
+// grid and zip, lists of equal length in zip, {from <= to} only in random mode, a bounded grid.
+// Returns the parameters in order as [path, spec] pairs.
+Json checked_parameters(const nlohmann::ordered_json& parameters, const std::string& mode, const std::string& source) {
   auto fail = [&](const std::string& path, const std::string& message) -> void {
     throw InputError(source + ": " + path + ": " + message);
   };
-
-  Json resolved;
-  resolved["mode"] = mode;
-  resolved["samples"] = document.value("samples", 0L);
-  resolved["seed"] = document.value("seed", std::uint64_t{1});
-  resolved["latin_hypercube"] = document.value("latin_hypercube", false);
-  resolved["keep_logs"] = document.value("keep_logs", false);
-  if (mode == "random" && !document.contains("samples")) fail("samples", "missing (random mode draws `samples` points)");
-
-  // The base: a file (relative to the sweep file) or inline.
-  const fs::path sweep_folder = fs::absolute(file).parent_path();
-  if (document["base"].is_string()) {
-    const fs::path base_file = sweep_folder / document["base"].get<std::string>();
-    resolved["base"] = read_json_file(base_file);
-    if (!resolved["base"].is_object()) throw InputError(base_file.string() + ": expected a JSON object at the top level");
-    resolved["base_file"] = base_file.lexically_normal().string();
-    resolved["base_directory"] = base_file.parent_path().lexically_normal().string();
-  } else {
-    resolved["base"] = document["base"];
-    resolved["base_directory"] = sweep_folder.lexically_normal().string();
-  }
-
-  // Parameters in the file's order (nlohmann::json sorts keys; ordered_json keeps them).
-  const nlohmann::ordered_json ordered = nlohmann::ordered_json::parse(text);
-  resolved["parameters"] = Json::array();
+  Json resolved = Json::array();
   std::size_t zip_length = 0;
   std::string zip_first;
   double points = 1;
-  for (const auto& [path, ordered_spec] : ordered["parameters"].items()) {
+  for (const auto& [path, ordered_spec] : parameters.items()) {
     const std::string where = "parameters." + path;
     if (path.empty() || path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos) {
       fail(where, "expected a dotted config path such as controller.kp");
     }
     const Json spec = Json::parse(ordered_spec.dump());
+    if (spec.is_object() && spec.contains("from") && spec.contains("to")) {
+      const double from = spec["from"].get<double>(), to = spec["to"].get<double>();
+      if (!std::isfinite(from) || !std::isfinite(to) || !std::isfinite(to - from)) {
+        fail(where, "from = " + format_number(from) + ", to = " + format_number(to) +
+                        ": expected finite numbers less than 1.7e308 apart (the values between them must be numbers)");
+      }
+    }
     if (mode == "random") {
       if (spec.is_array()) fail(where, "random mode draws from an interval: give {\"from\": a, \"to\": b}, not a list");
       if (spec.contains("steps")) fail(where + ".steps", "only grid and zip use steps (random mode draws `samples` points)");
@@ -152,19 +131,91 @@ SweepDefinition read_sweep(const fs::path& file) {
       }
     }
     points *= static_cast<double>(count);
-    resolved["parameters"].push_back(Json::array({path, spec}));
+    resolved.push_back(Json::array({path, spec}));
   }
   if (mode == "grid" && points > kMaxPoints) {
     fail("parameters", "the grid has " + format_number(points, 4) + " points; at most " + format_number(kMaxPoints) + " are allowed");
   }
+  return resolved;
+}
+
+}  // namespace
+
+SweepDefinition read_sweep(const fs::path& file) {
+  const std::string source = file.string();
+  const std::string text = read_text_file(file);
+  const Json document = parse_json_text(text, source);
+  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  if (!document.contains("base") && !document.contains("parameters")) {
+    throw InputError(source + ": not a sweep file (it has neither `base` nor `parameters`; a config is run "
+                              "with `delta-sim run`, swept with a sweep file naming it as its base)");
+  }
+  std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
+  if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), source + ": "));
+  const std::string mode = document.value("mode", "grid");
+
+  Json resolved;
+  resolved["mode"] = mode;
+  resolved["samples"] = document.value("samples", 0L);
+  resolved["seed"] = document.value("seed", std::uint64_t{1});
+  resolved["latin_hypercube"] = document.value("latin_hypercube", false);
+  resolved["keep_logs"] = document.value("keep_logs", false);
+  if (mode == "random" && !document.contains("samples")) {
+    throw InputError(source + ": samples: missing (random mode draws `samples` points)");
+  }
+
+  // The base: a file (relative to the sweep file) or inline.
+  const fs::path sweep_folder = fs::absolute(file).parent_path();
+  if (document["base"].is_string()) {
+    const fs::path base_file = sweep_folder / document["base"].get<std::string>();
+    resolved["base"] = read_json_file(base_file);
+    if (!resolved["base"].is_object()) throw InputError(base_file.string() + ": expected a JSON object at the top level");
+    resolved["base_file"] = base_file.lexically_normal().string();
+    resolved["base_directory"] = base_file.parent_path().lexically_normal().string();
+  } else {
+    resolved["base"] = document["base"];
+    resolved["base_directory"] = sweep_folder.lexically_normal().string();
+  }
+
+  // Parameters in the file's order (nlohmann::json sorts keys; ordered_json keeps them).
+  resolved["parameters"] = checked_parameters(nlohmann::ordered_json::parse(text)["parameters"], mode, source);
   return definition_from(resolved, source);
 }
 
 SweepDefinition sweep_from_resolved(const Json& resolved, const std::string& source) {
+  // A manifest is input like any file: the sweep file's schema, rules and limits, rebuilt from it.
+  const std::string where = source + ": definition";
+  auto fail = [&](const std::string& message) -> void { throw InputError(where + message); };
+  if (!resolved.is_object()) fail(": expected an object (the sweep as delta-sim wrote it)");
+  for (const char* key : {"base", "base_directory", "mode", "parameters", "samples", "seed", "latin_hypercube", "keep_logs"}) {
+    if (!resolved.contains(key)) fail("." + std::string(key) + ": missing (not a sweep manifest written by delta-sim)");
+  }
+  if (!resolved["base"].is_object()) fail(".base: expected the base config as an object");
+  if (!resolved["base_directory"].is_string()) fail(".base_directory: expected a folder name");
+  if (!resolved["parameters"].is_array()) fail(".parameters: expected a list of [path, values] pairs");
+  nlohmann::ordered_json parameters = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < resolved["parameters"].size(); ++i) {
+    const Json& entry = resolved["parameters"][i];
+    const std::string at = ".parameters[" + std::to_string(i) + "]";
+    if (!entry.is_array() || entry.size() != 2 || !entry[0].is_string()) fail(at + ": expected a [path, values] pair");
+    const std::string path = entry[0].get<std::string>();
+    if (parameters.contains(path)) fail(at + ": " + path + " is swept twice");
+    parameters[path] = nlohmann::ordered_json::parse(entry[1].dump());
+  }
+  Json document = {{"base", resolved["base"]}, {"mode", resolved["mode"]}, {"seed", resolved["seed"]},
+                   {"latin_hypercube", resolved["latin_hypercube"]}, {"keep_logs", resolved["keep_logs"]},
+                   {"parameters", Json::parse(parameters.dump())}};
+  const bool random = resolved["mode"] == "random";
+  if (random || resolved["samples"] != 0) document["samples"] = resolved["samples"];
+  std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
+  if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), where + ": "));
+  if (random && !document.contains("samples")) fail(".samples: missing (random mode draws `samples` points)");
+  Json checked = resolved;
+  checked["parameters"] = checked_parameters(parameters, resolved["mode"].get<std::string>(), where);
   try {
-    return definition_from(resolved, source);
+    return definition_from(checked, source);
   } catch (const Json::exception& error) {
-    throw InputError(source + ": not a sweep definition written by delta-sim (" + std::string(error.what()) + ")");
+    throw InputError(where + ": not a sweep definition written by delta-sim (" + std::string(error.what()) + ")");
   }
 }
 

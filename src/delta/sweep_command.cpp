@@ -107,14 +107,15 @@ std::optional<Json> complete_summary(const fs::path& folder, const std::string& 
   }
 }
 
-/// Runs body(i) for i in [0, n) on `jobs` threads.
+/// Runs body(i) for i in [0, n) on up to `jobs` threads; stops taking items once SIGINT/SIGTERM
+/// arrived (the caller checks the flag).
 void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)>& body) {
   std::atomic<std::size_t> next{0};
   auto work = [&] {
-    for (std::size_t i = next++; i < n; i = next++) body(i);
+    for (std::size_t i = next++; i < n && interrupt_flag().load() == 0; i = next++) body(i);
   };
   std::vector<std::thread> threads;
-  for (int j = 1; j < jobs; ++j) threads.emplace_back(work);
+  start_threads(threads, worker_count(jobs, n) - 1, [&](int) { work(); });
   work();
   for (std::thread& thread : threads) thread.join();
 }
@@ -228,6 +229,86 @@ CheckedPoints check_points(const SweepDefinition& sweep, const std::vector<std::
   return checked;
 }
 
+// Each point's config_hash, as its run folder's summary must state it: the point's config rebuilt
+// from the sweep (InputProblems naming the points that cannot be rebuilt here).
+std::vector<std::string> point_hashes(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points) {
+  std::vector<std::string> hashes(points.size()), problems(points.size());
+  parallel_for(points.size(), default_jobs(), [&](std::size_t i) {
+    try {
+      hashes[i] = config_hash(load_point(sweep, i, points.size(), points[i], false));
+    } catch (const std::exception& error) {
+      problems[i] = error.what();
+    }
+  });
+  throw_if_interrupted("sweep --merge");
+  std::vector<std::string> lines;
+  std::size_t bad = 0;
+  for (const std::string& problem : problems) {
+    if (!problem.empty() && ++bad <= 20) lines.push_back(problem);
+  }
+  if (bad > 0) {
+    lines.push_back(sweep.source + ": " + std::to_string(bad) + " points cannot be rebuilt here, so their runs' config_hash "
+                    "cannot be checked; nothing was merged");
+    throw InputProblems(std::move(lines));
+  }
+  return hashes;
+}
+
+// A run folder's summary for the merge: nothing if there is none (or it is unfinished, half-written,
+// foreign), and `refused` says why a folder that is there does not count: a symlink (not followed),
+// or a config_hash other than its point's (the folder of another sweep, or another point).
+std::optional<Json> merged_summary(const fs::path& run_folder, const std::string& hash, std::string& refused) {
+  std::error_code error;
+  const fs::file_status folder_status = fs::symlink_status(run_folder, error);
+  if (!fs::exists(folder_status)) return std::nullopt;
+  if (fs::is_symlink(folder_status)) {
+    refused = "a symbolic link; links are not followed";
+    return std::nullopt;
+  }
+  if (!fs::is_directory(folder_status)) return std::nullopt;
+  const fs::path file = run_folder / "summary.json";
+  const fs::file_status file_status = fs::symlink_status(file, error);
+  if (fs::is_symlink(file_status)) {
+    refused = "summary.json is a symbolic link; links are not followed";
+    return std::nullopt;
+  }
+  if (!fs::is_regular_file(file_status)) return std::nullopt;
+  Json summary;
+  try {
+    summary = read_json_file(file);
+  } catch (const InputError&) {  // a half-written or foreign file: not a result
+    return std::nullopt;
+  }
+  if (!summary.is_object()) return std::nullopt;
+  const Json stated = summary.value("config_hash", Json());
+  if (stated != hash) {
+    refused = "its config_hash " + (stated.is_string() ? stated.get<std::string>() : stated.dump()) + " is not its point's " +
+              hash + " (a run of another sweep or point)";
+    return std::nullopt;
+  }
+  return summary;
+}
+
+// A sweep's folder holds its own files: a run folder that is a symbolic link would send a run's
+// outputs elsewhere, so the sweep refuses to start (InputProblems, one line each).
+void refuse_links_in(const fs::path& folder, const std::vector<std::size_t>& indices, std::size_t total) {
+  std::vector<std::string> lines;
+  std::size_t links = 0;
+  for (const std::size_t i : indices) {
+    const fs::path run_folder = folder / run_name(i, total);
+    std::error_code error;
+    const fs::file_status status = fs::symlink_status(run_folder, error);
+    if (!fs::is_symlink(status) && (!fs::exists(status) || fs::is_directory(status))) continue;
+    if (++links <= 20) {
+      lines.push_back(run_folder.string() + (fs::is_symlink(status) ? ": is a symbolic link" : ": is not a folder") +
+                      "; a sweep writes its runs into folders of its own and follows no links (remove it)");
+    }
+  }
+  if (links == 0) return;
+  if (links > 20) lines.push_back("... and " + std::to_string(links - 20) + " more");
+  throw InputProblems(std::move(lines));
+}
+
 Json manifest(const SweepDefinition& sweep, std::size_t points, const Shard& shard) {
   return {{"sweep_file", sweep.source},
           {"sweep_hash", sweep_hash(sweep)},
@@ -272,8 +353,9 @@ class SweepRun {
   void run(int jobs, Clock::time_point start) {
     Progress bar(quiet_, lines_.size());
     std::vector<std::thread> threads;
-    const int workers = std::min<int>(jobs, static_cast<int>(std::max<std::size_t>(queue_.size(), 1)));
-    for (int j = 0; j < workers; ++j) threads.emplace_back([this] { work(); });
+    if (start_threads(threads, worker_count(jobs, queue_.size()), [this](int) { work(); }) == 0) {
+      throw RunError("sweep: the system refused every worker thread; nothing was run (results.csv lists the points as pending)");
+    }
     auto last_write = Clock::now();
     std::unique_lock<std::mutex> guard(mutex_);
     while (finished_ < queue_.size() && !(stop_.load() != 0 && running_ == 0 && finished_ >= next_.load())) {
@@ -315,7 +397,7 @@ class SweepRun {
   static double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
   }
-  void write_results(const std::string& text) const { write_file_atomically(folder_ / kResultsName, text); }
+  void write_results(const std::string& text) const { write_file_atomically(folder_ / kResultsName, text, Links::replace); }
 
   // A worker: takes points from the queue until it is empty or the sweep stops.
   void work() {
@@ -347,6 +429,7 @@ class SweepRun {
       run_options.scenario_checked = true;
       run_options.keep_log = sweep_.keep_logs;
       run_options.stop = &stop_;
+      run_options.refuse_link = true;
       const RunReport report = run_to_directory(config, folder_ / name(i), {}, run_options);
       status = report.outcome.status();
       return results_line(name(i), status, points_[i], &report.summary, "", contact_);
@@ -385,11 +468,6 @@ class SweepRun {
 
 }  // namespace
 
-int default_jobs() {
-  const unsigned cores = std::thread::hardware_concurrency();
-  return cores == 0 ? 1 : static_cast<int>(cores);
-}
-
 std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   std::vector<std::string> columns{"run", "status"};
   for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);
@@ -416,7 +494,8 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
     return outcome;
   }
   const FolderLock lock(options.out, options.wait);
-  write_file_atomically(lock.folder() / kManifestName, manifest(sweep, points.size(), options.shard).dump(2) + "\n");
+  refuse_links_in(lock.folder(), checked.indices, points.size());
+  write_file_atomically(lock.folder() / kManifestName, manifest(sweep, points.size(), options.shard).dump(2) + "\n", Links::replace);
   SweepRun run(sweep, points, checked, lock.folder(), options.quiet);
   run.resume();
   run.run(jobs, start);
@@ -438,7 +517,8 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
       throw InputError(file.string() + ": not a sweep manifest written by delta-sim");
     }
     if (!sweep) {
-      sweep = sweep_from_resolved(manifest["definition"], manifest.value("sweep_file", file.string()));
+      sweep = sweep_from_resolved(manifest["definition"], file.string());
+      if (manifest.contains("sweep_file") && manifest["sweep_file"].is_string()) sweep->source = manifest["sweep_file"].get<std::string>();
       hash = sweep_hash(*sweep);
     } else if (manifest["sweep_hash"] != hash) {
       throw InputError(file.string() + ": a different sweep (hash " + manifest["sweep_hash"].dump() + ") from " +
@@ -446,24 +526,27 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
     }
   }
   const std::vector<std::vector<Json>> points = sweep_points(*sweep);
+  const std::vector<std::string> hashes = point_hashes(*sweep, points);
   const bool contact = sweep_has_contact(*sweep);
   MergeOutcome outcome;
   outcome.points = points.size();
   std::vector<std::string> lines;
   for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i % 4096 == 0) throw_if_interrupted("sweep --merge");
     const std::string name = run_name(i, points.size());
     std::optional<Json> found;
     for (const fs::path& folder : folders) {  // the first folder with a finished run of this point
-      try {
-        const fs::path file = folder / name / "summary.json";
-        std::error_code error;
-        if (!fs::is_regular_file(file, error)) continue;
-        Json summary = read_json_file(file);
-        const std::string status = summary.value("status", "");
-        if (status == "ok" || status == "failed" || !found) found = std::move(summary);
-        if (status == "ok" || status == "failed") break;
-      } catch (const InputError&) {  // a half-written or foreign file: not a result
+      std::string refused;
+      std::optional<Json> summary = merged_summary(folder / name, hashes[i], refused);
+      if (!refused.empty()) {
+        if (outcome.refused.size() < 20) outcome.refused.push_back((folder / name).string() + ": " + refused);
+        ++outcome.refused_count;
+        continue;
       }
+      if (!summary) continue;
+      const std::string status = summary->value("status", "");
+      if (status == "ok" || status == "failed" || !found) found = std::move(summary);
+      if (status == "ok" || status == "failed") break;
     }
     const std::string status = found ? found->value("status", "missing") : "missing";
     if (status == "ok") ++outcome.ok;
@@ -483,8 +566,8 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
   merged["shard"] = nullptr;
   merged["merged_from"] = Json::array();
   for (const fs::path& folder : folders) merged["merged_from"].push_back(fs::absolute(folder).lexically_normal().string());
-  write_file_atomically(lock.folder() / kManifestName, merged.dump(2) + "\n");
-  write_file_atomically(outcome.results_file, results_text(results_columns(*sweep), lines));
+  write_file_atomically(lock.folder() / kManifestName, merged.dump(2) + "\n", Links::replace);
+  write_file_atomically(outcome.results_file, results_text(results_columns(*sweep), lines), Links::replace);
   return outcome;
 }
 

@@ -8,6 +8,7 @@
 
 #include "delta/output_files.hpp"
 #include "delta/sweep.hpp"
+#include "delta/threads.hpp"
 
 namespace delta {
 
@@ -31,9 +32,6 @@ struct SweepOutcome {
 /// The columns of results.csv: run, status, each swept path, the metrics, error.
 std::vector<std::string> results_columns(const SweepDefinition& sweep);
 
-/// Worker threads when none are asked for: one per core (a sweep's, a workspace map's).
-int default_jobs();
-
 /// Checks every point of the shard first (InputProblems, one line per bad point naming it and the
 /// key; nothing run), locks the folder, skips points whose summary is complete with the same
 /// config hash, runs the rest. IoError when outputs cannot be written (the sweep stops).
@@ -41,11 +39,15 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
 
 struct MergeOutcome {
   std::size_t points = 0, ok = 0, failed = 0, other = 0;  // other: missing, pending, interrupted
+  std::size_t refused_count = 0;      // run folders not merged: links, or another point's config_hash
+  std::vector<std::string> refused;   // the first 20 of them, each "<folder>: <why>"
   std::filesystem::path results_file;
 };
 
 /// Gathers the results of shards (each folder a `sweep --shard` output of the same sweep) into
 /// `out`/results.csv, one row per point of the sweep; points no folder completed are "missing".
+/// A run folder counts only if it is a real folder (symlinks are not followed) whose summary states
+/// its point's config_hash (rebuilt from the manifest); the manifests are checked like sweep files.
 MergeOutcome merge_sweeps(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out,
                           LockWait wait);
 

@@ -1,6 +1,7 @@
 #include "delta/workspace.hpp"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -18,11 +19,16 @@
 #include "delta/json_reader.hpp"
 #include "delta/kinematics.hpp"
 #include "delta/output_files.hpp"
-#include "delta/sweep_command.hpp"
+#include "delta/interrupt.hpp"
+#include "delta/threads.hpp"
 
 namespace delta {
 
 namespace {
+
+// A map holds every point in memory (a WorkspacePoint and a distance each) before it writes them.
+constexpr std::size_t kMaxWorkspacePoints = 20000000;
+constexpr double kBytesPerPoint = sizeof(WorkspacePoint) + sizeof(double);
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
@@ -229,12 +235,26 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
   const Eigen::Vector3d step = (outcome.high - outcome.low).cwiseQuotient((counts.array() - 1).max(1).cast<double>().matrix());
   const std::size_t total = static_cast<std::size_t>(counts[0]) * static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
 
-  // The points, computed by `jobs` threads over interleaved x planes (workspace_point allocates nothing).
+  if (total > kMaxWorkspacePoints) {
+    throw InputError("workspace: the grid has " + std::to_string(counts[0]) + " x " + std::to_string(counts[1]) + " x " +
+                     std::to_string(counts[2]) + " = " + std::to_string(total) + " points (about " +
+                     format_bytes(static_cast<double>(total) * kBytesPerPoint) + " of memory); at most " +
+                     std::to_string(kMaxWorkspacePoints) + " are mapped at once: a coarser --grid or --step, or a --slice");
+  }
+  // The outputs' folder before the work: a folder that cannot be written fails now, not after it.
+  // Both files are written into a staging folder and swapped in together (as a run's are).
+  StagedFolder folder(out, LockWait::fail, {"workspace.csv", "workspace-summary.json"});
+  outcome.csv_file = folder.folder() / "workspace.csv";
+  outcome.summary_file = folder.folder() / "workspace-summary.json";
+
+  // The points, computed by `jobs` threads taking x planes in turn (workspace_point allocates nothing).
   std::vector<WorkspacePoint> points(total);
   const std::size_t plane = static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
-  auto compute = [&](int first, int every) {
-    for (int i = first; i < counts[0]; i += every) {
+  std::atomic<int> next_plane{0};
+  auto compute = [&] {
+    for (int i = next_plane++; i < counts[0]; i = next_plane++) {
       for (int j = 0; j < counts[1]; ++j) {
+        if (interrupt_flag().load() != 0) return;  // a line of the grid is at most 1000 points: well under a second
         for (int k = 0; k < counts[2]; ++k) {
           const Eigen::Vector3d position = outcome.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
           WorkspacePoint& p = points[static_cast<std::size_t>(i) * plane + static_cast<std::size_t>(j * counts[2] + k)];
@@ -247,20 +267,16 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
       }
     }
   };
-  const int jobs = std::min(request.jobs > 0 ? request.jobs : default_jobs(), counts[0]);
+  const int jobs = worker_count(request.jobs, static_cast<std::size_t>(counts[0]));
   {
     std::vector<std::thread> workers;
-    for (int t = 1; t < jobs; ++t) workers.emplace_back(compute, t, jobs);
-    compute(0, jobs);
+    start_threads(workers, jobs - 1, [&](int) { compute(); });
+    compute();
     for (std::thread& worker : workers) worker.join();
   }
+  throw_if_interrupted("workspace");
 
-  std::filesystem::create_directories(out);
-  outcome.csv_file = out / "workspace.csv";
-  outcome.summary_file = out / "workspace-summary.json";
-  const std::filesystem::path staging = out / ".workspace.csv.tmp";
-  std::filesystem::remove(staging);
-  CsvWriter writer(staging, workspace_columns(), outcome.csv_file.string(), CsvFormat{8, false});
+  CsvWriter writer(folder.staging() / "workspace.csv", workspace_columns(), outcome.csv_file.string(), CsvFormat{8, false});
   double cell = 1;
   for (int axis = 0; axis < 3; ++axis) cell *= counts[axis] > 1 ? step[axis] : 1.0;
   long strong = 0;
@@ -290,7 +306,6 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
     }
   }
   writer.close();
-  std::filesystem::rename(staging, outcome.csv_file);
   for (std::size_t c = 4; c < row.size(); ++c) {
     if (std::isfinite(low_values[c])) extremes[workspace_columns()[c]] = {low_values[c], high_values[c]};
   }
@@ -321,7 +336,9 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   s["threads"] = jobs;
   s["wall_time_s"] = outcome.wall_time_s;
-  write_file_atomically(outcome.summary_file, s.dump(2) + "\n");
+  write_file_atomically(folder.staging() / "workspace-summary.json", s.dump(2) + "\n");
+  throw_if_interrupted("workspace");
+  folder.commit();
   return outcome;
 }
 
