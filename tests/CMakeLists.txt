@@ -7,6 +7,7 @@ add_executable(delta_sim_tests
   output_test.cpp
   plot_test.cpp
   security_test.cpp
+  integrity_test.cpp
   hardening_test.cpp
   log_format_test.cpp
   identify_test.cpp
