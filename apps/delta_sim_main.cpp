@@ -39,6 +39,60 @@ const CLI::Validator kNotEmpty(
     [](const std::string& value) { return value.empty() ? std::string("expected a folder name, got an empty string") : std::string(); },
     "", "not empty");
 
+// Numbers on the command line: finite, and positive where the option says so. CLI11's own range
+// checks print the whole double range; these say what is expected in a few words.
+double option_number(const std::string& text, bool& ok) {
+  char* end = nullptr;
+  const double value = std::strtod(text.c_str(), &end);
+  ok = !text.empty() && end != nullptr && *end == '\0';
+  return value;
+}
+
+const CLI::Validator kFinite(
+    [](const std::string& value) {
+      bool ok = false;
+      const double number = option_number(value, ok);
+      if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
+      return std::isfinite(number) ? std::string() : "expected a finite number, got " + value;
+    },
+    "NUMBER", "finite");
+
+const CLI::Validator kPositive(
+    [](const std::string& value) {
+      bool ok = false;
+      const double number = option_number(value, ok);
+      if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
+      return std::isfinite(number) && number > 0 ? std::string() : "must be a positive finite number, got " + value;
+    },
+    "NUMBER > 0", "positive");
+
+const CLI::Validator kNonNegative(
+    [](const std::string& value) {
+      bool ok = false;
+      const double number = option_number(value, ok);
+      if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
+      return std::isfinite(number) && number >= 0 ? std::string() : "must be a finite number >= 0, got " + value;
+    },
+    "NUMBER >= 0", "non-negative");
+
+// A whole number in [low, high], said as such.
+CLI::Validator whole_number(long low, long high) {
+  return CLI::Validator(
+      [low, high](const std::string& value) {
+        char* end = nullptr;
+        errno = 0;
+        const long number = std::strtol(value.c_str(), &end, 10);
+        const bool whole = !value.empty() && *end == '\0' && errno == 0;
+        if (whole && number >= low && number <= high) return std::string();
+        const std::string range = high == std::numeric_limits<long>::max()
+                                      ? "a whole number >= " + std::to_string(low)
+                                      : "a whole number from " + std::to_string(low) + " to " + std::to_string(high);
+        return (low == 1 && high == std::numeric_limits<long>::max() ? std::string("must be positive: ") : std::string()) +
+               "expected " + range + ", got " + delta::shown_text(value, 40);
+      },
+      "INT", "whole number");
+}
+
 struct RunOptions {
   std::string config;
   std::vector<std::string> overrides;
@@ -475,11 +529,11 @@ int main(int argc, char** argv) {
                            "(same window and differentiator)");
   identify_app->add_flag("--friction", identify.request.options.friction,
                          "Also fit viscous b_i and Coulomb f_c,i per joint");
-  identify_app->add_option("--from", identify.from, "Use samples with t >= FROM [s] (skip a start-up transient)");
-  identify_app->add_option("--to", identify.to, "Use samples with t <= TO [s]");
+  identify_app->add_option("--from", identify.from, "Use samples with t >= FROM [s] (skip a start-up transient)")->check(kFinite);
+  identify_app->add_option("--to", identify.to, "Use samples with t <= TO [s]")->check(kFinite);
   identify_app->add_option("--split-tolerance", identify.request.options.split_tolerance,
                            "A split within max(1.96 sigma, TOL) of 2/3 is 'consistent'")
-      ->check(CLI::PositiveNumber)
+      ->check(kPositive)
       ->capture_default_str();
   identify_app->add_option("--loss", identify.loss,
                            "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m); a robust loss holds every sample in memory (least squares streams the log)")
@@ -499,7 +553,7 @@ int main(int argc, char** argv) {
   identify_app->add_option("--coulomb-velocity", identify.coulomb_velocity,
                            "omega_s [rad/s] of the Coulomb columns f_c tanh(dtheta/omega_s) "
                            "(default: the config's plant.actuator.coulomb_velocity, else 0.01)")
-      ->check(CLI::PositiveNumber);
+      ->check(kPositive);
   identify_app->add_flag("--quiet,-q", identify.quiet, "Print nothing but errors");
 
   ValidateOptions validate;
@@ -533,7 +587,7 @@ int main(int argc, char** argv) {
       ->required();
   excite_app->add_option("--set", excite.overrides, "Override a value by dotted path, as for run (repeatable)");
   excite_app->add_option("--harmonics", excite.options.harmonics, "Harmonics of the Fourier series")->capture_default_str();
-  excite_app->add_option("--period", excite.options.period_s, "Period of the series [s]")->capture_default_str();
+  excite_app->add_option("--period", excite.options.period_s, "Period of the series [s]")->capture_default_str()->check(kPositive);
   excite_app->add_option("--criterion", excite.criterion, "cond (condition number of the scaled regressor), logdet (log det of the information, D-optimal) or "
                          "split (the product of the split estimates' variances)")
       ->capture_default_str();
@@ -557,13 +611,15 @@ int main(int argc, char** argv) {
       ->check(CLI::PositiveNumber)->excludes(grid);
   workspace_app->add_option("--low", workspace.low, "X,Y,Z [m]: the box's lower corner (with --high; default: the box the arms reach)")
       ->expected(3)->delimiter(',');
-  workspace_app->add_option("--high", workspace.high, "X,Y,Z [m]: the box's upper corner")->expected(3)->delimiter(',');
+  workspace_app->add_option("--high", workspace.high, "X,Y,Z [m]: the box's upper corner")->expected(3)->delimiter(',')->check(kFinite);
   workspace_app->add_option("--slice", workspace.slice, "One plane only: x=VALUE, y=VALUE or z=VALUE [m]");
-  workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N], and the largest sphere where it does");
+  workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N], and the largest sphere where it does")
+      ->check(kNonNegative);
   workspace_app->add_option("--joint-range", workspace.joint_range,
                             "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
       ->expected(2)->delimiter(',');
-  workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core)")->check(CLI::PositiveNumber);
+  workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core, at most 256)")
+      ->check(whole_number(1, std::numeric_limits<int>::max()));
   workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);
   workspace_app->add_flag("--quiet,-q", workspace.quiet, "Print nothing but errors");
 
@@ -579,7 +635,8 @@ int main(int argc, char** argv) {
   sweep_app->add_option("SWEEP", sweep.inputs,
                         "Sweep file (JSON, schemas/sweep.schema.json); with --merge: the shards' folders")
       ->required();
-  sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core)")->check(CLI::PositiveNumber);
+  sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core; never more than the points, nor 256)")
+      ->check(whole_number(1, std::numeric_limits<int>::max()));
   sweep_app->add_option("--shard", sweep.shard,
                         "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
                         "each; gather them with --merge")

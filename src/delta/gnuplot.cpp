@@ -271,56 +271,164 @@ std::string stacked_panels(int panels, const std::string& title, double left, do
          gnuplot_number(left) + ",0.97,0.105," + gnuplot_number(top) + " spacing 0,0.035\n";
 }
 
-PlotData decimate_envelope(std::vector<std::vector<double>> columns, std::size_t max_rows) {
+// ---- decimation ---------------------------------------------------------------------------------
+
+StreamingEnvelope::StreamingEnvelope(std::size_t columns, std::size_t max_rows)
+    : columns_(std::max<std::size_t>(columns, 1)), max_rows_(std::max<std::size_t>(max_rows, 4)) {}
+
+void StreamingEnvelope::add(const double* row) {
+  const std::size_t values = columns_ - 1;
+  if (rows_ % bucket_rows_ == 0) {  // a new fine bucket
+    if (first_.size() == 2 * max_rows_) merge_pairs();
+  }
+  if (rows_ % bucket_rows_ == 0) {
+    first_.push_back(row[0]);
+    last_.push_back(row[0]);
+    for (std::size_t c = 1; c <= values; ++c) extremes_.push_back({row[c], row[c], rows_, rows_});
+  } else {
+    last_.back() = row[0];
+    Extreme* e = &extremes_[extremes_.size() - values];
+    for (std::size_t c = 0; c < values; ++c, ++e) {
+      const double v = row[c + 1];
+      // NaN (a gap) is kept if the whole bucket is NaN, ignored otherwise.
+      if (std::isnan(v)) continue;
+      if (std::isnan(e->low) || v < e->low) e->low = v, e->low_at = rows_;
+      if (std::isnan(e->high) || v > e->high) e->high = v, e->high_at = rows_;
+    }
+  }
+  ++rows_;
+}
+
+namespace {
+
+// The extremes of two neighbouring buckets together.
+void absorb(double& low, double& high, std::size_t& low_at, std::size_t& high_at, double other_low, double other_high,
+            std::size_t other_low_at, std::size_t other_high_at) {
+  if (!std::isnan(other_low) && (std::isnan(low) || other_low < low)) low = other_low, low_at = other_low_at;
+  if (!std::isnan(other_high) && (std::isnan(high) || other_high > high)) high = other_high, high_at = other_high_at;
+}
+
+}  // namespace
+
+void StreamingEnvelope::merge_pairs() {
+  const std::size_t values = columns_ - 1, buckets = first_.size();
+  std::size_t out = 0;
+  for (std::size_t b = 0; b < buckets; b += 2, ++out) {
+    first_[out] = first_[b];
+    last_[out] = last_[std::min(b + 1, buckets - 1)];
+    for (std::size_t c = 0; c < values; ++c) {
+      Extreme e = extremes_[b * values + c];
+      if (b + 1 < buckets) {
+        const Extreme& next = extremes_[(b + 1) * values + c];
+        absorb(e.low, e.high, e.low_at, e.high_at, next.low, next.high, next.low_at, next.high_at);
+      }
+      extremes_[out * values + c] = e;
+    }
+  }
+  first_.resize(out);
+  last_.resize(out);
+  extremes_.resize(out * values);
+  bucket_rows_ *= 2;
+}
+
+PlotData StreamingEnvelope::finish() const {
+  const std::size_t values = columns_ - 1, fine = first_.size();
   PlotData data;
-  data.source_rows = columns.empty() ? 0 : columns.front().size();
-  if (data.source_rows <= max_rows || columns.empty() || max_rows < 4) {
-    data.columns = std::move(columns);
+  data.source_rows = rows_;
+  data.columns.assign(columns_, {});
+  if (rows_ <= max_rows_) {  // fine buckets of one row each: the rows as they came
+    for (std::size_t b = 0; b < fine; ++b) {
+      data.columns[0].push_back(first_[b]);
+      for (std::size_t c = 0; c < values; ++c) data.columns[c + 1].push_back(extremes_[b * values + c].low);
+    }
     return data;
   }
-  const std::size_t buckets = max_rows / 2;
   data.method = "the min and max of each bucket";
-  const std::size_t n = data.source_rows;
-  data.columns.assign(columns.size(), {});
+  const std::size_t buckets = std::min(max_rows_ / 2, fine);
   for (auto& column : data.columns) column.reserve(2 * buckets);
-  for (std::size_t b = 0; b < buckets; ++b) {
-    const std::size_t first = b * n / buckets, last = (b + 1) * n / buckets - 1;
-    data.columns[0].push_back(columns[0][first]);
-    data.columns[0].push_back(columns[0][last]);
-    for (std::size_t c = 1; c < columns.size(); ++c) {
-      // NaN (a gap) is kept if the whole bucket is NaN, ignored otherwise.
-      // The extreme that comes first in the bucket is drawn first, so a slope stays a slope.
-      double low = NAN, high = NAN;
-      std::size_t low_at = first, high_at = first;
-      for (std::size_t i = first; i <= last; ++i) {
-        const double v = columns[c][i];
-        if (std::isnan(v)) continue;
-        if (std::isnan(low) || v < low) low = v, low_at = i;
-        if (std::isnan(high) || v > high) high = v, high_at = i;
+  for (std::size_t k = 0; k < buckets; ++k) {
+    const std::size_t begin = k * fine / buckets, end = (k + 1) * fine / buckets;  // fine buckets [begin, end)
+    data.columns[0].push_back(first_[begin]);
+    data.columns[0].push_back(last_[end - 1]);
+    for (std::size_t c = 0; c < values; ++c) {
+      Extreme e = extremes_[begin * values + c];
+      for (std::size_t b = begin + 1; b < end; ++b) {
+        const Extreme& next = extremes_[b * values + c];
+        absorb(e.low, e.high, e.low_at, e.high_at, next.low, next.high, next.low_at, next.high_at);
       }
-      data.columns[c].push_back(low_at <= high_at ? low : high);
-      data.columns[c].push_back(low_at <= high_at ? high : low);
+      // The extreme that comes first in the bucket is drawn first, so a slope stays a slope.
+      data.columns[c + 1].push_back(e.low_at <= e.high_at ? e.low : e.high);
+      data.columns[c + 1].push_back(e.low_at <= e.high_at ? e.high : e.low);
     }
   }
   return data;
 }
 
-PlotData decimate_stride(std::vector<std::vector<double>> columns, std::size_t max_rows) {
+StreamingStride::StreamingStride(std::size_t columns, std::size_t max_rows)
+    : columns_(std::max<std::size_t>(columns, 1)), max_rows_(std::max<std::size_t>(max_rows, 2)), last_(columns_) {}
+
+void StreamingStride::add(const double* row) {
+  if (rows_ % stride_ == 0) {
+    if (kept_.size() == 2 * max_rows_ * columns_) {  // keep every other kept row: the stride doubles
+      std::size_t out = 0;
+      for (std::size_t r = 0; r < 2 * max_rows_; r += 2, ++out) {
+        std::copy_n(&kept_[r * columns_], columns_, &kept_[out * columns_]);
+      }
+      kept_.resize(out * columns_);
+      stride_ *= 2;
+    }
+    if (rows_ % stride_ == 0) kept_.insert(kept_.end(), row, row + columns_);
+  }
+  std::copy_n(row, columns_, last_.begin());
+  ++rows_;
+}
+
+PlotData StreamingStride::finish() const {
+  PlotData data;
+  data.source_rows = rows_;
+  data.columns.assign(columns_, {});
+  const std::size_t kept = kept_.size() / columns_;
+  // Every step-th kept row, and the last row: at most max_rows in all.
+  const std::size_t step = rows_ <= max_rows_ ? 1 : (kept - 1 + max_rows_ - 3) / std::max<std::size_t>(max_rows_ - 2, 1);
+  if (rows_ > max_rows_) data.method = "every " + std::to_string(step * stride_) + "th sample";
+  std::size_t last_row = 0;
+  for (std::size_t r = 0; r < kept; r += step) {
+    for (std::size_t c = 0; c < columns_; ++c) data.columns[c].push_back(kept_[r * columns_ + c]);
+    last_row = r * stride_;
+  }
+  if (rows_ > 0 && last_row != rows_ - 1) {
+    for (std::size_t c = 0; c < columns_; ++c) data.columns[c].push_back(last_[c]);
+  }
+  return data;
+}
+
+namespace {
+
+template <class Decimator>
+PlotData decimate_with(std::vector<std::vector<double>> columns, std::size_t max_rows) {
   PlotData data;
   data.source_rows = columns.empty() ? 0 : columns.front().size();
-  if (data.source_rows <= max_rows || columns.empty() || max_rows < 2) {
+  if (data.source_rows <= max_rows || columns.empty()) {
     data.columns = std::move(columns);
     return data;
   }
-  const std::size_t stride = (data.source_rows - 1 + max_rows - 2) / (max_rows - 1);
-  data.method = "every " + std::to_string(stride) + "th sample";
-  data.columns.assign(columns.size(), {});
-  for (std::size_t i = 0;; i += stride) {
-    const std::size_t row = std::min(i, data.source_rows - 1);
-    for (std::size_t c = 0; c < columns.size(); ++c) data.columns[c].push_back(columns[c][row]);
-    if (row == data.source_rows - 1) break;
+  Decimator decimator(columns.size(), max_rows);
+  std::vector<double> row(columns.size());
+  for (std::size_t r = 0; r < data.source_rows; ++r) {
+    for (std::size_t c = 0; c < columns.size(); ++c) row[c] = columns[c][r];
+    decimator.add(row.data());
   }
-  return data;
+  return decimator.finish();
+}
+
+}  // namespace
+
+PlotData decimate_envelope(std::vector<std::vector<double>> columns, std::size_t max_rows) {
+  return decimate_with<StreamingEnvelope>(std::move(columns), max_rows);
+}
+
+PlotData decimate_stride(std::vector<std::vector<double>> columns, std::size_t max_rows) {
+  return decimate_with<StreamingStride>(std::move(columns), max_rows);
 }
 
 void append_data_block(std::string& script, const std::string& name, const PlotData& data) {

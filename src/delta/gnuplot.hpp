@@ -76,6 +76,45 @@ struct PlotData {
   bool decimated() const { return rows() < source_rows; }
 };
 
+/// decimate_envelope for rows that arrive one at a time (a log of any length, read once): memory
+/// is bounded by `max_rows` whatever the number of rows. Up to 2 x max_rows fine buckets are kept
+/// (doubling their size when full); finish() gathers them into max_rows / 2 buckets.
+class StreamingEnvelope {
+ public:
+  StreamingEnvelope(std::size_t columns, std::size_t max_rows);
+  /// One row of `columns` numbers, column 0 the abscissa (non-decreasing).
+  void add(const double* row);
+  std::size_t rows() const { return rows_; }
+  PlotData finish() const;
+
+ private:
+  struct Extreme {
+    double low, high;             // NaN when every value in the bucket is NaN
+    std::size_t low_at, high_at;  // rows where they are
+  };
+  void merge_pairs();
+  std::size_t columns_, max_rows_;
+  std::size_t bucket_rows_ = 1;     // rows per fine bucket (a power of 2)
+  std::size_t rows_ = 0;
+  std::vector<double> first_, last_;  // abscissa of each fine bucket's first and last row
+  std::vector<Extreme> extremes_;     // [bucket * (columns - 1) + column - 1]
+};
+
+/// decimate_stride for rows that arrive one at a time: every k-th row and the last, k a power of
+/// 2 times a whole number, in memory bounded by `max_rows`.
+class StreamingStride {
+ public:
+  StreamingStride(std::size_t columns, std::size_t max_rows);
+  void add(const double* row);
+  PlotData finish() const;
+
+ private:
+  std::size_t columns_, max_rows_;
+  std::size_t stride_ = 1, rows_ = 0;
+  std::vector<double> kept_;   // rows i with i % stride_ == 0, row after row
+  std::vector<double> last_;   // the last row seen
+};
+
 /// At most about `max_rows` rows that keep the look of every column plotted against column 0:
 /// the rows are cut into buckets, and each bucket gives two rows, at its first and last abscissa,
 /// holding each column's minimum and then its maximum over the bucket (so peaks and the envelope

@@ -21,7 +21,8 @@ inline constexpr std::size_t kMaxPlotRows = 8000;
 
 // ---- runs ---------------------------------------------------------------------------------------
 
-/// A run's log and what its summary.json (beside it, if there) says about it.
+/// A run's log, read once and decimated as it is read (memory bounded whatever its length), and
+/// what its summary.json (beside it, if there) says about it.
 struct RunLog {
   std::filesystem::path file;  // the log.csv
   std::string config_name;     // the summary's config_file, else the log's path
@@ -29,7 +30,12 @@ struct RunLog {
   double settle_time_s = 2.0;  // the summary's, else the default metrics.settle_time
   std::string status;          // the summary's status ("ok", "failed", "interrupted"), or empty
   std::string controller;      // the summary's controller type, or empty
-  CsvTable table;
+  std::size_t rows = 0;        // samples in the log
+  double last_t_s = 0;         // its last time stamp
+  double span_y_m = 0, span_z_m = 0;  // the widest range of y and y_d, of z and z_d
+  PlotData data;               // t, X, X_d, errors [mm], theta_d and joint errors [deg], tau [N*m]
+  PlotData path;               // y, z, y_d, z_d [m], paired (strided)
+  std::optional<PlotData> contact;  // t, depth [mm], wall force, |hand force| [N], wall work [mJ]
 };
 
 /// The log columns the run figures need (all of them required).

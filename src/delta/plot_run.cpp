@@ -7,6 +7,8 @@
 
 #include "delta/config.hpp"
 #include "delta/errors.hpp"
+#include "delta/interrupt.hpp"
+#include "delta/json_reader.hpp"
 #include "delta/plot.hpp"
 #include "delta/run.hpp"
 
@@ -29,38 +31,25 @@ enum Column : int {
   kColumnCount = kTau3
 };
 
-// The block's columns (t first) from a log table.
-std::vector<std::vector<double>> run_columns(const CsvTable& table) {
-  const std::size_t n = table.rows();
-  std::vector<std::vector<double>> c(kColumnCount, std::vector<double>(n));
-  const char* position[] = {"x", "y", "z"};
-  const char* desired[] = {"x_d", "y_d", "z_d"};
-  c[kT - 1] = table.column("t");
+// One log row (in run_plot_columns() order) as the run block's row.
+enum LogColumn : int { kLogT, kLogTheta1, kLogTau1 = 4, kLogThetaD1 = 7, kLogX = 10, kLogXd = 13 };
+
+void run_row(const double* log, double* row) {
+  row[kT - 1] = log[kLogT];
+  double squared = 0;
   for (int k = 0; k < 3; ++k) {
-    c[kX - 1 + k] = table.column(position[k]);
-    c[kXd - 1 + k] = table.column(desired[k]);
+    row[kX - 1 + k] = log[kLogX + k];
+    row[kXd - 1 + k] = log[kLogXd + k];
+    const double e = log[kLogXd + k] - log[kLogX + k];
+    row[kErrorX - 1 + k] = kMillimetres * e;
+    squared += e * e;
   }
-  for (std::size_t row = 0; row < n; ++row) {
-    double squared = 0;
-    for (int k = 0; k < 3; ++k) {
-      const double e = c[kXd - 1 + k][row] - c[kX - 1 + k][row];
-      c[kErrorX - 1 + k][row] = kMillimetres * e;
-      squared += e * e;
-    }
-    c[kErrorNorm - 1][row] = kMillimetres * std::sqrt(squared);
-  }
+  row[kErrorNorm - 1] = kMillimetres * std::sqrt(squared);
   for (int i = 0; i < 3; ++i) {
-    const std::string joint = std::to_string(i + 1);
-    const auto& theta = table.column("theta" + joint);
-    const auto& theta_d = table.column("theta" + joint + "_d");
-    const auto& tau = table.column("tau" + joint);
-    for (std::size_t row = 0; row < n; ++row) {
-      c[kThetaD1 - 1 + i][row] = kDegrees * theta_d[row];
-      c[kJointError1 - 1 + i][row] = kDegrees * (theta_d[row] - theta[row]);
-      c[kTau1 - 1 + i][row] = tau[row];
-    }
+    row[kThetaD1 - 1 + i] = kDegrees * log[kLogThetaD1 + i];
+    row[kJointError1 - 1 + i] = kDegrees * (log[kLogThetaD1 + i] - log[kLogTheta1 + i]);
+    row[kTau1 - 1 + i] = log[kLogTau1 + i];
   }
-  return c;
 }
 
 // Data blocks $run<i> (every column against t, envelope-decimated) and $path<i> (y, z, y_d, z_d,
@@ -68,12 +57,9 @@ std::vector<std::vector<double>> run_columns(const CsvTable& table) {
 std::string run_blocks(const std::vector<RunLog>& runs, std::string& note) {
   std::string script;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    std::vector<std::vector<double>> columns = run_columns(runs[i].table);
-    const PlotData path = decimate_stride({columns[kY - 1], columns[kZ - 1], columns[kYd - 1], columns[kZd - 1]}, kMaxPlotRows);
-    const PlotData data = decimate_envelope(std::move(columns), kMaxPlotRows);
-    append_data_block(script, "run" + std::to_string(i), data);
-    append_data_block(script, "path" + std::to_string(i), path);
-    if (note.empty()) note = decimation_note(data);
+    append_data_block(script, "run" + std::to_string(i), runs[i].data);
+    append_data_block(script, "path" + std::to_string(i), runs[i].path);
+    if (note.empty()) note = decimation_note(runs[i].data);
   }
   return script;
 }
@@ -87,7 +73,7 @@ std::string title_of(const std::vector<RunLog>& runs, const std::string& what) {
 // True when some run goes past the (first run's) settle time: there is a settled window to show.
 bool has_settled_window(const std::vector<RunLog>& runs) {
   return std::any_of(runs.begin(), runs.end(), [&](const RunLog& run) {
-    return run.table.column("t").back() > runs.front().settle_time_s;
+    return run.last_t_s > runs.front().settle_time_s;
   });
 }
 
@@ -169,17 +155,11 @@ Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks;
   s += "set title " + title_of(runs, "path in the y-z plane, desired vs actual (paper Fig. 5)") + "\n";
   // Equal scales, unless the path is (nearly) a line along one axis: gnuplot cannot draw that.
-  auto span = [&](const char* actual, const char* desired) {  // the widest range over the runs [m]
-    double widest = 0;
-    for (const RunLog& run : runs) {
-      for (const char* name : {actual, desired}) {
-        const auto [low, high] = std::minmax_element(run.table.column(name).begin(), run.table.column(name).end());
-        widest = std::max(widest, *high - *low);
-      }
-    }
-    return widest;
-  };
-  const double span_y = span("y", "y_d"), span_z = span("z", "z_d");
+  double span_y = 0, span_z = 0;  // the widest range over the runs [m]
+  for (const RunLog& run : runs) {
+    span_y = std::max(span_y, run.span_y_m);
+    span_z = std::max(span_z, run.span_z_m);
+  }
   const bool flat = std::min(span_y, span_z) < 0.02 * std::max(span_y, span_z);
   s += std::string("set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
        "set key outside right top box\n";
@@ -266,23 +246,9 @@ Figure contact_figure(const std::vector<RunLog>& runs) {
   std::string s;
   std::vector<std::size_t> shown;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    const CsvTable& table = runs[i].table;
-    if (!table.has("wall_penetration")) continue;
+    if (!runs[i].contact) continue;
     shown.push_back(i);
-    const std::size_t n = table.rows();
-    std::vector<std::vector<double>> c(5, std::vector<double>(n));
-    c[0] = table.column("t");
-    const auto& depth = table.column("wall_penetration");
-    const auto& force = table.column("wall_force");
-    const auto& work = table.column("wall_work");
-    const auto &fx = table.column("hand_force_x"), &fy = table.column("hand_force_y"), &fz = table.column("hand_force_z");
-    for (std::size_t row = 0; row < n; ++row) {
-      c[1][row] = kMillimetres * depth[row];
-      c[2][row] = force[row];
-      c[3][row] = std::sqrt(fx[row] * fx[row] + fy[row] * fy[row] + fz[row] * fz[row]);
-      c[4][row] = 1e3 * work[row];  // [mJ]
-    }
-    append_data_block(s, "contact" + std::to_string(i), decimate_envelope(std::move(c), kMaxPlotRows));
+    append_data_block(s, "contact" + std::to_string(i), *runs[i].contact);
   }
   s += "set multiplot title " + title_of(runs, "contact with the virtual wall") + " font ',11'\n";
   s += "set grid\nset key top right box opaque font ',8'\n";
@@ -347,6 +313,63 @@ const std::vector<std::string>& run_plot_columns() {
   return columns;
 }
 
+namespace {
+
+// Reads the log row by row into its decimated blocks: constant memory for a log of any length.
+void read_decimated(RunLog& run) {
+  CsvRowReader reader(run.file, run_plot_columns(), contact_plot_columns());
+  const int depth = reader.index("wall_penetration");
+  const bool contact = depth >= 0;
+  int force = -1, work = -1, hand[3] = {-1, -1, -1};
+  if (contact) {
+    force = reader.index("wall_force");
+    work = reader.index("wall_work");
+    for (int k = 0; k < 3; ++k) hand[k] = reader.index(std::string("hand_force_") + "xyz"[k]);
+    if (force < 0 || work < 0 || hand[0] < 0 || hand[1] < 0 || hand[2] < 0) {
+      throw InputError(run.file.string() + ":1: has wall_penetration but not all of wall_force, wall_work, hand_force_x..z");
+    }
+  }
+  StreamingEnvelope data(kColumnCount, kMaxPlotRows), contact_data(5, kMaxPlotRows);
+  StreamingStride path(4, kMaxPlotRows);
+  double row[kColumnCount];
+  double low[4] = {0, 0, 0, 0}, high[4] = {0, 0, 0, 0};  // y, y_d, z, z_d [m]
+  double previous_t = 0;
+  while (reader.next()) {
+    const double* log = reader.values();
+    if (run.rows > 0 && !(log[kLogT] > previous_t)) {
+      throw InputError(run.file.string() + ":" + std::to_string(reader.line()) + ": column t = " + format_number(log[kLogT], 10) +
+                       ": must be greater than the previous row's " + format_number(previous_t, 10));
+    }
+    if (run.rows % 65536 == 0) throw_if_interrupted("plot");
+    previous_t = log[kLogT];
+    run_row(log, row);
+    data.add(row);
+    const double yz[4] = {row[kY - 1], row[kZ - 1], row[kYd - 1], row[kZd - 1]};
+    path.add(yz);
+    const double spans[4] = {yz[0], yz[2], yz[1], yz[3]};
+    for (int k = 0; k < 4; ++k) {
+      low[k] = run.rows == 0 ? spans[k] : std::min(low[k], spans[k]);
+      high[k] = run.rows == 0 ? spans[k] : std::max(high[k], spans[k]);
+    }
+    if (contact) {
+      const double fx = log[hand[0]], fy = log[hand[1]], fz = log[hand[2]];
+      const double c[5] = {log[kLogT], kMillimetres * log[depth], log[force], std::sqrt(fx * fx + fy * fy + fz * fz),
+                           1e3 * log[work]};  // [mJ]
+      contact_data.add(c);
+    }
+    ++run.rows;
+  }
+  if (run.rows < 2) throw InputError(run.file.string() + ": expected at least 2 rows of samples, got " + std::to_string(run.rows));
+  run.last_t_s = previous_t;
+  run.span_y_m = std::max(high[0] - low[0], high[1] - low[1]);
+  run.span_z_m = std::max(high[2] - low[2], high[3] - low[3]);
+  run.data = data.finish();
+  run.path = path.finish();
+  if (contact) run.contact = contact_data.finish();
+}
+
+}  // namespace
+
 RunLog read_run_log(const fs::path& log_or_folder) {
   std::error_code error;
   RunLog run;
@@ -354,9 +377,7 @@ RunLog read_run_log(const fs::path& log_or_folder) {
   if (!fs::exists(run.file, error)) {
     throw InputError(run.file.string() + ": no such file (expected a run's log.csv or log.csv.gz, or the folder holding it)");
   }
-  run.table = read_csv(run.file, run_plot_columns(), contact_plot_columns());
-  if (run.table.rows() < 2) throw InputError(run.file.string() + ": expected at least 2 rows of samples, got " + std::to_string(run.table.rows()));
-  require_increasing(run.table, "t");
+  read_decimated(run);
   run.config_name = run.file.string();
   const fs::path summary_file = run.file.parent_path() / "summary.json";
   if (fs::is_regular_file(summary_file, error)) {
@@ -386,7 +407,7 @@ std::vector<Figure> run_figures(std::vector<RunLog> runs) {
   std::vector<Figure> figures{x_tracking(runs, blocks), yz_path(runs, ""), cartesian_errors(runs, ""),
                               joint_angles(runs, ""), joint_torques(runs, "")};
   for (Figure& figure : figures) figure.commands = corner + figure.commands;
-  if (std::any_of(runs.begin(), runs.end(), [](const RunLog& run) { return run.table.has("wall_penetration"); })) {
+  if (std::any_of(runs.begin(), runs.end(), [](const RunLog& run) { return run.contact.has_value(); })) {
     figures.push_back(contact_figure(runs));
   }
   return figures;
