@@ -38,6 +38,9 @@ namespace {
 const CLI::Validator kNotEmpty(
     [](const std::string& value) { return value.empty() ? std::string("expected a folder name, got an empty string") : std::string(); },
     "", "not empty");
+const CLI::Validator kNotEmptyFile(
+    [](const std::string& value) { return value.empty() ? std::string("expected a file name, got an empty string") : std::string(); },
+    "", "not empty");
 
 // Numbers on the command line: finite, and positive where the option says so. CLI11's own range
 // checks print the whole double range; these say what is expected in a few words.
@@ -538,7 +541,7 @@ int main(int argc, char** argv) {
   identify_app->add_option("--loss", identify.loss,
                            "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m); a robust loss holds every sample in memory (least squares streams the log)")
       ->capture_default_str();
-  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)")->check(kNotEmpty);
+  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)")->check(kNotEmptyFile);
   identify_app->add_flag("--strict", identify.request.read.strict,
                          "Refuse (exit 2) a log whose dtheta/ddtheta columns disagree with the derivatives of its theta "
                          "(by default a warning, and the report's derivatives.check)");
@@ -571,7 +574,7 @@ int main(int argc, char** argv) {
       "constraints the mujoco plant simulates, with the config's initial state as keyframe \"initial\".\n"
       "Open it in MuJoCo's viewer (simulate FILE) to look at it.");
   export_app->add_option("CONFIG", export_options.config, "Config file (JSON)")->required();
-  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default: standard output)")->check(kNotEmpty);
+  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default: standard output)")->check(kNotEmptyFile);
   export_app->add_option("--set", export_options.overrides, "Override a value by dotted path, as for run (repeatable)");
 
   ExciteCliOptions excite;
@@ -595,7 +598,7 @@ int main(int argc, char** argv) {
   excite_app->add_option("--starts", excite.options.starts, "Random starts (plus the config's own Fourier trajectory)")
       ->capture_default_str();
   excite_app->add_option("--evaluations", excite.options.evaluations, "Criterion evaluations per start")->capture_default_str();
-  excite_app->add_option("--out", excite.out, "The config to write (default: out/<config name>-excitation.json)")->check(kNotEmpty);
+  excite_app->add_option("--out", excite.out, "The config to write (default: out/<config name>-excitation.json)")->check(kNotEmptyFile);
   excite_app->add_flag("--quiet,-q", excite.quiet, "Print nothing but errors");
 
   WorkspaceCliOptions workspace;
@@ -608,16 +611,16 @@ int main(int argc, char** argv) {
   workspace_app->add_option("--set", workspace.overrides, "Override a value by dotted path, as for run (repeatable)");
   CLI::Option* grid = workspace_app->add_option("--grid", workspace.request.grid, "Points per axis")->capture_default_str();
   workspace_app->add_option("--step", workspace.step, "Grid spacing [m], the same on every axis (instead of --grid)")
-      ->check(CLI::PositiveNumber)->excludes(grid);
+      ->check(kPositive)->excludes(grid);
   workspace_app->add_option("--low", workspace.low, "X,Y,Z [m]: the box's lower corner (with --high; default: the box the arms reach)")
-      ->expected(3)->delimiter(',');
+      ->expected(3)->delimiter(',')->check(kFinite);
   workspace_app->add_option("--high", workspace.high, "X,Y,Z [m]: the box's upper corner")->expected(3)->delimiter(',')->check(kFinite);
   workspace_app->add_option("--slice", workspace.slice, "One plane only: x=VALUE, y=VALUE or z=VALUE [m]");
   workspace_app->add_option("--force", workspace.force, "Report the volume where the isotropic force reaches FORCE [N], and the largest sphere where it does")
       ->check(kNonNegative);
   workspace_app->add_option("--joint-range", workspace.joint_range,
                             "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
-      ->expected(2)->delimiter(',');
+      ->expected(2)->delimiter(',')->check(kFinite);
   workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core, at most 256)")
       ->check(whole_number(1, std::numeric_limits<int>::max()));
   workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);

@@ -128,6 +128,24 @@ TEST(SavitzkyGolay, ReportedCutOffIsWhereASinusoidLosesThreeDecibels) {
   EXPECT_LT(SavitzkyGolay({80, 4}).cutoff_hz(dt), cutoff);  // wider window, lower cut-off
 }
 
+TEST(SavitzkyGolay, TheWidestDocumentedWindowIsBuiltInLittleMemoryWithTheClosedFormWeights) {
+  // M = 100000 (the documented maximum): the pseudo-inverse would be (2M+1)^2 doubles, 320 GB.
+  const long m = 100000;
+  const SavitzkyGolay filter({static_cast<int>(m), 2});
+  // Order 2, first derivative: w_k = k / sum_j j^2 with sum_j j^2 = M(M+1)(2M+1)/3 (unit spacing).
+  std::vector<double> ramp(2 * m + 1), parabola(2 * m + 1);
+  for (long k = 0; k <= 2 * m; ++k) {
+    ramp[k] = static_cast<double>(k - m);
+    parabola[k] = 0.5 * static_cast<double>((k - m) * (k - m));
+  }
+  const double sum_squares = static_cast<double>(m) * (m + 1) * (2 * m + 1) / 3.0;
+  std::vector<double> unit(2 * m + 1, 0.0);
+  unit[2 * m] = 1.0;  // picks the last weight, k = M
+  EXPECT_NEAR(filter.apply(unit.data(), m, 1, 1.0), static_cast<double>(m) / sum_squares, 1e-12 * m / sum_squares);
+  EXPECT_NEAR(filter.apply(ramp.data(), m, 1, 1.0), 1.0, 1e-9);
+  EXPECT_NEAR(filter.apply(parabola.data(), m, 2, 1.0), 1.0, 1e-6);
+}
+
 TEST(SavitzkyGolay, RejectsImpossibleSettings) {
   EXPECT_THROW(SavitzkyGolay({0, 4}), InputError);
   EXPECT_THROW(SavitzkyGolay({2, 5}), InputError);

@@ -347,7 +347,7 @@ TEST(Outputs, ALogLargerThanTheFreeSpaceIsRefusedBeforeItStarts) {
   ASSERT_EQ(statvfs(dir.c_str(), &space), 0);
   if (static_cast<double>(space.f_bavail) * static_cast<double>(space.f_frsize) > 4e11) GTEST_SKIP() << "more than 400 GB free";
   const Result r = run("run " + kPaper + " -q --set duration=1e6 --out " + (dir / "out").string(), dir);
-  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_EQ(r.exit_code, 3);  // the outputs cannot be written
   EXPECT_NE(r.err.find("duration = 1e+06 s: the log would be about 410 GB (1e+09 rows of ~410 bytes), more than the "),
             std::string::npos) << r.err;
   EXPECT_NE(r.err.find("; shorten the run, raise output.decimation, write output.format \"csv.gz\" or fewer output.precision digits, or free space"), std::string::npos) << r.err;

@@ -620,10 +620,23 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   return config;
 }
 
+std::string other_delta_sim_file(const nlohmann::json& document) {
+  if (!document.is_object()) return {};
+  if (document.contains("rod_split") && document.contains("models")) return "an identification report (delta-sim identify --out)";
+  if (document.contains("sweep_hash") && document.contains("definition")) return "a sweep's manifest (sweep-manifest.json)";
+  if (document.contains("reachable_points") && document.contains("grid")) return "a workspace map's summary (workspace-summary.json)";
+  if (document.contains("parameters") && document.contains("base")) return "a sweep file (delta-sim sweep SWEEP.json)";
+  if (document.contains("tracking_error_m") && document.contains("config")) return "a run's summary.json";
+  return {};
+}
+
 LoadedConfig load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   nlohmann::json document = read_json_file(file);
   if (!document.is_object()) {
     throw InputError(file.string() + ": expected a JSON object at the top level");
+  }
+  if (const std::string kind = other_delta_sim_file(document); !kind.empty()) {
+    throw InputError(file.string() + ": is " + kind + ", not a config (expected a config such as data/paper.json, or a run's config.json)");
   }
   for (const std::string& assignment : overrides) apply_override(document, assignment);
   return read_config(document, file.string(), file.parent_path());

@@ -68,6 +68,12 @@ void set_config_value(nlohmann::json& document, const std::string& path, const n
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
                          const std::filesystem::path& base_directory);
 
+/// What a JSON document is when it is one of delta-sim's outputs rather than a config ("an
+/// identification report (delta-sim identify --out)", "a sweep's manifest ...", "a workspace map's
+/// summary ...", "a sweep file ...", "a run's summary.json"), else "". For messages that say what
+/// was given and what is expected.
+std::string other_delta_sim_file(const nlohmann::json& document);
+
 /// read_json_file + apply_override for each + read_config. The document is first validated
 /// against schemas/config.schema.json: InputProblems lists every violation.
 LoadedConfig load_config(const std::filesystem::path& file,

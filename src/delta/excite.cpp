@@ -298,8 +298,17 @@ std::string binding_limit(const ExcitationMeasures& m, const ExcitationLimits& l
 ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
   const auto start_time = std::chrono::steady_clock::now();
   if (options.harmonics < 1 || options.harmonics > 20) throw InputError("excite: --harmonics " + std::to_string(options.harmonics) + ": expected 1 to 20");
-  if (!(options.period_s > 0)) throw InputError("excite: --period " + format_number(options.period_s) + ": expected a positive time [s]");
-  if (options.starts < 1 || options.evaluations < 10) throw InputError("excite: expected --starts >= 1 and --evaluations >= 10");
+  if (!(options.period_s > 0) || !std::isfinite(options.period_s)) {
+    throw InputError("excite: --period " + format_number(options.period_s) + ": expected a positive finite time [s]");
+  }
+  // Each start is an optimisation of `evaluations` criterion evaluations: bounded so that a typo
+  // cannot ask for days of work or gigabytes of starts.
+  if (options.starts < 1 || options.starts > 10000) {
+    throw InputError("excite: --starts " + std::to_string(options.starts) + ": expected 1 to 10000 random starts");
+  }
+  if (options.evaluations < 10 || options.evaluations > 1000000) {
+    throw InputError("excite: --evaluations " + std::to_string(options.evaluations) + ": expected 10 to 1000000 per start");
+  }
   const Parametrisation parametrisation(options.harmonics, options.period_s, config.scenario.initial.theta);
   ExciteOutcome outcome;
 

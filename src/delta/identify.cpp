@@ -522,7 +522,10 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
   }
   const double torque_norm = data.norm(torque);
   const bool inertial_excited = data.norm(y_inertial) > kSplitExcitationThreshold * torque_norm;
-  const bool gravity_excited = data.norm(y_gravity) > kSplitExcitationThreshold * torque_norm;
+  // A log that holds still with zero torque throughout (no motion, no load) carries nothing about
+  // the masses: the gravity columns would be fitted to zero torque exactly, with a zero interval.
+  const bool still_and_silent = !inertial_excited && torque_norm <= 1e-12 * data.norm(y_gravity);
+  const bool gravity_excited = !still_and_silent && data.norm(y_gravity) > kSplitExcitationThreshold * torque_norm;
   // Friction alone, with the mass terms of a model fixed (target: τ minus that model's torque).
   const auto friction_only = [&](const RegressionVector& target) {
     ParameterVector pi = ParameterVector::Zero();
@@ -622,7 +625,8 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
     return model;
   };
   const std::string no_inertial = "the data do not excite the inertial terms that carry it (no acceleration)";
-  const std::string no_gravity = "the data do not excite the gravity terms that carry it";
+  const std::string no_gravity = still_and_silent ? "the log holds still with zero torque throughout: there is no load to weigh the rods by"
+                                                  : "the data do not excite the gravity terms that carry it";
   const double tolerance = options.split_tolerance;
   std::vector<ModelFit> split_models;
   // Paper split: α = 2/3 everywhere, only friction fitted.

@@ -1,5 +1,7 @@
 #include "delta/identify_command.hpp"
 
+#include <sys/stat.h>
+
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -9,6 +11,7 @@
 #include <boost/math/special_functions/gamma.hpp>
 
 #include "delta/config.hpp"
+#include "delta/output_files.hpp"
 #include "delta/errors.hpp"
 #include "delta/json_reader.hpp"
 #include "delta/version.hpp"
@@ -101,6 +104,10 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, con
     document = nlohmann::json(document["config"]);
   }
   if (!document.is_object()) throw InputError(config->string() + ": expected a JSON object at the top level");
+  if (const std::string kind = other_delta_sim_file(document); !kind.empty()) {
+    throw InputError("--config " + config->string() + ": is " + kind +
+                     "; expected the mechanism: a config, a run's config.json or its summary.json");
+  }
   for (const std::string& assignment : overrides) apply_override(document, assignment);
   // Only the mechanism matters here: what the run did (and the files it read) does not.
   for (const char* key : {"trajectory", "controller", "initial", "duration", "output", "metrics", "sensors"}) document.erase(key);
@@ -123,6 +130,40 @@ Mechanism mechanism_of(const LoadedConfig& loaded) {
   mechanism.source = loaded.source;
   return mechanism;
 }
+
+namespace {
+
+// What the fit assumes of a mechanism (not where it came from), as the report states it.
+nlohmann::json mechanism_json(const Mechanism& mechanism) {
+  auto optional_number = [](const std::optional<double>& value) { return value ? nlohmann::json(*value) : nlohmann::json(nullptr); };
+  nlohmann::json json = {{"gravity", mechanism.gravity},
+                         {"masses",
+                          {{"platform", mechanism.masses.platform},
+                           {"long_rod", mechanism.masses.long_rod},
+                           {"short_rod", mechanism.masses.short_rod},
+                           {"half_disk", mechanism.masses.half_disk}}},
+                         {"rotor_inertia", mechanism.rotor_inertia},
+                         {"coulomb_velocity", mechanism.coulomb_velocity},
+                         {"geometry", geometry_json(mechanism.geometry)}};
+  if (mechanism.disk.inertia || mechanism.disk.centroid) {
+    json["disk"] = {{"inertia", optional_number(mechanism.disk.inertia)}, {"centroid", optional_number(mechanism.disk.centroid)}};
+  }
+  return json;
+}
+
+// "" when the fit sees the same mechanism in both, else the first difference ("masses.long_rod: 0.03 vs 0.05").
+std::string mechanism_difference(const Mechanism& a, const Mechanism& b) {
+  const nlohmann::json left = mechanism_json(a), right = mechanism_json(b);
+  const nlohmann::json patch = nlohmann::json::diff(left, right);
+  if (patch.empty()) return {};
+  const nlohmann::json::json_pointer where(patch.front()["path"].get<std::string>());
+  std::string path = where.to_string().substr(1);
+  for (char& c : path) c = c == '/' ? '.' : c;
+  const nlohmann::json mine = left.contains(where) ? left[where] : nlohmann::json(), theirs = right.contains(where) ? right[where] : nlohmann::json();
+  return path + ": " + mine.dump() + " vs " + theirs.dump();
+}
+
+}  // namespace
 
 std::optional<std::filesystem::path> run_config_beside(const std::filesystem::path& log) {
   std::error_code error;
@@ -156,16 +197,8 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   }
   derivatives["sample_period_s"] = log.sample_period_s();
   report["derivatives"] = derivatives;
-  report["mechanism"] = {{"source", mechanism.source},
-                         {"gravity", mechanism.gravity},
-                         {"masses",
-                          {{"platform", mechanism.masses.platform},
-                           {"long_rod", mechanism.masses.long_rod},
-                           {"short_rod", mechanism.masses.short_rod},
-                           {"half_disk", mechanism.masses.half_disk}}},
-                         {"rotor_inertia", mechanism.rotor_inertia},
-                         {"coulomb_velocity", mechanism.coulomb_velocity},
-                         {"geometry", geometry_json(mechanism.geometry)}};
+  report["mechanism"] = mechanism_json(mechanism);
+  report["mechanism"]["source"] = mechanism.source;
   auto optional_number = [](const std::optional<double>& value) { return value ? nlohmann::json(*value) : nlohmann::json(nullptr); };
   report["requested_window"] = {optional_number(request.read.from_s), optional_number(request.read.to_s)};
   report["loss"] = {{"type", loss_name(request.options.loss)}, {"scale", request.options.loss.scale}};
@@ -297,6 +330,29 @@ std::string agreement_text(std::size_t logs, const SplitAgreement& inertial, con
          (inertial.tested && !inertial.consistent ? "; the effective inertial split depends on the motion (docs/identification.md)" : "");
 }
 
+// The same log twice (by name, hard link or copy) would be counted as twice the data and narrow
+// every interval: refused. Same file: device and inode; same content: size and CRC-32.
+void refuse_duplicate_logs(const IdentifyRequest& request) {
+  std::vector<std::filesystem::path> files{request.log};
+  files.insert(files.end(), request.pooled_with.begin(), request.pooled_with.end());
+  std::vector<std::pair<struct stat, FileDigest>> seen;
+  for (const std::filesystem::path& file : files) {
+    struct stat info {};
+    if (stat(file.c_str(), &info) != 0) continue;  // the reader names a missing file
+    const FileDigest digest = digest_file(file);
+    for (std::size_t k = 0; k < seen.size(); ++k) {
+      const bool same_file = seen[k].first.st_dev == info.st_dev && seen[k].first.st_ino == info.st_ino;
+      const bool same_bytes = seen[k].second.bytes == digest.bytes && seen[k].second.crc32 == digest.crc32;
+      if (same_file || same_bytes) {
+        throw InputError(file.string() + ": is " + (same_file ? "the same file as " : "a copy of ") + files[k].string() +
+                         " (" + (same_file ? "same device and inode" : "same size and CRC-32") +
+                         "); pooling a log with itself would count its samples twice and narrow every interval");
+      }
+    }
+    seen.emplace_back(info, digest);
+  }
+}
+
 }  // namespace
 
 IdentifyOutcome run_identification(const IdentifyRequest& request) {
@@ -322,7 +378,20 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   if (!request.pooled_with.empty()) {
     // Several logs: each alone, then all together.
     std::vector<const IdentificationLog*> logs = {&log};
+    refuse_duplicate_logs(request);
     for (const std::filesystem::path& file : request.pooled_with) {
+      if (!request.config) {
+        // Each log's own mechanism (the run beside it, else the default): pooled only if it is the first's.
+        const std::optional<std::filesystem::path> its = run_config_beside(file);
+        Mechanism other = load_mechanism(its, request.overrides);
+        if (request.coulomb_velocity) other.coulomb_velocity = *request.coulomb_velocity;
+        if (const std::string difference = mechanism_difference(mechanism, other); !difference.empty()) {
+          throw InputError(file.string() + ": its mechanism (" + (its ? "from " + its->string() : "the default, no config beside it") +
+                           ") is not " + request.log.string() + "'s (" + (beside ? "from " + beside->string() : "the default") +
+                           "): " + difference + "; logs are pooled only when they come from one mechanism (identify them "
+                           "one by one, or give --config to fit every log with one mechanism)");
+        }
+      }
       others.emplace_back(file, request.read);
       const IdentificationLog& other = others.back();
       if (!other.logged_check().agree()) {
@@ -365,10 +434,13 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
       }
     }
   }
-  if (beside) {
+  if (request.config && !request.pooled_with.empty()) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
-                                     "no --config: the mechanism is that of the run that wrote the log, from " +
-                                         beside->string());
+                                     "--config " + request.config->string() + " is the mechanism of every log");
+  } else if (beside) {
+    outcome.result.statements.insert(outcome.result.statements.begin(),
+                                     "no --config: the mechanism is that of the run that wrote the log, from " + beside->string() +
+                                         (request.pooled_with.empty() ? "" : " (each log's own, the same for all)"));
   } else if (!request.config) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
                                      "no --config: the regressor and the split test assume the default mechanism of docs/model.md §1 "

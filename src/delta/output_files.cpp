@@ -150,6 +150,12 @@ FolderLock::FolderLock(const fs::path& requested, LockWait wait, bool replaced, 
   try {
     write_file_atomically(folder_ / kHolderFile, holder_description() + "\n");
     wrote_holder_ = true;
+  } catch (const IoError& error) {
+    close(descriptor_);
+    // The holder's note is the first file written there: its failure is the folder's.
+    const std::string reason = error.what();
+    const std::size_t colon = reason.rfind(": ");
+    throw IoError(folder_.string() + ": cannot write in this folder" + (colon == std::string::npos ? "" : reason.substr(colon)));
   } catch (...) {
     close(descriptor_);
     throw;
@@ -336,8 +342,13 @@ void write_file_in_locked_folder(const fs::path& file, const std::string& conten
     write_file_atomically(file, content);  // a device, a FIFO (or a folder: refused there)
     return;
   }
-  const FolderLock lock(file.has_parent_path() ? file.parent_path() : fs::path("."), LockWait::wait);
-  write_file_atomically(file, content);
+  try {
+    const FolderLock lock(file.has_parent_path() ? file.parent_path() : fs::path("."), LockWait::wait);
+    write_file_atomically(file, content);
+  } catch (const IoError& error) {
+    if (std::string(error.what()).rfind(file.string(), 0) == 0) throw;
+    throw IoError(file.string() + ": cannot write it: " + error.what());
+  }
 }
 
 std::vector<fs::path> write_files_together(const fs::path& folder, const std::vector<NamedContent>& files) {

@@ -112,7 +112,7 @@ double log_bytes_per_row(const OutputSettings& output) {
   return output.gzip ? plain / 2 : plain;
 }
 
-// InputError, before anything is written, when the log would not fit on the output's file system.
+// IoError (exit 3), before anything is written, when the log would not fit on the output's file system.
 void require_room_for_log(const LoadedConfig& config, const std::filesystem::path& folder) {
   const Scenario& scenario = config.scenario;
   const double rows = static_cast<double>(tick_count(scenario) / scenario.decimation + 1);
@@ -127,7 +127,7 @@ void require_room_for_log(const LoadedConfig& config, const std::filesystem::pat
           << format_bytes(bytes) << " (" << std::setprecision(3) << rows << " rows of ~" << bytes_per_row
           << " bytes), more than the " << format_bytes(free_bytes) << " free on " << folder.parent_path().string()
           << "; shorten the run, raise output.decimation, write output.format \"csv.gz\" or fewer output.precision digits, or free space";
-  throw InputError(message.str());
+  throw IoError(message.str());  // the outputs cannot be written: exit 3
 }
 
 // simulate(), its input errors (a trajectory tick out of reach) naming the config.

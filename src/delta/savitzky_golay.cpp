@@ -33,11 +33,18 @@ SavitzkyGolay::SavitzkyGolay(const SavitzkyGolaySettings& settings) : settings_(
     double power = 1.0;
     for (int j = 0; j <= order; ++j, power *= s) vandermonde(k, j) = power;
   }
-  const Eigen::MatrixXd pseudo_inverse =
-      vandermonde.colPivHouseholderQr().solve(Eigen::MatrixXd::Identity(size, size));
+  // With V P = Q R (column-pivoted QR), V+ = P R^-1 Q^T, so row d of V+ is Q R^-T P^T e_d: three
+  // small triangular solves and three applications of Q, never the (2M+1)^2 pseudo-inverse (which
+  // at M = 100000 would be 320 GB).
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qr(vandermonde);
+  const int columns = order + 1;
+  const Eigen::MatrixXd r = qr.matrixR().topLeftCorner(columns, columns).triangularView<Eigen::Upper>();
   const double factorial[3] = {1.0, 1.0, 2.0};
   for (int d = 0; d < 3; ++d) {
-    weights_[d] = pseudo_inverse.row(d).transpose() * (factorial[d] / std::pow(m, d));
+    const Eigen::VectorXd permuted = qr.colsPermutation().transpose() * Eigen::VectorXd::Unit(columns, d);
+    Eigen::VectorXd padded = Eigen::VectorXd::Zero(size);
+    padded.head(columns) = r.transpose().triangularView<Eigen::Lower>().solve(permuted);
+    weights_[d] = (qr.householderQ() * padded) * (factorial[d] / std::pow(m, d));
   }
 }
 

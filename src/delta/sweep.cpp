@@ -7,6 +7,7 @@
 
 #include "delta/errors.hpp"
 #include "delta/input_files.hpp"
+#include "delta/interrupt.hpp"
 #include "delta/hash.hpp"
 #include "delta/json_reader.hpp"
 #include "delta/schemas.hpp"
@@ -239,6 +240,7 @@ std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
     for (const SweepParameter& p : sweep.parameters) n *= p.values.size();
     points.reserve(n);
     for (std::size_t i = 0; i < n; ++i) {
+      if (i % 65536 == 0) throw_if_interrupted("sweep");
       std::vector<Json> point(dimensions);
       std::size_t rest = i;
       for (std::size_t d = dimensions; d-- > 0;) {  // the last parameter varies fastest
@@ -265,6 +267,7 @@ std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
       }
     }
     for (std::size_t i = 0; i < n; ++i) {
+      if (i % 65536 == 0) throw_if_interrupted("sweep");
       std::vector<Json>& point = points.emplace_back();
       for (std::size_t d = 0; d < dimensions; ++d) {
         const SweepParameter& p = sweep.parameters[d];

@@ -48,7 +48,8 @@ SweepDefinition sweep_from_resolved(const nlohmann::json& resolved, const std::s
 std::string sweep_hash(const SweepDefinition& sweep);
 
 /// Every point: points[i][p] is parameter p's value at point i. Grid: the first parameter varies
-/// slowest. Random: the same seed gives the same points on every platform.
+/// slowest. Random: the same seed gives the same points on every platform. Interrupted (errors.hpp)
+/// when SIGINT/SIGTERM arrives while a large sweep is laid out.
 std::vector<std::vector<nlohmann::json>> sweep_points(const SweepDefinition& sweep);
 
 /// "run-0007": the point's folder name (at least 4 digits, more if the sweep needs them).

@@ -331,6 +331,7 @@ class SweepRun {
   /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
   void resume() {
     for (std::size_t k = 0; k < checked_.indices.size(); ++k) {
+      if (k % 4096 == 0) throw_if_interrupted("sweep");
       const std::size_t i = checked_.indices[k];
       if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs)) {
         const std::string status = summary->value("status", "");
@@ -488,11 +489,7 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
   const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, Progress(options.quiet, 0));
   SweepOutcome outcome;
   outcome.points = checked.indices.size();
-  if (interrupt_flag().load() != 0) {  // stopped while checking: nothing written
-    outcome.interrupted_by = interrupt_flag().load();
-    outcome.pending = outcome.points;
-    return outcome;
-  }
+  throw_if_interrupted("sweep, while checking the points");  // nothing written yet
   const FolderLock lock(options.out, options.wait);
   refuse_links_in(lock.folder(), checked.indices, points.size());
   write_file_atomically(lock.folder() / kManifestName, manifest(sweep, points.size(), options.shard).dump(2) + "\n", Links::replace);

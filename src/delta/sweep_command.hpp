@@ -34,7 +34,8 @@ std::vector<std::string> results_columns(const SweepDefinition& sweep);
 
 /// Checks every point of the shard first (InputProblems, one line per bad point naming it and the
 /// key; nothing run), locks the folder, skips points whose summary is complete with the same
-/// config hash, runs the rest. IoError when outputs cannot be written (the sweep stops).
+/// config hash, runs the rest. IoError when outputs cannot be written (the sweep stops); Interrupted
+/// when SIGINT/SIGTERM arrives before the first run (while the points are laid out or checked).
 SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options);
 
 struct MergeOutcome {
