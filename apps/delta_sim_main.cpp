@@ -78,20 +78,16 @@ const CLI::Validator kNonNegative(
     },
     "NUMBER >= 0", "non-negative");
 
-// A whole number in [low, high], said as such.
-CLI::Validator whole_number(long low, long high) {
+// A whole number >= low ("must be a positive whole number" for low = 1).
+CLI::Validator whole_number_from(long low) {
   return CLI::Validator(
-      [low, high](const std::string& value) {
+      [low](const std::string& value) {
         char* end = nullptr;
         errno = 0;
         const long number = std::strtol(value.c_str(), &end, 10);
-        const bool whole = !value.empty() && *end == '\0' && errno == 0;
-        if (whole && number >= low && number <= high) return std::string();
-        const std::string range = high == std::numeric_limits<long>::max()
-                                      ? "a whole number >= " + std::to_string(low)
-                                      : "a whole number from " + std::to_string(low) + " to " + std::to_string(high);
-        return (low == 1 && high == std::numeric_limits<long>::max() ? std::string("must be positive: ") : std::string()) +
-               "expected " + range + ", got " + delta::shown_text(value, 40);
+        if (!value.empty() && *end == '\0' && errno == 0 && number >= low) return std::string();
+        return (low == 1 ? std::string("must be a positive whole number") : "must be a whole number >= " + std::to_string(low)) +
+               ", got " + delta::shown_text(value, 40);
       },
       "INT", "whole number");
 }
@@ -399,6 +395,7 @@ int workspace_command(WorkspaceCliOptions& cli) {
   const std::filesystem::path out = !cli.out.empty() ? std::filesystem::path(cli.out)
                                                      : std::filesystem::path("out") /
                                                            (std::filesystem::path(cli.config).stem().string() + "-workspace");
+  delta::install_interrupt_handlers();  // Ctrl-C: the staging folder goes, the previous map stays
   const delta::WorkspaceOutcome outcome = delta::map_workspace(config, cli.request, out);
   if (!cli.quiet) {
     std::printf("delta-sim workspace: %ld points, %ld reachable, %s s\n  wrote %s and %s\n", outcome.points, outcome.reachable,
@@ -622,7 +619,7 @@ int main(int argc, char** argv) {
                             "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
       ->expected(2)->delimiter(',')->check(kFinite);
   workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core, at most 256)")
-      ->check(whole_number(1, std::numeric_limits<int>::max()));
+      ->check(whole_number_from(1));
   workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);
   workspace_app->add_flag("--quiet,-q", workspace.quiet, "Print nothing but errors");
 
@@ -639,7 +636,7 @@ int main(int argc, char** argv) {
                         "Sweep file (JSON, schemas/sweep.schema.json); with --merge: the shards' folders")
       ->required();
   sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core; never more than the points, nor 256)")
-      ->check(whole_number(1, std::numeric_limits<int>::max()));
+      ->check(whole_number_from(1));
   sweep_app->add_option("--shard", sweep.shard,
                         "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
                         "each; gather them with --merge")

@@ -3,7 +3,11 @@
 // workspace maps written as a pair, figures replaced as a set, threads and signals.
 #include <gtest/gtest.h>
 
+#include <signal.h>
 #include <sys/stat.h>
+
+#include <algorithm>
+#include <thread>
 
 #include <functional>
 #include <map>
@@ -229,6 +233,77 @@ TEST(OutputIntegrity, TwoWorkspaceMapsIntoOneFolderNeverLeaveAMixedPair) {
   EXPECT_EQ(static_cast<long>(csv.rows.size()), summary["points"].get<long>()) << "the pair comes from two maps";
 }
 
+// ---- signals -------------------------------------------------------------------------------------
+
+// The processes whose command line mentions `text`.
+int processes_mentioning(const std::string& text) {
+  int count = 0;
+  for (const auto& entry : fs::directory_iterator("/proc")) {
+    const std::string name = entry.path().filename().string();
+    if (name.find_first_not_of("0123456789") != std::string::npos) continue;
+    std::string command = slurp(entry.path() / "cmdline");
+    std::replace(command.begin(), command.end(), '\0', ' ');
+    if (command.find(text) != std::string::npos) ++count;
+  }
+  return count;
+}
+
+TEST(Signals, AnInterruptedPlotEndsGnuplotAndLeavesNoTemporaryFolder) {
+  const fs::path dir = scratch("plot_signal");
+  ASSERT_EQ(run("run " + kPaper + " --set duration=0.5 -q --out '" + (dir / "r").string() + "'", dir).exit_code, 0);
+  const fs::path temporary = dir / "tmp";
+  fs::create_directories(temporary);
+  const char* previous = std::getenv("TMPDIR");
+  const std::string kept = previous ? previous : "";
+  setenv("TMPDIR", temporary.c_str(), 1);
+  // Huge images keep gnuplot busy for seconds: the signal comes while it draws.
+  Spawned plot({"plot", (dir / "r").string(), "--out", (dir / "figs").string(), "--size", "8000x6000", "-q"}, dir, "plot");
+  if (previous) setenv("TMPDIR", kept.c_str(), 1); else unsetenv("TMPDIR");
+  ASSERT_TRUE(eventually([&] { return processes_mentioning(temporary.string()) > 0; })) << "gnuplot never started";
+  plot.signal(SIGTERM);
+  const Result result = plot.wait();
+  EXPECT_EQ(result.exit_code, 128 + SIGTERM) << result.err;
+  EXPECT_NE(result.err.find("plot: interrupted by SIGTERM; nothing written"), std::string::npos) << result.err;
+  EXPECT_TRUE(eventually([&] { return processes_mentioning(temporary.string()) == 0; }, std::chrono::milliseconds(3000)))
+      << "gnuplot still running";
+  EXPECT_TRUE(fs::is_empty(temporary)) << "the temporary folder was left behind";
+  EXPECT_FALSE(fs::exists(dir / "figs"));
+}
+
+TEST(Signals, AnInterruptedWorkspaceMapLeavesTheFolderAsItWas) {
+  const fs::path dir = scratch("workspace_signal");
+  const std::string config = kPaper;
+  fs::create_directories(dir / "m");
+  write(dir / "m", "workspace.csv", "earlier");
+  Spawned map({"workspace", config, "--set", "plant.actuator.torque_limit=2", "--grid", "200", "--jobs", "1", "-q", "--out",
+               (dir / "m").string()}, dir, "map");
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  map.signal(SIGINT);
+  const Result result = map.wait();
+  EXPECT_EQ(result.exit_code, 128 + SIGINT) << result.err;
+  EXPECT_EQ(slurp(dir / "m/workspace.csv"), "earlier");
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    EXPECT_EQ(entry.path().filename().string().find(".staging-"), std::string::npos) << entry.path();
+  }
+}
+
+TEST(Signals, ASweepAnswersASignalWithinASecondWhileItChecksItsPoints) {
+  const fs::path dir = scratch("sweep_check_signal");
+  const fs::path file = write_json(dir, "big.json", with_base({{"mode", "random"}, {"samples", 300000},
+                                                               {"parameters", {{"controller.kp", {{"from", 1000}, {"to", 3000}}}}}}));
+  Spawned sweep({"sweep", file.string(), "--out", (dir / "S").string()}, dir, "sweep");
+  ASSERT_TRUE(eventually([&] { return slurp(dir / "sweep.err").find("checking 300000 configs") != std::string::npos; }));
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto signalled = std::chrono::steady_clock::now();
+  sweep.signal(SIGTERM);
+  const Result result = sweep.wait();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
+  EXPECT_EQ(result.exit_code, 128 + SIGTERM) << result.err;
+  EXPECT_LT(seconds, 1.0);
+  EXPECT_NE(result.err.find("while checking the points: interrupted by SIGTERM; nothing written"), std::string::npos) << result.err;
+  EXPECT_FALSE(fs::exists(dir / "S"));
+}
+
 // ---- threads -------------------------------------------------------------------------------------
 
 TEST(Threads, NeverMoreThreadsThanWorkOrTheCap) {
@@ -240,6 +315,50 @@ TEST(Threads, NeverMoreThreadsThanWorkOrTheCap) {
   const fs::path file = write_json(dir, "s.json", with_base(two_point_sweep(1000)));
   const Result r = run("sweep '" + file.string() + "' --jobs 100000 -q --out '" + (dir / "S").string() + "'", dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
+}
+
+// ---- identify on several logs --------------------------------------------------------------------
+
+TEST(PooledLogs, EachLogUsesItsOwnMechanismAndDifferentMechanismsAreNotPooled) {
+  const fs::path dir = scratch("pooled_mechanisms");
+  const std::string base = "run " + kPaper + " --set duration=1 -q ";
+  ASSERT_EQ(run(base + "--out '" + (dir / "A").string() + "'", dir).exit_code, 0);
+  ASSERT_EQ(run(base + "--set plant.masses.long_rod=0.05 --out '" + (dir / "B").string() + "'", dir).exit_code, 0);
+  ASSERT_EQ(run(base + "--set trajectory.amplitude=[0,0.05,0.05] --out '" + (dir / "C").string() + "'", dir).exit_code, 0);
+  const std::string a = (dir / "A/log.csv").string(), b = (dir / "B/log.csv").string(), c = (dir / "C/log.csv").string();
+  // B's mechanism is not A's: refused, naming the difference.
+  Result r = run("identify '" + a + "' '" + b + "' --out '" + (dir / "ab.json").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("masses.long_rod: 0.03 vs 0.05"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "ab.json"));
+  // The same mechanism, another motion: pooled, each with its own config.
+  r = run("identify '" + a + "' '" + c + "' -q --out '" + (dir / "ac.json").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  // --config: one mechanism for all, said so.
+  r = run("identify '" + a + "' '" + b + "' -q --config '" + (dir / "A/config.json").string() + "' --out '" +
+              (dir / "ab.json").string() + "'",
+          dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(slurp(dir / "ab.json").find("is the mechanism of every log"), std::string::npos);
+  // A hard link to the same log is the same data.
+  fs::create_hard_link(a, dir / "link.csv");
+  r = run("identify '" + a + "' '" + (dir / "link.csv").string() + "' --out '" + (dir / "aa.json").string() + "'", dir);
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_NE(r.err.find("is the same file as"), std::string::npos) << r.err;
+}
+
+TEST(PooledLogs, AStillLogWithZeroTorqueIsNotIdentifiable) {
+  const fs::path dir = scratch("still_silent");
+  std::string log = "t,theta1,theta2,theta3,tau1,tau2,tau3\n";
+  for (int i = 0; i < 2000; ++i) log += std::to_string(0.001 * i) + ",0,0,0,0,0,0\n";
+  write(dir, "zero.csv", log);
+  const Result r = run("identify '" + (dir / "zero.csv").string() + "' -q --out '" + (dir / "zero.json").string() + "'", dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json report = Json::parse(slurp(dir / "zero.json"));
+  for (const char* split : {"joint", "inertial", "gravity"}) {
+    EXPECT_EQ(report["rod_split"][split]["verdict"], "not identifiable") << split << ": " << report["rod_split"][split].dump();
+  }
+  EXPECT_NE(report["rod_split"]["gravity"]["reason"].get<std::string>().find("zero torque"), std::string::npos);
 }
 
 }  // namespace
