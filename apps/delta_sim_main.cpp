@@ -51,32 +51,23 @@ double option_number(const std::string& text, bool& ok) {
   return value;
 }
 
-const CLI::Validator kFinite(
-    [](const std::string& value) {
-      bool ok = false;
-      const double number = option_number(value, ok);
-      if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
-      return std::isfinite(number) ? std::string() : "expected a finite number, got " + value;
-    },
-    "NUMBER", "finite");
+// A number that passes `accept`, else "<expectation>, got VALUE".
+CLI::Validator number_check(bool (*accept)(double), const char* expectation, const char* name) {
+  return CLI::Validator(
+      [accept, expectation](const std::string& value) {
+        bool ok = false;
+        const double number = option_number(value, ok);
+        if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
+        return accept(number) ? std::string() : std::string(expectation) + ", got " + value;
+      },
+      "NUMBER", name);
+}
 
-const CLI::Validator kPositive(
-    [](const std::string& value) {
-      bool ok = false;
-      const double number = option_number(value, ok);
-      if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
-      return std::isfinite(number) && number > 0 ? std::string() : "must be a positive finite number, got " + value;
-    },
-    "NUMBER > 0", "positive");
-
-const CLI::Validator kNonNegative(
-    [](const std::string& value) {
-      bool ok = false;
-      const double number = option_number(value, ok);
-      if (!ok) return std::string("expected a number, got ") + delta::shown_text(value, 40);
-      return std::isfinite(number) && number >= 0 ? std::string() : "must be a finite number >= 0, got " + value;
-    },
-    "NUMBER >= 0", "non-negative");
+const CLI::Validator kFinite = number_check([](double x) { return std::isfinite(x); }, "expected a finite number", "finite");
+const CLI::Validator kPositive =
+    number_check([](double x) { return std::isfinite(x) && x > 0; }, "must be a positive finite number", "positive");
+const CLI::Validator kNonNegative =
+    number_check([](double x) { return std::isfinite(x) && x >= 0; }, "must be a finite number >= 0", "non-negative");
 
 // A whole number >= low ("must be a positive whole number" for low = 1).
 CLI::Validator whole_number_from(long low) {
