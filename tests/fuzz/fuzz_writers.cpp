@@ -35,7 +35,7 @@ void check_script(const std::string& script) {
     fail(error.what(), script);
   }
   std::istringstream in(script);
-  bool in_block = false;
+  bool in_block = false, continued = false;
   for (std::string line; std::getline(in, line);) {
     if (in_block) {
       in_block = line != "EOD";
@@ -45,9 +45,10 @@ void check_script(const std::string& script) {
     if (first == std::string::npos) continue;
     const std::string start = line.substr(first);
     static const char* statements[] = {"set ", "unset ", "plot ", "reset", "$"};
-    bool known = false;
+    bool known = continued;  // the rest of a statement continued with a backslash
     for (const char* statement : statements) known = known || start.rfind(statement, 0) == 0;
     if (!known) fail("a line that is not a statement: " + line, script);
+    continued = line.back() == '\\';
     if (line.size() > 6 && line.compare(line.size() - 6, 6, "<< EOD") == 0) in_block = true;
     char open = 0;
     for (std::size_t i = 0; i < line.size(); ++i) {
