@@ -168,7 +168,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   mechanism.geometry = delta::make_geometry(delta::GeometryParameters{});
   const std::string xml = delta::make_mjcf(mechanism, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), field[0]);
   const std::size_t open = xml.find("<!--"), close = xml.find("-->");
-  if (open != 0 || close == std::string::npos || xml.find("--", open + 4) != close || xml.find("<mujoco") != xml.find('<', close)) {
+  if (open != 0 || close == std::string::npos || xml.find("--", open + 4) != close || xml.find("<mujoco", close) != xml.find('<', close)) {
     fail("an MJCF comment that closes early or holds --", xml.substr(0, 400));
   }
   return 0;
