@@ -275,7 +275,7 @@ TEST(Signals, AnInterruptedWorkspaceMapLeavesTheFolderAsItWas) {
   const std::string config = kPaper;
   fs::create_directories(dir / "m");
   write(dir / "m", "workspace.csv", "earlier");
-  Spawned map({"workspace", config, "--set", "plant.actuator.torque_limit=2", "--grid", "200", "--jobs", "1", "-q", "--out",
+  Spawned map({"workspace", config, "--set", "plant.actuator.torque_limit=2", "--grid", "120", "--jobs", "1", "-q", "--out",
                (dir / "m").string()}, dir, "map");
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
   map.signal(SIGINT);
