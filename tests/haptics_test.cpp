@@ -5,6 +5,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <string>
+#include <vector>
+
+#include <Eigen/LU>
 
 #include "delta/config.hpp"
 #include "delta/haptics.hpp"
@@ -64,19 +68,54 @@ TEST(VirtualWall, TheLogsContactColumnsAreTheWallsOwnFormula) {
   EXPECT_GT(inside, 1000);
 }
 
-TEST(VirtualWall, TheDevicesDampingAtTheHandleMatchesFiniteDifferencesOfInverseKinematics) {
+TEST(VirtualWall, TheDampingAlongTheNormalIsThatOfAHandleFreeInTheOtherDirections) {
   const LoadedConfig config = load_config(kWall, {"plant.actuator.viscous_friction=[0.01, 0.02, 0.005]"});
   const Geometry& geometry = config.scenario.plant.model.geometry;
   const Eigen::Vector3d b = config.scenario.plant.actuator.viscous_friction;
   for (const Eigen::Vector3d& point : {Eigen::Vector3d(0.21, 0.0, 0.0), Eigen::Vector3d(0.19, 0.04, -0.03)}) {
+    // The handle's damping matrix from finite differences of inverse kinematics: column k of J⁻¹.
+    Eigen::Matrix3d inverse_jacobian;
+    const double h = 1e-6;  // [m]
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d e = Eigen::Vector3d::Unit(k);
+      inverse_jacobian.col(k) = (inverse_kinematics(geometry, point + h * e) - inverse_kinematics(geometry, point - h * e)) / (2 * h);
+    }
+    const Eigen::Matrix3d damping = inverse_jacobian.transpose() * b.asDiagonal() * inverse_jacobian;  // [N·s/m]
     for (const Eigen::Vector3d& direction : {Eigen::Vector3d(-1, 0, 0), Eigen::Vector3d(0.3, -0.5, 0.8).normalized()}) {
-      const double h = 1e-6;  // [m]: θ̇ for a unit handle velocity along the direction
-      const Eigen::Vector3d rate = (inverse_kinematics(geometry, point + h * direction) -
-                                    inverse_kinematics(geometry, point - h * direction)) / (2 * h);
-      const double expected = rate.dot(b.cwiseProduct(rate));
-      EXPECT_NEAR(handle_damping(geometry, config.scenario.plant.actuator, point, direction), expected, 1e-6 * expected);
+      // Free in the directions orthogonal to n: minimise the power vᵀ B v over v with nᵀ v = 1,
+      // solved as a constrained least-squares system [B n; nᵀ 0] [v; λ] = [0; 1]: b = vᵀ B v.
+      Eigen::Matrix4d system = Eigen::Matrix4d::Zero();
+      system.topLeftCorner<3, 3>() = damping;
+      system.block<3, 1>(0, 3) = direction;
+      system.block<1, 3>(3, 0) = direction.transpose();
+      const Eigen::Vector4d solution = system.fullPivLu().solve(Eigen::Vector4d(0, 0, 0, 1));
+      const Eigen::Vector3d velocity = solution.head<3>();
+      const double expected = velocity.dot(damping * velocity);
+      EXPECT_NEAR(handle_damping(geometry, config.scenario.plant.actuator, point, direction), expected, 1e-6 * expected)
+          << "point " << point.transpose() << ", n " << direction.transpose();
+      EXPECT_LE(expected, direction.dot(damping * direction) * (1 + 1e-9));  // never above nᵀ B n
     }
   }
+}
+
+TEST(VirtualWall, OffTheAxisTheReportedPassivityLimitIsABoundInSimulation) {
+  // A wall at (0.21, 0, -0.12) m, n = -x, the shipped push moved to z = -0.12: there nᵀ B n
+  // (1.249 N·s/m, limit 2498 N/m) overstates the damping a wall can count on, and a wall at 95 % of
+  // that limit generates energy. The limit reported must hold: 95 % of it stays passive.
+  const std::vector<std::string> off_axis{
+      "controller.wall.point=[0.21, 0, -0.12]", "initial.position=[0.2, 0, -0.12]",
+      "trajectory.points=[[0.2, 0, -0.12], [0.225, 0, -0.12], [0.225, 0, -0.12], [0.2, 0, -0.12]]"};
+  const LoadedConfig config = load_config(kWall, off_axis);
+  const VirtualWall& wall = config.scenario.controller.wall;
+  const double b = handle_damping(config.scenario.plant.model.geometry, config.scenario.plant.actuator, wall.point, wall.normal);
+  EXPECT_NEAR(b, 0.9248, 5e-4);
+  const double limit = colgate_stiffness_limit(b, 0.0, 1e-3);
+  std::vector<std::string> below = off_axis;
+  below.push_back("controller.wall.stiffness=" + std::to_string(0.95 * limit));
+  const RunOutcome outcome = simulate(load_config(kWall, below).scenario, nullptr);
+  ASSERT_TRUE(outcome.ok) << outcome.error;
+  EXPECT_GT(outcome.contact.peak_penetration_m, 1e-3);  // the push reached into the wall
+  EXPECT_LE(outcome.contact.energy_generated_J, 0.0) << "K = " << 0.95 * limit << " N/m generated energy";
 }
 
 TEST(VirtualWall, TheColgateLimitIsTwiceTheDampingLeftOverThePeriod) {

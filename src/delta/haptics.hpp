@@ -9,8 +9,10 @@
 namespace delta {
 
 /// The joints' viscous friction b_j [N·m·s/rad] as the handle feels it along the unit `direction`
-/// at `position` [m, W]: b = nᵀ J⁻ᵀ diag(b_j) J⁻¹ n [N·s/m] (F = -B_handle Ṗ with
-/// B_handle = J⁻ᵀ diag(b_j) J⁻¹). Throws KinematicError when the position is out of reach.
+/// n at `position` [m, W] when it is free in the other directions (a wall pushes along n only):
+/// b = 1 / (nᵀ B⁻¹ n) [N·s/m] with B = J⁻ᵀ diag(b_j) J⁻¹ the handle's damping matrix (F = -B Ṗ),
+/// i.e. 1 / Σ_j (Jᵀn)_j² / b_j; 0 if a joint that moves along n has no friction. Throws
+/// KinematicError when the position is out of reach.
 double handle_damping(const Geometry& geometry, const ActuatorParameters& actuator, const Eigen::Vector3d& position,
                       const Eigen::Vector3d& direction);
 
