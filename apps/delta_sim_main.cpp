@@ -401,6 +401,13 @@ struct ExportOptions {
   std::vector<std::string> overrides;
 };
 
+// "0.02" when the three joints agree, else "[0.02, 0.03, 0.02]".
+std::string joint_values(const Eigen::Vector3d& values) {
+  if (values[0] == values[1] && values[1] == values[2]) return delta::format_number(values[0], 6);
+  return "[" + delta::format_number(values[0], 6) + ", " + delta::format_number(values[1], 6) + ", " +
+         delta::format_number(values[2], 6) + "]";
+}
+
 int export_mjcf_command(const ExportOptions& options) {
   const delta::LoadedConfig config = delta::load_config(options.config, options.overrides);
   const delta::Scenario& scenario = config.scenario;
@@ -408,6 +415,21 @@ int export_mjcf_command(const ExportOptions& options) {
       scenario.plant.model.geometry, scenario.plant.model.gravity, config.plant_masses, config.plant_disk,
       scenario.plant.actuator, delta::MujocoSettings{}});
   const std::string xml = delta::make_mjcf(mechanism, scenario.initial.theta, scenario.initial.dtheta, config.source);
+  // What the file leaves out: delta-sim applies these itself, around MuJoCo, so the exported model
+  // is the one its mujoco plant steps; a viewer shows the device without them.
+  const delta::ActuatorParameters& actuator = mechanism.actuator;
+  if ((actuator.coulomb_friction.array() != 0).any()) {
+    std::fprintf(stderr,
+                 "delta-sim export-mjcf: note: the file leaves out plant.actuator.coulomb_friction = %s N*m (delta-sim adds "
+                 "f_c tanh(dtheta/omega_s) to the joint torques itself); MuJoCo's viewer shows the joints without it\n",
+                 joint_values(actuator.coulomb_friction).c_str());
+  }
+  if (actuator.torque_limit.allFinite()) {
+    std::fprintf(stderr,
+                 "delta-sim export-mjcf: note: the file leaves out plant.actuator.torque_limit = %s N*m (delta-sim's "
+                 "controllers saturate the torque before MuJoCo sees it); the model has no actuators\n",
+                 joint_values(actuator.torque_limit).c_str());
+  }
   if (options.out.empty() || options.out == "-") {
     std::fputs(xml.c_str(), stdout);
   } else {

@@ -251,5 +251,20 @@ TEST(MjcfSecurity, ExportRefusesToOverwriteItsOwnConfig) {
   EXPECT_EQ(slurp(config), slurp(kPaper));
 }
 
+TEST(MjcfExport, WhatTheFileLeavesOutIsSaidOnStderr) {
+  const fs::path dir = scratch("mjcf_left_out");
+  const Result plain = run("export-mjcf " + kPaper + " -o '" + (dir / "a.xml").string() + "'", dir);
+  ASSERT_EQ(plain.exit_code, 0) << plain.err;
+  EXPECT_EQ(plain.err.find("leaves out"), std::string::npos) << plain.err;
+  const Result r = run("export-mjcf " + kPaper + " --set plant.actuator.coulomb_friction=0.02 --set plant.actuator.torque_limit=1 -o '" +
+                           (dir / "b.xml").string() + "'",
+                       dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("leaves out plant.actuator.coulomb_friction = 0.02 N*m"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("leaves out plant.actuator.torque_limit = 1 N*m"), std::string::npos) << r.err;
+  // The model is still the one the mujoco plant steps: the same file either way.
+  EXPECT_EQ(slurp(dir / "a.xml").substr(slurp(dir / "a.xml").find("-->")), slurp(dir / "b.xml").substr(slurp(dir / "b.xml").find("-->")));
+}
+
 }  // namespace
 }  // namespace delta

@@ -51,7 +51,22 @@ TEST(Workspace, TheJacobianAndItsConditionMatchFiniteDifferencesOfForwardKinemat
     }
     const Eigen::Vector3d sigma = Eigen::JacobiSVD<Eigen::Matrix3d>(j).singularValues();
     EXPECT_NEAR(p.jacobian_condition, sigma[0] / sigma[2], 1e-6 * p.jacobian_condition);
-    EXPECT_NEAR(p.position_resolution, sigma[0] * 2 * M_PI / 16384, 1e-9 * p.position_resolution);
+    // The largest motion no encoder count sees, by forward kinematics over the count cell: the
+    // farthest pair of the cell's corners (exact kinematics, not the Jacobian).
+    const double q = 2 * M_PI / 16384;
+    double farthest = 0;
+    for (int a = 0; a < 8; ++a) {
+      for (int b = 0; b < 8; ++b) {
+        auto corner = [&](int k) -> Eigen::Vector3d {
+          return p.theta + 0.5 * q * Eigen::Vector3d((k & 1) ? 1 : -1, (k & 2) ? 1 : -1, (k & 4) ? 1 : -1);
+        };
+        farthest = std::max(farthest, (forward_kinematics(geometry, corner(a)) - forward_kinematics(geometry, corner(b))).norm());
+      }
+    }
+    EXPECT_NEAR(p.undetected_motion, farthest, 1e-3 * farthest);
+    // Between the mean over the corners, sqrt(trace JᵀJ) q >= sigma_max q, and sqrt(3) sigma_max q.
+    EXPECT_GE(p.undetected_motion, sigma.norm() * q * (1 - 1e-9));
+    EXPECT_LE(p.undetected_motion, std::sqrt(3.0) * sigma[0] * q * (1 + 1e-9));
   }
 }
 

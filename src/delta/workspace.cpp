@@ -36,7 +36,7 @@ const std::vector<std::string>& workspace_columns() {
   static const std::vector<std::string> columns = {
       "x", "y", "z", "reachable", "theta1", "theta2", "theta3", "parallel_margin", "serial_margin",
       "jacobian_condition", "isotropic_force_N", "isotropic_force_with_gravity_N", "apparent_mass_min_kg",
-      "apparent_mass_max_kg", "position_resolution_m", "gravity_torque_Nm1", "gravity_torque_Nm2", "gravity_torque_Nm3"};
+      "apparent_mass_max_kg", "undetected_motion_m", "gravity_torque_Nm1", "gravity_torque_Nm2", "gravity_torque_Nm3"};
   return columns;
 }
 
@@ -46,7 +46,7 @@ WorkspacePoint unreachable_point(const Eigen::Vector3d& position) {
   p.position = position;
   p.theta.setConstant(kNaN);
   for (double* v : {&p.parallel_margin, &p.serial_margin, &p.jacobian_condition, &p.isotropic_force,
-                    &p.isotropic_force_with_gravity, &p.apparent_mass_min, &p.apparent_mass_max, &p.position_resolution}) {
+                    &p.isotropic_force_with_gravity, &p.apparent_mass_min, &p.apparent_mass_max, &p.undetected_motion}) {
     *v = kNaN;
   }
   p.gravity_torque.setConstant(kNaN);
@@ -93,7 +93,16 @@ WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d
   p.apparent_mass_min = eigen.eigenvalues()[0];
   p.apparent_mass_max = eigen.eigenvalues()[2];
   const long counts = config.scenario.sensors.encoder_counts_per_rev;
-  p.position_resolution = counts > 0 ? sigma[0] * 2.0 * std::numbers::pi / static_cast<double>(counts) : kNaN;
+  // The joint angles that read the same counts fill a cube of side q; the handle positions they
+  // give, J times the cube (to first order), a parallelepiped whose diameter is the longest
+  // motion no count sees: q max ‖J s‖ over the cube's diagonals s in {±1}³ (between sqrt(3)
+  // sigma_max q and sigma_max q).
+  double diagonal = 0;
+  for (int corner = 0; corner < 8; ++corner) {
+    const Eigen::Vector3d s((corner & 1) ? 1.0 : -1.0, (corner & 2) ? 1.0 : -1.0, (corner & 4) ? 1.0 : -1.0);
+    diagonal = std::max(diagonal, (j * s).norm());
+  }
+  p.undetected_motion = counts > 0 ? diagonal * 2.0 * std::numbers::pi / static_cast<double>(counts) : kNaN;
   return p;
 }
 
@@ -290,7 +299,7 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
     const WorkspacePoint& p = points[n];
     row = {p.position.x(), p.position.y(), p.position.z(), p.reachable ? 1.0 : 0.0, p.theta[0], p.theta[1], p.theta[2],
            p.parallel_margin, p.serial_margin, p.jacobian_condition, p.isotropic_force, p.isotropic_force_with_gravity,
-           p.apparent_mass_min, p.apparent_mass_max, p.position_resolution, p.gravity_torque[0], p.gravity_torque[1],
+           p.apparent_mass_min, p.apparent_mass_max, p.undetected_motion, p.gravity_torque[0], p.gravity_torque[1],
            p.gravity_torque[2]};
     writer.write_row(row.data(), row.size());
     ++outcome.points;

@@ -25,7 +25,8 @@ struct WorkspacePoint {
   double isotropic_force = 0;     // [N] radius of the ball of handle forces the motors hold: min_i τ_max,i/‖J e_i‖
   double isotropic_force_with_gravity = 0;  // [N] the same, each motor's budget less its gravity torque
   double apparent_mass_min = 0, apparent_mass_max = 0;  // [kg] eigenvalues of Λ = J⁻ᵀ M J⁻¹ (rigid model + rotors)
-  double position_resolution = 0; // [m] σ_max(J) × the encoder's 2π/counts (NaN without an encoder)
+  double undetected_motion = 0;   // [m] the largest handle motion that changes no encoder count:
+                                  // q max over s in {±1}³ of ‖J s‖, q = 2π/counts (NaN without an encoder)
   Eigen::Vector3d gravity_torque = Eigen::Vector3d::Zero();  // [N·m] motor torques that hold the pose
 };
 
