@@ -118,6 +118,22 @@ TEST(VirtualWall, OffTheAxisTheReportedPassivityLimitIsABoundInSimulation) {
   EXPECT_LE(outcome.contact.energy_generated_J, 0.0) << "K = " << 0.95 * limit << " N/m generated energy";
 }
 
+TEST(VirtualWall, AHandleThatStartsInsideTheWallBringsItsSpringsEnergyWithIt) {
+  // K = 2000 N/m, the handle 1.364 mm inside at t = 0, the hand's reference still at x = 0.225 m:
+  // ½ K d0² = 1.8605e-3 J was in the spring before anything happened, and is not generated.
+  const LoadedConfig config = load_config(kWall, {"controller.wall.stiffness=2000", "initial.position=[0.211364, 0, 0]",
+                                                  "trajectory.points=[[0.225, 0, 0], [0.225, 0, 0]]",
+                                                  "trajectory.durations=[1]", "trajectory.start_time=0"});
+  const RunOutcome outcome = simulate(config.scenario, nullptr);
+  ASSERT_TRUE(outcome.ok) << outcome.error;
+  const ContactMetrics& c = outcome.contact;
+  const double d0 = 0.211364 - 0.21;
+  EXPECT_NEAR(c.stored_at_start_J, 0.5 * 2000 * d0 * d0, 1e-9);
+  EXPECT_NEAR(c.energy_generated_J, c.wall_work_J + c.stored_J - c.stored_at_start_J - c.friction_loss_J, 1e-15);
+  EXPECT_LT(c.energy_generated_J, 0.0) << "a wall well inside the passivity limit generated energy";
+  EXPECT_LT(std::abs(c.wall_work_J), 1e-5);  // the handle barely moves: the wall does almost no work
+}
+
 TEST(VirtualWall, TheColgateLimitIsTwiceTheDampingLeftOverThePeriod) {
   EXPECT_DOUBLE_EQ(colgate_stiffness_limit(1.0, 0.25, 1e-3), 1500.0);
   EXPECT_DOUBLE_EQ(colgate_stiffness_limit(1.0, -0.25, 1e-3), 1500.0);

@@ -146,6 +146,7 @@ nlohmann::json contact_json(const ContactMetrics& c) {
   return {{"peak_penetration_m", c.peak_penetration_m}, {"peak_wall_force_N", c.peak_wall_force_N},
           {"peak_hand_force_N", c.peak_hand_force_N},   {"wall_work_J", c.wall_work_J},
           {"friction_loss_J", c.friction_loss_J},       {"stored_J", c.stored_J},
+          {"stored_at_start_J", c.stored_at_start_J},
           {"energy_generated_J", c.energy_generated_J}, {"passive", c.passive()},
           {"contact_time_s", c.contact_time_s},         {"contacts", c.contacts},
           {"bounces", c.bounces},                       {"stable", c.stable()},

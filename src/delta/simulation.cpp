@@ -115,7 +115,9 @@ class ContactTracker {
     metrics.peak_wall_force_N = std::max(metrics.peak_wall_force_N, contact.force_N);
     metrics.peak_hand_force_N = std::max(metrics.peak_hand_force_N, hand.norm());
     metrics.stored_J = inside ? 0.5 * wall.stiffness_N_per_m * contact.penetration_m * contact.penetration_m : 0.0;
-    metrics.energy_generated_J = metrics.wall_work_J + metrics.stored_J - metrics.friction_loss_J;
+    // A handle that starts inside the wall finds energy already in its spring: not generated.
+    if (!started_) metrics.stored_at_start_J = metrics.stored_J;
+    metrics.energy_generated_J = metrics.wall_work_J + metrics.stored_J - metrics.stored_at_start_J - metrics.friction_loss_J;
     row.penetration = contact.penetration_m;
     row.wall_force = contact.force_N;
     row.wall_work = metrics.wall_work_J;

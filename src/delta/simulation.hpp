@@ -109,8 +109,9 @@ struct ContactMetrics {
   double wall_work_J = 0;       // ∫ F_wall·Ṗ dt over the run
   double friction_loss_J = 0;   // ∫ friction·θ̇ dt over the periods in contact
   double stored_J = 0;          // ½ K d² left in the wall's spring at the end
-  /// wall_work + stored - friction_loss: > 0, the device (wall and mechanism) gave the hand more
-  /// energy than it took over the contact: not passive.
+  double stored_at_start_J = 0; // ½ K d₀² in it at the first tick (a handle that starts inside the wall)
+  /// wall_work + stored - stored_at_start - friction_loss: > 0, the device (wall and mechanism)
+  /// gave the hand more energy than it took over the contact: not passive.
   double energy_generated_J = 0;
   double contact_time_s = 0;
   long contacts = 0;  // times the handle entered the wall
