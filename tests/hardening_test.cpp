@@ -4,6 +4,9 @@
 
 #include <sys/stat.h>
 
+#include <cmath>
+#include <sstream>
+
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
@@ -103,6 +106,39 @@ TEST(Hardening, AParallelSingularityCrossedBetweenTicksStopsTheRunAtTheLastRegul
     EXPECT_LT(fastest, 20.0) << substeps << ": the log holds non-physical motion";  // 15 rad/s at most before
     const nlohmann::json summary = nlohmann::json::parse(slurp(out / "summary.json"));
     EXPECT_NEAR(summary["simulated_time"].get<double>(), 0.341, 1e-9);
+  }
+}
+
+// A handle that vibrates is not at a singularity: the shipped push plus 1 mm sin(2 pi f t) along
+// the wall's normal from t = 0.7 s, at 20 substeps, for walls of K = 0, 2000, 6000 N/m, B = 0 and 2
+// N*s/m, f = 90 to 300 Hz. Before, the between-ticks check stopped such runs near the velocity
+// reversals with "reached a parallel singularity ... |det A|/L^3 = 0.92".
+TEST(Hardening, AVibratingHandleFarFromASingularityIsNotStoppedAsOne) {
+  const fs::path dir = scratch("hardening_vibration");
+  const std::string wall = (kSourceDir / "data/wall.json").string();
+  ASSERT_EQ(run("run " + wall + " -q --out " + (dir / "push").string(), dir).exit_code, 0);
+  const CsvTable push = read_csv(dir / "push/log.csv", {"t", "x_d", "y_d", "z_d"});
+  for (const double frequency : {90.0, 100.0, 300.0}) {
+    std::ostringstream csv;
+    csv.precision(17);
+    csv << "t,x,y,z\n";
+    for (std::size_t row = 0; row < push.rows(); ++row) {
+      const double t = push.column("t")[row];
+      const double shake = t >= 0.7 ? 1e-3 * std::sin(2 * M_PI * frequency * t) : 0.0;
+      csv << t << "," << push.column("x_d")[row] + shake << "," << push.column("y_d")[row] << "," << push.column("z_d")[row] << "\n";
+    }
+    const fs::path trajectory = write(dir, "shake.csv", csv.str());
+    for (const char* stiffness : {"0", "2000", "6000"}) {
+      for (const char* damping : {"0", "2"}) {
+        const std::string what = std::to_string(frequency) + " Hz, K = " + stiffness + ", B = " + damping;
+        const Result r = run("run " + wall + " -q --set 'trajectory={\"type\":\"csv\",\"file\":\"" + trajectory.string() +
+                                 "\"}' --set plant.integrator.substeps=20 --set controller.wall.stiffness=" + stiffness +
+                                 " --set controller.wall.damping=" + damping + " --out " + (dir / "run").string(),
+                             dir);
+        EXPECT_EQ(r.err.find("parallel singularity"), std::string::npos) << what << ": " << r.err;
+        EXPECT_EQ(r.exit_code, 0) << what << ": " << r.err;
+      }
+    }
   }
 }
 

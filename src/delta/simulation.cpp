@@ -260,6 +260,12 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   const long ticks = tick_count(scenario);
   constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
   constexpr double kAssemblyJump = 0.1;  // of the distance the velocity explains
+  // Only a platform whose |det A|/L³ could reach 0 within the period can have changed assembly
+  // branch: within kCrossingReach of its last tick's change of zero, or below kNearSingular. A
+  // handle that vibrates far from a singularity (near its velocity reversals the velocity explains
+  // almost no distance, and the trapezoid rule's own error is larger than 0.1 of it) never is.
+  constexpr double kCrossingReach = 10.0;
+  constexpr double kNearSingular = 0.02;
 
   RunOutcome outcome;
   Sensors sensors(scenario.sensors);
@@ -310,7 +316,9 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
         const double travelled = 0.5 * period * (previous_velocity.norm() + truth.velocity.norm()) + 1e-9;
         const double extrapolated = 2 * previous_measure - measure_before;  // linear, from the two last ticks
         const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure;
-        if (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled)) {
+        const bool could_cross = k == 1 || previous_measure < kNearSingular ||
+                                 previous_measure < kCrossingReach * std::abs(previous_measure - measure_before);
+        if (could_cross && (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled))) {
           t -= period;
           --outcome.steps;
           std::ostringstream message;
