@@ -69,19 +69,16 @@ const CLI::Validator kPositive =
 const CLI::Validator kNonNegative =
     number_check([](double x) { return std::isfinite(x) && x >= 0; }, "must be a finite number >= 0", "non-negative");
 
-// A whole number >= low ("must be a positive whole number" for low = 1).
-CLI::Validator whole_number_from(long low) {
-  return CLI::Validator(
-      [low](const std::string& value) {
-        char* end = nullptr;
-        errno = 0;
-        const long number = std::strtol(value.c_str(), &end, 10);
-        if (!value.empty() && *end == '\0' && errno == 0 && number >= low) return std::string();
-        return (low == 1 ? std::string("must be a positive whole number") : "must be a whole number >= " + std::to_string(low)) +
-               ", got " + delta::shown_text(value, 40);
-      },
-      "INT", "whole number");
-}
+// A whole number >= 1 (--jobs).
+const CLI::Validator kPositiveWhole(
+    [](const std::string& value) {
+      char* end = nullptr;
+      errno = 0;
+      const long number = std::strtol(value.c_str(), &end, 10);
+      if (!value.empty() && *end == '\0' && errno == 0 && number >= 1) return std::string();
+      return "must be a positive whole number, got " + delta::shown_text(value, 40);
+    },
+    "INT", "whole number");
 
 struct RunOptions {
   std::string config;
@@ -632,7 +629,7 @@ int main(int argc, char** argv) {
                             "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
       ->expected(2)->delimiter(',')->check(kFinite);
   workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core, at most 256)")
-      ->check(whole_number_from(1));
+      ->check(kPositiveWhole);
   workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);
   workspace_app->add_flag("--quiet,-q", workspace.quiet, "Print nothing but errors");
 
@@ -649,7 +646,7 @@ int main(int argc, char** argv) {
                         "Sweep file (JSON, schemas/sweep.schema.json); with --merge: the shards' folders")
       ->required();
   sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core; never more than the points, nor 256)")
-      ->check(whole_number_from(1));
+      ->check(kPositiveWhole);
   sweep_app->add_option("--shard", sweep.shard,
                         "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
                         "each; gather them with --merge")

@@ -278,37 +278,24 @@ StreamingEnvelope::StreamingEnvelope(std::size_t columns, std::size_t max_rows)
 
 void StreamingEnvelope::add(const double* row) {
   const std::size_t values = columns_ - 1;
-  if (rows_ % bucket_rows_ == 0) {  // a new fine bucket
+  if (rows_ % bucket_rows_ == 0) {  // a new fine bucket (still so after a merge: rows_ is then 2 x max_rows_ x the old size)
     if (first_.size() == 2 * max_rows_) merge_pairs();
-  }
-  if (rows_ % bucket_rows_ == 0) {
     first_.push_back(row[0]);
     last_.push_back(row[0]);
     for (std::size_t c = 1; c <= values; ++c) extremes_.push_back({row[c], row[c], rows_, rows_});
   } else {
     last_.back() = row[0];
     Extreme* e = &extremes_[extremes_.size() - values];
-    for (std::size_t c = 0; c < values; ++c, ++e) {
-      const double v = row[c + 1];
-      // NaN (a gap) is kept if the whole bucket is NaN, ignored otherwise.
-      if (std::isnan(v)) continue;
-      if (std::isnan(e->low) || v < e->low) e->low = v, e->low_at = rows_;
-      if (std::isnan(e->high) || v > e->high) e->high = v, e->high_at = rows_;
-    }
+    for (std::size_t c = 0; c < values; ++c, ++e) absorb(*e, {row[c + 1], row[c + 1], rows_, rows_});
   }
   ++rows_;
 }
 
-namespace {
-
-// The extremes of two neighbouring buckets together.
-void absorb(double& low, double& high, std::size_t& low_at, std::size_t& high_at, double other_low, double other_high,
-            std::size_t other_low_at, std::size_t other_high_at) {
-  if (!std::isnan(other_low) && (std::isnan(low) || other_low < low)) low = other_low, low_at = other_low_at;
-  if (!std::isnan(other_high) && (std::isnan(high) || other_high > high)) high = other_high, high_at = other_high_at;
+void StreamingEnvelope::absorb(Extreme& into, const Extreme& other) {
+  // NaN (a gap) is kept if the whole bucket is NaN, ignored otherwise.
+  if (!std::isnan(other.low) && (std::isnan(into.low) || other.low < into.low)) into.low = other.low, into.low_at = other.low_at;
+  if (!std::isnan(other.high) && (std::isnan(into.high) || other.high > into.high)) into.high = other.high, into.high_at = other.high_at;
 }
-
-}  // namespace
 
 void StreamingEnvelope::merge_pairs() {
   const std::size_t values = columns_ - 1, buckets = first_.size();
@@ -318,10 +305,7 @@ void StreamingEnvelope::merge_pairs() {
     last_[out] = last_[std::min(b + 1, buckets - 1)];
     for (std::size_t c = 0; c < values; ++c) {
       Extreme e = extremes_[b * values + c];
-      if (b + 1 < buckets) {
-        const Extreme& next = extremes_[(b + 1) * values + c];
-        absorb(e.low, e.high, e.low_at, e.high_at, next.low, next.high, next.low_at, next.high_at);
-      }
+      if (b + 1 < buckets) absorb(e, extremes_[(b + 1) * values + c]);
       extremes_[out * values + c] = e;
     }
   }
@@ -352,10 +336,7 @@ PlotData StreamingEnvelope::finish() const {
     data.columns[0].push_back(last_[end - 1]);
     for (std::size_t c = 0; c < values; ++c) {
       Extreme e = extremes_[begin * values + c];
-      for (std::size_t b = begin + 1; b < end; ++b) {
-        const Extreme& next = extremes_[b * values + c];
-        absorb(e.low, e.high, e.low_at, e.high_at, next.low, next.high, next.low_at, next.high_at);
-      }
+      for (std::size_t b = begin + 1; b < end; ++b) absorb(e, extremes_[b * values + c]);
       // The extreme that comes first in the bucket is drawn first, so a slope stays a slope.
       data.columns[c + 1].push_back(e.low_at <= e.high_at ? e.low : e.high);
       data.columns[c + 1].push_back(e.low_at <= e.high_at ? e.high : e.low);

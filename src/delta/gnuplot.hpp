@@ -92,6 +92,8 @@ class StreamingEnvelope {
     double low, high;             // NaN when every value in the bucket is NaN
     std::size_t low_at, high_at;  // rows where they are
   };
+  /// `other`'s extremes into `into` (the bucket they make together).
+  static void absorb(Extreme& into, const Extreme& other);
   void merge_pairs();
   std::size_t columns_, max_rows_;
   std::size_t bucket_rows_ = 1;     // rows per fine bucket (a power of 2)

@@ -290,6 +290,31 @@ void write_all(int descriptor, const char* data, std::size_t size, const std::st
   }
 }
 
+namespace {
+
+// `content` in a new file beside `file` (unique name, created exclusively: never through a planted
+// link), with the permissions a new file gets; its path. IoError naming `shown_as`, and nothing
+// left behind, when it cannot be written whole.
+fs::path write_temporary_beside(const fs::path& file, const std::string& content, const std::string& shown_as) {
+  const fs::path folder = file.has_parent_path() ? file.parent_path() : fs::path(".");
+  std::string pattern = (folder / ("." + file.filename().string() + ".tmp-XXXXXX")).string();
+  const int descriptor = mkstemp(pattern.data());  // O_CREAT | O_EXCL
+  if (descriptor < 0) throw IoError(system_reason(shown_as + ": cannot create a temporary file beside it", errno));
+  const fs::path temporary = pattern;
+  try {
+    write_all(descriptor, content.data(), content.size(), shown_as);
+    if (fchmod(descriptor, 0666 & ~process_umask()) != 0) throw IoError(system_reason(shown_as + ": cannot set permissions", errno));
+    if (close(descriptor) != 0) throw IoError(system_reason(shown_as + ": cannot write", errno));
+  } catch (...) {
+    close(descriptor);
+    unlink(temporary.c_str());
+    throw;
+  }
+  return temporary;
+}
+
+}  // namespace
+
 void write_file_atomically(const fs::path& requested, const std::string& content, Links links) {
   std::error_code error;
   fs::path file = requested;
@@ -312,22 +337,7 @@ void write_file_atomically(const fs::path& requested, const std::string& content
     close(descriptor);
     return;
   }
-  const fs::path folder = file.has_parent_path() ? file.parent_path() : fs::path(".");
-  std::string pattern = (folder / ("." + file.filename().string() + ".tmp-XXXXXX")).string();
-  const int descriptor = mkstemp(pattern.data());  // O_CREAT | O_EXCL: never follows a planted link
-  if (descriptor < 0) throw IoError(system_reason(requested.string() + ": cannot create a temporary file beside it", errno));
-  const fs::path temporary = pattern;
-  try {
-    write_all(descriptor, content.data(), content.size(), requested.string());
-    if (fchmod(descriptor, 0666 & ~process_umask()) != 0) {
-      throw IoError(system_reason(requested.string() + ": cannot set permissions", errno));
-    }
-    if (close(descriptor) != 0) throw IoError(system_reason(requested.string() + ": cannot write", errno));
-  } catch (...) {
-    close(descriptor);
-    unlink(temporary.c_str());
-    throw;
-  }
+  const fs::path temporary = write_temporary_beside(file, content, requested.string());
   if (rename(temporary.c_str(), file.c_str()) != 0) {
     const int reason = errno;
     unlink(temporary.c_str());
@@ -358,9 +368,6 @@ std::vector<fs::path> write_files_together(const fs::path& folder, const std::ve
     fs::path target;
   };
   std::vector<Temporary> temporaries;
-  auto remove_temporaries = [&] {
-    for (const Temporary& t : temporaries) unlink(t.path.c_str());
-  };
   try {
     for (const NamedContent& file : files) {
       const fs::path target = lock.folder() / file.name;
@@ -369,21 +376,10 @@ std::vector<fs::path> write_files_together(const fs::path& folder, const std::ve
       if (fs::is_directory(status) || fs::is_symlink(status) || (fs::exists(status) && !fs::is_regular_file(status))) {
         throw InputError(target.string() + ": exists and is not a regular file; not replaced (move it away)");
       }
-      std::string pattern = (lock.folder() / ("." + file.name + ".tmp-XXXXXX")).string();
-      const int descriptor = mkstemp(pattern.data());
-      if (descriptor < 0) throw IoError(system_reason(target.string() + ": cannot create a temporary file beside it", errno));
-      temporaries.push_back({pattern, target});
-      try {
-        write_all(descriptor, file.content.data(), file.content.size(), target.string());
-        if (fchmod(descriptor, 0666 & ~process_umask()) != 0) throw IoError(system_reason(target.string() + ": cannot set permissions", errno));
-      } catch (...) {
-        close(descriptor);
-        throw;
-      }
-      if (close(descriptor) != 0) throw IoError(system_reason(target.string() + ": cannot write", errno));
+      temporaries.push_back({write_temporary_beside(target, file.content, target.string()), target});
     }
   } catch (...) {
-    remove_temporaries();
+    for (const Temporary& t : temporaries) unlink(t.path.c_str());
     throw;
   }
   std::vector<fs::path> written;

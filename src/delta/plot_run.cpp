@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <stdexcept>
 #include <system_error>
 
 #include "delta/config.hpp"
@@ -318,6 +319,11 @@ namespace {
 // Reads the log row by row into its decimated blocks: constant memory for a log of any length.
 void read_decimated(RunLog& run) {
   CsvRowReader reader(run.file, run_plot_columns(), contact_plot_columns());
+  // run_row reads the row by LogColumn: the required columns come first, in run_plot_columns() order.
+  if (reader.index("theta1") != kLogTheta1 || reader.index("tau1") != kLogTau1 || reader.index("theta1_d") != kLogThetaD1 ||
+      reader.index("x") != kLogX || reader.index("x_d") != kLogXd) {
+    throw std::logic_error("run_plot_columns() and LogColumn disagree");
+  }
   const int depth = reader.index("wall_penetration");
   const bool contact = depth >= 0;
   int force = -1, work = -1, hand[3] = {-1, -1, -1};

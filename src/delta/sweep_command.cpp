@@ -194,19 +194,19 @@ struct CheckedPoints {
   std::vector<std::string> hashes;   // config_hash of each
 };
 
-CheckedPoints check_points(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points,
-                           const Shard& shard, int jobs, const Progress& progress) {
-  CheckedPoints checked;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (shard.contains(i)) checked.indices.push_back(i);
-  }
-  checked.hashes.resize(checked.indices.size());
-  std::vector<std::vector<std::string>> problems(checked.indices.size());
-  if (checked.indices.size() >= 200) progress.message("checking " + std::to_string(checked.indices.size()) + " configs");
-  parallel_for(checked.indices.size(), jobs, [&](std::size_t k) {
-    const std::size_t i = checked.indices[k];
+// The config_hash of each point in `indices`, loaded as `run` loads a config (with
+// `check_scenario`, every tick checked too), on `jobs` threads; or InputProblems: the first 20 bad
+// points' lines, then "<sweep>: B of N points <consequence>". Stops early on SIGINT/SIGTERM (the
+// caller checks the flag).
+std::vector<std::string> hashes_of(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points,
+                                   const std::vector<std::size_t>& indices, int jobs, bool check_scenario,
+                                   const std::string& consequence) {
+  std::vector<std::string> hashes(indices.size());
+  std::vector<std::vector<std::string>> problems(indices.size());
+  parallel_for(indices.size(), jobs, [&](std::size_t k) {
+    const std::size_t i = indices[k];
     try {
-      checked.hashes[k] = config_hash(load_point(sweep, i, points.size(), points[i]));
+      hashes[k] = config_hash(load_point(sweep, i, points.size(), points[i], check_scenario));
     } catch (const InputProblems& error) {
       problems[k] = error.problems();
     } catch (const std::exception& error) {
@@ -222,35 +222,32 @@ CheckedPoints check_points(const SweepDefinition& sweep, const std::vector<std::
   }
   if (bad > 0) {
     if (bad > kShown) lines.push_back("... and " + std::to_string(bad - kShown) + " more bad points");
-    lines.push_back(sweep.source + ": " + std::to_string(bad) + " of " + std::to_string(checked.indices.size()) +
-                    " points cannot run; nothing was run");
+    lines.push_back(sweep.source + ": " + std::to_string(bad) + " of " + std::to_string(indices.size()) + " points " + consequence);
     throw InputProblems(std::move(lines));
   }
+  return hashes;
+}
+
+CheckedPoints check_points(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points,
+                           const Shard& shard, int jobs, const Progress& progress) {
+  CheckedPoints checked;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (shard.contains(i)) checked.indices.push_back(i);
+  }
+  if (checked.indices.size() >= 200) progress.message("checking " + std::to_string(checked.indices.size()) + " configs");
+  checked.hashes = hashes_of(sweep, points, checked.indices, jobs, true, "cannot run; nothing was run");
   return checked;
 }
 
 // Each point's config_hash, as its run folder's summary must state it: the point's config rebuilt
-// from the sweep (InputProblems naming the points that cannot be rebuilt here).
+// from the sweep.
 std::vector<std::string> point_hashes(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points) {
-  std::vector<std::string> hashes(points.size()), problems(points.size());
-  parallel_for(points.size(), default_jobs(), [&](std::size_t i) {
-    try {
-      hashes[i] = config_hash(load_point(sweep, i, points.size(), points[i], false));
-    } catch (const std::exception& error) {
-      problems[i] = error.what();
-    }
-  });
+  std::vector<std::size_t> all(points.size());
+  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
+  std::vector<std::string> hashes =
+      hashes_of(sweep, points, all, default_jobs(), false,
+                "cannot be rebuilt here, so their runs' config_hash cannot be checked; nothing was merged");
   throw_if_interrupted("sweep --merge");
-  std::vector<std::string> lines;
-  std::size_t bad = 0;
-  for (const std::string& problem : problems) {
-    if (!problem.empty() && ++bad <= 20) lines.push_back(problem);
-  }
-  if (bad > 0) {
-    lines.push_back(sweep.source + ": " + std::to_string(bad) + " points cannot be rebuilt here, so their runs' config_hash "
-                    "cannot be checked; nothing was merged");
-    throw InputProblems(std::move(lines));
-  }
   return hashes;
 }
 

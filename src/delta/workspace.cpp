@@ -95,8 +95,8 @@ WorkspacePoint workspace_point(const LoadedConfig& config, const Eigen::Vector3d
   const long counts = config.scenario.sensors.encoder_counts_per_rev;
   // The joint angles that read the same counts fill a cube of side q; the handle positions they
   // give, J times the cube (to first order), a parallelepiped whose diameter is the longest
-  // motion no count sees: q max ‖J s‖ over the cube's diagonals s in {±1}³ (between sqrt(3)
-  // sigma_max q and sigma_max q).
+  // motion no count sees: q max ‖J s‖ over the cube's diagonals s in {±1}³ (between
+  // sqrt(trace JᵀJ) q and sqrt(3) sigma_max q).
   double diagonal = 0;
   for (int corner = 0; corner < 8; ++corner) {
     const Eigen::Vector3d s((corner & 1) ? 1.0 : -1.0, (corner & 2) ? 1.0 : -1.0, (corner & 4) ? 1.0 : -1.0);
