@@ -128,6 +128,50 @@ std::string millimetres(double metres) {
   return text;
 }
 
+// The wall's three lines: the contact, passivity (theory, and what this run's energy did),
+// stability (what this run's holds did, and the linearised loop).
+void print_wall_report(const delta::LoadedConfig& config, const delta::ContactMetrics& c) {
+  const delta::VirtualWall& wall = config.scenario.controller.wall;
+  std::printf("  wall: %ld contact(s), %ld rebound(s), peak depth %s, peak force %.4g N\n", c.contacts, c.bounces,
+              millimetres(c.peak_penetration_m).c_str(), c.peak_wall_force_N);
+  const std::string net = c.generated_net_energy() ? "generated net energy" : "generated no net energy";
+  if (c.passive) {
+    std::printf("  passivity: K = %.4g N/m is %s Colgate's limit %.4g N/m here: %s; this run %s (%.3g J)\n",
+                wall.stiffness_N_per_m, *c.passive ? "below" : "not below", c.colgate_stiffness_limit_N_per_m,
+                *c.passive ? "passive" : "NOT passive", net.c_str(), c.energy_generated_J);
+  } else {
+    std::printf("  passivity: unknown (the wall's point is out of reach); this run %s (%.3g J)\n", net.c_str(),
+                c.energy_generated_J);
+  }
+  const delta::HoldJudge::Verdict& hold = c.oscillation;
+  std::string verdict = config.scenario.sensors.theta_noise_std > 0
+                            ? "not judged (angle noise keeps the handle vibrating)"
+                            : "not judged (no hold of the push long enough to show four swings)";
+  if (hold.judged) {
+    char rate[96] = "it no longer oscillates";
+    if (!std::isnan(hold.decay_per_s)) std::snprintf(rate, sizeof rate, "its oscillation decays at %.3g/s", hold.decay_per_s);
+    if (hold.stable) {
+      verdict = std::string("stable (late in the hand's hold ") + rate + ")";
+    } else if (hold.left_wall) {
+      verdict = std::string("NOT stable (late in the hand's hold the handle still leaves the wall; ") + rate + ")";
+    } else {
+      verdict = std::string("NOT stable (late in the hand's hold ") + rate + ": not a decay)";
+    }
+  }
+  std::string theory = "linearised: not known here";
+  if (std::isfinite(c.predicted_decay_per_s)) {
+    char text[160];
+    if (std::isfinite(c.stability_limit_N_per_m)) {
+      std::snprintf(text, sizeof text, "linearised: decays at %.3g/s, stable up to K = %.4g N/m", c.predicted_decay_per_s,
+                    c.stability_limit_N_per_m);
+    } else {
+      std::snprintf(text, sizeof text, "linearised: decays at %.3g/s, stable for every K", c.predicted_decay_per_s);
+    }
+    theory = text;
+  }
+  std::printf("  stability: %s; %s\n", verdict.c_str(), theory.c_str());
+}
+
 void print_run_report(const delta::LoadedConfig& config, const delta::RunReport& report) {
   const delta::RunOutcome& outcome = report.outcome;
   const delta::TrackingMetrics& m = outcome.metrics;
@@ -141,16 +185,7 @@ void print_run_report(const delta::LoadedConfig& config, const delta::RunReport&
               millimetres(m.max).c_str(), config.scenario.settle_time_s, settled.c_str());
   std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
               m.max_abs_torque[2]);
-  if (config.scenario.controller.type == delta::ControllerType::virtual_wall) {
-    const delta::ContactMetrics& c = report.outcome.contact;
-    const nlohmann::json& contact = report.summary["contact"];
-    const double limit = contact["colgate_stiffness_limit_N_per_m"].is_number() ? contact["colgate_stiffness_limit_N_per_m"].get<double>() : 0.0;
-    std::printf("  wall: %ld contact(s), %ld rebound(s), peak depth %s, peak force %.4g N; energy generated %.3g J: %s, %s"
-                " (passivity limit K = %.4g N/m here)\n",
-                c.contacts, c.bounces, millimetres(c.peak_penetration_m).c_str(), c.peak_wall_force_N, c.energy_generated_J,
-                c.passive() ? "passive" : "NOT passive", c.stable() ? "stable" : "UNSTABLE (still bouncing late in the push)",
-                limit);
-  }
+  if (config.scenario.controller.type == delta::ControllerType::virtual_wall) print_wall_report(config, outcome.contact);
   std::printf("  wrote %s, summary.json and config.json beside it\n", report.log_file.string().c_str());
 }
 

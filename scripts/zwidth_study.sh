@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# The virtual wall's Z-width against the sampled-data passivity condition (docs/haptics.md,
-# "Z-width"): two sweeps of data/wall.json (a hand pushes 15 mm into the wall and back), then
-# docs/figures/zwidth.png:
-#   left,  K against B at 1 kHz (examples/wall-zwidth.json, 13 x 24 runs);
-#   right, K against the control period T with B = 0 (examples/wall-rate.json, 3 x 48 runs);
-# each run marked passive or not (the device gave the hand no net energy over the contact) and
-# stable or not (rebounds stop in the push's first half), with Colgate and Schenkel's line
-# b > K T / 2 + |B| drawn over it (b: the joints' viscous friction felt at the wall, from a run's
-# summary). Also prints, per period, the largest passive K against the line's, and draws
-# docs/figures/wall-contact.png: the contact of K = 1000 N/m (passive) and 5000 N/m (buzzing).
+# The virtual wall's Z-width (docs/haptics.md, "Z-width"): two sweeps of data/wall.json (a hand
+# pushes 15 mm into the wall, holds 2 s and lets go), then docs/figures/zwidth.png:
+#   left,  K against B at 1 kHz (examples/wall-zwidth.json, 13 x 44 runs);
+#   right, K against the control period T with B = 0 (examples/wall-rate.json, 3 x 56 runs);
+# each run marked by what it did: whether it generated net energy over the contact
+# (generated_net_energy) and whether its contact stopped oscillating late in the hold (stable).
+# Over them: Colgate and Schenkel's passivity line b = K T / 2 + |B| (b: the joints' viscous
+# friction felt at the wall, from a run's summary) and the linearised contact's stability limit
+# (stability_limit_N_per_m, per B or T from results.csv). Prints, per period, the largest K that
+# generated no net energy and the largest stable K against the two lines, and draws
+# docs/figures/wall-contact.png: K = 1000 (passive), 5000 (settles) and 8000 N/m (keeps bouncing).
 #   bash scripts/zwidth_study.sh [PATH/TO/delta-sim]      (after a release build; needs jq, gnuplot)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,58 +20,68 @@ mkdir -p "$out" docs/figures
 "$exe" sweep examples/wall-zwidth.json --out "$out/map" --quiet
 "$exe" sweep examples/wall-rate.json --out "$out/rate" --quiet
 b=$(jq '.contact.handle_damping_Ns_per_m' "$out/map/run-0000/summary.json")
-# One passive wall and one that buzzes, side by side: docs/figures/wall-contact.png.
+# Three walls side by side: docs/figures/wall-contact.png.
 "$exe" run data/wall.json --out "$out/K1000" --quiet
 "$exe" run data/wall.json --set controller.wall.stiffness=5000 --out "$out/K5000" --quiet
-"$exe" plot "$out/K1000" "$out/K5000" --out "$out/contact" --size 900x675 --quiet
+"$exe" run data/wall.json --set controller.wall.stiffness=8000 --out "$out/K8000" --quiet
+"$exe" plot "$out/K1000" "$out/K5000" "$out/K8000" --out "$out/contact" --size 900x675 --quiet
 cp "$out/contact/fig9-contact.png" docs/figures/wall-contact.png
 
-# results.csv -> "x y passive stable" for two named columns (the swept parameters).
+# results.csv -> "x y generated_net_energy stable stability_limit" for two named columns (the
+# swept parameters); an unjudged run's stable is -1.
 columns() {  # FILE X-COLUMN Y-COLUMN
   awk -F, -v xname="$2" -v yname="$3" 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
-    $2 == "ok" { print $c[xname], $c[yname], $c["passive"], $c["stable"] }' "$1"
+    $2 == "ok" { s = $c["stable"]; print $c[xname], $c[yname], $c["generated_net_energy"], (s == "" ? -1 : s), $c["stability_limit_N_per_m"] }' "$1"
 }
 columns "$out/map/results.csv" controller.wall.damping controller.wall.stiffness > "$out/map.dat"
 columns "$out/rate/results.csv" controller.period controller.wall.stiffness > "$out/rate.dat"
+# One line per B (or T): its linearised stability limit.
+awk '!seen[$1]++ { print $1, $5 }' "$out/map.dat" | sort -g > "$out/map-limit.dat"
+awk '!seen[$1]++ { print $1, $5 }' "$out/rate.dat" | sort -g > "$out/rate-limit.dat"
+unjudged=$(awk '$4 == -1' "$out/map.dat" "$out/rate.dat" | wc -l)
 
 echo "handle damping b = $b N*s/m (the joints' viscous friction at the wall's point, along its normal)"
-echo "period_s  largest_passive_K  colgate_K  ratio"
-awk -v b="$b" '$3 == 1 { if ($2 > k[$1]) k[$1] = $2 } END {
-  for (t in k) printf "%-9s %-18g %-10.1f %.3f\n", t, k[t], 2 * b / t, k[t] / (2 * b / t) }' "$out/rate.dat" | sort -g
+echo "runs whose stability could not be judged: $unjudged"
+echo "period_s  no_net_energy_up_to_K  colgate_K  ratio   stable_up_to_K  linearised_K  ratio"
+awk -v b="$b" '$3 == 0 && $2 > e[$1] { e[$1] = $2 } $4 == 1 && $2 > s[$1] { s[$1] = $2 } { l[$1] = $5 } END {
+  for (t in l) printf "%-9s %-22g %-10.1f %-7.3f %-15g %-13.1f %.3f\n", t, e[t], 2 * b / t, e[t] / (2 * b / t), s[t], l[t], s[t] / l[t] }' \
+  "$out/rate.dat" | sort -g
 
 gnuplot <<GNUPLOT
-set terminal pngcairo size 1200,640 font "DejaVu Sans,11"
+set terminal pngcairo size 1200,680 font "DejaVu Sans,11"
 set output "docs/figures/zwidth.png"
-set multiplot layout 1,2 title "Virtual wall on the paper's device, hand pushing 15 mm in and back (b = $(printf %.3f "$b") N·s/m at the handle from joint friction)"
+set multiplot layout 1,2 title "Virtual wall on the paper's device, a hand pushing 15 mm in, holding 2 s, letting go (b = $(printf %.3f "$b") N·s/m at the handle from joint friction)"
 set grid
-set key below horizontal maxcols 2 width -2 spacing 1.1
-set title "Z-width at T = 1 ms: each run passive or not"
+set key below horizontal maxcols 2 width -4 spacing 1.1
+set title "Z-width at T = 1 ms"
 set xlabel "wall damping B [N·s/m]"
 set ylabel "wall stiffness K [N/m]"
 set xrange [-1.15:2.15]
-set yrange [0:6400]
+set yrange [0:11500]
 b = $b
 T = 0.001
 colgate(B) = 2 * (b - abs(B)) / T > 0 ? 2 * (b - abs(B)) / T : 0
 balance(B) = B >= 0 ? 2 * (b + B) / T : 1/0
-plot "$out/map.dat" using (\$3 == 1 && \$4 == 1 ? \$1 : 1/0):2 with points pt 7 ps 1.0 lc rgb "#2ca02c" title "passive, stable", \
-     "" using (\$3 == 1 && \$4 == 0 ? \$1 : 1/0):2 with points pt 6 ps 1.0 lc rgb "#2ca02c" title "passive, rebounds late", \
-     "" using (\$3 == 0 && \$4 == 1 ? \$1 : 1/0):2 with points pt 9 ps 1.1 lc rgb "#ff7f0e" title "generates energy, settles", \
-     "" using (\$3 == 0 && \$4 == 0 ? \$1 : 1/0):2 with points pt 2 ps 1.0 lc rgb "#d62728" title "generates energy, keeps bouncing", \
-     colgate(x) with lines lw 2.5 lc "black" title "Colgate–Schenkel: b = K T/2 + |B|", \
-     balance(x) with lines lw 2 dt 2 lc "black" title "low-frequency balance, B > 0: b + B = K T/2"
-set title "Passivity against the control period, B = 0"
+plot "$out/map.dat" using (\$3 == 0 && \$4 == 1 ? \$1 : 1/0):2 with points pt 7 ps 0.8 lc rgb "#2ca02c" title "run: no net energy, stable", \
+     "" using (\$3 == 1 && \$4 == 1 ? \$1 : 1/0):2 with points pt 9 ps 0.9 lc rgb "#ff7f0e" title "run: net energy, stable", \
+     "" using (\$3 == 0 && \$4 == 0 ? \$1 : 1/0):2 with points pt 6 ps 0.8 lc rgb "#2ca02c" title "run: no net energy, kept oscillating", \
+     "" using (\$3 == 1 && \$4 == 0 ? \$1 : 1/0):2 with points pt 2 ps 0.8 lc rgb "#d62728" title "run: net energy, kept oscillating", \
+     colgate(x) with lines lw 2.5 lc "black" title "passive below: Colgate–Schenkel b = K T/2 + |B|", \
+     "$out/map-limit.dat" using 1:2 with lines lw 2.5 dt 2 lc rgb "#1f77b4" title "stable below: linearised contact", \
+     balance(x) with lines lw 1.5 dt 3 lc rgb "#7f7f7f" title "a slow push's energy balance, B > 0: b + B = K T/2"
+set title "Against the control period, B = 0"
 set xlabel "control period T [ms]"
 set ylabel "wall stiffness K [N/m]"
 set logscale x
 set xrange [0.4:2.5]
 set xtics (0.5, 1, 2)
-set yrange [0:12500]
-plot "$out/rate.dat" using (\$3 == 1 && \$4 == 1 ? \$1 * 1000 : 1/0):2 with points pt 7 ps 0.9 lc rgb "#2ca02c" title "passive, stable", \
-     "" using (\$3 == 1 && \$4 == 0 ? \$1 * 1000 : 1/0):2 with points pt 6 ps 0.9 lc rgb "#2ca02c" title "passive, rebounds late", \
-     "" using (\$3 == 0 && \$4 == 1 ? \$1 * 1000 : 1/0):2 with points pt 9 ps 1.0 lc rgb "#ff7f0e" title "generates energy, settles", \
-     "" using (\$3 == 0 && \$4 == 0 ? \$1 * 1000 : 1/0):2 with points pt 2 ps 0.9 lc rgb "#d62728" title "generates energy, keeps bouncing", \
-     2 * b / (x / 1000) with lines lw 2.5 lc "black" title "Colgate–Schenkel: K = 2 b / T"
+set yrange [0:14500]
+plot "$out/rate.dat" using (\$3 == 0 && \$4 == 1 ? \$1 * 1000 : 1/0):2 with points pt 7 ps 0.8 lc rgb "#2ca02c" title "run: no net energy, stable", \
+     "" using (\$3 == 1 && \$4 == 1 ? \$1 * 1000 : 1/0):2 with points pt 9 ps 0.9 lc rgb "#ff7f0e" title "run: net energy, stable", \
+     "" using (\$3 == 0 && \$4 == 0 ? \$1 * 1000 : 1/0):2 with points pt 6 ps 0.8 lc rgb "#2ca02c" title "run: no net energy, kept oscillating", \
+     "" using (\$3 == 1 && \$4 == 0 ? \$1 * 1000 : 1/0):2 with points pt 2 ps 0.8 lc rgb "#d62728" title "run: net energy, kept oscillating", \
+     2 * b / (x / 1000) with lines lw 2.5 lc "black" title "passive below: Colgate–Schenkel K = 2 b / T", \
+     "$out/rate-limit.dat" using (\$1 * 1000):2 with linespoints lw 2.5 dt 2 pt 4 lc rgb "#1f77b4" title "stable below: linearised contact"
 unset multiplot
 GNUPLOT
 echo "wrote docs/figures/zwidth.png"

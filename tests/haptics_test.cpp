@@ -1,7 +1,8 @@
 // The virtual wall and the hand (docs/haptics.md): the static contact against the force balance,
 // the device's damping at the handle against finite differences of inverse kinematics, the
-// passivity condition's numbers, and where the simulated contact stops being passive against
-// Colgate and Schenkel's line.
+// passivity condition's numbers, where the simulated contact stops being passive against
+// Colgate and Schenkel's line, the linearised contact's stability against an independent audit's
+// limits and against the simulated decay, and the judge of a run's oscillation on known signals.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -45,8 +46,9 @@ TEST(VirtualWall, AtRestInContactTheHandBalancesTheWallAndTheSpringsShareThePush
   const double reference_depth = (wall.point - row.position_d).dot(wall.normal);
   EXPECT_NEAR(depth, hand.stiffness_N_per_m * reference_depth / (wall.stiffness_N_per_m + hand.stiffness_N_per_m),
               1e-3 * depth);
-  EXPECT_TRUE(outcome.contact.passive());
-  EXPECT_TRUE(outcome.contact.stable());
+  EXPECT_EQ(outcome.contact.passive, true);
+  EXPECT_FALSE(outcome.contact.generated_net_energy());
+  EXPECT_EQ(outcome.contact.stable(), true);
   EXPECT_EQ(outcome.contact.contacts, 1);
 }
 
@@ -157,12 +159,14 @@ TEST(VirtualWall, FarAboveThePassivityLimitTheWallGeneratesEnergyAndFarBelowItDo
   const double limit = colgate_stiffness_limit(b, 0.0, 1e-3);
   const ContactMetrics soft = contact_with_stiffness(0.3 * limit, 1e-3);
   EXPECT_LT(soft.energy_generated_J, 0.0);
-  EXPECT_TRUE(soft.passive());
-  EXPECT_TRUE(soft.stable());
+  EXPECT_EQ(soft.passive, true);
+  EXPECT_FALSE(soft.generated_net_energy());
+  EXPECT_EQ(soft.stable(), true);
   const ContactMetrics hard = contact_with_stiffness(3 * limit, 1e-3);
   EXPECT_GT(hard.energy_generated_J, 0.0);
-  EXPECT_FALSE(hard.passive());
-  EXPECT_FALSE(hard.stable());
+  EXPECT_EQ(hard.passive, false);
+  EXPECT_TRUE(hard.generated_net_energy());
+  EXPECT_EQ(hard.stable(), false);
   EXPECT_GT(hard.bounces, 10);
 }
 
@@ -174,14 +178,159 @@ TEST(VirtualWall, TheSimulatedPassivityBoundaryFollowsColgatesLineWithThePeriod)
   for (const double period : {1e-3, 2e-3}) {
     const double predicted = colgate_stiffness_limit(b, 0.0, period);
     double low = 0.5 * predicted, high = 2 * predicted;
-    ASSERT_TRUE(contact_with_stiffness(low, period).passive());
-    ASSERT_FALSE(contact_with_stiffness(high, period).passive());
+    ASSERT_FALSE(contact_with_stiffness(low, period).generated_net_energy());
+    ASSERT_TRUE(contact_with_stiffness(high, period).generated_net_energy());
     for (int i = 0; i < 7; ++i) {
       const double middle = std::sqrt(low * high);
-      (contact_with_stiffness(middle, period).passive() ? low : high) = middle;
+      (contact_with_stiffness(middle, period).generated_net_energy() ? high : low) = middle;
     }
     EXPECT_NEAR(low / predicted, 1.0, 0.1) << "T = " << period << " s: passive up to K = " << low << " N/m";
   }
+}
+
+// The contact's summary numbers for the shipped wall with `overrides` (K, B, ...).
+ContactMetrics shipped_wall(const std::vector<std::string>& overrides) {
+  const RunOutcome outcome = simulate(load_config(kWall, overrides).scenario, nullptr);
+  EXPECT_TRUE(outcome.ok) << outcome.error;
+  return outcome.contact;
+}
+
+TEST(SampledContact, TheLinearisedStiffnessLimitIsTheIndependentAuditsAtThreeRates) {
+  // An independent audit (apparent mass 0.494 kg + hand 0.1 kg, c = 1.279 + 2 N·s/m, hand
+  // 200 N/m, exact zero-order hold, B = 0) found the shipped wall stable up to 6565 N/m at 1 ms,
+  // 3286 at 2 ms and 13124 at 0.5 ms.
+  const LoadedConfig config = load_config(kWall);
+  const VirtualWall& wall = config.scenario.controller.wall;
+  const std::vector<std::pair<double, double>> limits{{1e-3, 6565}, {2e-3, 3286}, {0.5e-3, 13124}};
+  for (const auto& [period, limit] : limits) {
+    const SampledContact contact = sampled_contact(config.scenario.plant, wall.point, wall.normal, period, true);
+    EXPECT_NEAR(contact_stiffness_limit(contact, 0.0), limit, 1.0) << "T = " << period << " s";
+    EXPECT_LT(contact_spectral_radius(contact, 0.999 * limit, 0.0), 1.0);
+    EXPECT_GT(contact_spectral_radius(contact, 1.001 * limit, 0.0), 1.0);
+  }
+  const SampledContact contact = sampled_contact(config.scenario.plant, wall.point, wall.normal, 1e-3, true);
+  EXPECT_NEAR(wall.normal.dot(contact.mass * wall.normal), 0.594, 0.001);  // on the axis n is an eigenvector
+  EXPECT_NEAR(wall.normal.dot(contact.damping * wall.normal), 3.279, 0.001);
+}
+
+TEST(SampledContact, ItsDecayRateIsTheSimulatedContactsOnAndOffTheAxis) {
+  // The nonlinear simulation (rigid plant, 3-D, unilateral wall) against the linearised loop:
+  // the fitted decay of the hold's oscillation (K = 4000: 1.072/s measured by the audit against
+  // 1.076/s predicted), with B = 0 and B = 1 (backward-difference velocity), and off the axis.
+  const std::vector<std::string> off_axis{
+      "controller.wall.point=[0.21, 0, -0.12]", "initial.position=[0.2, 0, -0.12]",
+      "trajectory.points=[[0.2, 0, -0.12], [0.225, 0, -0.12], [0.225, 0, -0.12], [0.2, 0, -0.12]]"};
+  struct Case {
+    double stiffness, damping;
+    bool off_axis;
+  };
+  for (const Case& c : {Case{1000, 0, false}, Case{4000, 0, false}, Case{5000, 0, false}, Case{2500, 1, false},
+                        Case{3000, 0, true}, Case{4000, 0, true}}) {
+    std::vector<std::string> overrides{"controller.wall.stiffness=" + std::to_string(c.stiffness),
+                                       "controller.wall.damping=" + std::to_string(c.damping)};
+    if (c.off_axis) overrides.insert(overrides.end(), off_axis.begin(), off_axis.end());
+    const ContactMetrics contact = shipped_wall(overrides);
+    ASSERT_EQ(contact.stable(), true) << "K = " << c.stiffness;
+    EXPECT_NEAR(contact.oscillation.decay_per_s, contact.predicted_decay_per_s, 0.03 * contact.predicted_decay_per_s)
+        << "K = " << c.stiffness << ", B = " << c.damping << (c.off_axis ? ", off the axis" : "");
+  }
+}
+
+TEST(VirtualWall, TheShippedWallIsStableAt5000NewtonsPerMetreAndNotAt8000) {
+  // Both are far above the passivity line (2559 N/m) and generate energy; the linearised contact
+  // is stable up to 6565 N/m. K = 5000 rebounds 13 times after the impact and then settles
+  // (decay 0.66/s); K = 8000 keeps leaving the wall, a limit cycle.
+  const ContactMetrics stable = shipped_wall({"controller.wall.stiffness=5000"});
+  EXPECT_EQ(stable.passive, false);
+  EXPECT_TRUE(stable.generated_net_energy());
+  EXPECT_GT(stable.bounces, 5);
+  EXPECT_EQ(stable.stable(), true);
+  EXPECT_FALSE(stable.oscillation.left_wall);
+  const ContactMetrics buzzing = shipped_wall({"controller.wall.stiffness=8000"});
+  EXPECT_EQ(buzzing.stable(), false);
+  EXPECT_TRUE(buzzing.oscillation.left_wall);
+  EXPECT_LT(buzzing.predicted_decay_per_s, 0.0);
+}
+
+TEST(VirtualWall, PassiveIsColgatesConditionEvenWhereThisRunGeneratesNoEnergy) {
+  // K = 2500 N/m, B = 1 N·s/m: b = 1.279 < K T / 2 + |B| = 2.25, not passive, although this slow
+  // push gains no net energy (the damper damps at the push's low frequencies): the audit found 130
+  // such runs of the Z-width map labelled passive.
+  const ContactMetrics contact = shipped_wall({"controller.wall.stiffness=2500", "controller.wall.damping=1"});
+  EXPECT_FALSE(contact.generated_net_energy());
+  EXPECT_EQ(contact.passive, false);
+  EXPECT_NEAR(contact.colgate_stiffness_limit_N_per_m, 2.0 * (contact.handle_damping_Ns_per_m - 1.0) / 1e-3, 1e-6);
+  const ContactMetrics soft = shipped_wall({"controller.wall.stiffness=500", "controller.wall.damping=0.5"});
+  EXPECT_EQ(soft.passive, true);  // 1.279 > 0.25 + 0.5
+}
+
+TEST(VirtualWall, AWallRenderedFromNoisyAnglesIsNotJudgedStableOrNot) {
+  // The noise keeps the handle vibrating however stable the loop: no decay to judge.
+  const ContactMetrics noisy = shipped_wall({"sensors.theta_noise_std=1e-5"});
+  EXPECT_FALSE(noisy.stable().has_value());
+  EXPECT_GT(noisy.predicted_decay_per_s, 2.0);  // the linearised loop still says how fast it would settle
+}
+
+// A hold of `seconds` at 1 kHz of depth d0 + a e^{-σ t} sin(2π f t) [m], judged.
+HoldJudge::Verdict judge_ringing(double d0, double a, double sigma, double f, double seconds) {
+  HoldJudge judge;
+  judge.sample(0.0, 0.0, false);
+  for (int k = 1; k <= static_cast<int>(seconds * 1000); ++k) {
+    const double t = k * 1e-3;
+    judge.sample(t, d0 + a * std::exp(-sigma * t) * std::sin(2 * M_PI * f * t), true);
+  }
+  judge.sample(seconds + 1e-3, 0.0, false);
+  judge.finish();
+  return judge.verdict();
+}
+
+TEST(HoldJudge, ADecayingRingingIsStableAndItsRateIsMeasured) {
+  const HoldJudge::Verdict decaying = judge_ringing(1e-3, 0.5e-3, 1.0, 15.0, 2.0);
+  ASSERT_TRUE(decaying.judged);
+  EXPECT_TRUE(decaying.stable);
+  EXPECT_NEAR(decaying.decay_per_s, 1.0, 0.01);
+  EXPECT_NEAR(decaying.hold_start_s, 1e-3, 1e-12);
+  EXPECT_NEAR(decaying.hold_end_s, 2.0, 1e-12);
+  const HoldJudge::Verdict slow = judge_ringing(1e-3, 0.5e-3, 0.05, 15.0, 2.0);  // 5 % over the hold's second half
+  EXPECT_TRUE(slow.stable);
+  EXPECT_NEAR(slow.decay_per_s, 0.05, 0.005);
+}
+
+TEST(HoldJudge, ARingingThatDoesNotDecayOrLeavesTheWallIsNotStable) {
+  const HoldJudge::Verdict steady = judge_ringing(1e-3, 0.5e-3, 0.0, 15.0, 2.0);
+  ASSERT_TRUE(steady.judged);
+  EXPECT_FALSE(steady.stable);
+  EXPECT_NEAR(steady.decay_per_s, 0.0, 1e-3);
+  const HoldJudge::Verdict growing = judge_ringing(1e-3, 0.1e-3, -0.5, 15.0, 2.0);
+  EXPECT_FALSE(growing.stable);
+  EXPECT_NEAR(growing.decay_per_s, -0.5, 0.01);
+  const HoldJudge::Verdict bouncing = judge_ringing(0.3e-3, 0.6e-3, 0.1, 15.0, 2.0);  // decays, but out of the wall
+  EXPECT_FALSE(bouncing.stable);
+  EXPECT_TRUE(bouncing.left_wall);
+}
+
+TEST(HoldJudge, AStillHandleIsStableAndAShortHoldIsNotJudged) {
+  const HoldJudge::Verdict still = judge_ringing(1e-3, 0.0, 0.0, 15.0, 0.5);
+  ASSERT_TRUE(still.judged);
+  EXPECT_TRUE(still.stable);
+  EXPECT_TRUE(std::isnan(still.decay_per_s));
+  const HoldJudge::Verdict died = judge_ringing(1e-3, 0.5e-3, 30.0, 15.0, 2.0);  // below 1 nm by the second half
+  EXPECT_TRUE(died.judged);
+  EXPECT_TRUE(died.stable);
+  EXPECT_FALSE(judge_ringing(1e-3, 0.5e-3, 0.0, 15.0, 0.15).judged);  // two swings in its second half
+}
+
+TEST(HoldJudge, OneHoldThatKeepsRingingMakesTheRunNotStable) {
+  HoldJudge judge;
+  double t = 0;
+  for (const double sigma : {2.0, 0.0, 2.0}) {
+    for (int k = 0; k < 1500; ++k, t += 1e-3) judge.sample(t, 1e-3 + 0.4e-3 * std::exp(-sigma * k * 1e-3) * std::sin(2 * M_PI * 12 * t), true);
+    for (int k = 0; k < 100; ++k, t += 1e-3) judge.sample(t, -1e-3, false);
+  }
+  judge.finish();
+  EXPECT_FALSE(judge.verdict().stable);
+  EXPECT_NEAR(judge.verdict().decay_per_s, 0.0, 1e-3);
+  EXPECT_NEAR(judge.verdict().hold_start_s, 1.6, 1e-9);  // the second hold, the worst
 }
 
 }  // namespace

@@ -222,12 +222,17 @@ TEST(OutputIntegrity, TwoWorkspaceMapsIntoOneFolderNeverLeaveAMixedPair) {
   const std::string map = "workspace " + kPaper + " --set plant.actuator.torque_limit=2 -q --out '" + (dir / "m").string() + "'";
   Spawned first({"workspace", kPaper, "--set", "plant.actuator.torque_limit=2", "-q", "--grid", "41", "--out", (dir / "m").string()}, dir, "first");
   const Result second = run(map + " --grid 5", dir);
-  const int first_code = first.wait().exit_code;
-  // Either the second met the lock (exit 2, "in use by"), or it ran before or after the first.
-  if (second.exit_code == 2) {
-    EXPECT_NE(second.err.find("in use by"), std::string::npos) << second.err;
+  const Result first_result = first.wait();
+  // Whichever came second met the lock (exit 2, "in use by"), or they ran one after the other;
+  // at least one of them wrote its map.
+  for (const Result* result : {&first_result, &second}) {
+    if (result->exit_code == 2) {
+      EXPECT_NE(result->err.find("in use by"), std::string::npos) << result->err;
+    } else {
+      EXPECT_EQ(result->exit_code, 0) << result->err;
+    }
   }
-  EXPECT_EQ(first_code, 0);
+  EXPECT_TRUE(first_result.exit_code == 0 || second.exit_code == 0);
   const Json summary = Json::parse(slurp(dir / "m/workspace-summary.json"));
   const CsvRecords csv = read_csv_records(dir / "m/workspace.csv");
   EXPECT_EQ(static_cast<long>(csv.rows.size()), summary["points"].get<long>()) << "the pair comes from two maps";

@@ -65,9 +65,14 @@ std::string run_blocks(const std::vector<RunLog>& runs, std::string& note) {
   return script;
 }
 
+// "a.json vs b.json: what"; runs of one config (with different --set) are named by their labels.
 std::string title_of(const std::vector<RunLog>& runs, const std::string& what) {
+  const bool one_config = std::all_of(runs.begin(), runs.end(), [&](const RunLog& run) { return run.config_name == runs.front().config_name; });
   std::string names;
-  for (std::size_t i = 0; i < runs.size(); ++i) names += (i ? " vs " : "") + runs[i].config_name;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    names += (i ? " vs " : "") + (one_config && runs.size() > 1 ? runs[i].label : runs[i].config_name);
+  }
+  if (one_config && runs.size() > 1) names = runs.front().config_name + " (" + names + ")";
   return gnuplot_string(names + ": " + what);
 }
 

@@ -30,8 +30,11 @@ MetricDisplay display_of(const std::string& metric) {
   if (metric == "energy_generated_J") return {"energy the device generated over the contact [mJ]", 1e3};
   if (metric == "peak_penetration_m") return {"deepest into the wall [mm]", 1e3};
   if (metric == "peak_wall_force_N") return {"peak wall force [N]", 1};
-  if (metric == "passive") return {"passive (1) or not (0)", 1};
-  if (metric == "stable") return {"stable (1) or still bouncing late (0)", 1};
+  if (metric == "generated_net_energy") return {"this run generated net energy (1) or not (0)", 1};
+  if (metric == "passive") return {"passive by Colgate's condition (1) or not (0)", 1};
+  if (metric == "stable") return {"stable (1) or kept oscillating late in the hold (0)", 1};
+  if (metric == "oscillation_decay_per_s") return {"decay rate of the oscillation late in the hold [1/s]", 1};
+  if (metric == "stability_limit_N_per_m") return {"stiffness limit of the linearised contact [N/m]", 1};
   if (metric == "bounces") return {"rebounds into the wall", 1};
   return {metric, 1};
 }

@@ -142,15 +142,34 @@ RunOutcome simulate_input_checked(const LoadedConfig& config, LogSink* sink, con
   }
 }
 
+// A number, or null for NaN and infinity (JSON has neither).
+nlohmann::json number_or_null(double value) { return std::isfinite(value) ? nlohmann::json(value) : nlohmann::json(); }
+
+nlohmann::json optional_json(const std::optional<bool>& value) { return value ? nlohmann::json(*value) : nlohmann::json(); }
+
 nlohmann::json contact_json(const ContactMetrics& c) {
-  return {{"peak_penetration_m", c.peak_penetration_m}, {"peak_wall_force_N", c.peak_wall_force_N},
-          {"peak_hand_force_N", c.peak_hand_force_N},   {"wall_work_J", c.wall_work_J},
-          {"friction_loss_J", c.friction_loss_J},       {"stored_J", c.stored_J},
+  const HoldJudge::Verdict& hold = c.oscillation;
+  return {{"peak_penetration_m", c.peak_penetration_m},
+          {"peak_wall_force_N", c.peak_wall_force_N},
+          {"peak_hand_force_N", c.peak_hand_force_N},
+          {"wall_work_J", c.wall_work_J},
+          {"friction_loss_J", c.friction_loss_J},
+          {"stored_J", c.stored_J},
           {"stored_at_start_J", c.stored_at_start_J},
-          {"energy_generated_J", c.energy_generated_J}, {"passive", c.passive()},
-          {"contact_time_s", c.contact_time_s},         {"contacts", c.contacts},
-          {"bounces", c.bounces},                       {"stable", c.stable()},
-          {"last_bounce_s", std::isnan(c.last_bounce_s) ? nlohmann::json() : nlohmann::json(c.last_bounce_s)},
+          {"energy_generated_J", c.energy_generated_J},
+          {"generated_net_energy", c.generated_net_energy()},
+          {"handle_damping_Ns_per_m", number_or_null(c.handle_damping_Ns_per_m)},
+          {"colgate_stiffness_limit_N_per_m", number_or_null(c.colgate_stiffness_limit_N_per_m)},
+          {"passive", optional_json(c.passive)},
+          {"stability_limit_N_per_m", number_or_null(c.stability_limit_N_per_m)},
+          {"predicted_decay_per_s", number_or_null(c.predicted_decay_per_s)},
+          {"stable", optional_json(c.stable())},
+          {"oscillation_decay_per_s", hold.judged ? number_or_null(hold.decay_per_s) : nlohmann::json()},
+          {"hold_s", hold.judged ? nlohmann::json({hold.hold_start_s, hold.hold_end_s}) : nlohmann::json()},
+          {"contact_time_s", c.contact_time_s},
+          {"contacts", c.contacts},
+          {"bounces", c.bounces},
+          {"last_bounce_s", number_or_null(c.last_bounce_s)},
           {"push_s", std::isnan(c.push_start_s) ? nlohmann::json() : nlohmann::json({c.push_start_s, c.push_end_s})}};
 }
 
@@ -178,20 +197,6 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
   summary["settled_max_abs_torque_Nm"] = m.settled() ? vector_json(m.settled_max_abs_torque) : undefined;
   if (outcome.contact.present) {
     summary["contact"] = contact_json(outcome.contact);
-    const Scenario& scenario = config.scenario;
-    if (scenario.controller.type == ControllerType::virtual_wall) {
-      // The passivity condition at the wall's point, along its normal (null when out of reach).
-      const VirtualWall& wall = scenario.controller.wall;
-      try {
-        const double b = handle_damping(scenario.plant.model.geometry, scenario.plant.actuator, wall.point, wall.normal);
-        summary["contact"]["handle_damping_Ns_per_m"] = b;
-        summary["contact"]["colgate_stiffness_limit_N_per_m"] =
-            colgate_stiffness_limit(b, wall.damping_Ns_per_m, scenario.controller.period_s);
-      } catch (const KinematicError&) {
-        summary["contact"]["handle_damping_Ns_per_m"] = nullptr;
-        summary["contact"]["colgate_stiffness_limit_N_per_m"] = nullptr;
-      }
-    }
   }
   summary["right_hand_side_evaluations"] = outcome.right_hand_side_evaluations;
   if (config.scenario.plant.mujoco) summary["constraint_violation_m"] = outcome.constraint_violation_m;

@@ -70,8 +70,16 @@ void accumulate(TrackingMetrics& metrics, double& sum_squares, double& settled_s
 // The wall's work over a period is exact: the torque is held, so ∫ τ·θ̇ dt = τ·Δθ.
 class ContactTracker {
  public:
-  explicit ContactTracker(const Scenario& scenario)
-      : scenario_(scenario), wall_(scenario.controller.type == ControllerType::virtual_wall) {}
+  ContactTracker(const Scenario& scenario, ContactMetrics& metrics)
+      : scenario_(scenario), wall_(scenario.controller.type == ControllerType::virtual_wall) {
+    if (wall_) wall_theory(metrics);
+  }
+
+  // The run ended or stopped: the last hold is judged.
+  void finish(ContactMetrics& metrics) {
+    judge_.finish();
+    metrics.oscillation = judge_.verdict();
+  }
 
   // Tick k at time t: the sensed and the true chain, the applied torque, the hand's reference.
   void tick(double t, const ChainState& sensed, const ChainState& truth, const Eigen::Vector3d& tau,
@@ -114,6 +122,13 @@ class ContactTracker {
     metrics.peak_penetration_m = std::max(metrics.peak_penetration_m, contact.penetration_m);
     metrics.peak_wall_force_N = std::max(metrics.peak_wall_force_N, contact.force_N);
     metrics.peak_hand_force_N = std::max(metrics.peak_hand_force_N, hand.norm());
+    // A hold: the hand's reference still (within 1 nm of the last tick's) and pushing. Angle
+    // noise keeps a handle vibrating however stable the wall: such a run is not judged.
+    if (wall_ && scenario_.sensors.theta_noise_std == 0) {
+      const bool still = started_ && (reference - previous_reference_).norm() <= 1e-9;
+      judge_.sample(t, (wall.point - truth.position).dot(wall.normal), pushing && still);
+    }
+    previous_reference_ = reference;
     metrics.stored_J = inside ? 0.5 * wall.stiffness_N_per_m * contact.penetration_m * contact.penetration_m : 0.0;
     // A handle that starts inside the wall finds energy already in its spring: not generated.
     if (!started_) metrics.stored_at_start_J = metrics.stored_J;
@@ -130,9 +145,29 @@ class ContactTracker {
   }
 
  private:
+  // What theory says of this wall at its point (NaN where the point is out of reach).
+  void wall_theory(ContactMetrics& metrics) const {
+    const Plant& plant = scenario_.plant;
+    const VirtualWall& wall = scenario_.controller.wall;
+    const double period = scenario_.controller.period_s;
+    try {
+      const double b = handle_damping(plant.model.geometry, plant.actuator, wall.point, wall.normal);
+      metrics.handle_damping_Ns_per_m = b;
+      metrics.colgate_stiffness_limit_N_per_m = colgate_stiffness_limit(b, wall.damping_Ns_per_m, period);
+      metrics.passive = b > 0.5 * wall.stiffness_N_per_m * period + std::abs(wall.damping_Ns_per_m);
+      const SampledContact linear = sampled_contact(plant, wall.point, wall.normal, period,
+                                                    scenario_.sensors.velocity == VelocitySource::difference);
+      metrics.stability_limit_N_per_m = contact_stiffness_limit(linear, wall.damping_Ns_per_m);
+      metrics.predicted_decay_per_s = contact_decay_rate(linear, wall.stiffness_N_per_m, wall.damping_Ns_per_m);
+    } catch (const KinematicError&) {
+    }
+  }
+
   const Scenario& scenario_;
   const bool wall_;
+  HoldJudge judge_;
   bool started_ = false, previous_inside_ = false, left_while_pushing_ = false;
+  Eigen::Vector3d previous_reference_ = Eigen::Vector3d::Zero();
   Eigen::Vector3d previous_theta_ = Eigen::Vector3d::Zero(), previous_wall_torque_ = Eigen::Vector3d::Zero();
   double previous_friction_power_ = 0;
 };
@@ -284,7 +319,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   double sum_squares = 0, settled_sum_squares = 0;
   const bool contact_columns = logs_contact(scenario);
   outcome.contact.present = contact_columns;
-  ContactTracker contact(scenario);
+  ContactTracker contact(scenario, outcome.contact);
   LogRow row;
   constexpr long kTrigRefresh = 64;
   Eigen::Vector3d truth_theta, truth_cos, truth_sin;  // the last tick's θ, cos θ, sin θ
@@ -417,6 +452,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   if (!outcome.ok && !outcome.interrupted_by) {
     if (const auto problem = trajectory_problem(scenario, outcome.steps + 1, ticks)) throw InputError(*problem);
   }
+  if (contact_columns) contact.finish(outcome.contact);
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
   outcome.constraint_violation_m = integrator->constraint_violation_m();

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -13,6 +14,7 @@
 #include <Eigen/Core>
 
 #include "delta/controller.hpp"
+#include "delta/haptics.hpp"
 #include "delta/plant.hpp"
 #include "delta/trajectory.hpp"
 
@@ -120,10 +122,26 @@ struct ContactMetrics {
   /// The hand pushes (its reference >= 1 mm inside the wall) from push_start_s to push_end_s [s]
   /// (NaN: never).
   double push_start_s = std::numeric_limits<double>::quiet_NaN(), push_end_s = std::numeric_limits<double>::quiet_NaN();
-  bool passive() const { return !(energy_generated_J > 0); }
-  /// No sustained oscillation: an impact may rebound a few times, but the rebounds stop within the
-  /// first half of the push (none later than its midpoint).
-  bool stable() const { return !(last_bounce_s > 0.5 * (push_start_s + push_end_s)); }
+  /// The device gave the hand more energy than it took over this run's contact.
+  bool generated_net_energy() const { return energy_generated_J > 0; }
+
+  // The wall's theory at its point along its normal (docs/haptics.md; NaN: no wall, or the point
+  // is out of reach).
+  double handle_damping_Ns_per_m = std::numeric_limits<double>::quiet_NaN();          // b
+  double colgate_stiffness_limit_N_per_m = std::numeric_limits<double>::quiet_NaN();  // 2 (b - |B|) / T
+  /// Colgate and Schenkel's condition b > K T / 2 + |B| holds (empty: not known).
+  std::optional<bool> passive;
+  /// The linearised sampled contact's largest stable K for this B [N/m] (infinity: stable up to
+  /// kLargestStiffnessSearched), and its slowest motion's decay rate at this K [1/s].
+  double stability_limit_N_per_m = std::numeric_limits<double>::quiet_NaN();
+  double predicted_decay_per_s = std::numeric_limits<double>::quiet_NaN();
+
+  /// The run's own verdict on its oscillation, from the holds of the push (HoldJudge).
+  HoldJudge::Verdict oscillation;
+  /// The contact stopped oscillating in every hold that could be judged (empty: none could).
+  std::optional<bool> stable() const {
+    return oscillation.judged ? std::optional<bool>(oscillation.stable) : std::nullopt;
+  }
 };
 
 struct RunOutcome {

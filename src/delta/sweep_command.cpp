@@ -41,10 +41,12 @@ std::string csv_cell(const Json& value) {
   return quoted + "\"";
 }
 
-// The contact metrics (docs/haptics.md) a sweep of a wall or a hand adds to results.csv; passive and
-// stable as 1/0.
-constexpr const char* kContactMetrics[] = {"energy_generated_J", "passive", "stable", "bounces",
-                                           "peak_penetration_m", "peak_wall_force_N"};
+// The contact metrics (docs/haptics.md) a sweep of a wall or a hand adds to results.csv; the
+// yes-or-no ones as 1/0, an unknown one empty.
+constexpr const char* kContactMetrics[] = {
+    "energy_generated_J", "generated_net_energy",    "passive",         "colgate_stiffness_limit_N_per_m",
+    "stable",             "oscillation_decay_per_s", "stability_limit_N_per_m", "bounces",
+    "peak_penetration_m", "peak_wall_force_N"};
 
 // A sweep whose base config renders a wall or has a hand.
 bool sweep_has_contact(const SweepDefinition& sweep) {
