@@ -7,7 +7,7 @@ _delta_sim_options() {
   case $1 in
     run)         echo "--help -h --set --out --quiet -q --wait" ;;
     identify)    echo "--help -h --set --config --validate --friction --from --to --split-tolerance --loss --out
-                       --strict --estimate-derivatives --sg-half-width --sg-order --coulomb-velocity --quiet -q" ;;
+                       --strict --estimate-derivatives --sg-half-width --sg-order --torque-hold --coulomb-velocity --quiet -q" ;;
     validate)    echo "--help -h --set" ;;
     export-mjcf) echo "--help -h --out -o --set" ;;
     workspace)   echo "--help -h --set --grid --step --low --high --slice --force --joint-range --jobs -j --out --quiet -q" ;;
@@ -58,7 +58,7 @@ _delta_sim() {
     *:--out)        COMPREPLY=($(compgen -d -- "$cur")); compopt -o filenames 2>/dev/null
                     [ "$command" = identify ] && _delta_sim_files "$cur" json
                     return ;;
-    *:--set | *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--coulomb-velocity | \
+    *:--set | *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--torque-hold | *:--coulomb-velocity | \
     *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y | *:--harmonics | *:--period | *:--seed | *:--starts | \
     *:--evaluations | *:--grid | *:--slice | *:--force)
                     return ;;  # a value the user types

@@ -590,8 +590,14 @@ int main(int argc, char** argv) {
   identify_app->add_flag("--estimate-derivatives", identify.request.read.estimate_derivatives,
                          "Estimate dtheta/ddtheta with the differentiator even if the log has them");
   identify_app->add_option("--sg-half-width", identify.request.read.differentiator.half_width,
-                           "Savitzky-Golay half window M [samples] (window 2M+1); larger M = lower cut-off")
-      ->capture_default_str();
+                           "Savitzky-Golay half window M [samples] (window 2M+1); larger M = lower cut-off "
+                           "(default: 40 ms of rows, M = 40 at 1 kHz, 20 at 500 Hz)")
+      ->check(CLI::Range(1, 1000000));
+  identify_app->add_option("--torque-hold", identify.request.read.torque_hold_s,
+                           "How long each logged torque was applied [s] (the control period), at most two row spacings; "
+                           "pairs the torque with estimated derivatives (default: the config's controller.period when it "
+                           "states one, else one row spacing: a row per control tick)")
+      ->check(kPositive);
   identify_app->add_option("--sg-order", identify.request.read.differentiator.order,
                            "Savitzky-Golay polynomial degree (2 to 10); higher = higher cut-off")
       ->capture_default_str();

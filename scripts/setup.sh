@@ -64,8 +64,9 @@ case "$mode" in
          cmake --preset asan "${unity[@]}" >/dev/null
          cmake --build --preset asan -j "$jobs"
          # The example scripts (Examples.*) and the packaging (Install.*) ran above; the examples'
-         # code paths are the Sweep.* tests here.
+         # code paths are the Sweep.* tests here. The coverage study (Coverage.*: 8000 fits, a
+         # statistical check) ran above too; identify's code paths are the Identify.* tests here.
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-           ctest --preset asan -j "$jobs" -E '^(Examples|Install)[.]' ;;
+           ctest --preset asan -j "$jobs" -E '^(Examples|Install|Coverage)[.]' ;;
   build) ;;
 esac

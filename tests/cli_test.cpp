@@ -381,8 +381,12 @@ TEST(Cli, SeveralLogsAreFittedEachAloneAndPooledAndTheSplitsComparedAcrossThem) 
     samples += alone["samples"].get<long>();
   }
   EXPECT_EQ(report["samples"], samples);  // the pooled fit has them all
-  // The rigid plant's inertial split moves with the motion (0.663 and 0.687), its gravity split does not.
-  EXPECT_FALSE(report["across_logs"]["inertial"]["consistent"].get<bool>()) << report["across_logs"].dump(1);
+  // The rigid plant's inertial split moves with the motion (0.663 and 0.687), its gravity split
+  // does not; but the rigid plant's model error is a smooth residual, and the honest intervals
+  // (the residuals' own bandwidth) are too wide to tell the two inertial splits apart.
+  const nlohmann::json& inertial = report["across_logs"]["inertial"];
+  EXPECT_EQ(inertial["consistent"].get<bool>(), inertial["p_value"].get<double>() >= 0.05) << inertial.dump(1);
+  EXPECT_GT(inertial["chi2"].get<double>(), report["across_logs"]["gravity"]["chi2"].get<double>() * 10);
   EXPECT_TRUE(report["across_logs"]["gravity"]["consistent"].get<bool>()) << report["across_logs"].dump(1);
   EXPECT_NE(both.out.find("across the 2 logs: inertial split 0.6628 to 0.687"), std::string::npos) << both.out;
   EXPECT_NE(both.out.find("Pooled: The data reject"), std::string::npos) << both.out;

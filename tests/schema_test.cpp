@@ -98,7 +98,7 @@ TEST(ConfigSchema, SchemaDefaultsAreTheLoadersDefaults) {
   expect_defaults(schema, schema["definitions"]["fourier"], fourier["trajectory"], "trajectory", checked);
   const Json p2p = read_config(Json::parse(R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1}, "duration": 1})"), "p2p", kSourceDir).resolved;
   expect_defaults(schema, schema["definitions"]["point_to_point"], p2p["trajectory"], "trajectory", checked);
-  EXPECT_EQ(checked, 61);  // every default in the schema (61 today: update when adding one)
+  EXPECT_EQ(checked, 62);  // every default in the schema (62 today: update when adding one)
 }
 
 // Schema ⊆ loader: a config that sets every key the schema lists loads without "unknown key".

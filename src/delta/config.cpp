@@ -576,6 +576,7 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     SensorSettings& s = scenario.sensors;
     s.theta_noise_std = sensors.number("theta_noise_std", 0.0, Range::non_negative());
     s.tau_noise_std = sensors.number("tau_noise_std", 0.0, Range::non_negative());
+    s.tau_noise_correlation_time_s = sensors.number("tau_noise_correlation_time", 0.0, Range::non_negative());
     s.encoder_counts_per_rev = sensors.integer("encoder_counts_per_rev", 0, Range::closed(0, 1e12));
     s.seed = static_cast<std::uint64_t>(sensors.integer("seed", 1, Range::closed(0, 9.0e18)));
     s.velocity = sensors.text("velocity", "plant", {"plant", "difference"}) == "difference"

@@ -327,6 +327,14 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
                      std::to_string(options.minimum_samples));
   }
   sample_period_s_ = (previous_t - first_t) / static_cast<double>(count - 1);
+  differentiator_ = resolved_half_width(differentiator_, sample_period_s_);
+  if (options.torque_hold_s && !(*options.torque_hold_s > 0 && *options.torque_hold_s <= 2 * sample_period_s_ * (1 + 1e-6))) {
+    std::ostringstream message;
+    message << source_ << ": the torque hold (--torque-hold, by default the config's controller.period) = " << *options.torque_hold_s
+            << " s: expected more than 0 and at most twice the log's row spacing ("
+            << 2 * sample_period_s_ << " s; rows every " << sample_period_s_ << " s)";
+    throw InputError(message.str());
+  }
   if (window_first < 0) window_first = window_last = 0;
   if (logged) {
     first_sample_ = window_first;
@@ -457,8 +465,13 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
   const SavitzkyGolay filter(differentiator_);
   const long m = logged ? 0 : filter.half_width();
   const double dt = sample_period_s_;
-  // The window's rows: the spooled row, then τ at the sample instant: the mean of the values
-  // held on either side of t_k (τ_k is held over [t_k, t_{k+1})).
+  // The window's rows: the spooled row, then τ at the sample instant. τ_k is held over
+  // [t_k, t_k + hold), so the torque the motion responds to at t_k is, smoothed, the controller's
+  // of hold/2 earlier (the zero-order hold's delay): interpolated between the rows, the weight
+  // hold / (2 dt) on the previous row's (1/2 with a row per tick: the mean of the values held on
+  // either side of t_k).
+  const double hold = options_.torque_hold_s.value_or(dt);
+  const double previous_weight = std::clamp(hold / (2 * dt), 0.0, 1.0);
   const int tau_at = width, line_at = width + 3, stride = width + 4;
   RowWindow window(stride, 2 * m);
   std::vector<IdentificationSample> block(static_cast<std::size_t>(kBlock));
@@ -506,7 +519,7 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
       into[line_at] = static_cast<double>(lines.next());
       for (int j = 0; j < 3; ++j) {
         const double before = previous ? previous_tau[static_cast<std::size_t>(j)] : row[kTau + j];
-        into[tau_at + j] = 0.5 * (before + row[kTau + j]);
+        into[tau_at + j] = previous_weight * before + (1 - previous_weight) * row[kTau + j];
         previous_tau[static_cast<std::size_t>(j)] = row[kTau + j];
       }
       previous = row;

@@ -71,6 +71,11 @@ struct LogReadOptions {
   SavitzkyGolaySettings differentiator;
   long minimum_samples = 20;  // fewer in the window is an InputError
   bool strict = false;        // logged derivatives that disagree with theta: InputError, not a warning
+  /// How long each logged torque was applied [s] (the control period); empty: one row spacing
+  /// (a row per control tick). Pairs the torque with the Savitzky–Golay derivatives: the
+  /// applied torque at t_k is the logged one of half a hold earlier, interpolated between rows.
+  /// At most two row spacings.
+  std::optional<double> torque_hold_s;
 };
 
 /// A log that starts far from its desired motion (a run started off the trajectory): its first
@@ -112,6 +117,8 @@ class IdentificationLog {
   const SavitzkyGolaySettings& differentiator() const { return differentiator_; }
   double sample_period_s() const { return sample_period_s_; }
   double cutoff_hz() const { return cutoff_hz_; }
+  /// How long each torque row was applied [s] (LogReadOptions::torque_hold_s, else the row spacing).
+  double torque_hold_s() const { return options_.torque_hold_s.value_or(sample_period_s_); }
   const DerivativeAgreement& logged_check() const { return logged_check_; }
   bool has_tracking_error() const { return error_ >= 0; }
   long size() const { return last_sample_ - first_sample_; }  // samples in the window

@@ -288,32 +288,57 @@ LinearSolution StreamingRegression::solve(const FitDesign& fit, const LossSettin
   return solve_linear(problem, loss);
 }
 
-std::vector<Eigen::MatrixXd> StreamingRegression::honest_covariances(const std::vector<const FitDesign*>& fits,
-                                                                     const std::vector<const LinearSolution*>& solutions,
-                                                                     long lag, const LossSettings& loss) const {
-  if (loss.type != LossSettings::Type::none) throw RunError("a robust loss needs the samples in memory (InMemoryRegression)");
-  // Each fit's residual is Z w, w = c − C x̂, and its score at sample k is Cᵀ Z_kᵀ Z_k w.
+namespace {
+
+// Each fit's score at each sample, visit(f, g_k), in sample order. The fit's residual is Z w,
+// w = c − C x̂, and its score at sample k is Cᵀ Z_kᵀ Z_k w.
+template <typename Visit>
+void each_score(const std::vector<const IdentificationLog*>& logs, const Mechanism& mechanism, double from,
+                const std::vector<const FitDesign*>& fits, const std::vector<const LinearSolution*>& solutions, Visit&& visit) {
   std::vector<RegressionVector> weights;
-  std::vector<NeweyWestAccumulator> meats;
-  for (std::size_t f = 0; f < fits.size(); ++f) {
-    weights.push_back(fits[f]->target - fits[f]->columns * solutions[f]->value);
-    meats.emplace_back(static_cast<int>(fits[f]->columns.cols()), lag);
-  }
+  for (std::size_t f = 0; f < fits.size(); ++f) weights.push_back(fits[f]->target - fits[f]->columns * solutions[f]->value);
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kRegressionColumns, 1> score;
-  each_sample(logs_, *mechanism_, from_, [&](const RegressionRows& z) {
+  each_sample(logs, mechanism, from, [&](const RegressionRows& z) {
     for (std::size_t f = 0; f < fits.size(); ++f) {
       const RegressionVector u = z.transpose() * (z * weights[f]);
       const auto& columns = fits[f]->columns;
       score.resize(columns.cols());
       for (Eigen::Index i = 0; i < columns.cols(); ++i) score[i] = columns.col(i).dot(u);
-      meats[f].add(score);
+      visit(f, score);
     }
   });
+}
+
+void refuse_robust_loss(const LossSettings& loss) {
+  if (loss.type != LossSettings::Type::none) throw RunError("a robust loss needs the samples in memory (InMemoryRegression)");
+}
+
+}  // namespace
+
+std::vector<Eigen::MatrixXd> StreamingRegression::honest_covariances(const std::vector<const FitDesign*>& fits,
+                                                                     const std::vector<const LinearSolution*>& solutions,
+                                                                     long lag, const LossSettings& loss) const {
+  refuse_robust_loss(loss);
+  std::vector<NeweyWestAccumulator> meats;
+  for (const FitDesign* fit : fits) meats.emplace_back(static_cast<int>(fit->columns.cols()), lag);
+  each_score(logs_, *mechanism_, from_, fits, solutions, [&](std::size_t f, const auto& score) { meats[f].add(score); });
   std::vector<Eigen::MatrixXd> covariances;
   for (std::size_t f = 0; f < fits.size(); ++f) {
-    covariances.push_back(newey_west_sandwich(gram(factors_, *fits[f]), meats[f].meat(), factors_.samples, lag));
+    covariances.push_back(
+        newey_west_sandwich(gram(factors_, *fits[f]), meats[f].meat(), meats[f].white_meat(), factors_.samples, lag));
   }
   return covariances;
+}
+
+double StreamingRegression::score_bandwidth(const std::vector<const FitDesign*>& fits,
+                                            const std::vector<const LinearSolution*>& solutions, const LossSettings& loss) const {
+  refuse_robust_loss(loss);
+  std::vector<ScoreAutocorrelation> scores;
+  for (const FitDesign* fit : fits) scores.emplace_back(static_cast<int>(fit->columns.cols()));
+  each_score(logs_, *mechanism_, from_, fits, solutions, [&](std::size_t f, const auto& score) { scores[f].add(score); });
+  double largest = 0;
+  for (const ScoreAutocorrelation& s : scores) largest = std::max(largest, s.bandwidth());
+  return largest;
 }
 
 InMemoryRegression::InMemoryRegression(const IdentificationSamples& samples, const Mechanism& mechanism, bool friction) {
@@ -371,6 +396,18 @@ LinearSolution InMemoryRegression::solve(const FitDesign& fit, const LossSetting
   problem.target = std::move(target);
   problem.lower = lower_bounds(fit);
   return solve_linear(problem, loss);
+}
+
+double InMemoryRegression::score_bandwidth(const std::vector<const FitDesign*>& fits,
+                                           const std::vector<const LinearSolution*>& solutions, const LossSettings& loss) const {
+  double largest = 0;
+  for (std::size_t f = 0; f < fits.size(); ++f) {
+    const auto [design, target] = design_and_target(rows_, *fits[f]);
+    ScoreAutocorrelation scores(static_cast<int>(design.cols()));
+    add_scores(design, target - design * solutions[f]->value, 3, loss, scores);
+    largest = std::max(largest, scores.bandwidth());
+  }
+  return largest;
 }
 
 std::vector<Eigen::MatrixXd> InMemoryRegression::honest_covariances(const std::vector<const FitDesign*>& fits,
@@ -439,8 +476,6 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
   result.samples = span.samples;
   result.t_from = span.t_from;
   result.t_to = span.t_to;
-  const long lag = newey_west_lag(span.samples, span.correlated);
-  result.covariance_lag = lag;
   result.covariance_correlated = span.correlated;
   const RegressionVector torque = unit(kTorqueColumn);
   result.torque_rms = data.joint_rms(torque);
@@ -572,7 +607,11 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
       designs.push_back(&fit->design);
       solutions.push_back(&fit->solution);
     }
-    const std::vector<Eigen::MatrixXd> honest = source.honest_covariances(designs, solutions, lag, options.loss);
+    // The bandwidth from the residuals themselves (coloured noise needs a wider one than the
+    // rule's), at least the rule's and the derivative filter's reach.
+    result.covariance_plug_in = fits.empty() ? 0.0 : source.score_bandwidth(designs, solutions, options.loss);
+    result.covariance_lag = newey_west_lag(span.samples, span.correlated, result.covariance_plug_in);
+    const std::vector<Eigen::MatrixXd> honest = source.honest_covariances(designs, solutions, result.covariance_lag, options.loss);
     for (std::size_t f = 0; f < fits.size(); ++f) fits[f]->honest = honest[f];
   }
 

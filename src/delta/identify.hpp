@@ -26,6 +26,7 @@ struct Mechanism {
   double rotor_inertia = 0;       // n² J_m [kg·m²], added to the known part of I_arm
   double coulomb_velocity = 0.01; // ω_s [rad/s] of the f_c tanh(θ̇/ω_s) columns
   std::string source;             // where it came from, for the report
+  std::optional<double> control_period_s;  // the config's controller.period when it states one [s]: the default torque hold
 };
 
 struct IdentifyOptions {
@@ -137,6 +138,10 @@ class RegressionSource {
   virtual std::vector<Eigen::MatrixXd> honest_covariances(const std::vector<const FitDesign*>& fits,
                                                           const std::vector<const LinearSolution*>& solutions,
                                                           long lag, const LossSettings& loss) const = 0;
+  /// Andrews' bandwidth of the fits' scores at their solutions (ScoreAutocorrelation), the
+  /// largest over the fits [samples].
+  virtual double score_bandwidth(const std::vector<const FitDesign*>& fits,
+                                 const std::vector<const LinearSolution*>& solutions, const LossSettings& loss) const = 0;
 };
 
 /// Samples of one or more logs (one after the other, as one record) with t >= from, in memory that
@@ -154,6 +159,8 @@ class StreamingRegression final : public RegressionSource {
   std::vector<Eigen::MatrixXd> honest_covariances(const std::vector<const FitDesign*>& fits,
                                                   const std::vector<const LinearSolution*>& solutions, long lag,
                                                   const LossSettings& loss) const override;
+  double score_bandwidth(const std::vector<const FitDesign*>& fits, const std::vector<const LinearSolution*>& solutions,
+                         const LossSettings& loss) const override;
 
  private:
   std::vector<const IdentificationLog*> logs_;
@@ -178,6 +185,8 @@ class InMemoryRegression final : public RegressionSource {
   std::vector<Eigen::MatrixXd> honest_covariances(const std::vector<const FitDesign*>& fits,
                                                   const std::vector<const LinearSolution*>& solutions, long lag,
                                                   const LossSettings& loss) const override;
+  double score_bandwidth(const std::vector<const FitDesign*>& fits, const std::vector<const LinearSolution*>& solutions,
+                         const LossSettings& loss) const override;
 
  private:
   void add(const RegressionRows& rows);
@@ -191,6 +200,7 @@ struct IdentificationResult {
   long samples = 0;
   double t_from = 0, t_to = 0;  // window of the samples used [s]
   long covariance_lag = 0;         // Newey–West bandwidth of every interval [samples] (newey_west_lag)
+  double covariance_plug_in = 0;   // Andrews' bandwidth of the fits' scores [samples], one input to it
   long covariance_correlated = 0;  // samples apart that share an error by construction (2M for SG derivatives)
   std::array<ParameterEstimate, kParameterCount> parameters;
   double condition_number = 0;  // column-scaled regressor of the excited, fitted columns

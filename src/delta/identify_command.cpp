@@ -109,10 +109,16 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, con
                      "; expected the mechanism: a config, a run's config.json or its summary.json");
   }
   for (const std::string& assignment : overrides) apply_override(document, assignment);
+  std::optional<double> control_period;
+  if (document.contains("controller") && document["controller"].is_object() && document["controller"].contains("period") &&
+      document["controller"]["period"].is_number()) {
+    control_period = document["controller"]["period"].get<double>();
+  }
   // Only the mechanism matters here: what the run did (and the files it read) does not.
   for (const char* key : {"trajectory", "controller", "initial", "duration", "output", "metrics", "sensors"}) document.erase(key);
   const LoadedConfig loaded = read_config(document, config->string(), config->parent_path());
   mechanism = mechanism_of(loaded);
+  mechanism.control_period_s = control_period;
   mechanism.source = config->string();
   for (const std::string& assignment : overrides) mechanism.source += " --set " + shown_text(assignment);
   return mechanism;
@@ -194,6 +200,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
     derivatives["half_width"] = log.differentiator().half_width;
     derivatives["window_s"] = (2 * log.differentiator().half_width + 1) * log.sample_period_s();
     derivatives["cutoff_hz"] = log.cutoff_hz();
+    derivatives["torque_hold_s"] = log.torque_hold_s();
   }
   derivatives["sample_period_s"] = log.sample_period_s();
   report["derivatives"] = derivatives;
@@ -206,6 +213,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   report["covariance"] = {{"method", "newey-west bartlett"},
                           {"lag_samples", r.covariance_lag},
                           {"lag_s", static_cast<double>(r.covariance_lag) * log.sample_period_s()},
+                          {"plug_in_samples", r.covariance_plug_in},
                           {"correlated_samples", r.covariance_correlated}};
 
   nlohmann::json parameters = nlohmann::json::object();
@@ -361,7 +369,9 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const std::optional<std::filesystem::path> beside = request.config ? std::nullopt : run_config_beside(request.log);
   Mechanism mechanism = load_mechanism(request.config ? request.config : beside, request.overrides);
   if (request.coulomb_velocity) mechanism.coulomb_velocity = *request.coulomb_velocity;
-  const IdentificationLog log(request.log, request.read);
+  LogReadOptions read = request.read;
+  if (!read.torque_hold_s) read.torque_hold_s = mechanism.control_period_s;
+  const IdentificationLog log(request.log, read);
   // Least squares streams the samples (memory does not grow with the log); a robust loss
   // reweights every sample at every iteration, so it holds them in memory.
   const bool in_memory = request.options.loss.type != LossSettings::Type::none;
@@ -392,7 +402,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
                            "one by one, or give --config to fit every log with one mechanism)");
         }
       }
-      others.emplace_back(file, request.read);
+      others.emplace_back(file, read);
       const IdentificationLog& other = others.back();
       if (!other.logged_check().agree()) {
         outcome.warnings.push_back(other.source() + ": " + derivative_disagreement(other.logged_check()));
@@ -453,7 +463,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
     outcome.result.statements.push_back(warning);
   }
   if (request.validate) {
-    const IdentificationLog other(*request.validate, request.read);
+    const IdentificationLog other(*request.validate, read);
     if (!other.logged_check().agree()) {
       outcome.warnings.push_back(other.source() + ": " + derivative_disagreement(other.logged_check()));
     }

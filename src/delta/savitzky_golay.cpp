@@ -124,4 +124,12 @@ double SavitzkyGolay::cutoff_hz(double dt) const {
   return 0.5 * (low + high) / dt;
 }
 
+SavitzkyGolaySettings resolved_half_width(SavitzkyGolaySettings settings, double sample_period_s) {
+  if (settings.half_width == 0 && sample_period_s > 0) {
+    const double rows = std::round(kDefaultHalfWindow_s / sample_period_s);
+    settings.half_width = static_cast<int>(std::clamp(rows, static_cast<double>(std::max(settings.order, 1)), 1e6));
+  }
+  return settings;
+}
+
 }  // namespace delta

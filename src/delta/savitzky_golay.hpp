@@ -10,9 +10,17 @@
 namespace delta {
 
 struct SavitzkyGolaySettings {
-  int half_width = 40;  // M [samples]; the window spans 2M+1 samples
-  int order = 4;        // polynomial degree, < 2M+1
+  int half_width = 0;  // M [samples]; the window spans 2M+1 samples. 0: kDefaultHalfWindow_s of the log's rows
+  int order = 4;       // polynomial degree, < 2M+1
 };
+
+/// The default half window [s]: M = 40 samples at 1 kHz, 20 at 500 Hz (docs/identification.md,
+/// "Filter width": about 80 ms is the narrowest window that stays honest with an encoder).
+inline constexpr double kDefaultHalfWindow_s = 0.04;
+
+/// `settings` with a half width of 0 replaced by kDefaultHalfWindow_s over the row spacing
+/// `sample_period_s` [s] (at least the order, so that the window can hold the polynomial).
+SavitzkyGolaySettings resolved_half_width(SavitzkyGolaySettings settings, double sample_period_s);
 
 class SavitzkyGolay {
  public:

@@ -24,7 +24,10 @@ std::string at_time(double t) {
 // Joint-angle sensor with optional noise and encoder quantization.
 class Sensors {
  public:
-  explicit Sensors(const SensorSettings& settings) : settings_(settings), rng_(settings.seed) {}
+  // row_period_s: the time between two logged rows (the torque noise's AR(1) step).
+  Sensors(const SensorSettings& settings, double row_period_s)
+      : settings_(settings), rng_(settings.seed),
+        correlation_(settings.tau_noise_correlation_time_s > 0 ? std::exp(-row_period_s / settings.tau_noise_correlation_time_s) : 0.0) {}
 
   Eigen::Vector3d angle(const Eigen::Vector3d& theta) {
     Eigen::Vector3d sensed = theta;
@@ -41,7 +44,17 @@ class Sensors {
   Eigen::Vector3d logged_torque(const Eigen::Vector3d& tau) {
     Eigen::Vector3d logged = tau;
     if (settings_.tau_noise_std > 0) {
-      for (int i = 0; i < 3; ++i) logged[i] += settings_.tau_noise_std * normal_(rng_);
+      if (correlation_ == 0) {
+        for (int i = 0; i < 3; ++i) logged[i] += settings_.tau_noise_std * normal_(rng_);
+      } else {
+        // AR(1), stationary from the first row: e_k = ρ e_{k-1} + sqrt(1 - ρ²) σ w_k.
+        const double innovation = first_row_ ? 1.0 : std::sqrt(1.0 - correlation_ * correlation_);
+        for (int i = 0; i < 3; ++i) {
+          torque_noise_[i] = (first_row_ ? 0.0 : correlation_ * torque_noise_[i]) + innovation * settings_.tau_noise_std * normal_(rng_);
+        }
+        first_row_ = false;
+        logged += torque_noise_;
+      }
     }
     return logged;
   }
@@ -49,6 +62,9 @@ class Sensors {
  private:
   const SensorSettings& settings_;
   std::mt19937_64 rng_;
+  double correlation_;  // ρ between consecutive logged rows' torque noise
+  Eigen::Vector3d torque_noise_ = Eigen::Vector3d::Zero();  // [N·m]
+  bool first_row_ = true;
   std::normal_distribution<double> normal_{0.0, 1.0};
 };
 
@@ -303,7 +319,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   constexpr double kNearSingular = 0.02;
 
   RunOutcome outcome;
-  Sensors sensors(scenario.sensors);
+  Sensors sensors(scenario.sensors, period * static_cast<double>(scenario.decimation));
   PlantState state{};
   for (int i = 0; i < 3; ++i) {
     state[i] = scenario.initial.theta[i];

@@ -29,6 +29,7 @@ enum class VelocitySource {
 struct SensorSettings {
   double theta_noise_std = 0;       // [rad], Gaussian, added to the sensed angle
   double tau_noise_std = 0;         // [N·m], Gaussian, on the logged torque only
+  double tau_noise_correlation_time_s = 0;  // [s], 0: white; else AR(1), exp(-Δt/τ_c) between logged rows
   long encoder_counts_per_rev = 0;  // 0: no quantization; else θ is rounded to 2π/counts
   std::uint64_t seed = 1;           // same seed, same log, bit for bit
   VelocitySource velocity = VelocitySource::plant;

@@ -23,7 +23,7 @@ Eigen::MatrixXd TriangularFactor::factor() {
 
 NeweyWestAccumulator::NeweyWestAccumulator(int parameters, long lag)
     : lag_(lag), ring_(Eigen::MatrixXd::Zero(parameters, lag + 1)), sum_(Eigen::VectorXd::Zero(parameters)),
-      outer_(Eigen::MatrixXd::Zero(parameters, parameters)) {}
+      outer_(Eigen::MatrixXd::Zero(parameters, parameters)), white_(Eigen::MatrixXd::Zero(parameters, parameters)) {}
 
 void NeweyWestAccumulator::step(const Eigen::Ref<const Eigen::VectorXd>& entering, long slot) {
   const Eigen::Index p = sum_.size();
@@ -44,6 +44,9 @@ void NeweyWestAccumulator::step(const Eigen::Ref<const Eigen::VectorXd>& enterin
 }
 
 void NeweyWestAccumulator::add(const Eigen::Ref<const Eigen::VectorXd>& score) {
+  for (Eigen::Index j = 0; j < score.size(); ++j) {
+    for (Eigen::Index i = j; i < score.size(); ++i) white_(i, j) += score[i] * score[j];
+  }
   step(score, count_ % (lag_ + 1));
   ++count_;
 }

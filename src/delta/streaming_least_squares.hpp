@@ -44,6 +44,8 @@ class NeweyWestAccumulator {
   long count() const { return count_; }
   /// S over the scores added (the boxes that run past the last score included).
   Eigen::MatrixXd meat() const;
+  /// S0 = Σ_k g_k g_kᵀ, the lag-0 part.
+  Eigen::MatrixXd white_meat() const { return white_.selfadjointView<Eigen::Lower>(); }
 
  private:
   void step(const Eigen::Ref<const Eigen::VectorXd>& entering, long leaving_slot);
@@ -51,6 +53,7 @@ class NeweyWestAccumulator {
   Eigen::MatrixXd ring_;   // the last L+1 scores, column (k mod (L+1))
   Eigen::VectorXd sum_;    // s_t, the sum of the ring
   Eigen::MatrixXd outer_;  // Σ_t s_t s_tᵀ
+  Eigen::MatrixXd white_;  // Σ_k g_k g_kᵀ, lower triangle
   long count_ = 0;
 };
 
