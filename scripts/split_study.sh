@@ -46,7 +46,7 @@ plot for [a in "0.04 0.06 0.08"] "$out/splits.csv" using (\$1 == a + 0 ? \$2 : 1
      2.0/3 with lines dt 2 lc "black" title "the paper's 2/3"
 set title "gravity split α_G"
 set ylabel "α_G"
-set yrange [0.478:0.503]
+set yrange [0.47:0.503]
 set key default
 set key left bottom
 plot for [a in "0.04 0.06 0.08"] "$out/splits.csv" using (\$1 == a + 0 ? \$2 : 1/0):7:8 with yerrorlines lw 2 pt 7 title sprintf("A = %.0f mm", a * 1000), \
