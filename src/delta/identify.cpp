@@ -609,7 +609,9 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
     }
     // The bandwidth from the residuals themselves (coloured noise needs a wider one than the
     // rule's), at least the rule's and the derivative filter's reach.
-    result.covariance_plug_in = fits.empty() ? 0.0 : source.score_bandwidth(designs, solutions, options.loss);
+    // (Not with filtered derivatives, where newey_west_lag uses the filter's reach instead: a pass saved.)
+    result.covariance_plug_in =
+        fits.empty() || span.correlated > 0 ? 0.0 : source.score_bandwidth(designs, solutions, options.loss);
     result.covariance_lag = newey_west_lag(span.samples, span.correlated, result.covariance_plug_in);
     const std::vector<Eigen::MatrixXd> honest = source.honest_covariances(designs, solutions, result.covariance_lag, options.loss);
     for (std::size_t f = 0; f < fits.size(); ++f) fits[f]->honest = honest[f];
