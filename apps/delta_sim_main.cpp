@@ -16,21 +16,21 @@
 
 #include <CLI/CLI.hpp>
 
-#include "delta/config.hpp"
-#include "delta/csv.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/errors.hpp"
-#include "delta/escape.hpp"
-#include "delta/excite.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/interrupt.hpp"
-#include "delta/json_reader.hpp"
-#include "delta/output_files.hpp"
-#include "delta/plot_command.hpp"
-#include "delta/mujoco_model.hpp"
-#include "delta/run.hpp"
-#include "delta/sweep_command.hpp"
+#include "delta/io/escape.hpp"
+#include "delta/design/excite.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/io/interrupt.hpp"
+#include "delta/io/json_reader.hpp"
+#include "delta/io/output_files.hpp"
+#include "delta/plot/plot_command.hpp"
+#include "delta/mujoco/mujoco_model.hpp"
+#include "delta/commands/run.hpp"
+#include "delta/commands/sweep_command.hpp"
 #include "delta/version.hpp"
-#include "delta/workspace.hpp"
+#include "delta/design/workspace.hpp"
 
 namespace {
 

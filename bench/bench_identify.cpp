@@ -9,11 +9,11 @@
 
 #include <filesystem>
 
-#include "delta/config.hpp"
-#include "delta/csv.hpp"
-#include "delta/identify.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/identify/identify.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/loop/simulation.hpp"
 
 namespace {
 

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <unistd.h>
 
-#include "delta/config.hpp"
-#include "delta/csv.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/loop/simulation.hpp"
 
 namespace {
 

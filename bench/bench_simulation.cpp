@@ -3,8 +3,8 @@
 //   build/release/bench/delta_sim_bench --benchmark_counters_tabular=true
 #include <benchmark/benchmark.h>
 
-#include "delta/config.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/loop/simulation.hpp"
 
 namespace {
 

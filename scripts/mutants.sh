@@ -19,13 +19,13 @@ trap 'exit 130' INT TERM
 
 # file | text to replace | replacement | what the mistake is
 mutants=(
-  "src/delta/geometry.cpp|Eigen::Vector3d(0.0, std::sin(phi), std::cos(phi))|Eigen::Vector3d(0.0, -std::sin(phi), std::cos(phi))|mirrored arms: u_i = (0, -sin phi, cos phi)"
-  "src/delta/geometry.cpp|geometry.radial[i].cross(kAxialDirection)|kAxialDirection.cross(geometry.radial[i])|joint axis flipped: a_i = e_x x u_i"
-  "src/delta/dynamics.cpp|(3.0 * kPi + 2.0) / (3.0 * kPi + 6.0) * half_disk_mass|0.5 * half_disk_mass|solid half disk: I_d = m R^2 / 2"
-  "src/delta/dynamics.cpp|return 2.0 * disk_radius / (kPi + 2.0);|return 2.0 * disk_radius / kPi;|the paper's Eq. 12: centroid of the arc alone, 2R/pi"
-  "src/delta/dynamics.cpp|disk_inertia(geometry, masses, disk) + tip_mass(split.inertial) * r * r|disk_inertia(geometry, masses, disk) + 2.0 * tip_mass(split.inertial) * r * r|the paper's Eq. 15: I_p doubled"
-  "src/delta/dynamics.cpp|p.rod_coupling = masses.long_rod / 3.0;|p.rod_coupling = masses.long_rod / 6.0;|rigid rod: the B.P cross term halved"
-  "src/delta/dynamics.cpp|masses.platform + 3.0 * masses.short_rod + 3.0 * masses.long_rod;|masses.platform + 3.0 * masses.short_rod + 2.0 * masses.long_rod;|rigid rod: the weight of the long rods lumped like their inertia"
+  "src/delta/model/geometry.cpp|Eigen::Vector3d(0.0, std::sin(phi), std::cos(phi))|Eigen::Vector3d(0.0, -std::sin(phi), std::cos(phi))|mirrored arms: u_i = (0, -sin phi, cos phi)"
+  "src/delta/model/geometry.cpp|geometry.radial[i].cross(kAxialDirection)|kAxialDirection.cross(geometry.radial[i])|joint axis flipped: a_i = e_x x u_i"
+  "src/delta/model/dynamics.cpp|(3.0 * kPi + 2.0) / (3.0 * kPi + 6.0) * half_disk_mass|0.5 * half_disk_mass|solid half disk: I_d = m R^2 / 2"
+  "src/delta/model/dynamics.cpp|return 2.0 * disk_radius / (kPi + 2.0);|return 2.0 * disk_radius / kPi;|the paper's Eq. 12: centroid of the arc alone, 2R/pi"
+  "src/delta/model/dynamics.cpp|disk_inertia(geometry, masses, disk) + tip_mass(split.inertial) * r * r|disk_inertia(geometry, masses, disk) + 2.0 * tip_mass(split.inertial) * r * r|the paper's Eq. 15: I_p doubled"
+  "src/delta/model/dynamics.cpp|p.rod_coupling = masses.long_rod / 3.0;|p.rod_coupling = masses.long_rod / 6.0;|rigid rod: the B.P cross term halved"
+  "src/delta/model/dynamics.cpp|masses.platform + 3.0 * masses.short_rod + 3.0 * masses.long_rod;|masses.platform + 3.0 * masses.short_rod + 2.0 * masses.long_rod;|rigid rod: the weight of the long rods lumped like their inertia"
 )
 
 printf '%-70s %-9s %s\n' "mutant" "result" "first failing tests"

@@ -14,7 +14,7 @@ for file in bin/delta-sim share/man/man1/delta-sim.1 share/bash-completion/compl
             share/delta-sim/schemas/identify-report.schema.json share/delta-sim/schemas/sweep.schema.json \
             share/doc/delta-sim/README.md share/doc/delta-sim/model.md share/doc/delta-sim/formats.md \
             share/doc/delta-sim/identification.md share/doc/delta-sim/plotting.md \
-            lib/libdelta_sim.a include/delta/simulation.hpp include/delta/version.hpp \
+            lib/libdelta_sim.a include/delta/loop/simulation.hpp include/delta/version.hpp \
             lib/cmake/delta_sim/delta_simConfig.cmake lib/cmake/delta_sim/delta_simConfigVersion.cmake; do
   [ -f "$prefix/$file" ] || { echo "test_install: $file not installed" >&2; exit 1; }
 done

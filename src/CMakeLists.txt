@@ -11,48 +11,50 @@ endforeach()
 configure_file(delta/generated_schemas.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/generated_schemas.hpp @ONLY)
 
 add_library(delta_sim STATIC
-  delta/config.cpp
-  delta/controller.cpp
-  delta/crc32.cpp
-  delta/csv.cpp
-  delta/escape.cpp
-  delta/excite.cpp
-  delta/dynamics.cpp
-  delta/geometry.cpp
-  delta/gnuplot.cpp
-  delta/identification_data.cpp
-  delta/identify.cpp
-  delta/identify_command.cpp
-  delta/input_files.cpp
-  delta/interrupt.cpp
-  delta/threads.cpp
-  delta/json_reader.cpp
-  delta/kinematics.cpp
-  delta/linear_fit.cpp
-  delta/mujoco_model.cpp
-  delta/output_files.cpp
-  delta/plant.cpp
-  delta/plant_kernel.cpp
-  delta/plant_stepper.cpp
-  delta/plot_command.cpp
-  delta/plot_identify.cpp
-  delta/plot_run.cpp
-  delta/plot_sweep.cpp
-  delta/plot_workspace.cpp
-  delta/regressor.cpp
-  delta/row_spool.cpp
-  delta/robust_covariance.cpp
-  delta/streaming_least_squares.cpp
-  delta/run.cpp
-  delta/savitzky_golay.cpp
-  delta/shortest_double.cpp
-  delta/schemas.cpp
-  delta/simulation.cpp
-  delta/sweep.cpp
-  delta/sweep_command.cpp
-  delta/trajectory.cpp
-  delta/workspace.cpp
-  delta/haptics.cpp
+  # Unity batches of 8 in this order: kept as it was before the folders (another order makes GCC 12
+  # see a false use-after-free inside Eigen); src/delta/README.md lists the files by folder.
+  delta/commands/config.cpp
+  delta/sim/controller.cpp
+  delta/io/crc32.cpp
+  delta/io/csv.cpp
+  delta/io/escape.cpp
+  delta/design/excite.cpp
+  delta/model/dynamics.cpp
+  delta/model/geometry.cpp
+  delta/plot/gnuplot.cpp
+  delta/identify/identification_data.cpp
+  delta/identify/identify.cpp
+  delta/commands/identify_command.cpp
+  delta/io/input_files.cpp
+  delta/io/interrupt.cpp
+  delta/io/threads.cpp
+  delta/io/json_reader.cpp
+  delta/model/kinematics.cpp
+  delta/identify/linear_fit.cpp
+  delta/mujoco/mujoco_model.cpp
+  delta/io/output_files.cpp
+  delta/sim/plant.cpp
+  delta/sim/plant_kernel.cpp
+  delta/loop/plant_stepper.cpp
+  delta/plot/plot_command.cpp
+  delta/plot/plot_identify.cpp
+  delta/plot/plot_run.cpp
+  delta/plot/plot_sweep.cpp
+  delta/plot/plot_workspace.cpp
+  delta/model/regressor.cpp
+  delta/identify/row_spool.cpp
+  delta/identify/robust_covariance.cpp
+  delta/identify/streaming_least_squares.cpp
+  delta/commands/run.cpp
+  delta/identify/savitzky_golay.cpp
+  delta/io/shortest_double.cpp
+  delta/io/schemas.cpp
+  delta/loop/simulation.cpp
+  delta/commands/sweep.cpp
+  delta/commands/sweep_command.cpp
+  delta/sim/trajectory.cpp
+  delta/design/workspace.cpp
+  delta/sim/haptics.cpp
 )
 add_library(delta_sim::delta_sim ALIAS delta_sim)
 # No FMA contraction: the hot functions have an AVX2 clone beside the baseline one
@@ -72,7 +74,7 @@ target_link_libraries(delta_sim
 
 # The MuJoCo plant, when MuJoCo is there (Debian libmujoco-dev); everything else builds without it.
 if(DELTA_MUJOCO_FOUND)
-  target_sources(delta_sim PRIVATE delta/mujoco_plant.cpp)
+  target_sources(delta_sim PRIVATE delta/mujoco/mujoco_plant.cpp)
   target_compile_definitions(delta_sim PUBLIC DELTA_HAVE_MUJOCO)
   target_include_directories(delta_sim PRIVATE ${DELTA_MUJOCO_INCLUDE_DIR})
   target_link_libraries(delta_sim PRIVATE ${DELTA_MUJOCO_LIBRARY})

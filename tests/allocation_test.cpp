@@ -12,11 +12,11 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "delta/config.hpp"
-#include "delta/csv.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/simulation.hpp"
-#include "delta/workspace.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/loop/simulation.hpp"
+#include "delta/design/workspace.hpp"
 
 namespace {
 std::atomic<long> g_allocations{0};

@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/json_reader.hpp"
+#include "delta/io/json_reader.hpp"
 
 namespace {
 

@@ -5,8 +5,8 @@
 
 #include <numbers>
 
-#include "delta/dynamics.hpp"
-#include "delta/kinematics.hpp"
+#include "delta/model/dynamics.hpp"
+#include "delta/model/kinematics.hpp"
 #include "test_support.hpp"
 
 namespace delta {

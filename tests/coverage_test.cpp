@@ -14,13 +14,13 @@
 #include <string>
 #include <vector>
 
-#include "delta/config.hpp"
-#include "delta/csv.hpp"
-#include "delta/identification_data.hpp"
-#include "delta/identify.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/regressor.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/identify/identification_data.hpp"
+#include "delta/identify/identify.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/model/regressor.hpp"
+#include "delta/loop/simulation.hpp"
 #include "test_support.hpp"
 
 namespace delta {

@@ -1,6 +1,6 @@
 // The dynamic models against an independent Lagrangian built body by body from positions only
 // (forward kinematics and arm tips, velocities by central differences), plus invariants.
-#include "delta/dynamics.hpp"
+#include "delta/model/dynamics.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,10 +22,10 @@
 #pragma GCC diagnostic pop
 #endif
 
-#include "delta/kinematics.hpp"
+#include "delta/model/kinematics.hpp"
 #include "delta/errors.hpp"
-#include "delta/plant.hpp"
-#include "delta/plant_kernel.hpp"
+#include "delta/sim/plant.hpp"
+#include "delta/sim/plant_kernel.hpp"
 #include "test_support.hpp"
 
 namespace delta {

@@ -9,11 +9,11 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/config.hpp"
-#include "delta/dynamics.hpp"
-#include "delta/excite.hpp"
-#include "delta/kinematics.hpp"
-#include "delta/trajectory.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/model/dynamics.hpp"
+#include "delta/design/excite.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/sim/trajectory.hpp"
 
 namespace delta {
 namespace {

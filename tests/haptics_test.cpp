@@ -11,10 +11,10 @@
 
 #include <Eigen/LU>
 
-#include "delta/config.hpp"
-#include "delta/haptics.hpp"
-#include "delta/kinematics.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/sim/haptics.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/loop/simulation.hpp"
 #include "test_support.hpp"
 
 namespace delta {

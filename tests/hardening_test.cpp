@@ -10,7 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/csv.hpp"
+#include "delta/io/csv.hpp"
 
 namespace delta {
 namespace {

@@ -11,14 +11,14 @@
 #include <Eigen/QR>
 #include <nlohmann/json.hpp>
 
-#include "delta/config.hpp"
+#include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
-#include "delta/identification_data.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/kinematics.hpp"
-#include "delta/row_spool.hpp"
-#include "delta/streaming_least_squares.hpp"
-#include "delta/simulation.hpp"
+#include "delta/identify/identification_data.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/identify/row_spool.hpp"
+#include "delta/identify/streaming_least_squares.hpp"
+#include "delta/loop/simulation.hpp"
 #include "test_support.hpp"
 
 namespace delta {

@@ -15,12 +15,12 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/csv.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/errors.hpp"
-#include "delta/output_files.hpp"
-#include "delta/sweep.hpp"
-#include "delta/sweep_command.hpp"
-#include "delta/threads.hpp"
+#include "delta/io/output_files.hpp"
+#include "delta/commands/sweep.hpp"
+#include "delta/commands/sweep_command.hpp"
+#include "delta/io/threads.hpp"
 
 namespace delta {
 namespace {

@@ -1,4 +1,4 @@
-#include "delta/kinematics.hpp"
+#include "delta/model/kinematics.hpp"
 
 #include <gtest/gtest.h>
 

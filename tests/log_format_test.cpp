@@ -10,10 +10,10 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/csv.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/errors.hpp"
-#include "delta/input_files.hpp"
-#include "delta/run.hpp"
+#include "delta/io/input_files.hpp"
+#include "delta/commands/run.hpp"
 
 namespace delta {
 namespace {

@@ -9,12 +9,12 @@
 #include <vector>
 
 #include "cli_support.hpp"
-#include "delta/config.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/mujoco_model.hpp"
-#include "delta/mujoco_plant.hpp"
-#include "delta/run.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/mujoco/mujoco_model.hpp"
+#include "delta/mujoco/mujoco_plant.hpp"
+#include "delta/commands/run.hpp"
+#include "delta/loop/simulation.hpp"
 #include "test_support.hpp"
 
 namespace delta {

@@ -12,10 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/config.hpp"
+#include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
-#include "delta/output_files.hpp"
-#include "delta/run.hpp"
+#include "delta/io/output_files.hpp"
+#include "delta/commands/run.hpp"
 
 namespace delta {
 namespace {

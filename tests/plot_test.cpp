@@ -8,10 +8,10 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/csv.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/errors.hpp"
-#include "delta/gnuplot.hpp"
-#include "delta/plot.hpp"
+#include "delta/plot/gnuplot.hpp"
+#include "delta/plot/plot.hpp"
 
 namespace delta {
 namespace {

@@ -8,11 +8,11 @@
 
 #include <nlohmann/json.hpp>
 
-#include "delta/config.hpp"
+#include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
-#include "delta/identify_command.hpp"
-#include "delta/run.hpp"
-#include "delta/schemas.hpp"
+#include "delta/commands/identify_command.hpp"
+#include "delta/commands/run.hpp"
+#include "delta/io/schemas.hpp"
 #include "test_support.hpp"
 
 namespace delta {

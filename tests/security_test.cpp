@@ -10,8 +10,8 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/escape.hpp"
-#include "delta/gnuplot.hpp"
+#include "delta/io/escape.hpp"
+#include "delta/plot/gnuplot.hpp"
 
 namespace delta {
 namespace {

@@ -2,7 +2,7 @@
 // the values a log holds, and the edges (powers of ten and two and their neighbours, integers,
 // the irregular spacing at powers of two, subnormals, zeros, infinities, NaN). The CRC-32 against
 // zlib's over every length and alignment the folding path and its tail can meet.
-#include "delta/shortest_double.hpp"
+#include "delta/io/shortest_double.hpp"
 
 #include <gtest/gtest.h>
 #include <zlib.h>
@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "delta/crc32.hpp"
+#include "delta/io/crc32.hpp"
 
 namespace delta {
 namespace {

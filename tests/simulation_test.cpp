@@ -1,6 +1,6 @@
 // Closed-loop runs: the paper's < 3 mm, the error dynamics with a perfect model, PD versus
 // computed torque, energy conservation, integrator order, sensors, and replay.
-#include "delta/simulation.hpp"
+#include "delta/loop/simulation.hpp"
 
 #include <gtest/gtest.h>
 
@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "delta/config.hpp"
+#include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
 #include "test_support.hpp"
 

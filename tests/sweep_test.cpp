@@ -8,11 +8,11 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/csv.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/errors.hpp"
-#include "delta/schemas.hpp"
-#include "delta/sweep.hpp"
-#include "delta/sweep_command.hpp"
+#include "delta/io/schemas.hpp"
+#include "delta/commands/sweep.hpp"
+#include "delta/commands/sweep_command.hpp"
 
 namespace delta {
 namespace {

@@ -7,9 +7,9 @@
 
 #include <Eigen/Core>
 
-#include "delta/dynamics.hpp"
-#include "delta/geometry.hpp"
-#include "delta/simulation.hpp"
+#include "delta/model/dynamics.hpp"
+#include "delta/model/geometry.hpp"
+#include "delta/loop/simulation.hpp"
 
 namespace delta::test {
 

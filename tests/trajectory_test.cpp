@@ -1,6 +1,6 @@
 // Trajectories: derivatives against central differences, the paper's Eq. 26, and the desired
 // joint motion from the inverse geometric model (θ̇_d = J⁻¹Ẋ_d, θ̈_d = J⁻¹(Ẍ_d - J̇θ̇_d)).
-#include "delta/trajectory.hpp"
+#include "delta/sim/trajectory.hpp"
 
 #include <gtest/gtest.h>
 

@@ -10,11 +10,11 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
-#include "delta/config.hpp"
-#include "delta/csv.hpp"
-#include "delta/dynamics.hpp"
-#include "delta/kinematics.hpp"
-#include "delta/workspace.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/model/dynamics.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/design/workspace.hpp"
 
 namespace delta {
 namespace {

@@ -4,9 +4,9 @@
 #include <cstdio>
 #include <exception>
 
-#include "delta/config.hpp"
-#include "delta/kinematics.hpp"
-#include "delta/simulation.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/loop/simulation.hpp"
 #include "delta/version.hpp"
 
 int main(int argc, char** argv) {

@@ -11,9 +11,9 @@
 #include <string>
 #include <vector>
 
-#include "delta/config.hpp"
+#include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
-#include "delta/simulation.hpp"
+#include "delta/loop/simulation.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string input(reinterpret_cast<const char*>(data), size);

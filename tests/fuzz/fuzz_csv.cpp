@@ -8,9 +8,9 @@
 #include <sstream>
 #include <string>
 
-#include "delta/csv.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/errors.hpp"
-#include "delta/identify.hpp"
+#include "delta/identify/identify.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   const std::string text(reinterpret_cast<const char*>(data), size);

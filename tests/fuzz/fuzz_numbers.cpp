@@ -13,8 +13,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "delta/crc32.hpp"
-#include "delta/shortest_double.hpp"
+#include "delta/io/crc32.hpp"
+#include "delta/io/shortest_double.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (delta::crc32_update(0, data, size) != static_cast<std::uint32_t>(crc32(0, data, static_cast<uInt>(size)))) std::abort();

@@ -15,9 +15,9 @@
 #include <nlohmann/json.hpp>
 
 #include "delta/errors.hpp"
-#include "delta/gnuplot.hpp"
-#include "delta/mujoco_model.hpp"
-#include "delta/plot.hpp"
+#include "delta/plot/gnuplot.hpp"
+#include "delta/mujoco/mujoco_model.hpp"
+#include "delta/plot/plot.hpp"
 
 namespace {
 

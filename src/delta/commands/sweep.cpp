@@ -1,0 +1,347 @@
+#include "delta/commands/sweep.hpp"
+
+#include <cmath>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include "delta/errors.hpp"
+#include "delta/io/input_files.hpp"
+#include "delta/io/interrupt.hpp"
+#include "delta/io/hash.hpp"
+#include "delta/io/json_reader.hpp"
+#include "delta/io/schemas.hpp"
+
+namespace delta {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+namespace {
+
+constexpr double kMaxPoints = 1e7;  // far above any study; a typo in `steps` should not hang
+
+// {from, to, steps}: evenly spaced, both ends exact; integers when the ends are and the step is.
+std::vector<Json> range_values(const Json& range) {
+  const long steps = range["steps"].get<long>();
+  const double from = range["from"].get<double>();
+  const double to = range["to"].get<double>();
+  const bool integral = range["from"].is_number_integer() && range["to"].is_number_integer() &&
+                        (steps == 1 || (range["to"].get<long>() - range["from"].get<long>()) % (steps - 1) == 0);
+  std::vector<Json> values;
+  for (long i = 0; i < steps; ++i) {
+    const double value = steps == 1 ? from : i == steps - 1 ? to : from + (to - from) * static_cast<double>(i) / static_cast<double>(steps - 1);
+    if (integral) {
+      values.emplace_back(static_cast<long>(std::llround(value)));
+    } else {
+      values.emplace_back(value);
+    }
+  }
+  return values;
+}
+
+// Uniform in [0, 1) from 53 random bits: the same on every platform (std::uniform_real_distribution
+// is not specified bit for bit).
+double unit_uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) * 0x1.0p-53; }
+
+// Uniform in [0, n) without modulo bias.
+std::uint64_t bounded(std::mt19937_64& rng, std::uint64_t n) {
+  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
+  std::uint64_t x = rng();
+  while (x >= limit) x = rng();
+  return x % n;
+}
+
+SweepDefinition definition_from(const Json& resolved, const std::string& source) {
+  SweepDefinition sweep;
+  sweep.source = source;
+  sweep.resolved = resolved;
+  sweep.base = resolved["base"];
+  sweep.base_directory = resolved["base_directory"].get<std::string>();
+  const std::string mode = resolved["mode"].get<std::string>();
+  sweep.mode = mode == "zip" ? SweepMode::zip : mode == "random" ? SweepMode::random : SweepMode::grid;
+  sweep.samples = resolved["samples"].get<long>();
+  sweep.seed = resolved["seed"].get<std::uint64_t>();
+  sweep.latin_hypercube = resolved["latin_hypercube"].get<bool>();
+  sweep.keep_logs = resolved["keep_logs"].get<bool>();
+  for (const Json& entry : resolved["parameters"]) {
+    SweepParameter parameter;
+    parameter.path = entry[0].get<std::string>();
+    const Json& spec = entry[1];
+    if (sweep.mode == SweepMode::random) {
+      parameter.from = spec["from"].get<double>();
+      parameter.to = spec["to"].get<double>();
+    } else if (spec.is_array()) {
+      parameter.values.assign(spec.begin(), spec.end());
+    } else {
+      parameter.values = range_values(spec);
+    }
+    sweep.parameters.push_back(std::move(parameter));
+  }
+  return sweep;
+}
+
+}  // namespace
+
+namespace {
+
+std::vector<std::string> prefixed(std::vector<std::string> lines, const std::string& prefix) {
+  for (std::string& line : lines) line = prefix + line;
+  return lines;
+}
+
+// The rules the schema cannot say, for a sweep file and a manifest alike: dotted paths, steps in
+// grid and zip, lists of equal length in zip, {from <= to} only in random mode, a bounded grid.
+// Returns the parameters in order as [path, spec] pairs.
+Json checked_parameters(const nlohmann::ordered_json& parameters, const std::string& mode, const std::string& source) {
+  auto fail = [&](const std::string& path, const std::string& message) -> void {
+    throw InputError(source + ": " + path + ": " + message);
+  };
+  Json resolved = Json::array();
+  std::size_t zip_length = 0;
+  std::string zip_first;
+  double points = 1;
+  for (const auto& [path, ordered_spec] : parameters.items()) {
+    const std::string where = "parameters." + path;
+    if (path.empty() || path.front() == '.' || path.back() == '.' || path.find("..") != std::string::npos) {
+      fail(where, "expected a dotted config path such as controller.kp");
+    }
+    const Json spec = Json::parse(ordered_spec.dump());
+    if (spec.is_object() && spec.contains("from") && spec.contains("to")) {
+      const double from = spec["from"].get<double>(), to = spec["to"].get<double>();
+      if (!std::isfinite(from) || !std::isfinite(to) || !std::isfinite(to - from)) {
+        fail(where, "from = " + format_number(from) + ", to = " + format_number(to) +
+                        ": expected finite numbers less than 1.7e308 apart (the values between them must be numbers)");
+      }
+    }
+    if (mode == "random") {
+      if (spec.is_array()) fail(where, "random mode draws from an interval: give {\"from\": a, \"to\": b}, not a list");
+      if (spec.contains("steps")) fail(where + ".steps", "only grid and zip use steps (random mode draws `samples` points)");
+      if (!(spec["from"].get<double>() <= spec["to"].get<double>())) fail(where, "expected from <= to");
+    } else if (spec.is_object() && !spec.contains("steps")) {
+      fail(where + ".steps", "missing (expected how many values from `from` to `to`, at least 1)");
+    }
+    const std::size_t count = spec.is_array() ? spec.size() : spec.is_object() && spec.contains("steps") ? spec["steps"].get<std::size_t>() : 1;
+    if (mode == "zip") {
+      if (zip_first.empty()) {
+        zip_first = path;
+        zip_length = count;
+      } else if (count != zip_length) {
+        fail(where, "zip needs lists of equal length: " + std::to_string(count) + " values here, " +
+                        std::to_string(zip_length) + " for " + zip_first);
+      }
+    }
+    points *= static_cast<double>(count);
+    resolved.push_back(Json::array({path, spec}));
+  }
+  if (mode == "grid" && points > kMaxPoints) {
+    fail("parameters", "the grid has " + format_number(points, 4) + " points; at most " + format_number(kMaxPoints) + " are allowed");
+  }
+  return resolved;
+}
+
+}  // namespace
+
+SweepDefinition read_sweep(const fs::path& file) {
+  const std::string source = file.string();
+  const std::string text = read_text_file(file);
+  const Json document = parse_json_text(text, source);
+  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  if (!document.contains("base") && !document.contains("parameters")) {
+    throw InputError(source + ": not a sweep file (it has neither `base` nor `parameters`; a config is run "
+                              "with `delta-sim run`, swept with a sweep file naming it as its base)");
+  }
+  std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
+  if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), source + ": "));
+  const std::string mode = document.value("mode", "grid");
+
+  Json resolved;
+  resolved["mode"] = mode;
+  resolved["samples"] = document.value("samples", 0L);
+  resolved["seed"] = document.value("seed", std::uint64_t{1});
+  resolved["latin_hypercube"] = document.value("latin_hypercube", false);
+  resolved["keep_logs"] = document.value("keep_logs", false);
+  if (mode == "random" && !document.contains("samples")) {
+    throw InputError(source + ": samples: missing (random mode draws `samples` points)");
+  }
+
+  // The base: a file (relative to the sweep file) or inline.
+  const fs::path sweep_folder = fs::absolute(file).parent_path();
+  if (document["base"].is_string()) {
+    const fs::path base_file = sweep_folder / document["base"].get<std::string>();
+    resolved["base"] = read_json_file(base_file);
+    if (!resolved["base"].is_object()) throw InputError(base_file.string() + ": expected a JSON object at the top level");
+    resolved["base_file"] = base_file.lexically_normal().string();
+    resolved["base_directory"] = base_file.parent_path().lexically_normal().string();
+  } else {
+    resolved["base"] = document["base"];
+    resolved["base_directory"] = sweep_folder.lexically_normal().string();
+  }
+
+  // Parameters in the file's order (nlohmann::json sorts keys; ordered_json keeps them).
+  resolved["parameters"] = checked_parameters(nlohmann::ordered_json::parse(text)["parameters"], mode, source);
+  return definition_from(resolved, source);
+}
+
+SweepDefinition sweep_from_resolved(const Json& resolved, const std::string& source) {
+  // A manifest is input like any file: the sweep file's schema, rules and limits, rebuilt from it.
+  const std::string where = source + ": definition";
+  auto fail = [&](const std::string& message) -> void { throw InputError(where + message); };
+  if (!resolved.is_object()) fail(": expected an object (the sweep as delta-sim wrote it)");
+  for (const char* key : {"base", "base_directory", "mode", "parameters", "samples", "seed", "latin_hypercube", "keep_logs"}) {
+    if (!resolved.contains(key)) fail("." + std::string(key) + ": missing (not a sweep manifest written by delta-sim)");
+  }
+  if (!resolved["base"].is_object()) fail(".base: expected the base config as an object");
+  if (!resolved["base_directory"].is_string()) fail(".base_directory: expected a folder name");
+  if (!resolved["parameters"].is_array()) fail(".parameters: expected a list of [path, values] pairs");
+  nlohmann::ordered_json parameters = nlohmann::ordered_json::object();
+  for (std::size_t i = 0; i < resolved["parameters"].size(); ++i) {
+    const Json& entry = resolved["parameters"][i];
+    const std::string at = ".parameters[" + std::to_string(i) + "]";
+    if (!entry.is_array() || entry.size() != 2 || !entry[0].is_string()) fail(at + ": expected a [path, values] pair");
+    const std::string path = entry[0].get<std::string>();
+    if (parameters.contains(path)) fail(at + ": " + path + " is swept twice");
+    parameters[path] = nlohmann::ordered_json::parse(entry[1].dump());
+  }
+  Json document = {{"base", resolved["base"]}, {"mode", resolved["mode"]}, {"seed", resolved["seed"]},
+                   {"latin_hypercube", resolved["latin_hypercube"]}, {"keep_logs", resolved["keep_logs"]},
+                   {"parameters", Json::parse(parameters.dump())}};
+  const bool random = resolved["mode"] == "random";
+  if (random || resolved["samples"] != 0) document["samples"] = resolved["samples"];
+  std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
+  if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), where + ": "));
+  if (random && !document.contains("samples")) fail(".samples: missing (random mode draws `samples` points)");
+  Json checked = resolved;
+  checked["parameters"] = checked_parameters(parameters, resolved["mode"].get<std::string>(), where);
+  try {
+    return definition_from(checked, source);
+  } catch (const Json::exception& error) {
+    throw InputError(where + ": not a sweep definition written by delta-sim (" + std::string(error.what()) + ")");
+  }
+}
+
+std::string sweep_hash(const SweepDefinition& sweep) {
+  Json key = sweep.resolved;
+  key.erase("base_file");  // where the base came from does not change the points or the runs
+  return Fnv1a().add(key.dump()).hex();
+}
+
+std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
+  const std::size_t dimensions = sweep.parameters.size();
+  std::vector<std::vector<Json>> points;
+  if (sweep.mode == SweepMode::zip) {
+    const std::size_t n = sweep.parameters.front().values.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      std::vector<Json>& point = points.emplace_back();
+      for (const SweepParameter& p : sweep.parameters) point.push_back(p.values[i]);
+    }
+  } else if (sweep.mode == SweepMode::grid) {
+    std::size_t n = 1;
+    for (const SweepParameter& p : sweep.parameters) n *= p.values.size();
+    points.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i % 65536 == 0) throw_if_interrupted("sweep");
+      std::vector<Json> point(dimensions);
+      std::size_t rest = i;
+      for (std::size_t d = dimensions; d-- > 0;) {  // the last parameter varies fastest
+        const std::vector<Json>& values = sweep.parameters[d].values;
+        point[d] = values[rest % values.size()];
+        rest /= values.size();
+      }
+      points.push_back(std::move(point));
+    }
+  } else {
+    const auto n = static_cast<std::size_t>(sweep.samples);
+    std::mt19937_64 rng(sweep.seed);
+    std::vector<std::vector<double>> unit(dimensions, std::vector<double>(n));
+    for (std::size_t d = 0; d < dimensions; ++d) {
+      if (sweep.latin_hypercube) {
+        std::vector<std::size_t> strata(n);
+        for (std::size_t i = 0; i < n; ++i) strata[i] = i;
+        for (std::size_t i = n; i > 1; --i) std::swap(strata[i - 1], strata[bounded(rng, i)]);  // Fisher-Yates
+        for (std::size_t i = 0; i < n; ++i) {
+          unit[d][i] = (static_cast<double>(strata[i]) + unit_uniform(rng)) / static_cast<double>(n);
+        }
+      } else {
+        for (std::size_t i = 0; i < n; ++i) unit[d][i] = unit_uniform(rng);
+      }
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      if (i % 65536 == 0) throw_if_interrupted("sweep");
+      std::vector<Json>& point = points.emplace_back();
+      for (std::size_t d = 0; d < dimensions; ++d) {
+        const SweepParameter& p = sweep.parameters[d];
+        point.emplace_back(p.from + (p.to - p.from) * unit[d][i]);
+      }
+    }
+  }
+  return points;
+}
+
+std::string run_name(std::size_t index, std::size_t total) {
+  std::size_t width = 4;
+  for (std::size_t limit = 10000; total > limit; limit *= 10) ++width;
+  std::string digits = std::to_string(index);
+  if (digits.size() < width) digits.insert(0, width - digits.size(), '0');
+  return "run-" + digits;
+}
+
+std::string describe_point(const SweepDefinition& sweep, const std::vector<Json>& values) {
+  std::string text;
+  for (std::size_t p = 0; p < sweep.parameters.size(); ++p) {
+    if (!text.empty()) text += ", ";
+    text += sweep.parameters[p].path + "=" + describe_json_value(values[p]);
+  }
+  return text;
+}
+
+LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::size_t total,
+                        const std::vector<Json>& values, bool check_scenario) {
+  const std::string label = sweep.source + " " + run_name(index, total);
+  Json document = sweep.base;
+  const std::string where = label + " [" + describe_point(sweep, values) + "]";
+  for (std::size_t p = 0; p < sweep.parameters.size(); ++p) {
+    set_config_value(document, sweep.parameters[p].path, values[p], where);
+  }
+  auto locate = [&](std::string line) {  // "label: path = ..." -> "label [values]: path = ..."
+    if (line.rfind(label, 0) == 0) return line.replace(0, label.size(), where);
+    return where + ": " + line;
+  };
+  try {
+    LoadedConfig config = read_config(document, label, sweep.base_directory);
+    std::vector<std::string> problems;
+    if (check_scenario) problems = scenario_problems(config.scenario);
+    if (!problems.empty()) {
+      throw InputProblems(std::move(problems));
+    }
+    return config;
+  } catch (const InputProblems& error) {
+    std::vector<std::string> problems = error.problems();
+    for (std::string& line : problems) line = locate(line);
+    throw InputProblems(std::move(problems));
+  } catch (const InputError& error) {
+    throw InputError(locate(error.what()));
+  }
+}
+
+Shard parse_shard(const std::string& text) {
+  const auto slash = text.find('/');
+  Shard shard;
+  try {
+    if (slash == std::string::npos) throw std::invalid_argument("no slash");
+    std::size_t used = 0;
+    shard.index = std::stol(text.substr(0, slash), &used);
+    if (used != slash) throw std::invalid_argument("K");
+    const std::string count = text.substr(slash + 1);
+    shard.count = std::stol(count, &used);
+    if (used != count.size()) throw std::invalid_argument("N");
+  } catch (const std::exception&) {
+    throw InputError("--shard " + text + ": expected K/N, e.g. 0/4 (this process runs points K, K+N, K+2N, ...)");
+  }
+  if (shard.count < 1 || shard.index < 0 || shard.index >= shard.count) {
+    throw InputError("--shard " + text + ": expected K/N with N >= 1 and 0 <= K < N");
+  }
+  return shard;
+}
+
+}  // namespace delta

@@ -1,0 +1,58 @@
+#pragma once
+// `delta-sim sweep`: runs a sweep's points on worker threads, one folder per run (run-0007/ with
+// its summary.json, and log.csv when keep_logs), and keeps results.csv (one row per point) valid
+// at every moment; resumes by config hash; `--shard K/N` and `--merge` split it over machines.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "delta/io/output_files.hpp"
+#include "delta/commands/sweep.hpp"
+#include "delta/io/threads.hpp"
+
+namespace delta {
+
+struct SweepOptions {
+  int jobs = 0;  // worker threads; 0: one per core
+  Shard shard;
+  std::filesystem::path out;  // the sweep's folder
+  bool quiet = false;         // no progress on stderr
+  LockWait wait = LockWait::fail;
+};
+
+struct SweepOutcome {
+  std::size_t points = 0;   // this shard's
+  std::size_t skipped = 0;  // complete from an earlier invocation, not run again
+  std::size_t ok = 0, failed = 0, interrupted = 0, pending = 0;  // every point of the shard
+  int interrupted_by = 0;                                          // a signal stopped the sweep
+  double wall_time_s = 0;
+  std::filesystem::path results_file;
+};
+
+/// The columns of results.csv: run, status, each swept path, the metrics, error.
+std::vector<std::string> results_columns(const SweepDefinition& sweep);
+
+/// Checks every point of the shard first (InputProblems, one line per bad point naming it and the
+/// key; nothing run), locks the folder, skips points whose summary is complete with the same
+/// config hash, runs the rest. IoError when outputs cannot be written (the sweep stops); Interrupted
+/// when SIGINT/SIGTERM arrives before the first run (while the points are laid out or checked).
+SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options);
+
+struct MergeOutcome {
+  std::size_t points = 0, ok = 0, failed = 0, other = 0;  // other: missing, pending, interrupted
+  std::size_t refused_count = 0;      // run folders not merged: links, or another point's config_hash
+  std::vector<std::string> refused;   // the first 20 of them, each "<folder>: <why>"
+  std::filesystem::path results_file;
+};
+
+/// Gathers the results of shards (each folder a `sweep --shard` output of the same sweep) into
+/// `out`/results.csv, one row per point of the sweep; points no folder completed are "missing".
+/// A run folder counts only if it is a real folder (symlinks are not followed) whose summary states
+/// its point's config_hash (rebuilt from the manifest); the manifests are checked like sweep files.
+MergeOutcome merge_sweeps(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out,
+                          LockWait wait);
+
+/// The console's closing line for a sweep.
+std::string sweep_summary_text(const SweepOutcome& outcome);
+
+}  // namespace delta

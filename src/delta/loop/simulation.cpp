@@ -1,0 +1,484 @@
+#include "delta/loop/simulation.hpp"
+
+#include <cmath>
+#include <iomanip>
+#include <numbers>
+#include <optional>
+#include <random>
+#include <sstream>
+
+#include "delta/errors.hpp"
+#include "delta/loop/plant_stepper.hpp"
+#include "delta/io/interrupt.hpp"
+
+namespace delta {
+
+namespace {
+
+std::string at_time(double t) {
+  std::ostringstream out;
+  out.precision(6);
+  out << "t = " << t << " s: ";
+  return out.str();
+}
+
+// Joint-angle sensor with optional noise and encoder quantization.
+class Sensors {
+ public:
+  // row_period_s: the time between two logged rows (the torque noise's AR(1) step).
+  Sensors(const SensorSettings& settings, double row_period_s)
+      : settings_(settings), rng_(settings.seed),
+        correlation_(settings.tau_noise_correlation_time_s > 0 ? std::exp(-row_period_s / settings.tau_noise_correlation_time_s) : 0.0) {}
+
+  Eigen::Vector3d angle(const Eigen::Vector3d& theta) {
+    Eigen::Vector3d sensed = theta;
+    if (settings_.theta_noise_std > 0) {
+      for (int i = 0; i < 3; ++i) sensed[i] += settings_.theta_noise_std * normal_(rng_);
+    }
+    if (settings_.encoder_counts_per_rev > 0) {
+      const double count = 2.0 * std::numbers::pi / static_cast<double>(settings_.encoder_counts_per_rev);
+      for (int i = 0; i < 3; ++i) sensed[i] = count * std::round(sensed[i] / count);
+    }
+    return sensed;
+  }
+
+  Eigen::Vector3d logged_torque(const Eigen::Vector3d& tau) {
+    Eigen::Vector3d logged = tau;
+    if (settings_.tau_noise_std > 0) {
+      if (correlation_ == 0) {
+        for (int i = 0; i < 3; ++i) logged[i] += settings_.tau_noise_std * normal_(rng_);
+      } else {
+        // AR(1), stationary from the first row: e_k = ρ e_{k-1} + sqrt(1 - ρ²) σ w_k.
+        const double innovation = first_row_ ? 1.0 : std::sqrt(1.0 - correlation_ * correlation_);
+        for (int i = 0; i < 3; ++i) {
+          torque_noise_[i] = (first_row_ ? 0.0 : correlation_ * torque_noise_[i]) + innovation * settings_.tau_noise_std * normal_(rng_);
+        }
+        first_row_ = false;
+        logged += torque_noise_;
+      }
+    }
+    return logged;
+  }
+
+ private:
+  const SensorSettings& settings_;
+  std::mt19937_64 rng_;
+  double correlation_;  // ρ between consecutive logged rows' torque noise
+  Eigen::Vector3d torque_noise_ = Eigen::Vector3d::Zero();  // [N·m]
+  bool first_row_ = true;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+};
+
+void accumulate(TrackingMetrics& metrics, double& sum_squares, double& settled_sum_squares,
+                double error, const Eigen::Vector3d& tau, bool settled) {
+  ++metrics.samples;
+  sum_squares += error * error;
+  metrics.max = std::max(metrics.max, error);
+  metrics.max_abs_torque = metrics.max_abs_torque.cwiseMax(tau.cwiseAbs());
+  if (settled) {
+    ++metrics.settled_samples;
+    settled_sum_squares += error * error;
+    metrics.settled_max = std::max(metrics.settled_max, error);
+    metrics.settled_max_abs_torque = metrics.settled_max_abs_torque.cwiseMax(tau.cwiseAbs());
+  }
+}
+
+// A wall's and a hand's bookkeeping (ContactMetrics, the log's contact columns), tick by tick.
+// The wall's work over a period is exact: the torque is held, so ∫ τ·θ̇ dt = τ·Δθ.
+class ContactTracker {
+ public:
+  ContactTracker(const Scenario& scenario, ContactMetrics& metrics)
+      : scenario_(scenario), wall_(scenario.controller.type == ControllerType::virtual_wall) {
+    if (wall_) wall_theory(metrics);
+  }
+
+  // The run ended or stopped: the last hold is judged.
+  void finish(ContactMetrics& metrics) {
+    judge_.finish();
+    metrics.oscillation = judge_.verdict();
+  }
+
+  // Tick k at time t: the sensed and the true chain, the applied torque, the hand's reference.
+  void tick(double t, const ChainState& sensed, const ChainState& truth, const Eigen::Vector3d& tau,
+            const Eigen::Vector3d& reference, ContactRow& row, ContactMetrics& metrics) {
+    constexpr double kPushingDepth = 1e-3;  // [m]: the reference this deep in the wall is still pushing
+    const Plant& plant = scenario_.plant;
+    const VirtualWall& wall = scenario_.controller.wall;
+    const double period = scenario_.controller.period_s;
+    WallContact contact;
+    Eigen::Vector3d wall_torque = Eigen::Vector3d::Zero();
+    if (wall_) {
+      contact = wall_contact(wall, sensed.position, sensed.velocity);
+      wall_torque = tau - gravity_torque(scenario_.controller.model, sensed);
+    }
+    const double friction_power = friction_torque(plant.actuator, truth.dtheta).dot(truth.dtheta);
+    const bool inside = contact.penetration_m > 0;
+    if (started_) {
+      metrics.wall_work_J += previous_wall_torque_.dot(truth.theta - previous_theta_);
+      if (inside || previous_inside_) {
+        metrics.friction_loss_J += 0.5 * period * (previous_friction_power_ + friction_power);
+        metrics.contact_time_s += period;
+      }
+    }
+    // A bounce: the handle left the wall while the hand still pushed into it, and came back.
+    const bool pushing = (wall.point - reference).dot(wall.normal) >= kPushingDepth;
+    if (inside && !previous_inside_) {
+      ++metrics.contacts;
+      if (left_while_pushing_) {
+        ++metrics.bounces;
+        metrics.last_bounce_s = t;
+      }
+    }
+    if (pushing) {
+      if (std::isnan(metrics.push_start_s)) metrics.push_start_s = t;
+      metrics.push_end_s = t;
+    }
+    if (!inside) left_while_pushing_ = pushing && (left_while_pushing_ || previous_inside_);
+    const Eigen::Vector3d hand =
+        plant.hand ? hand_force(*plant.hand, plant.model.geometry, truth, t) : Eigen::Vector3d::Zero();
+    metrics.peak_penetration_m = std::max(metrics.peak_penetration_m, contact.penetration_m);
+    metrics.peak_wall_force_N = std::max(metrics.peak_wall_force_N, contact.force_N);
+    metrics.peak_hand_force_N = std::max(metrics.peak_hand_force_N, hand.norm());
+    // A hold: the hand's reference still (within 1 nm of the last tick's) and pushing. Angle
+    // noise keeps a handle vibrating however stable the wall: such a run is not judged.
+    if (wall_ && scenario_.sensors.theta_noise_std == 0) {
+      const bool still = started_ && (reference - previous_reference_).norm() <= 1e-9;
+      judge_.sample(t, (wall.point - truth.position).dot(wall.normal), pushing && still);
+    }
+    previous_reference_ = reference;
+    metrics.stored_J = inside ? 0.5 * wall.stiffness_N_per_m * contact.penetration_m * contact.penetration_m : 0.0;
+    // A handle that starts inside the wall finds energy already in its spring: not generated.
+    if (!started_) metrics.stored_at_start_J = metrics.stored_J;
+    metrics.energy_generated_J = metrics.wall_work_J + metrics.stored_J - metrics.stored_at_start_J - metrics.friction_loss_J;
+    row.penetration = contact.penetration_m;
+    row.wall_force = contact.force_N;
+    row.wall_work = metrics.wall_work_J;
+    row.hand_force = hand;
+    started_ = true;
+    previous_inside_ = inside;
+    previous_theta_ = truth.theta;
+    previous_wall_torque_ = wall_torque;
+    previous_friction_power_ = friction_power;
+  }
+
+ private:
+  // What theory says of this wall at its point (NaN where the point is out of reach).
+  void wall_theory(ContactMetrics& metrics) const {
+    const Plant& plant = scenario_.plant;
+    const VirtualWall& wall = scenario_.controller.wall;
+    const double period = scenario_.controller.period_s;
+    try {
+      const double b = handle_damping(plant.model.geometry, plant.actuator, wall.point, wall.normal);
+      metrics.handle_damping_Ns_per_m = b;
+      metrics.colgate_stiffness_limit_N_per_m = colgate_stiffness_limit(b, wall.damping_Ns_per_m, period);
+      metrics.passive = b > 0.5 * wall.stiffness_N_per_m * period + std::abs(wall.damping_Ns_per_m);
+      const SampledContact linear = sampled_contact(plant, wall.point, wall.normal, period,
+                                                    scenario_.sensors.velocity == VelocitySource::difference);
+      metrics.stability_limit_N_per_m = contact_stiffness_limit(linear, wall.damping_Ns_per_m);
+      metrics.predicted_decay_per_s = contact_decay_rate(linear, wall.stiffness_N_per_m, wall.damping_Ns_per_m);
+    } catch (const KinematicError&) {
+    }
+  }
+
+  const Scenario& scenario_;
+  const bool wall_;
+  HoldJudge judge_;
+  bool started_ = false, previous_inside_ = false, left_while_pushing_ = false;
+  Eigen::Vector3d previous_reference_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d previous_theta_ = Eigen::Vector3d::Zero(), previous_wall_torque_ = Eigen::Vector3d::Zero();
+  double previous_friction_power_ = 0;
+};
+
+bool finite(const PlantState& state) {
+  for (double x : state) {
+    if (!std::isfinite(x)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+const std::vector<std::string>& log_columns() {
+  static const std::vector<std::string> columns{
+      "t",        "theta1",   "theta2",   "theta3",   "dtheta1",  "dtheta2",  "dtheta3",  "ddtheta1",
+      "ddtheta2", "ddtheta3", "tau1",     "tau2",     "tau3",     "theta1_d", "theta2_d", "theta3_d",
+      "x",        "y",        "z",        "x_d",      "y_d",      "z_d"};
+  return columns;
+}
+
+bool logs_contact(const Scenario& scenario) {
+  return scenario.controller.type == ControllerType::virtual_wall || scenario.plant.hand.has_value();
+}
+
+std::vector<std::string> log_columns(const Scenario& scenario) {
+  std::vector<std::string> columns = log_columns();
+  if (logs_contact(scenario)) {
+    for (const char* name : {"wall_penetration", "wall_force", "wall_work", "hand_force_x", "hand_force_y", "hand_force_z"}) {
+      columns.emplace_back(name);
+    }
+  }
+  return columns;
+}
+
+int flatten(const LogRow& row, double* values, bool contact) {
+  values[0] = row.t;
+  const Eigen::Vector3d* groups[] = {&row.theta, &row.dtheta,   &row.ddtheta,   &row.tau,
+                                     &row.theta_d, &row.position, &row.position_d};
+  int k = 1;
+  for (const Eigen::Vector3d* group : groups) {
+    for (int i = 0; i < 3; ++i) values[k++] = (*group)[i];
+  }
+  if (!contact) return k;
+  values[k++] = row.contact.penetration;
+  values[k++] = row.contact.wall_force;
+  values[k++] = row.contact.wall_work;
+  for (int i = 0; i < 3; ++i) values[k++] = row.contact.hand_force[i];
+  return k;
+}
+
+long tick_count(const Scenario& scenario) {
+  const double ratio = scenario.duration_s / scenario.controller.period_s;
+  if (ratio > kMaxTicks) {
+    std::ostringstream message;
+    message << "duration = " << scenario.duration_s << " s is " << std::setprecision(3) << ratio
+            << " control periods of " << scenario.controller.period_s << " s, more than the " << kMaxTicks
+            << " a run may have (11.6 days at 1 kHz)";
+    throw InputError(message.str());
+  }
+  const long n = std::lround(ratio);
+  if (std::abs(ratio - static_cast<double>(n)) > 1e-6 * std::max(1.0, ratio) || n < 1) {
+    std::ostringstream message;
+    message << "duration = " << scenario.duration_s << " s: must be a positive whole number of controller.period = "
+            << scenario.controller.period_s << " s";
+    throw InputError(message.str());
+  }
+  return n;
+}
+
+namespace {
+
+// The first tick in [first, last] at which the desired motion is out of reach or singular, as
+// "trajectory: t = ...: why", or nothing.
+std::optional<std::string> trajectory_problem(const Scenario& scenario, long first, long last,
+                                              const std::function<void(double)>& progress = {}) {
+  const long report_every = std::max(1L, last / 100);
+  for (long k = first; k <= last; ++k) {
+    const double t = static_cast<double>(k) * scenario.controller.period_s;
+    try {
+      scenario.trajectory->at(scenario.plant.model.geometry, t);
+    } catch (const KinematicError& error) {
+      return "trajectory: " + at_time(t) + error.what();
+    }
+    if (progress && k % report_every == 0) progress(static_cast<double>(k) / static_cast<double>(last));
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryCheck check,
+                                           const std::function<void(double)>& progress) {
+  std::vector<std::string> problems;
+  const Geometry& geometry = scenario.plant.model.geometry;
+  try {
+    evaluate_chain(geometry, scenario.initial.theta);
+  } catch (const KinematicError& error) {
+    problems.push_back(std::string("initial pose is not usable: ") + error.what());
+  }
+  long ticks = 0;
+  try {
+    ticks = tick_count(scenario);
+  } catch (const InputError& error) {
+    problems.push_back(error.what());
+    return problems;
+  }
+  if (check == TrajectoryCheck::none) return problems;
+  // The first time it fails; later ones follow from it.
+  if (const auto problem = trajectory_problem(scenario, 0, ticks, progress)) problems.push_back(*problem);
+  return problems;
+}
+
+void check_scenario(const Scenario& scenario) {
+  const std::vector<std::string> problems = scenario_problems(scenario);
+  if (problems.size() == 1) throw InputError(problems.front());
+  if (!problems.empty()) throw InputProblems(problems);
+}
+
+RunOutcome simulate(const Scenario& scenario, LogSink* sink,
+                    const std::function<void(double)>& progress, const std::atomic<int>* stop) {
+  const Plant& plant = scenario.plant;
+  const Geometry& geometry = plant.model.geometry;
+  const double period = scenario.controller.period_s;
+  const long ticks = tick_count(scenario);
+  constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
+  constexpr double kAssemblyJump = 0.1;  // of the distance the velocity explains
+  // Only a platform whose |det A|/L³ could reach 0 within the period can have changed assembly
+  // branch: within kCrossingReach of its last tick's change of zero, or below kNearSingular. A
+  // handle that vibrates far from a singularity (near its velocity reversals the velocity explains
+  // almost no distance, and the trapezoid rule's own error is larger than 0.1 of it) never is.
+  constexpr double kCrossingReach = 10.0;
+  constexpr double kNearSingular = 0.02;
+
+  RunOutcome outcome;
+  Sensors sensors(scenario.sensors, period * static_cast<double>(scenario.decimation));
+  PlantState state{};
+  for (int i = 0; i < 3; ++i) {
+    state[i] = scenario.initial.theta[i];
+    state[i + 3] = scenario.initial.dtheta[i];
+  }
+  OdeintStepper native(plant);  // on the stack: a run of the native plant allocates nothing
+  const std::unique_ptr<PlantStepper> mujoco = plant.mujoco ? make_plant_stepper(plant, state) : nullptr;
+  PlantStepper* const integrator = mujoco ? mujoco.get() : &native;
+  Eigen::Vector3d previous_sensed = scenario.initial.theta;
+  Eigen::Vector3d previous_position = Eigen::Vector3d::Zero(), previous_velocity = Eigen::Vector3d::Zero();  // W
+  double previous_measure = 0, measure_before = 0;  // |det A|/L³ at the last two ticks
+  bool first_tick = true;
+  double sum_squares = 0, settled_sum_squares = 0;
+  const bool contact_columns = logs_contact(scenario);
+  outcome.contact.present = contact_columns;
+  ContactTracker contact(scenario, outcome.contact);
+  LogRow row;
+  constexpr long kTrigRefresh = 64;
+  Eigen::Vector3d truth_theta, truth_cos, truth_sin;  // the last tick's θ, cos θ, sin θ
+  ChainState noisy_chain;  // what imperfect sensors report
+  double t = 0.0;
+  try {
+    for (long k = 0; k <= ticks; ++k) {
+      t = static_cast<double>(k) * period;
+      const Eigen::Vector3d theta(state[0], state[1], state[2]);
+      const Eigen::Vector3d dtheta(state[3], state[4], state[5]);
+      // cos θ, sin θ by angle addition from the last tick's, afresh from libm every
+      // kTrigRefresh ticks so that rounding cannot build up over a long run.
+      if (k % kTrigRefresh == 0) {
+        truth_cos = theta.array().cos();
+        truth_sin = theta.array().sin();
+      } else {
+        trig_near(theta, truth_theta, truth_cos, truth_sin, truth_cos, truth_sin);
+      }
+      truth_theta = theta;
+      ChainState truth = evaluate_chain(geometry, theta, truth_cos, truth_sin);
+      set_chain_velocity(geometry, dtheta, truth);
+      if (k > 0) {
+        // Stepped across a parallel singularity? Between two ticks the platform moves as its
+        // velocity says (trapezoid rule, error O(period³): a few 1e-4 of the distance in the
+        // runs we know); forward kinematics that landed on the other assembly branch breaks
+        // that, and |det A| that fell towards 0 and rises again says the same.
+        const Eigen::Vector3d predicted = previous_position + 0.5 * period * (previous_velocity + truth.velocity);
+        const double jump = (truth.position - predicted).norm();
+        const double travelled = 0.5 * period * (previous_velocity.norm() + truth.velocity.norm()) + 1e-9;
+        const double extrapolated = 2 * previous_measure - measure_before;  // linear, from the two last ticks
+        const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure;
+        const bool could_cross = k == 1 || previous_measure < kNearSingular ||
+                                 previous_measure < kCrossingReach * std::abs(previous_measure - measure_before);
+        if (could_cross && (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled))) {
+          t -= period;
+          --outcome.steps;
+          std::ostringstream message;
+          message.precision(3);
+          message << "reached a parallel singularity before the next tick (|det A|/L^3 = " << previous_measure
+                  << " here, falling; the integrator stepped across it: a smaller step, e.g. more "
+                     "plant.integrator.substeps, stops at it)";
+          throw RunError(message.str());
+        }
+      }
+      measure_before = previous_measure;
+      previous_position = truth.position;
+      previous_velocity = truth.velocity;
+      previous_measure = truth.parallel_measure;
+
+      // Sense.
+      const ChainState* sensed_state = &truth;  // ideal sensors: the truth itself, no copy
+      if (!scenario.sensors.ideal()) {
+        const Eigen::Vector3d sensed = sensors.angle(theta);
+        Eigen::Vector3d sensed_rate = dtheta;
+        if (scenario.sensors.velocity == VelocitySource::difference) {
+          sensed_rate = first_tick ? scenario.initial.dtheta : Eigen::Vector3d((sensed - previous_sensed) / period);
+        }
+        previous_sensed = sensed;
+        noisy_chain = evaluate_chain(geometry, sensed, sensed_rate);
+        sensed_state = &noisy_chain;
+      }
+      const ChainState& sensed_chain = *sensed_state;
+      first_tick = false;
+
+      // Control, saturation, and the plant's response to the held torque.
+      const DesiredMotion desired = [&] {
+        try {
+          return scenario.trajectory->at(geometry, t);
+        } catch (const KinematicError& error) {  // the input's fault, found as the tick is reached
+          throw InputError("trajectory: " + at_time(t) + error.what());
+        }
+      }();
+      const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
+      if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
+      const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
+      const Eigen::Vector3d ddtheta = integrator->acceleration(truth, tau, t);
+      if (contact_columns) {
+        contact.tick(t, sensed_chain, truth, tau, desired.cartesian.position, row.contact, outcome.contact);
+      }
+
+      const double error = (truth.position - desired.cartesian.position).norm();
+      accumulate(outcome.metrics, sum_squares, settled_sum_squares, error, tau,
+                 t >= scenario.settle_time_s - 1e-12);
+
+      if (sink && k % scenario.decimation == 0) {
+        row.t = t;
+        row.theta = sensed_chain.theta;
+        row.dtheta = sensed_chain.dtheta;
+        row.ddtheta = ddtheta;
+        row.tau = sensors.logged_torque(tau);
+        row.theta_d = desired.joint.theta;
+        row.position = sensed_chain.position;
+        row.position_d = desired.cartesian.position;
+        sink->write(row);
+      }
+      if (k == ticks) break;
+      if (stop && stop->load(std::memory_order_relaxed) != 0) {  // after logging tick k, as at the end
+        outcome.ok = false;
+        outcome.interrupted_by = stop->load();
+        outcome.error = at_time(t) + "interrupted by " + signal_name(outcome.interrupted_by);
+        break;
+      }
+
+      integrator->advance(state, tau, t, period, PeriodStart{&ddtheta, &truth});
+      ++outcome.steps;
+      if (!finite(state)) throw RunError("diverged: the state is no longer finite");
+      for (int i = 3; i < 6; ++i) {
+        if (std::abs(state[i]) > kDivergedVelocity) {
+          std::ostringstream message;
+          message.precision(4);
+          message << "diverged: |dtheta" << i - 2 << "| = " << std::abs(state[i]) << " rad/s exceeds "
+                  << kDivergedVelocity << " rad/s";
+          throw RunError(message.str());
+        }
+      }
+      if (progress && (k + 1) % 1000 == 0) progress(t + period);
+    }
+  } catch (const KinematicError& error) {
+    outcome.ok = false;
+    // The plant started inside the workspace; where the rods stop closing the two assembly
+    // modes meet, so a state the integrator reached there has crossed a parallel singularity.
+    const bool crossed = error.kind() == KinematicError::Kind::out_of_workspace && t > 0.0;
+    outcome.error = at_time(t) + (crossed ? "reached a parallel singularity: " : "") + error.what();
+  } catch (const RunError& error) {
+    outcome.ok = false;
+    outcome.error = at_time(t) + error.what();
+  }
+  // A run that failed before the end: if the desired motion is out of reach later, that is what
+  // is wrong (bad input, as validate would say), not the failure it led to.
+  if (!outcome.ok && !outcome.interrupted_by) {
+    if (const auto problem = trajectory_problem(scenario, outcome.steps + 1, ticks)) throw InputError(*problem);
+  }
+  if (contact_columns) contact.finish(outcome.contact);
+  outcome.simulated_s = static_cast<double>(outcome.steps) * period;
+  outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
+  outcome.constraint_violation_m = integrator->constraint_violation_m();
+  TrackingMetrics& m = outcome.metrics;
+  if (m.samples > 0) m.rms = std::sqrt(sum_squares / static_cast<double>(m.samples));
+  if (m.settled_samples > 0) {
+    m.settled_rms = std::sqrt(settled_sum_squares / static_cast<double>(m.settled_samples));
+  }
+  return outcome;
+}
+
+}  // namespace delta

@@ -1,0 +1,280 @@
+// Figures of an identification report (docs/plotting.md §2): the models' torques re-evaluated on
+// the logs the report names, their residuals, and the rod-split estimates.
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <system_error>
+
+#include "delta/errors.hpp"
+#include "delta/identify/identification_data.hpp"
+#include "delta/identify/identify.hpp"
+#include "delta/plot/plot.hpp"
+
+namespace delta {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+namespace {
+
+// The report's models in the order they are discussed: the paper's, then the fitted ones, then the rigid body.
+const std::vector<std::string> kModelOrder{"paper_split", "fitted_split", "fitted_split_pair", "free_lumped", "rigid_body"};
+
+const Json& member(const Json& object, const std::string& key, const std::string& where) {
+  if (!object.is_object() || !object.contains(key)) {
+    throw InputError(where + ": missing `" + key + "` (expected a report written by delta-sim identify; run identify again)");
+  }
+  return object[key];
+}
+
+double number_at(const Json& object, const std::string& key, const std::string& where) {
+  const Json& value = member(object, key, where);
+  if (!value.is_number()) throw InputError(where + ": `" + key + "` must be a number");
+  return value.get<double>();
+}
+
+Mechanism mechanism_of(const Json& report, const std::string& source) {
+  const Json& mechanism = member(report, "mechanism", source);
+  const Json& geometry = member(mechanism, "geometry", source + ": mechanism");
+  GeometryParameters parameters;
+  const std::string where = source + ": mechanism.geometry";
+  parameters.base_radius = number_at(geometry, "base_radius", where);
+  parameters.platform_radius = number_at(geometry, "platform_radius", where);
+  parameters.disk_radius = number_at(geometry, "disk_radius", where);
+  parameters.rod_length = number_at(geometry, "rod_length", where);
+  const Json& angles = member(geometry, "arm_angles_deg", where);
+  if (!angles.is_array() || angles.size() != 3) throw InputError(where + ".arm_angles_deg: expected 3 numbers");
+  for (std::size_t i = 0; i < 3; ++i) parameters.arm_angles_deg[i] = angles[i].get<double>();
+  Mechanism result;
+  result.geometry = make_geometry(parameters);
+  result.gravity = number_at(mechanism, "gravity", source + ": mechanism");
+  result.coulomb_velocity = number_at(mechanism, "coulomb_velocity", source + ": mechanism");
+  return result;
+}
+
+// How identify read its logs: the window asked for and the derivative source.
+LogReadOptions read_options_of(const Json& report, const std::string& source) {
+  LogReadOptions options;
+  const Json& window = report.contains("requested_window") ? report["requested_window"] : member(report, "window", source);
+  if (window.is_array() && window.size() == 2) {
+    if (window[0].is_number()) options.from_s = window[0].get<double>();
+    if (window[1].is_number()) options.to_s = window[1].get<double>();
+  }
+  const Json& derivatives = member(report, "derivatives", source);
+  if (derivatives.value("source", "") == "savitzky_golay") {
+    options.estimate_derivatives = true;
+    options.differentiator.half_width = static_cast<int>(number_at(derivatives, "half_width", source + ": derivatives"));
+    options.differentiator.order = static_cast<int>(number_at(derivatives, "order", source + ": derivatives"));
+  }
+  options.minimum_samples = 2;
+  return options;
+}
+
+// The log a report names: as recorded (relative to the working folder), else beside the report.
+fs::path locate_log(const std::string& recorded, const fs::path& report_file) {
+  std::error_code error;
+  const fs::path path(recorded);
+  if (fs::is_regular_file(path, error)) return path;
+  std::vector<fs::path> tried{path};
+  if (path.is_relative()) tried.push_back(report_file.parent_path() / path);
+  tried.push_back(report_file.parent_path() / path.filename());
+  for (const fs::path& candidate : tried) {
+    if (fs::is_regular_file(candidate, error)) return candidate;
+  }
+  std::string list;
+  for (const fs::path& candidate : tried) list += (list.empty() ? "" : ", ") + candidate.string();
+  throw InputError(report_file.string() + ": the log it was fitted on, " + recorded + ", is not there (tried " + list +
+                   "); plot re-evaluates the models on it");
+}
+
+ModelFit model_of(const Json& models, const std::string& name, const std::string& source) {
+  const Json& parameters = member(member(models, name, source + ": models"), "parameters", source + ": models." + name);
+  ModelFit model;
+  model.name = name;
+  const auto& info = parameter_info();
+  for (int j = 0; j < kParameterCount; ++j) {
+    model.parameters[j] = number_at(parameters, std::string(info[static_cast<std::size_t>(j)].name),
+                                    source + ": models." + name + ".parameters");
+  }
+  model.rod_coupling = parameters.contains("k") ? number_at(parameters, "k", source + ": models." + name + ".parameters") : 0.0;
+  return model;
+}
+
+TorquePredictions predict(const fs::path& log, const Mechanism& mechanism, const LogReadOptions& options,
+                          const std::vector<ModelFit>& models) {
+  const IdentificationSamples samples = read_identification_log(log, options);
+  const RegressionData data = build_regression(samples, mechanism);
+  const std::size_t n = samples.size();
+  TorquePredictions result;
+  result.log = log.string();
+  result.t = samples.t;
+  result.tau.assign(3, std::vector<double>(n));
+  for (std::size_t k = 0; k < n; ++k) {
+    for (int i = 0; i < 3; ++i) result.tau[static_cast<std::size_t>(i)][k] = samples.tau[k][i];
+  }
+  for (const ModelFit& model : models) {
+    const Eigen::VectorXd predicted = data.design * model.parameters + model.rod_coupling * data.coupling;
+    std::vector<std::vector<double>> joints(3, std::vector<double>(n));
+    for (std::size_t k = 0; k < n; ++k) {
+      for (std::size_t i = 0; i < 3; ++i) joints[i][k] = predicted[static_cast<Eigen::Index>(3 * k + i)];
+    }
+    result.models.push_back(model.name);
+    result.predicted.push_back(std::move(joints));
+  }
+  return result;
+}
+
+// Room above the panels for the legend row.
+std::string report_panels(int panels, const std::string& title) { return stacked_panels(panels, gnuplot_string(title), 0.10, 0.86); }
+
+double rms(const std::vector<double>& a, const std::vector<double>& b) {
+  double sum = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) sum += (a[k] - b[k]) * (a[k] - b[k]);
+  return a.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(a.size()));
+}
+
+// Measured and predicted torques, and the residuals (prediction − measurement), of one log.
+std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string& prefix, const std::string& title) {
+  const std::size_t models = p.models.size();
+  // Block columns: t, τ1..3, then per model its τ̂1..3, then per model its residuals [mN·m].
+  std::vector<std::vector<double>> columns{p.t, p.tau[0], p.tau[1], p.tau[2]};
+  for (const auto& joints : p.predicted) columns.insert(columns.end(), joints.begin(), joints.end());
+  for (const auto& joints : p.predicted) {
+    for (std::size_t i = 0; i < 3; ++i) {
+      std::vector<double> residual(p.t.size());
+      for (std::size_t k = 0; k < p.t.size(); ++k) residual[k] = 1e3 * (joints[i][k] - p.tau[i][k]);
+      columns.push_back(std::move(residual));
+    }
+  }
+  const PlotData data = decimate_envelope(std::move(columns), kMaxPlotRows);
+  std::string block_script;
+  std::string block = prefix + "torques";  // a data block's name: letters, digits and underscores
+  std::replace(block.begin(), block.end(), '-', '_');
+  append_data_block(block_script, block, data);
+  const std::string note = corner_note({decimation_note(data), "log: " + p.log});
+  auto column = [](std::size_t c) { return std::to_string(c + 1); };
+
+  std::string torques = block_script + note + report_panels(3, title + ": measured and predicted joint torques");
+  std::string residuals = note + report_panels(3, title + ": torque residuals (predicted - measured), rms per joint in the key");
+  // One legend for the three panels, in a row under the title.
+  for (std::string* script : {&torques, &residuals}) {
+    *script += "set grid\nset key at screen 0.5, screen 0.93 center top horizontal maxcols 3 font ',9' samplen 2\n"
+               "set format x ''\n";
+  }
+  for (std::size_t i = 0; i < 3; ++i) {
+    const std::string joint = std::to_string(i + 1);
+    if (i == 2) {
+      torques += "set format x '%g'\nset xlabel 'time t [s]'\n";
+      residuals += "set format x '%g'\nset xlabel 'time t [s]'\n";
+    }
+    torques += "set ylabel " + gnuplot_string("tau" + joint + " [N*m]") + "\nplot $" + block + " using 1:" + column(1 + i) +
+               " title 'measured' with lines linewidth 4 linecolor rgb '#bbbbbb'";
+    residuals += "set ylabel " + gnuplot_string("joint " + joint + " [mN*m]") + "\nplot ";
+    for (std::size_t m = 0; m < models; ++m) {
+      torques += ", $" + block + " using 1:" + column(4 + 3 * m + i) + " title " + gnuplot_string(p.models[m]) +
+                 " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
+      std::string rms_text;
+      for (std::size_t j = 0; j < 3; ++j) rms_text += (j ? " / " : "") + gnuplot_number(1e3 * rms(p.predicted[m][j], p.tau[j]), "%.3g");
+      residuals += std::string(m ? ", " : "") + "$" + block + " using 1:" + column(4 + 3 * models + 3 * m + i) +
+                   " title " + gnuplot_string(p.models[m] + " " + rms_text) +
+                   " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
+    }
+    torques += "\n";
+    residuals += "\n";
+    if (i == 0) {
+      torques += "set key off\n";
+      residuals += "set key off\n";
+    }
+  }
+  return {{prefix + "torques", torques}, {prefix + "residuals", residuals}};
+}
+
+// The three split estimates with their 95 % intervals, against 2/3 (with the tolerance band) and 1/2.
+Figure split_figure(const Json& report, const std::string& title) {
+  const Json& split = member(report, "rod_split", title);
+  const double paper = split.value("paper", 2.0 / 3.0);
+  const double tolerance = split.value("tolerance", 0.01);
+  const char* keys[] = {"joint", "inertial", "gravity"};
+  const char* names[] = {"joint alpha", "inertial alpha_I", "gravity alpha_G"};
+  double low = std::min(0.5, paper - tolerance), high = std::max(0.5, paper + tolerance);
+  std::string rows, labels;
+  for (int i = 0; i < 3; ++i) {
+    const Json& estimate = member(split, keys[i], title + ": rod_split");
+    const std::string verdict = estimate.value("verdict", "not identifiable");
+    const bool identifiable = estimate.contains("value") && estimate["value"].is_number() && estimate.contains("ci95") &&
+                              estimate["ci95"].is_array() && estimate["ci95"].size() == 2;
+    if (!identifiable) {
+      labels += "set label " + gnuplot_string("not identifiable") + " at " + std::to_string(i) + ", graph 0.5 center\n";
+      continue;
+    }
+    const double value = estimate["value"].get<double>();
+    const double a = estimate["ci95"][0].get<double>(), b = estimate["ci95"][1].get<double>();
+    low = std::min(low, a);
+    high = std::max(high, b);
+    rows += std::to_string(i) + " " + gnuplot_number(value, "%.10g") + " " + gnuplot_number(a, "%.10g") + " " + gnuplot_number(b, "%.10g") + "\n";
+    const std::string at = " at " + std::to_string(i) + ".08, first " + gnuplot_number(value, "%.10g") + " left font ',9'";
+    labels += "set label " + gnuplot_string(gnuplot_number(value, "%.4f") + " +- " + gnuplot_number(0.5 * (b - a), "%.2g")) + at + " offset 0,0.6\n";
+    labels += "set label " + gnuplot_string(verdict) + at + " offset 0,-0.6\n";
+  }
+  const double pad = 0.12 * (high - low);
+  std::string s;
+  s += "set title " + gnuplot_string(title + ": rod split estimates with 95 % intervals, verdicts on the paper's 2/3") + "\n";
+  s += "set xrange [-0.5:2.7]\nset yrange [" + gnuplot_number(low - pad) + ":" + gnuplot_number(high + pad) + "]\n";
+  s += "set xtics (";
+  for (int i = 0; i < 3; ++i) s += std::string(i ? ", " : "") + gnuplot_string(names[i]) + " " + std::to_string(i);
+  s += ")\nset ylabel 'fraction of each long rod''s mass lumped at the arm'\nset grid ytics\n";
+  s += "set key right center box opaque font ',9'\n";
+  s += "set object 1 rect from graph 0, first " + gnuplot_number(paper - tolerance) + " to graph 1, first " +
+       gnuplot_number(paper + tolerance) + " behind fillcolor rgb '#dbe9f6' fillstyle solid 1.0 noborder\n";
+  s += labels;
+  if (!rows.empty()) s += "$split << EOD\n" + rows + "EOD\n";
+  s += "plot " + gnuplot_number(paper, "%.10g") + " title " + gnuplot_string("the paper's 2/3 (band: tolerance +-" + gnuplot_number(tolerance) + ")") +
+       " with lines linewidth 2 linecolor rgb '#0072b2', \\\n  0.5 title \"a rigid rod's centre of mass, 1/2\" with lines "
+       "linewidth 2 dashtype 2 linecolor rgb '#d55e00'";
+  if (!rows.empty()) {
+    s += ", \\\n  $split using 1:2:3:4 title 'estimate' with yerrorbars pointtype 7 pointsize 1.3 linewidth 2 linecolor rgb '#000000'";
+  }
+  return {"identify-split", s + "\n"};
+}
+
+}  // namespace
+
+std::vector<TorquePredictions> report_predictions(const Json& report, const fs::path& report_file) {
+  const std::string source = report_file.string();
+  const Mechanism mechanism = mechanism_of(report, source);
+  const LogReadOptions options = read_options_of(report, source);
+  const Json& models_json = member(report, "models", source);
+  std::vector<ModelFit> models;
+  for (const std::string& name : kModelOrder) {
+    if (models_json.contains(name)) models.push_back(model_of(models_json, name, source));
+  }
+  const Json& log = member(report, "log", source);
+  if (!log.is_string()) throw InputError(source + ": `log` must be a file name");
+  std::vector<TorquePredictions> predictions{predict(locate_log(log.get<std::string>(), report_file), mechanism, options, models)};
+  if (report.contains("validation") && report["validation"].is_object()) {
+    const Json& other = member(report["validation"], "log", source + ": validation");
+    if (!other.is_string()) throw InputError(source + ": validation.log must be a file name");
+    predictions.push_back(predict(locate_log(other.get<std::string>(), report_file), mechanism, options, models));
+  }
+  return predictions;
+}
+
+std::vector<Figure> identification_figures(const Json& report, const std::string& report_name,
+                                           const std::vector<TorquePredictions>& predictions) {
+  // "(config data/identify-rigid.json)" when the report names the mechanism's config.
+  std::string configured;
+  if (report.contains("mechanism") && report["mechanism"].contains("source") && report["mechanism"]["source"].is_string()) {
+    const std::string source = report["mechanism"]["source"].get<std::string>();
+    configured = source.rfind("default mechanism", 0) == 0 ? " (default mechanism)" : " (config " + source + ")";
+  }
+  std::vector<Figure> figures;
+  for (std::size_t i = 0; i < predictions.size(); ++i) {
+    const std::string prefix = i == 0 ? "identify-" : "validation-";
+    const std::string title = report_name + (i == 0 ? "" : ", validation log") + configured;
+    for (Figure& figure : torque_figures(predictions[i], prefix, title)) figures.push_back(std::move(figure));
+  }
+  figures.push_back(split_figure(report, report_name + configured));
+  return figures;
+}
+
+}  // namespace delta

@@ -1,0 +1,427 @@
+// The paper's Figs. 4–8 from run logs (docs/plotting.md §1).
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <stdexcept>
+#include <system_error>
+
+#include "delta/commands/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/io/interrupt.hpp"
+#include "delta/io/json_reader.hpp"
+#include "delta/plot/plot.hpp"
+#include "delta/commands/run.hpp"
+
+namespace delta {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDegrees = 180.0 / M_PI;
+constexpr double kMillimetres = 1e3;
+
+// Columns of a run's data block, 1-based as gnuplot counts them.
+enum Column : int {
+  kT = 1, kX, kY, kZ, kXd, kYd, kZd,
+  kErrorX, kErrorY, kErrorZ, kErrorNorm,      // X_d − X [mm], |X_d − X| [mm]
+  kThetaD1, kThetaD2, kThetaD3,               // θ_d [deg]
+  kJointError1, kJointError2, kJointError3,   // θ_d − θ [deg]
+  kTau1, kTau2, kTau3,                        // [N·m]
+  kColumnCount = kTau3
+};
+
+// One log row (in run_plot_columns() order) as the run block's row.
+enum LogColumn : int { kLogT, kLogTheta1, kLogTau1 = 4, kLogThetaD1 = 7, kLogX = 10, kLogXd = 13 };
+
+void run_row(const double* log, double* row) {
+  row[kT - 1] = log[kLogT];
+  double squared = 0;
+  for (int k = 0; k < 3; ++k) {
+    row[kX - 1 + k] = log[kLogX + k];
+    row[kXd - 1 + k] = log[kLogXd + k];
+    const double e = log[kLogXd + k] - log[kLogX + k];
+    row[kErrorX - 1 + k] = kMillimetres * e;
+    squared += e * e;
+  }
+  row[kErrorNorm - 1] = kMillimetres * std::sqrt(squared);
+  for (int i = 0; i < 3; ++i) {
+    row[kThetaD1 - 1 + i] = kDegrees * log[kLogThetaD1 + i];
+    row[kJointError1 - 1 + i] = kDegrees * (log[kLogThetaD1 + i] - log[kLogTheta1 + i]);
+    row[kTau1 - 1 + i] = log[kLogTau1 + i];
+  }
+}
+
+// Data blocks $run<i> (every column against t, envelope-decimated) and $path<i> (y, z, y_d, z_d,
+// paired), and the corner note when decimated.
+std::string run_blocks(const std::vector<RunLog>& runs, std::string& note) {
+  std::string script;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    append_data_block(script, "run" + std::to_string(i), runs[i].data);
+    append_data_block(script, "path" + std::to_string(i), runs[i].path);
+    if (note.empty()) note = decimation_note(runs[i].data);
+  }
+  return script;
+}
+
+// "a.json vs b.json: what"; runs of one config (with different --set) are named by their labels.
+std::string title_of(const std::vector<RunLog>& runs, const std::string& what) {
+  const bool one_config = std::all_of(runs.begin(), runs.end(), [&](const RunLog& run) { return run.config_name == runs.front().config_name; });
+  std::string names;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    names += (i ? " vs " : "") + (one_config && runs.size() > 1 ? runs[i].label : runs[i].config_name);
+  }
+  if (one_config && runs.size() > 1) names = runs.front().config_name + " (" + names + ")";
+  return gnuplot_string(names + ": " + what);
+}
+
+// True when some run goes past the (first run's) settle time: there is a settled window to show.
+bool has_settled_window(const std::vector<RunLog>& runs) {
+  return std::any_of(runs.begin(), runs.end(), [&](const RunLog& run) {
+    return run.last_t_s > runs.front().settle_time_s;
+  });
+}
+
+// The grey band over t >= settle time, and its label (nothing when no run gets there).
+std::string settled_band(const std::vector<RunLog>& runs) {
+  if (!has_settled_window(runs)) return {};
+  const std::string t = gnuplot_number(runs.front().settle_time_s);
+  return "set object 1 rect from first " + t + ", graph 0 to graph 1, graph 1 behind fillcolor rgb '#ececec' "
+         "fillstyle solid 1.0 noborder\n"
+         "set label 1 " + gnuplot_string("settled (t >= " + t + " s)") + " at first " + t +
+         ", graph 0.05 offset 0.5,0 font ',8' textcolor rgb '#555555'\n";
+}
+
+// Multiplot of `panels` stacked panels sharing the time axis, titled.
+std::string run_panels(int panels, const std::string& title) { return stacked_panels(panels, title, 0.09, 0.92); }
+
+// A panel placed by its edges, as fractions of the image (for layouts `layout` cannot make).
+std::string panel(double left, double right, double bottom, double top) {
+  return "set lmargin at screen " + gnuplot_number(left) + "; set rmargin at screen " + gnuplot_number(right) +
+         "; set bmargin at screen " + gnuplot_number(bottom) + "; set tmargin at screen " + gnuplot_number(top) + "\n";
+}
+
+// The panel of the settled window alone (t >= settle time, its own y range) drawing `curves`, or,
+// when no run gets there, the panel saying so. Leaves the x range and the title as they were.
+std::string settled_panel(const std::vector<RunLog>& runs, const std::string& curves, bool titled) {
+  const std::string t = gnuplot_number(runs.front().settle_time_s);
+  std::string s = "unset object 1; unset label 1\nset ylabel ''\nunset key\n";
+  s += titled ? "set title " + gnuplot_string("settled window, t >= " + t + " s") + " font ',9'\n" : "unset title\n";
+  if (has_settled_window(runs)) return s + "set xrange [" + t + ":*]\nplot " + curves + "\nset xrange [*:*]\nunset title\n";
+  s += "set label 2 " + gnuplot_string("no settled window: the run ends before t = " + t + " s") + " at graph 0.5, graph 0.5 center\n";
+  return s + "set xrange [0:1]\nset yrange [0:1]\nunset xtics\nunset ytics\nplot -1 notitle\n"
+             "unset label 2\nset xrange [*:*]\nset yrange [*:*]\nset xtics\nset ytics\nunset title\n";
+}
+
+std::string line(std::size_t run, const std::string& dash = "1") {
+  return " with lines linewidth 1.5 dashtype " + dash + " linecolor rgb " + series_colour(run);
+}
+
+const char* kDesiredStyle = " with lines linewidth 1.5 dashtype 2 linecolor rgb '#000000'";
+
+std::string using_column(int column) { return " using 1:" + std::to_string(column); }
+
+// "actual x" for one run; "actual x, paper-pd (failed)" among several.
+std::string actual(const std::vector<RunLog>& runs, std::size_t i, const std::string& what) {
+  const RunLog& run = runs[i];
+  std::string name = "actual" + what + (runs.size() > 1 ? ", " + run.label : "");
+  if (!run.status.empty() && run.status != "ok") name += " (" + run.status + ")";
+  return name;
+}
+
+// One curve per run of a column (the legend naming the runs only when there are several).
+std::string curves(const std::vector<RunLog>& runs, int column) {
+  std::string s;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    s += std::string(i ? ", " : "") + "$run" + std::to_string(i) + using_column(column) + " title " +
+         gnuplot_string(runs[i].label) + line(i);
+  }
+  return s;
+}
+
+std::string key_for(const std::vector<RunLog>& runs) {
+  return runs.size() > 1 ? "set key top right box opaque font ',8'\n" : "unset key\n";
+}
+
+// Fig. 4: x against time, desired and actual.
+Figure x_tracking(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += "set title " + title_of(runs, "x tracking, desired vs actual (paper Fig. 4)") + "\n";
+  s += "set xlabel 'time t [s]'\nset ylabel 'x [m]'\nset grid\nset key bottom right box opaque\n";
+  s += "plot $run0" + using_column(kXd) + " title 'desired x_d'" + kDesiredStyle;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    s += ", \\\n  $run" + std::to_string(i) + using_column(kX) + " title " + gnuplot_string(actual(runs, i, " x")) + line(i);
+  }
+  return {"fig4-x-tracking", s + "\n"};
+}
+
+// Fig. 5: the path in the y–z plane (y horizontal, z up), desired and actual, starts marked.
+Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks;
+  s += "set title " + title_of(runs, "path in the y-z plane, desired vs actual (paper Fig. 5)") + "\n";
+  // Equal scales, unless the path is (nearly) a line along one axis: gnuplot cannot draw that.
+  double span_y = 0, span_z = 0;  // the widest range over the runs [m]
+  for (const RunLog& run : runs) {
+    span_y = std::max(span_y, run.span_y_m);
+    span_z = std::max(span_z, run.span_z_m);
+  }
+  const bool flat = std::min(span_y, span_z) < 0.02 * std::max(span_y, span_z);
+  s += std::string("set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
+       "set key outside right top box\n";
+  s += "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+  s += "plot $path0 using 3:4 title 'desired' " + std::string(kDesiredStyle);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    const std::string block = "$path" + std::to_string(i);
+    s += ", \\\n  " + block + " using 1:2 title " + gnuplot_string(actual(runs, i, "")) + line(i);
+    s += ", \\\n  " + block + " every ::0::0 using 1:2 title " +
+         gnuplot_string("start" + (runs.size() > 1 ? ", " + runs[i].label : std::string())) +
+         " with points pointtype 7 pointsize 1.2 linecolor rgb " + series_colour(i);
+  }
+  return {"fig5-yz-path", s + "\n"};
+}
+
+// Fig. 6: Cartesian errors X_d − X per axis [mm], and |X_d − X| on a log scale with the 3 mm mark.
+Figure cartesian_errors(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += run_panels(4, title_of(runs, "Cartesian tracking errors (paper Fig. 6)"));
+  s += "set grid\n" + key_for(runs) + "set format x ''\n";
+  const char* axes[] = {"x", "y", "z"};
+  for (int k = 0; k < 3; ++k) {
+    s += "set ylabel " + gnuplot_string(std::string("e_") + axes[k] + " = " + axes[k] + "_d - " + axes[k] + " [mm]") + "\n";
+    s += "plot " + curves(runs, kErrorX + k) + "\n";
+    if (k == 0) s += "set key off\n";
+  }
+  s += "set format x '%g'\nset xlabel 'time t [s]'\nset logscale y\n";
+  s += "set ylabel '|X_d - X| [mm]'\nset key top right box opaque font ',8'\nplot ";
+  const std::string norm = std::to_string(kErrorNorm);
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    // A zero error has no logarithm: drawn at 1 nm instead of leaving a gap.
+    s += std::string(i ? ", " : "") + "$run" + std::to_string(i) + " using 1:($" + norm + " > 1e-6 ? $" + norm +
+         " : 1e-6) notitle" + line(i);
+  }
+  s += ", 3 title '3 mm (the paper''s bound)' with lines dashtype 3 linewidth 1.5 linecolor rgb '#444444'\n";
+  return {"fig6-cartesian-errors", s};
+}
+
+// Fig. 7: desired joint angles; the joint errors θ_d − θ over the whole run and in the settled window.
+Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += "set multiplot title " + title_of(runs, "desired joint angles and joint errors (paper Fig. 7)") + " font ',11'\n";
+  s += "set grid\nset key top right box opaque font ',8'\n";
+  s += panel(0.08, 0.97, 0.61, 0.91) + "set xlabel 'time t [s]'\nset ylabel 'desired angle theta_d [deg]'\nplot ";
+  for (int j = 0; j < 3; ++j) {
+    s += std::string(j ? ", " : "") + "$run0" + using_column(kThetaD1 + j) + " title " +
+         gnuplot_string("theta" + std::to_string(j + 1) + "_d") + line(static_cast<std::size_t>(j));
+  }
+  const char* dashes[] = {"1", "2", "3", "4", "5"};
+  std::string errors;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    for (int j = 0; j < 3; ++j) {
+      const std::string name = "joint " + std::to_string(j + 1) + (runs.size() > 1 ? ", " + runs[i].label : "");
+      errors += std::string(i || j ? ", " : "") + "$run" + std::to_string(i) + using_column(kJointError1 + j) +
+                " title " + gnuplot_string(name) + line(static_cast<std::size_t>(j), dashes[i % 5]);
+    }
+  }
+  s += "\n" + panel(0.08, 0.50, 0.105, 0.46) + "set title 'whole run' font ',9'\n";
+  s += "set ylabel 'joint error theta_d - theta [deg]'\nplot " + errors + "\n";
+  s += panel(0.57, 0.97, 0.105, 0.46) + settled_panel(runs, errors, true);
+  return {"fig7-joint-angles", s};
+}
+
+// Fig. 8: the joint torques, one row per joint: the whole run, and the settled window.
+Figure joint_torques(const std::vector<RunLog>& runs, const std::string& blocks) {
+  std::string s = blocks + settled_band(runs);
+  s += "set multiplot title " + title_of(runs, "joint torques (paper Fig. 8)") + " font ',11'\n";
+  s += "set grid\n" + key_for(runs);
+  const double top = 0.91, bottom = 0.105, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  for (int j = 0; j < 3; ++j) {
+    const double panel_top = top - j * (height + gap);
+    s += j == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
+    s += settled_band(runs) + panel(0.08, 0.52, panel_top - height, panel_top) +
+         (j == 0 ? "set title 'whole run' font ',9'\n" : "unset title\n");
+    s += "set ylabel " + gnuplot_string("tau" + std::to_string(j + 1) + " [N*m]") + "\nplot " + curves(runs, kTau1 + j) + "\n";
+    s += panel(0.58, 0.97, panel_top - height, panel_top) + settled_panel(runs, curves(runs, kTau1 + j), j == 0);
+  }
+  return {"fig8-joint-torques", s};
+}
+
+// Fig. 9 (a wall or a hand): the wall's depth, the wall's and the hand's forces, and the wall's
+// work against time, for the runs that have them. Its own data blocks $contact<i>.
+Figure contact_figure(const std::vector<RunLog>& runs) {
+  std::string s;
+  std::vector<std::size_t> shown;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    if (!runs[i].contact) continue;
+    shown.push_back(i);
+    append_data_block(s, "contact" + std::to_string(i), *runs[i].contact);
+  }
+  s += "set multiplot title " + title_of(runs, "contact with the virtual wall") + " font ',11'\n";
+  s += "set grid\nset key top right box opaque font ',8'\n";
+  const char* labels[] = {"depth in the wall [mm]", "force [N]", "wall's work on the hand [mJ]"};
+  const double top = 0.91, bottom = 0.105, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  for (int p = 0; p < 3; ++p) {
+    const double panel_top = top - p * (height + gap);
+    s += p == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
+    s += panel(0.09, 0.97, panel_top - height, panel_top) + "set ylabel " + gnuplot_string(labels[p]) + "\nplot ";
+    for (std::size_t k = 0; k < shown.size(); ++k) {
+      const std::size_t i = shown[k];
+      const std::string block = "$contact" + std::to_string(i);
+      const std::string who = runs.size() > 1 ? ", " + runs[i].label : "";
+      if (k) s += ", ";
+      if (p == 0) {
+        s += block + " using 1:2 title " + gnuplot_string("handle's depth" + who) + line(k);
+      } else if (p == 1) {
+        s += block + " using 1:3 title " + gnuplot_string("wall" + who) + line(k) + ", " + block + " using 1:4 title " +
+             gnuplot_string("hand |F_h|" + who) + line(k, "2");
+      } else {
+        s += block + " using 1:5 title " + gnuplot_string("integral of F_wall . v" + who) + line(k);
+      }
+    }
+    s += p == 0 ? ", 0 notitle with lines linewidth 1 linecolor rgb '#888888'\n" : "\n";
+  }
+  return {"fig9-contact", s + "unset multiplot\n"};
+}
+
+// Legend names: the config's file stem, else the folder's name, else numbered.
+void make_labels_unique(std::vector<RunLog>& runs) {
+  auto unique = [&] {
+    std::map<std::string, int> count;
+    for (const RunLog& run : runs) ++count[run.label];
+    return std::all_of(count.begin(), count.end(), [](const auto& entry) { return entry.second == 1; });
+  };
+  // Runs under different controllers say which (the computed torque vs PD comparison).
+  const bool controllers_differ = std::any_of(runs.begin(), runs.end(), [&](const RunLog& run) {
+    return run.controller != runs.front().controller;
+  });
+  for (RunLog& run : runs) {
+    run.label = fs::path(run.config_name).stem().string() +
+                (controllers_differ && !run.controller.empty() ? " (" + run.controller + ")" : "");
+  }
+  if (unique()) return;
+  for (RunLog& run : runs) run.label = run.file.parent_path().filename().string();
+  if (unique()) return;
+  for (std::size_t i = 0; i < runs.size(); ++i) runs[i].label = "run " + std::to_string(i + 1);
+}
+
+}  // namespace
+
+const std::vector<std::string>& contact_plot_columns() {
+  static const std::vector<std::string> columns{"wall_penetration", "wall_force", "wall_work",
+                                                "hand_force_x", "hand_force_y", "hand_force_z"};
+  return columns;
+}
+
+const std::vector<std::string>& run_plot_columns() {
+  static const std::vector<std::string> columns{
+      "t",        "theta1",   "theta2",   "theta3", "tau1", "tau2", "tau3", "theta1_d",
+      "theta2_d", "theta3_d", "x",        "y",      "z",    "x_d",  "y_d",  "z_d"};
+  return columns;
+}
+
+namespace {
+
+// Reads the log row by row into its decimated blocks: constant memory for a log of any length.
+void read_decimated(RunLog& run) {
+  CsvRowReader reader(run.file, run_plot_columns(), contact_plot_columns());
+  // run_row reads the row by LogColumn: the required columns come first, in run_plot_columns() order.
+  if (reader.index("theta1") != kLogTheta1 || reader.index("tau1") != kLogTau1 || reader.index("theta1_d") != kLogThetaD1 ||
+      reader.index("x") != kLogX || reader.index("x_d") != kLogXd) {
+    throw std::logic_error("run_plot_columns() and LogColumn disagree");
+  }
+  const int depth = reader.index("wall_penetration");
+  const bool contact = depth >= 0;
+  int force = -1, work = -1, hand[3] = {-1, -1, -1};
+  if (contact) {
+    force = reader.index("wall_force");
+    work = reader.index("wall_work");
+    for (int k = 0; k < 3; ++k) hand[k] = reader.index(std::string("hand_force_") + "xyz"[k]);
+    if (force < 0 || work < 0 || hand[0] < 0 || hand[1] < 0 || hand[2] < 0) {
+      throw InputError(run.file.string() + ":1: has wall_penetration but not all of wall_force, wall_work, hand_force_x..z");
+    }
+  }
+  StreamingEnvelope data(kColumnCount, kMaxPlotRows), contact_data(5, kMaxPlotRows);
+  StreamingStride path(4, kMaxPlotRows);
+  double row[kColumnCount];
+  double low[4] = {0, 0, 0, 0}, high[4] = {0, 0, 0, 0};  // y, y_d, z, z_d [m]
+  double previous_t = 0;
+  while (reader.next()) {
+    const double* log = reader.values();
+    if (run.rows > 0 && !(log[kLogT] > previous_t)) {
+      throw InputError(run.file.string() + ":" + std::to_string(reader.line()) + ": column t = " + format_number(log[kLogT], 10) +
+                       ": must be greater than the previous row's " + format_number(previous_t, 10));
+    }
+    if (run.rows % 65536 == 0) throw_if_interrupted("plot");
+    previous_t = log[kLogT];
+    run_row(log, row);
+    data.add(row);
+    const double yz[4] = {row[kY - 1], row[kZ - 1], row[kYd - 1], row[kZd - 1]};
+    path.add(yz);
+    const double spans[4] = {yz[0], yz[2], yz[1], yz[3]};
+    for (int k = 0; k < 4; ++k) {
+      low[k] = run.rows == 0 ? spans[k] : std::min(low[k], spans[k]);
+      high[k] = run.rows == 0 ? spans[k] : std::max(high[k], spans[k]);
+    }
+    if (contact) {
+      const double fx = log[hand[0]], fy = log[hand[1]], fz = log[hand[2]];
+      const double c[5] = {log[kLogT], kMillimetres * log[depth], log[force], std::sqrt(fx * fx + fy * fy + fz * fz),
+                           1e3 * log[work]};  // [mJ]
+      contact_data.add(c);
+    }
+    ++run.rows;
+  }
+  if (run.rows < 2) throw InputError(run.file.string() + ": expected at least 2 rows of samples, got " + std::to_string(run.rows));
+  run.last_t_s = previous_t;
+  run.span_y_m = std::max(high[0] - low[0], high[1] - low[1]);
+  run.span_z_m = std::max(high[2] - low[2], high[3] - low[3]);
+  run.data = data.finish();
+  run.path = path.finish();
+  if (contact) run.contact = contact_data.finish();
+}
+
+}  // namespace
+
+RunLog read_run_log(const fs::path& log_or_folder) {
+  std::error_code error;
+  RunLog run;
+  run.file = fs::is_directory(log_or_folder, error) ? run_log_in(log_or_folder) : log_or_folder;
+  if (!fs::exists(run.file, error)) {
+    throw InputError(run.file.string() + ": no such file (expected a run's log.csv or log.csv.gz, or the folder holding it)");
+  }
+  read_decimated(run);
+  run.config_name = run.file.string();
+  const fs::path summary_file = run.file.parent_path() / "summary.json";
+  if (fs::is_regular_file(summary_file, error)) {
+    const nlohmann::json summary = read_json_file(summary_file);
+    if (summary.contains("config_file") && summary["config_file"].is_string()) {
+      run.config_name = summary["config_file"].get<std::string>();
+    }
+    const nlohmann::json* tracking = summary.contains("tracking_error_m") ? &summary["tracking_error_m"] : nullptr;
+    if (tracking && tracking->contains("settle_time") && (*tracking)["settle_time"].is_number()) {
+      run.settle_time_s = (*tracking)["settle_time"].get<double>();
+    }
+    if (summary.contains("status") && summary["status"].is_string()) run.status = summary["status"].get<std::string>();
+    const nlohmann::json controller = summary.value("/config/controller/type"_json_pointer, nlohmann::json());
+    if (controller.is_string()) run.controller = controller.get<std::string>();
+  }
+  run.label = fs::path(run.config_name).stem().string();
+  return run;
+}
+
+std::vector<Figure> run_figures(std::vector<RunLog> runs) {
+  if (runs.empty()) throw InputError("plot: expected at least one log");
+  make_labels_unique(runs);
+  std::string note;
+  const std::string blocks = run_blocks(runs, note);
+  const std::string corner = corner_note({note});
+  // The data blocks are defined once, with the first figure; gnuplot keeps them across `reset`.
+  std::vector<Figure> figures{x_tracking(runs, blocks), yz_path(runs, ""), cartesian_errors(runs, ""),
+                              joint_angles(runs, ""), joint_torques(runs, "")};
+  for (Figure& figure : figures) figure.commands = corner + figure.commands;
+  if (std::any_of(runs.begin(), runs.end(), [](const RunLog& run) { return run.contact.has_value(); })) {
+    figures.push_back(contact_figure(runs));
+  }
+  return figures;
+}
+
+}  // namespace delta

@@ -1,0 +1,87 @@
+#include "delta/sim/controller.hpp"
+
+#include <algorithm>
+#include <array>
+#include <utility>
+
+namespace delta {
+
+namespace {
+constexpr std::array<std::pair<ControllerType, const char*>, 7> kControllerNames{{
+    {ControllerType::computed_torque, "computed_torque"},
+    {ControllerType::pd, "pd"},
+    {ControllerType::pd_gravity, "pd_gravity"},
+    {ControllerType::feedforward, "feedforward"},
+    {ControllerType::none, "none"},
+    {ControllerType::open_loop, "open_loop"},
+    {ControllerType::virtual_wall, "virtual_wall"},
+}};
+}  // namespace
+
+bool parse_controller_type(const std::string& name, ControllerType& type) {
+  for (const auto& [value, text] : kControllerNames) {
+    if (name == text) {
+      type = value;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* controller_type_name(ControllerType type) {
+  for (const auto& [value, text] : kControllerNames) {
+    if (value == type) return text;
+  }
+  return "?";
+}
+
+const Eigen::Vector3d& TorqueTable::at(double t) const {
+  const double slack = 1e-9;
+  const auto next = std::upper_bound(times_s.begin(), times_s.end(), t + slack);
+  const auto index = static_cast<std::size_t>(std::max<std::ptrdiff_t>(next - times_s.begin() - 1, 0));
+  return torques_Nm[index];
+}
+
+WallContact wall_contact(const VirtualWall& wall, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity) {
+  WallContact contact;
+  contact.penetration_m = (wall.point - position).dot(wall.normal);
+  if (contact.penetration_m > 0) {
+    contact.force_N = std::max(0.0, wall.stiffness_N_per_m * contact.penetration_m -
+                                        wall.damping_Ns_per_m * velocity.dot(wall.normal));
+  }
+  return contact;
+}
+
+Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
+                               const ChainState& measured, const DesiredMotion& desired) {
+  const Eigen::Vector3d error = desired.joint.theta - measured.theta;         // e [rad]
+  const Eigen::Vector3d error_rate = desired.joint.dtheta - measured.dtheta;  // ė [rad/s]
+  const Eigen::Vector3d feedback =
+      controller.kp.cwiseProduct(error) + controller.kd.cwiseProduct(error_rate);
+  switch (controller.type) {
+    case ControllerType::computed_torque:
+      return inverse_dynamics(controller.model, measured, desired.joint.ddtheta + feedback);
+    case ControllerType::pd:
+      return feedback;
+    case ControllerType::pd_gravity:
+      return feedback + gravity_torque(controller.model, measured);
+    case ControllerType::feedforward:
+      return inverse_dynamics(controller.model,
+                              desired.chain ? *desired.chain
+                                            : evaluate_chain(controller.model.geometry, desired.joint.theta, desired.joint.dtheta),
+                              desired.joint.ddtheta) +
+             feedback;
+    case ControllerType::none:
+      return Eigen::Vector3d::Zero();
+    case ControllerType::open_loop:
+      return controller.open_loop.at(t);
+    case ControllerType::virtual_wall: {
+      const WallContact contact = wall_contact(controller.wall, measured.position, measured.velocity);
+      return measured.jacobian.transpose() * (contact.force_N * controller.wall.normal) +
+             gravity_torque(controller.model, measured);
+    }
+  }
+  return Eigen::Vector3d::Zero();
+}
+
+}  // namespace delta

@@ -1,0 +1,72 @@
+#pragma once
+// Joint-space controllers (docs/model.md §3), sampled at a fixed period with zero-order hold.
+// Hatted terms (M̂, Ĉ, Ĝ) come from the controller's own model, which may differ from the plant.
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "delta/model/dynamics.hpp"
+#include "delta/sim/trajectory.hpp"
+
+namespace delta {
+
+enum class ControllerType {
+  computed_torque,  // τ = M̂(θ)(θ̈_d + K_p e + K_d ė) + Ĉ θ̇ + Ĝ(θ)   (paper Eq. 22)
+  pd,               // τ = K_p e + K_d ė
+  pd_gravity,       // τ = K_p e + K_d ė + Ĝ(θ)
+  feedforward,      // τ = M̂(θ_d) θ̈_d + Ĉ(θ_d, θ̇_d) θ̇_d + Ĝ(θ_d) + K_p e + K_d ė   (Codourey)
+  none,             // τ = 0
+  open_loop,        // τ replayed from a table (t, tau1..3), zero-order hold
+  virtual_wall,     // τ = Jᵀ n f_wall + Ĝ(θ): a wall rendered at the handle (docs/haptics.md)
+};
+
+/// Parses "computed_torque", "pd", ...; returns false for an unknown name.
+bool parse_controller_type(const std::string& name, ControllerType& type);
+const char* controller_type_name(ControllerType type);
+
+/// Joint torques against time, held from each row to the next.
+struct TorqueTable {
+  std::vector<double> times_s;             // strictly increasing
+  std::vector<Eigen::Vector3d> torques_Nm;  // τ at times_s[k]
+  std::string source;                       // file name, for messages
+  /// The row in force at t (the last with time <= t); t must not precede the first row.
+  const Eigen::Vector3d& at(double t) const;
+};
+
+/// A virtual wall: the half-space behind the plane through `point` [m, W] with unit `normal`
+/// pointing out of the wall, into free space. Inside, at depth d = (point - P)·n > 0, it pushes the
+/// handle along n with f = max(0, K d - B Ṗ·n) [N]: a spring and a damper that push, never pull.
+struct VirtualWall {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = -Eigen::Vector3d::UnitX();
+  double stiffness_N_per_m = 1000.0;  // K
+  double damping_Ns_per_m = 0.0;      // B
+};
+
+struct WallContact {
+  double penetration_m = 0;  // d = (point - P)·n: > 0 inside the wall, < 0 the distance to it
+  double force_N = 0;        // f >= 0, along the normal
+};
+
+/// The wall at the handle's position P [m] and velocity Ṗ [m/s] (W).
+WallContact wall_contact(const VirtualWall& wall, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity);
+
+struct ControllerSettings {
+  ControllerType type = ControllerType::computed_torque;
+  /// Gains, diagonal. computed_torque: K_p [1/s²], K_d [1/s] (paper: 1900, 10). The other
+  /// feedback laws act on torque directly: K_p [N·m/rad], K_d [N·m·s/rad].
+  Eigen::Vector3d kp = Eigen::Vector3d::Constant(1900.0);
+  Eigen::Vector3d kd = Eigen::Vector3d::Constant(10.0);
+  double period_s = 1e-3;  // control period, zero-order hold
+  DynamicModel model;      // the controller's model (M̂, Ĉ, Ĝ)
+  TorqueTable open_loop;   // open_loop only
+  VirtualWall wall;        // virtual_wall only
+};
+
+/// Torque command [N·m] at time t from the measured state (a chain at θ, θ̇ as sensed) and the
+/// desired motion. Allocation-free.
+Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
+                               const ChainState& measured, const DesiredMotion& desired);
+
+}  // namespace delta

@@ -1,0 +1,260 @@
+#include "delta/sim/haptics.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+#include "delta/model/dynamics.hpp"
+#include "delta/model/kinematics.hpp"
+
+namespace delta {
+
+double handle_damping(const Geometry& geometry, const ActuatorParameters& actuator, const Eigen::Vector3d& position,
+                      const Eigen::Vector3d& direction) {
+  // The handle's damping matrix is B = J⁻ᵀ diag(b_j) J⁻¹ (F = -B Ṗ). A wall pushes along n only and
+  // leaves the handle free in the other directions, so the velocity a force f n causes is
+  // -f B⁻¹ n and the damping felt along n is 1 / (nᵀ B⁻¹ n), with B⁻¹ = J diag(1/b_j) Jᵀ:
+  // 1 / Σ_j (Jᵀ n)_j² / b_j. (nᵀ B n, the damping when the handle is held to move along n only,
+  // is never smaller, and agrees only where n is an eigenvector of B, e.g. on the symmetry axis.)
+  const Eigen::Matrix3d j = jacobian(geometry, inverse_kinematics(geometry, position));
+  const Eigen::Vector3d lever = j.transpose() * direction.normalized();  // [m/rad]
+  double compliance = 0;  // nᵀ B⁻¹ n [m/(N·s)]
+  for (int k = 0; k < 3; ++k) {
+    if (lever[k] == 0) continue;
+    if (!(actuator.viscous_friction[k] > 0)) return 0.0;  // a joint without friction lets the handle move freely along n
+    compliance += lever[k] * lever[k] / actuator.viscous_friction[k];
+  }
+  return compliance > 0 ? 1.0 / compliance : std::numeric_limits<double>::infinity();
+}
+
+double colgate_stiffness_limit(double device_damping, double wall_damping, double period_s) {
+  return std::max(0.0, 2.0 * (device_damping - std::abs(wall_damping)) / period_s);
+}
+
+SampledContact sampled_contact(const Plant& plant, const Eigen::Vector3d& position, const Eigen::Vector3d& normal,
+                               double period_s, bool difference_velocity) {
+  const Geometry& geometry = plant.model.geometry;
+  const ChainState chain = evaluate_chain(geometry, inverse_kinematics(geometry, position));
+  const Eigen::Matrix3d j_inverse = chain.jacobian.inverse();
+  Eigen::Matrix3d joint_mass = mass_matrix(plant.model, chain);
+  joint_mass.diagonal() += plant.actuator.rotor_inertia;
+  SampledContact contact;
+  // T = ½ θ̇ᵀ M θ̇ = ½ Ṗᵀ Λ Ṗ and θ̇ᵀ diag(b) θ̇ = Ṗᵀ B Ṗ with θ̇ = J⁻¹ Ṗ.
+  contact.mass = j_inverse.transpose() * joint_mass * j_inverse;
+  contact.damping = j_inverse.transpose() * plant.actuator.viscous_friction.asDiagonal() * j_inverse;
+  if (plant.hand) {
+    contact.mass.diagonal().array() += plant.hand->mass_kg;
+    contact.damping.diagonal().array() += plant.hand->damping_Ns_per_m;
+    contact.hand_stiffness_N_per_m = plant.hand->stiffness_N_per_m;
+  }
+  contact.mass = 0.5 * (contact.mass + contact.mass.transpose());
+  contact.damping = 0.5 * (contact.damping + contact.damping.transpose());
+  contact.normal = normal.normalized();
+  contact.period_s = period_s;
+  contact.difference_velocity = difference_velocity;
+  return contact;
+}
+
+namespace {
+
+// e^A by scaling and squaring with a Taylor series (the matrices here are small and, scaled to
+// norm <= 1/2, need 18 terms for double precision).
+Eigen::MatrixXd matrix_exponential(const Eigen::MatrixXd& a) {
+  const double norm = a.cwiseAbs().rowwise().sum().maxCoeff();
+  const int squarings = norm > 0.5 ? static_cast<int>(std::ceil(std::log2(norm / 0.5))) : 0;
+  const Eigen::MatrixXd scaled = a / std::ldexp(1.0, squarings);
+  Eigen::MatrixXd term = Eigen::MatrixXd::Identity(a.rows(), a.cols());
+  Eigen::MatrixXd sum = term;
+  for (int k = 1; k <= 18; ++k) {
+    term = term * scaled / k;
+    sum += term;
+  }
+  for (int i = 0; i < squarings; ++i) sum = sum * sum;
+  return sum;
+}
+
+// The sampled loop's one-period map. State: the handle's position (all three coordinates when a
+// hand spring holds it; else only its depth coordinate nᵀP, the one the wall sees), its velocity
+// Ṗ, and with a difference velocity the last tick's nᵀP. The wall's force over [t_k, t_k+1) is
+// u_k = -K nᵀP_k - B v_k, v_k = nᵀṖ_k or (nᵀP_k - nᵀP_{k-1}) / T.
+Eigen::MatrixXd closed_loop(const SampledContact& contact, double stiffness, double damping) {
+  const bool spring = contact.hand_stiffness_N_per_m != 0;
+  const int positions = spring ? 3 : 1;
+  const int n = positions + 3;
+  const Eigen::Matrix3d mass_inverse = contact.mass.inverse();
+  Eigen::MatrixXd position_of(positions, 3);  // q = S P
+  if (spring) {
+    position_of.setIdentity();
+  } else {
+    position_of = contact.normal.transpose();
+  }
+  // ẋ = A x + g u, x = (q, Ṗ); augmented with u for the exact zero-order hold.
+  Eigen::MatrixXd augmented = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  augmented.block(0, positions, positions, 3) = position_of;
+  if (spring) augmented.block(positions, 0, 3, 3) = -contact.hand_stiffness_N_per_m * mass_inverse;
+  augmented.block(positions, positions, 3, 3) = -mass_inverse * contact.damping;
+  augmented.block(positions, n, 3, 1) = mass_inverse * contact.normal;
+  const Eigen::MatrixXd map = matrix_exponential(augmented * contact.period_s);
+  const Eigen::MatrixXd phi = map.topLeftCorner(n, n);
+  const Eigen::VectorXd gamma = map.block(0, n, n, 1);
+  Eigen::RowVectorXd depth_coordinate = Eigen::RowVectorXd::Zero(n);  // nᵀP from x
+  depth_coordinate.head(positions) = spring ? Eigen::RowVectorXd(contact.normal.transpose()) : Eigen::RowVectorXd::Ones(1);
+  Eigen::RowVectorXd velocity_coordinate = Eigen::RowVectorXd::Zero(n);  // nᵀṖ from x
+  velocity_coordinate.tail(3) = contact.normal.transpose();
+  if (!contact.difference_velocity) {
+    return phi - gamma * (stiffness * depth_coordinate + damping * velocity_coordinate);
+  }
+  Eigen::MatrixXd loop = Eigen::MatrixXd::Zero(n + 1, n + 1);
+  const Eigen::RowVectorXd gain = (stiffness + damping / contact.period_s) * depth_coordinate;
+  loop.topLeftCorner(n, n) = phi - gamma * gain;
+  loop.block(0, n, n, 1) = gamma * (damping / contact.period_s);
+  loop.block(n, 0, 1, n) = depth_coordinate;
+  return loop;
+}
+
+}  // namespace
+
+double contact_spectral_radius(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m) {
+  const Eigen::MatrixXd loop = closed_loop(contact, stiffness_N_per_m, damping_Ns_per_m);
+  return Eigen::EigenSolver<Eigen::MatrixXd>(loop, false).eigenvalues().cwiseAbs().maxCoeff();
+}
+
+double contact_decay_rate(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m) {
+  return -std::log(contact_spectral_radius(contact, stiffness_N_per_m, damping_Ns_per_m)) / contact.period_s;
+}
+
+double contact_stiffness_limit(const SampledContact& contact, double damping_Ns_per_m) {
+  auto stable = [&](double k) { return contact_spectral_radius(contact, k, damping_Ns_per_m) < 1.0; };
+  if (!stable(0.0)) return 0.0;
+  // The first unstable K on a grid of 20 a decade from 0.01 N/m, then bisection.
+  double low = 0.0;
+  for (double high = 1e-2; high <= kLargestStiffnessSearched * 1.0000001; high *= std::pow(10.0, 0.05)) {
+    if (stable(high)) {
+      low = high;
+      continue;
+    }
+    while (high - low > 1e-6 * high) {
+      const double middle = 0.5 * (low + high);
+      (stable(middle) ? low : high) = middle;
+    }
+    return low;
+  }
+  return std::numeric_limits<double>::infinity();
+}
+
+void HoldJudge::sample(double t, double depth_m, bool holding) {
+  if (holding && !holding_) {
+    holding_ = true;
+    start_s_ = t;
+    swings_.clear();
+    outside_s_.clear();
+    swing_count_ = 0;
+    stride_ = 1;
+    direction_ = 0;
+    have_previous_ = have_extreme_ = was_outside_ = false;
+  } else if (!holding && holding_) {
+    close_hold();
+  }
+  if (!holding_) return;
+  last_s_ = t;
+  const bool outside = !(depth_m > 0);
+  if (outside && !was_outside_) outside_s_.emplace_back(t, t);
+  if (outside) outside_s_.back().second = t;
+  was_outside_ = outside;
+  if (have_previous_ && depth_m != previous_depth_) {
+    const int direction = depth_m > previous_depth_ ? 1 : -1;
+    if (direction_ != 0 && direction != direction_) {
+      // The previous sample was an extreme: a swing from the last one to it.
+      if (have_extreme_) {
+        constexpr std::size_t kMostSwings = 1 << 16;  // then keep every other one, and so on
+        if (swing_count_ % stride_ == 0) {
+          swings_.push_back({0.5 * (extreme_s_ + previous_s_), 0.5 * std::abs(previous_depth_ - extreme_depth_)});
+          if (swings_.size() >= kMostSwings) {
+            for (std::size_t i = 0; 2 * i < swings_.size(); ++i) swings_[i] = swings_[2 * i];
+            swings_.resize((swings_.size() + 1) / 2);
+            stride_ *= 2;
+          }
+        }
+        ++swing_count_;
+      }
+      have_extreme_ = true;
+      extreme_depth_ = previous_depth_;
+      extreme_s_ = previous_s_;
+    }
+    direction_ = direction;
+  }
+  previous_depth_ = depth_m;
+  previous_s_ = t;
+  have_previous_ = true;
+}
+
+void HoldJudge::finish() {
+  if (holding_) close_hold();
+}
+
+void HoldJudge::close_hold() {
+  holding_ = false;
+  constexpr double kStillSwing = 1e-9;         // [m]: a smaller swing is no oscillation
+  constexpr double kShortestQuietHold = 0.2;   // [s]
+  const double middle = 0.5 * (start_s_ + last_s_);
+  std::vector<Swing> late;
+  for (const Swing& swing : swings_) {
+    if (swing.t_s >= middle) late.push_back(swing);
+  }
+  std::vector<Swing> moving;
+  for (const Swing& swing : late) {
+    if (swing.amplitude_m >= kStillSwing) moving.push_back(swing);
+  }
+  const bool left_late = std::any_of(outside_s_.begin(), outside_s_.end(),
+                                     [&](const std::pair<double, double>& out) { return out.second >= middle; });
+  bool judged = false, stable = false;
+  double decay = std::numeric_limits<double>::quiet_NaN();
+  if (moving.size() >= 4) {
+    // ln a = c - σ t by least squares; σ's standard error from the residuals.
+    double mean_t = 0, mean_log = 0;
+    for (const Swing& swing : moving) {
+      mean_t += swing.t_s;
+      mean_log += std::log(swing.amplitude_m);
+    }
+    mean_t /= static_cast<double>(moving.size());
+    mean_log /= static_cast<double>(moving.size());
+    double stt = 0, stl = 0;
+    for (const Swing& swing : moving) {
+      stt += (swing.t_s - mean_t) * (swing.t_s - mean_t);
+      stl += (swing.t_s - mean_t) * (std::log(swing.amplitude_m) - mean_log);
+    }
+    const double slope = stl / stt;
+    double residual = 0;
+    for (const Swing& swing : moving) {
+      const double r = std::log(swing.amplitude_m) - mean_log - slope * (swing.t_s - mean_t);
+      residual += r * r;
+    }
+    const double standard_error = std::sqrt(residual / static_cast<double>(moving.size() - 2) / stt);
+    decay = -slope;
+    judged = true;
+    stable = decay > 0 && decay > 3.0 * standard_error && !left_late;
+  } else if ((!late.empty() && late.back().amplitude_m < kStillSwing) ||
+             (moving.empty() && last_s_ - start_s_ >= kShortestQuietHold)) {
+    judged = true;  // it no longer oscillates
+    stable = !left_late;
+  }
+  if (!judged) return;
+  // The verdict keeps the worst hold: unstable before stable, then the slowest decay (a hold
+  // that no longer oscillates is the best).
+  auto rate = [](double d) { return std::isnan(d) ? std::numeric_limits<double>::infinity() : d; };
+  const bool worse = !verdict_.judged || (verdict_.stable && !stable) ||
+                     (stable == verdict_.stable && rate(decay) < rate(verdict_.decay_per_s));
+  if (worse) {
+    verdict_.decay_per_s = decay;
+    verdict_.hold_start_s = start_s_;
+    verdict_.hold_end_s = last_s_;
+    verdict_.left_wall = left_late;
+  }
+  verdict_.judged = true;
+  verdict_.stable = verdict_.stable && stable;
+}
+
+}  // namespace delta
