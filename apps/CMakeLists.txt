@@ -1,4 +1,15 @@
-add_executable(delta-sim delta_sim_main.cpp)
+# main is the wiring; each subcommand is a file of its own (its options and the call into the library).
+add_executable(delta-sim
+  delta_sim_main.cpp
+  cli.cpp
+  excite_subcommand.cpp
+  export_mjcf_subcommand.cpp
+  identify_subcommand.cpp
+  plot_subcommand.cpp
+  run_subcommand.cpp
+  sweep_subcommand.cpp
+  validate_subcommand.cpp
+  workspace_subcommand.cpp)
 target_link_libraries(delta-sim PRIVATE delta_sim CLI11::CLI11 delta_warnings)
 
 # The man page, from the program's own --help (scripts/make_manpage.sh, Debian: help2man).

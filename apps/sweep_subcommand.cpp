@@ -1,0 +1,102 @@
+// `delta-sim sweep`: run or merge a study.
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli.hpp"
+#include "delta/commands/sweep_command.hpp"
+#include "delta/errors.hpp"
+#include "delta/io/interrupt.hpp"
+
+namespace cli {
+
+namespace {
+
+struct SweepCliOptions {
+  std::vector<std::string> inputs;  // the sweep file, or with --merge the folders to merge
+  bool merge = false, quiet = false, wait = false;
+  int jobs = 0;
+  std::string shard = "0/1", out;
+};
+
+int sweep_command(const SweepCliOptions& cli) {
+  delta::install_interrupt_handlers();
+  const delta::LockWait wait = cli.wait ? delta::LockWait::wait : delta::LockWait::fail;
+  if (cli.merge) {
+    if (cli.out.empty()) throw delta::InputError("sweep --merge: --out DIR is required (where the merged results.csv goes)");
+    std::vector<std::filesystem::path> folders(cli.inputs.begin(), cli.inputs.end());
+    const delta::MergeOutcome merged = delta::merge_sweeps(folders, cli.out, wait);
+    if (!cli.quiet) {
+      std::printf("delta-sim sweep --merge: %zu folders, %zu points: %zu ok, %zu failed, %zu missing or unfinished\n"
+                  "  results: %s\n",
+                  folders.size(), merged.points, merged.ok, merged.failed, merged.other,
+                  merged.results_file.string().c_str());
+    }
+    for (const std::string& line : merged.refused) std::fprintf(stderr, "delta-sim sweep --merge: not merged: %s\n", line.c_str());
+    if (merged.refused_count > merged.refused.size()) {
+      std::fprintf(stderr, "delta-sim sweep --merge: ... and %zu more run folders not merged\n", merged.refused_count - merged.refused.size());
+    }
+    if (merged.other > 0) {
+      std::fprintf(stderr, "delta-sim sweep --merge: %zu of %zu points have no finished run in these folders "
+                   "(status \"missing\" in results.csv)\n", merged.other, merged.points);
+      return delta::kExitRunFailed;
+    }
+    return delta::kExitOk;
+  }
+  if (cli.inputs.size() != 1) {
+    throw delta::InputError("sweep: expected one sweep file (or --merge DIR... --out DIR), got " +
+                            std::to_string(cli.inputs.size()) + " arguments");
+  }
+  const delta::SweepDefinition sweep = delta::read_sweep(cli.inputs.front());
+  delta::SweepOptions options;
+  options.jobs = cli.jobs;
+  options.shard = delta::parse_shard(cli.shard);
+  options.out = !cli.out.empty() ? std::filesystem::path(cli.out)
+                                 : std::filesystem::path("out") / std::filesystem::path(cli.inputs.front()).stem();
+  options.quiet = cli.quiet;
+  options.wait = wait;
+  const delta::SweepOutcome outcome = delta::run_sweep(sweep, options);
+  if (!cli.quiet) std::fputs(delta::sweep_summary_text(outcome).c_str(), stdout);
+  if (outcome.interrupted_by) {
+    std::fprintf(stderr, "delta-sim sweep: interrupted by %s; run the same command again to continue where it stopped\n",
+                 delta::signal_name(outcome.interrupted_by).c_str());
+    return delta::kExitRunFailed;
+  }
+  return delta::kExitOk;
+}
+
+}  // namespace
+
+Subcommand add_sweep(CLI::App& app) {
+  const auto options = std::make_shared<SweepCliOptions>();
+  SweepCliOptions& sweep = *options;
+  CLI::App* sweep_app = app.add_subcommand(
+      "sweep",
+      "Run a study: a base config and parameters by dotted path (grid, zip or random), one folder\n"
+      "per run (run-0007/summary.json) and results.csv, one row per run, valid at every moment.\n"
+      "Every point is checked before the first run. Running it again skips complete runs whose\n"
+      "config is unchanged, so an interrupted sweep continues where it stopped.\n"
+      "Exit codes: 0 every run finished (ok or failed: see results.csv), 1 interrupted (or, with\n"
+      "--merge, points missing), 2 bad input, 3 outputs could not be written.");
+  sweep_app->add_option("SWEEP", sweep.inputs,
+                        "Sweep file (JSON, schemas/sweep.schema.json); with --merge: the shards' folders")
+      ->required();
+  sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core; never more than the points, nor 256)")
+      ->check(kPositiveWhole);
+  sweep_app->add_option("--shard", sweep.shard,
+                        "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
+                        "each; gather them with --merge")
+      ->capture_default_str();
+  sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)")->check(kNotEmpty);
+  sweep_app->add_flag("--merge", sweep.merge,
+                      "Gather the results of shards: delta-sim sweep --merge DIR... --out DIR");
+  sweep_app->add_flag("--quiet,-q", sweep.quiet, "No progress and no closing line, only errors");
+  sweep_app->add_flag("--wait", sweep.wait, "If another delta-sim holds the output folder, wait instead of failing");
+  return {sweep_app, [options] { return sweep_command(*options); }};
+}
+
+}  // namespace cli

@@ -1,0 +1,60 @@
+// `delta-sim validate`: check a config and change nothing.
+#include <chrono>
+#include <cstdio>
+#include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "cli.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/io/escape.hpp"
+#include "delta/loop/simulation.hpp"
+
+namespace cli {
+
+namespace {
+
+struct ValidateOptions {
+  std::string config;
+  std::vector<std::string> overrides;
+};
+
+int validate_command(const ValidateOptions& options) {
+  // A long trajectory takes a while to check tick by tick: say how far it is, on a terminal.
+  const bool terminal = isatty(STDERR_FILENO) != 0;
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  auto progress = [&](double fraction) {
+    const auto now = std::chrono::steady_clock::now();
+    if (!terminal || now - last < std::chrono::seconds(1)) return;
+    last = now;
+    std::fprintf(stderr, "\rdelta-sim validate: checking the trajectory, %3.0f %% of the ticks", 100 * fraction);
+  };
+  const std::vector<std::string> problems = delta::config_problems(options.config, options.overrides, progress);
+  if (terminal && last != start) std::fprintf(stderr, "\r%60s\r", "");
+  for (const std::string& problem : problems) std::cerr << "delta-sim: " << problem << "\n";
+  if (!problems.empty()) return delta::kExitBadInput;
+  std::printf("%s: ok (schema, geometry, models, initial pose and every trajectory tick checked)\n",
+              options.config.c_str());
+  return delta::kExitOk;
+}
+
+}  // namespace
+
+Subcommand add_validate(CLI::App& app) {
+  const auto options = std::make_shared<ValidateOptions>();
+  ValidateOptions& validate = *options;
+  CLI::App* validate_app = app.add_subcommand(
+      "validate",
+      "Check a config and change nothing: print every problem (JSON path, value, rule), one line\n"
+      "each, then exit 2; or say ok. The same checks run before `run` starts.");
+  validate_app->add_option("CONFIG", validate.config, "Config file (JSON)")->required();
+  validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
+  return {validate_app, [options] { return validate_command(*options); }};
+}
+
+}  // namespace cli
