@@ -438,25 +438,11 @@ std::vector<std::string> read_log_columns(JsonReader& output, const Scenario& sc
 
 }  // namespace
 
-LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
-                         const std::filesystem::path& base_directory) {
-  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
-  std::vector<std::string> problems = schema_problems(document, SchemaId::config);
-  if (!problems.empty()) {
-    for (std::string& line : problems) line = source + ": " + line;
-    throw InputProblems(std::move(problems));
-  }
-  LoadedConfig config;
-  config.source = source;
-  JsonReader root(document, "", source, config.resolved);
-  root.raw("$schema");
-  root.raw("description");
-
-  const Geometry geometry = make_geometry(read_geometry(root.object("geometry")));
-  const double gravity = root.number("gravity", 9.81, Range::non_negative());
+// The plant (config.plant): its model, actuators, integrator, MuJoCo settings and hand. Returns
+// the plant's model description (the controller's model defaults to it).
+ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double gravity, LoadedConfig& config) {
   Scenario& scenario = config.scenario;
-
-  // Plant.
+  const std::string& source = config.source;
   JsonReader plant = root.object("plant");
   const std::string plant_type = plant.text("model", "rigid", {"rigid", "lumped", "mujoco"});
   if (plant_type == "mujoco" && !kHaveMujoco) {
@@ -488,8 +474,15 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   }
   require_positive_definite(scenario.plant.model, "plant", source);
 
-  // Controller.
-  JsonReader controller = root.object("controller");
+  return plant_model;
+}
+
+// The controller's type, gains, period and model (config.controller); the wall and the torque
+// file are read once the duration is known (read_controller_inputs). Returns the torque file.
+std::optional<std::string> read_controller(JsonReader& controller, const Geometry& geometry, double gravity,
+                                           const ModelDescription& plant_model, LoadedConfig& config) {
+  Scenario& scenario = config.scenario;
+  const std::string& source = config.source;
   ControllerSettings& c = scenario.controller;
   const std::string type_name = controller.text(
       "type", "computed_torque",
@@ -518,29 +511,14 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
     }
   }
 
-  // Trajectory, initial state, duration.
-  scenario.trajectory = read_trajectory(root.object("trajectory"), base_directory, config.input_files);
-  {
-    JsonReader initial = root.object("initial");
-    if (initial.has("theta_deg") && initial.has("position")) {
-      initial.fail("position", "give either initial.theta_deg or initial.position, not both");
-    }
-    if (initial.has("position")) {
-      const Eigen::Vector3d position = initial.required_vector3("position");
-      try {
-        scenario.initial.theta = inverse_kinematics(geometry, position);
-      } catch (const KinematicError& error) {
-        initial.fail("position", error.what());
-      }
-    } else {
-      scenario.initial.theta =
-          initial.vector3("theta_deg", Eigen::Vector3d::Zero(), Range::closed(-180.0, 180.0)) * kDegree;
-    }
-    scenario.initial.dtheta = initial.vector3("dtheta", Eigen::Vector3d::Zero());
-    initial.finish();
-  }
-  scenario.duration_s = root.number("duration", 5.0, Range::positive());
+  return torque_file;
+}
 
+// What the controller renders or replays: the open-loop torque file, the virtual wall.
+void read_controller_inputs(JsonReader& controller, const std::optional<std::string>& torque_file,
+                            const std::filesystem::path& base_directory, LoadedConfig& config) {
+  Scenario& scenario = config.scenario;
+  ControllerSettings& c = scenario.controller;
   if (c.type == ControllerType::open_loop) {
     if (!torque_file) controller.fail("torque_file", "missing (open_loop replays joint torques from a CSV t,tau1,tau2,tau3)");
     const std::filesystem::path file = resolve_file(base_directory, *torque_file);
@@ -562,6 +540,104 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   } else if (controller.has("wall")) {
     controller.fail("wall", "only the virtual_wall controller renders a wall");
   }
+
+}
+
+InitialState read_initial(JsonReader initial, const Geometry& geometry) {
+  InitialState state;
+  if (initial.has("theta_deg") && initial.has("position")) {
+    initial.fail("position", "give either initial.theta_deg or initial.position, not both");
+  }
+  if (initial.has("position")) {
+    const Eigen::Vector3d position = initial.required_vector3("position");
+    try {
+      state.theta = inverse_kinematics(geometry, position);
+    } catch (const KinematicError& error) {
+      initial.fail("position", error.what());
+    }
+  } else {
+    state.theta =
+        initial.vector3("theta_deg", Eigen::Vector3d::Zero(), Range::closed(-180.0, 180.0)) * kDegree;
+  }
+  state.dtheta = initial.vector3("dtheta", Eigen::Vector3d::Zero());
+  initial.finish();
+  return state;
+}
+
+SensorSettings read_sensors(JsonReader sensors) {
+  SensorSettings s;
+  s.theta_noise_std = sensors.number("theta_noise_std", 0.0, Range::non_negative());
+  s.tau_noise_std = sensors.number("tau_noise_std", 0.0, Range::non_negative());
+  s.tau_noise_correlation_time_s = sensors.number("tau_noise_correlation_time", 0.0, Range::non_negative());
+  s.encoder_counts_per_rev = sensors.integer("encoder_counts_per_rev", 0, Range::closed(0, 1e12));
+  s.seed = static_cast<std::uint64_t>(sensors.integer("seed", 1, Range::closed(0, 9.0e18)));
+  s.velocity = sensors.text("velocity", "plant", {"plant", "difference"}) == "difference"
+                   ? VelocitySource::difference
+                   : VelocitySource::plant;
+  sensors.finish();
+  return s;
+}
+
+void read_output(JsonReader output, LoadedConfig& config) {
+  Scenario& scenario = config.scenario;
+  config.output.directory = output.optional_text("directory");
+  if (config.output.directory && config.output.directory->empty()) {
+    output.fail_value("directory", "", "expected a folder name, got an empty string");
+  }
+  scenario.decimation = output.integer("decimation", 1, Range::closed(1, 1e9));
+  config.output.check_free_space = output.boolean("check_free_space", true);
+  // Absent: the shortest text that reads back to the same double (up to 17 digits).
+  if (output.has("precision")) config.output.precision = static_cast<int>(output.integer("precision", 17, Range::closed(1, 17)));
+  config.output.gzip = output.text("format", "csv", {"csv", "csv.gz"}) == "csv.gz";
+  config.output.columns = read_log_columns(output, scenario);
+  output.finish();
+}
+
+ExcitationLimits read_excitation(JsonReader excitation) {
+  ExcitationLimits e;
+  e.max_joint_speed = excitation.number("max_joint_speed", e.max_joint_speed, Range::positive());
+  e.max_torque = excitation.number("max_torque", e.max_torque, Range::positive());
+  e.max_jacobian_condition = excitation.number("max_jacobian_condition", e.max_jacobian_condition, Range::closed(1, 1e6));
+  e.min_theta_deg = excitation.number("min_theta_deg", e.min_theta_deg, Range::closed(-180, 180));
+  e.max_theta_deg = excitation.number("max_theta_deg", e.max_theta_deg, Range::closed(-180, 180));
+  e.max_regressor_condition = excitation.number("max_regressor_condition", e.max_regressor_condition, Range::closed(1, 1e6));
+  if (!(e.min_theta_deg < e.max_theta_deg)) {
+    excitation.fail("max_theta_deg", "must be greater than min_theta_deg (" + format_number(e.min_theta_deg) + ")");
+  }
+  excitation.finish();
+  return e;
+}
+
+LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
+                         const std::filesystem::path& base_directory) {
+  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  std::vector<std::string> problems = schema_problems(document, SchemaId::config);
+  if (!problems.empty()) {
+    for (std::string& line : problems) line = source + ": " + line;
+    throw InputProblems(std::move(problems));
+  }
+  LoadedConfig config;
+  config.source = source;
+  JsonReader root(document, "", source, config.resolved);
+  root.raw("$schema");
+  root.raw("description");
+
+  const Geometry geometry = make_geometry(read_geometry(root.object("geometry")));
+  const double gravity = root.number("gravity", 9.81, Range::non_negative());
+  Scenario& scenario = config.scenario;
+
+  const ModelDescription plant_model = read_plant(root, geometry, gravity, config);
+  const bool hand_given = scenario.plant.hand.has_value();
+
+  JsonReader controller = root.object("controller");
+  const std::optional<std::string> torque_file = read_controller(controller, geometry, gravity, plant_model, config);
+
+  // Trajectory, initial state, duration.
+  scenario.trajectory = read_trajectory(root.object("trajectory"), base_directory, config.input_files);
+  scenario.initial = read_initial(root.object("initial"), geometry);
+  scenario.duration_s = root.number("duration", 5.0, Range::positive());
+
+  read_controller_inputs(controller, torque_file, base_directory, config);
   controller.finish();
 
   // The hand holds the handle and follows the trajectory.
@@ -571,47 +647,9 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   }
 
   // Sensors, output, metrics.
-  {
-    JsonReader sensors = root.object("sensors");
-    SensorSettings& s = scenario.sensors;
-    s.theta_noise_std = sensors.number("theta_noise_std", 0.0, Range::non_negative());
-    s.tau_noise_std = sensors.number("tau_noise_std", 0.0, Range::non_negative());
-    s.tau_noise_correlation_time_s = sensors.number("tau_noise_correlation_time", 0.0, Range::non_negative());
-    s.encoder_counts_per_rev = sensors.integer("encoder_counts_per_rev", 0, Range::closed(0, 1e12));
-    s.seed = static_cast<std::uint64_t>(sensors.integer("seed", 1, Range::closed(0, 9.0e18)));
-    s.velocity = sensors.text("velocity", "plant", {"plant", "difference"}) == "difference"
-                     ? VelocitySource::difference
-                     : VelocitySource::plant;
-    sensors.finish();
-  }
-  {
-    JsonReader output = root.object("output");
-    config.output.directory = output.optional_text("directory");
-    if (config.output.directory && config.output.directory->empty()) {
-      output.fail_value("directory", "", "expected a folder name, got an empty string");
-    }
-    scenario.decimation = output.integer("decimation", 1, Range::closed(1, 1e9));
-    config.output.check_free_space = output.boolean("check_free_space", true);
-    // Absent: the shortest text that reads back to the same double (up to 17 digits).
-    if (output.has("precision")) config.output.precision = static_cast<int>(output.integer("precision", 17, Range::closed(1, 17)));
-    config.output.gzip = output.text("format", "csv", {"csv", "csv.gz"}) == "csv.gz";
-    config.output.columns = read_log_columns(output, scenario);
-    output.finish();
-  }
-  {
-    JsonReader excitation = root.object("excitation");
-    ExcitationLimits& e = config.excitation;
-    e.max_joint_speed = excitation.number("max_joint_speed", e.max_joint_speed, Range::positive());
-    e.max_torque = excitation.number("max_torque", e.max_torque, Range::positive());
-    e.max_jacobian_condition = excitation.number("max_jacobian_condition", e.max_jacobian_condition, Range::closed(1, 1e6));
-    e.min_theta_deg = excitation.number("min_theta_deg", e.min_theta_deg, Range::closed(-180, 180));
-    e.max_theta_deg = excitation.number("max_theta_deg", e.max_theta_deg, Range::closed(-180, 180));
-    e.max_regressor_condition = excitation.number("max_regressor_condition", e.max_regressor_condition, Range::closed(1, 1e6));
-    if (!(e.min_theta_deg < e.max_theta_deg)) {
-      excitation.fail("max_theta_deg", "must be greater than min_theta_deg (" + format_number(e.min_theta_deg) + ")");
-    }
-    excitation.finish();
-  }
+  scenario.sensors = read_sensors(root.object("sensors"));
+  read_output(root.object("output"), config);
+  config.excitation = read_excitation(root.object("excitation"));
   {
     JsonReader metrics = root.object("metrics");
     scenario.settle_time_s = metrics.number("settle_time", 2.0, Range::non_negative());

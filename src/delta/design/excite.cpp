@@ -295,20 +295,47 @@ std::string binding_limit(const ExcitationMeasures& m, const ExcitationLimits& l
 
 }  // namespace
 
-ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
-  const auto start_time = std::chrono::steady_clock::now();
+namespace {
+
+// The options' bounds. Each start is an optimisation of `evaluations` criterion evaluations:
+// bounded so that a typo cannot ask for days of work or gigabytes of starts.
+void check_excite_options(const ExciteOptions& options) {
   if (options.harmonics < 1 || options.harmonics > 20) throw InputError("excite: --harmonics " + std::to_string(options.harmonics) + ": expected 1 to 20");
   if (!(options.period_s > 0) || !std::isfinite(options.period_s)) {
     throw InputError("excite: --period " + format_number(options.period_s) + ": expected a positive finite time [s]");
   }
-  // Each start is an optimisation of `evaluations` criterion evaluations: bounded so that a typo
-  // cannot ask for days of work or gigabytes of starts.
   if (options.starts < 1 || options.starts > 10000) {
     throw InputError("excite: --starts " + std::to_string(options.starts) + ": expected 1 to 10000 random starts");
   }
   if (options.evaluations < 10 || options.evaluations > 1000000) {
     throw InputError("excite: --evaluations " + std::to_string(options.evaluations) + ": expected 10 to 1000000 per start");
   }
+}
+
+// The config's trajectory object for a Fourier series (schemas/config.schema.json, "fourier").
+nlohmann::json fourier_json(const FourierCoefficients& series, int harmonics) {
+  nlohmann::json trajectory = {{"type", "fourier"},
+                               {"period", series.period_s},
+                               {"harmonics", harmonics},
+                               {"q0", vector_json(series.q0)}};
+  for (const char* name : {"a", "b"}) {
+    const Eigen::MatrixXd& m = std::string(name) == "a" ? series.a : series.b;
+    nlohmann::json rows = nlohmann::json::array();
+    for (int i = 0; i < 3; ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (long l = 0; l < m.cols(); ++l) row.push_back(m(i, l));
+      rows.push_back(row);
+    }
+    trajectory[name] = rows;
+  }
+  return trajectory;
+}
+
+}  // namespace
+
+ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
+  const auto start_time = std::chrono::steady_clock::now();
+  check_excite_options(options);
   const Parametrisation parametrisation(options.harmonics, options.period_s, config.scenario.initial.theta);
   ExciteOutcome outcome;
 
@@ -399,21 +426,7 @@ ExciteOutcome excite(const LoadedConfig& config, const ExciteOptions& options) {
 
   // The config with the new trajectory, starting where it did.
   outcome.config = config.resolved;
-  nlohmann::json trajectory = {{"type", "fourier"},
-                               {"period", outcome.best.period_s},
-                               {"harmonics", options.harmonics},
-                               {"q0", vector_json(outcome.best.q0)}};
-  for (const char* name : {"a", "b"}) {
-    const Eigen::MatrixXd& m = std::string(name) == "a" ? outcome.best.a : outcome.best.b;
-    nlohmann::json rows = nlohmann::json::array();
-    for (int i = 0; i < 3; ++i) {
-      nlohmann::json row = nlohmann::json::array();
-      for (long l = 0; l < m.cols(); ++l) row.push_back(m(i, l));
-      rows.push_back(row);
-    }
-    trajectory[name] = rows;
-  }
-  outcome.config["trajectory"] = trajectory;
+  outcome.config["trajectory"] = fourier_json(outcome.best, options.harmonics);
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_time).count();
   return outcome;
 }

@@ -201,8 +201,17 @@ class DistanceTransform {
 
 }  // namespace
 
-WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceRequest& request, const std::filesystem::path& out) {
-  const auto start = std::chrono::steady_clock::now();
+// The grid a request asks for (checked: the torque limit set, the grid's size, the joint range,
+// the box), at most kMaxWorkspacePoints points.
+struct WorkspaceGrid {
+  Eigen::Vector3d low, high;  // [m], the first and the last point
+  Eigen::Vector3i counts;     // points per axis
+  Eigen::Vector3d step;       // [m]
+  std::size_t total = 0;
+};
+
+WorkspaceGrid workspace_grid(const LoadedConfig& config, const WorkspaceRequest& request) {
+  WorkspaceGrid grid;
   if (!config.scenario.plant.actuator.torque_limit.allFinite()) {
     throw InputError(config.source + ": workspace: plant.actuator.torque_limit is not set; the force columns need the motors' "
                      "torque limits [N*m] (e.g. --set plant.actuator.torque_limit=2)");
@@ -212,52 +221,55 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
     throw InputError("workspace: --joint-range " + format_number(request.min_theta_deg) + "," + format_number(request.max_theta_deg) +
                      ": expected MIN,MAX in degrees, -180 <= MIN < MAX <= 180");
   }
-  WorkspaceOutcome outcome;
   if (request.bounds) {
-    std::tie(outcome.low, outcome.high) = *request.bounds;
-    if (!(outcome.low.array() < outcome.high.array()).all()) {
-      throw InputError("workspace: --low " + format_number(outcome.low.x()) + "," + format_number(outcome.low.y()) + "," +
-                       format_number(outcome.low.z()) + " must be below --high on every axis");
+    std::tie(grid.low, grid.high) = *request.bounds;
+    if (!(grid.low.array() < grid.high.array()).all()) {
+      throw InputError("workspace: --low " + format_number(grid.low.x()) + "," + format_number(grid.low.y()) + "," +
+                       format_number(grid.low.z()) + " must be below --high on every axis");
     }
   } else {
-    std::tie(outcome.low, outcome.high) = reach_bounds(config, request.min_theta_deg, request.max_theta_deg);
+    std::tie(grid.low, grid.high) = reach_bounds(config, request.min_theta_deg, request.max_theta_deg);
   }
-  Eigen::Vector3i counts = Eigen::Vector3i::Constant(request.grid);
+  Eigen::Vector3i& counts = grid.counts;
+  counts = Eigen::Vector3i::Constant(request.grid);
   if (request.step_m) {
     const double step = *request.step_m;
     for (int axis = 0; axis < 3; ++axis) {
-      const double points = std::floor((outcome.high[axis] - outcome.low[axis]) / step + 1e-9) + 1;
+      const double points = std::floor((grid.high[axis] - grid.low[axis]) / step + 1e-9) + 1;
       if (!(step > 0) || !(points <= 1000)) {
         throw InputError("workspace: --step " + format_number(step) + ": expected a positive spacing [m] that gives at most 1000 "
-                         "points per axis (the box is " + format_number(outcome.high[axis] - outcome.low[axis], 4) + " m along " +
+                         "points per axis (the box is " + format_number(grid.high[axis] - grid.low[axis], 4) + " m along " +
                          std::string(1, "xyz"[axis]) + ")");
       }
       counts[axis] = static_cast<int>(points);
-      outcome.high[axis] = outcome.low[axis] + (points - 1) * step;  // the grid's last point
+      grid.high[axis] = grid.low[axis] + (points - 1) * step;  // the grid's last point
     }
   }
   if (request.slice) {
     const auto [axis, value] = *request.slice;
-    outcome.low[axis] = outcome.high[axis] = value;
+    grid.low[axis] = grid.high[axis] = value;
     counts[axis] = 1;
   }
-  const Eigen::Vector3d step = (outcome.high - outcome.low).cwiseQuotient((counts.array() - 1).max(1).cast<double>().matrix());
-  const std::size_t total = static_cast<std::size_t>(counts[0]) * static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
+  grid.step = (grid.high - grid.low).cwiseQuotient((counts.array() - 1).max(1).cast<double>().matrix());
+  grid.total = static_cast<std::size_t>(counts[0]) * static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
 
+  const std::size_t total = grid.total;
   if (total > kMaxWorkspacePoints) {
     throw InputError("workspace: the grid has " + std::to_string(counts[0]) + " x " + std::to_string(counts[1]) + " x " +
                      std::to_string(counts[2]) + " = " + std::to_string(total) + " points (about " +
                      format_bytes(static_cast<double>(total) * kBytesPerPoint) + " of memory); at most " +
                      std::to_string(kMaxWorkspacePoints) + " are mapped at once: a coarser --grid or --step, or a --slice");
   }
-  // The outputs' folder before the work: a folder that cannot be written fails now, not after it.
-  // Both files are written into a staging folder and swapped in together (as a run's are).
-  StagedFolder folder(out, LockWait::fail, {"workspace.csv", "workspace-summary.json"});
-  outcome.csv_file = folder.folder() / "workspace.csv";
-  outcome.summary_file = folder.folder() / "workspace-summary.json";
+  return grid;
+}
 
-  // The points, computed by `jobs` threads taking x planes in turn (workspace_point allocates nothing).
-  std::vector<WorkspacePoint> points(total);
+// Every grid point, computed by `jobs` threads taking x planes in turn (workspace_point allocates
+// nothing); stops early at an interrupt (the caller checks).
+std::vector<WorkspacePoint> map_points(const LoadedConfig& config, const WorkspaceRequest& request, const WorkspaceGrid& grid,
+                                       int jobs) {
+  const Eigen::Vector3i& counts = grid.counts;
+  const Eigen::Vector3d& step = grid.step;
+  std::vector<WorkspacePoint> points(grid.total);
   const std::size_t plane = static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
   std::atomic<int> next_plane{0};
   auto compute = [&] {
@@ -265,7 +277,7 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
       for (int j = 0; j < counts[1]; ++j) {
         if (interrupt_flag().load() != 0) return;  // a line of the grid is at most 1000 points: well under a second
         for (int k = 0; k < counts[2]; ++k) {
-          const Eigen::Vector3d position = outcome.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
+          const Eigen::Vector3d position = grid.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
           WorkspacePoint& p = points[static_cast<std::size_t>(i) * plane + static_cast<std::size_t>(j * counts[2] + k)];
           p = workspace_point(config, position);
           if (p.reachable && ((p.theta.array() < request.min_theta_deg * kDegree).any() ||
@@ -276,13 +288,32 @@ WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceReques
       }
     }
   };
-  const int jobs = worker_count(request.jobs, static_cast<std::size_t>(counts[0]));
   {
     std::vector<std::thread> workers;
     start_threads(workers, jobs - 1, [&](int) { compute(); });
     compute();
     for (std::thread& worker : workers) worker.join();
   }
+  return points;
+}
+
+WorkspaceOutcome map_workspace(const LoadedConfig& config, const WorkspaceRequest& request, const std::filesystem::path& out) {
+  const auto start = std::chrono::steady_clock::now();
+  const WorkspaceGrid grid = workspace_grid(config, request);
+  WorkspaceOutcome outcome;
+  outcome.low = grid.low;
+  outcome.high = grid.high;
+  const Eigen::Vector3i& counts = grid.counts;
+  const Eigen::Vector3d& step = grid.step;
+  const std::size_t total = grid.total;
+  // The outputs' folder before the work: a folder that cannot be written fails now, not after it.
+  // Both files are written into a staging folder and swapped in together (as a run's are).
+  StagedFolder folder(out, LockWait::fail, {"workspace.csv", "workspace-summary.json"});
+  outcome.csv_file = folder.folder() / "workspace.csv";
+  outcome.summary_file = folder.folder() / "workspace-summary.json";
+
+  const int jobs = worker_count(request.jobs, static_cast<std::size_t>(counts[0]));
+  const std::vector<WorkspacePoint> points = map_points(config, request, grid, jobs);
   throw_if_interrupted("workspace");
 
   CsvWriter writer(folder.staging() / "workspace.csv", workspace_columns(), outcome.csv_file.string(), CsvFormat{8, false});

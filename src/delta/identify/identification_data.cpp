@@ -245,6 +245,33 @@ IdentificationLog::~IdentificationLog() = default;
 IdentificationLog::IdentificationLog(IdentificationLog&&) noexcept = default;
 IdentificationLog& IdentificationLog::operator=(IdentificationLog&&) noexcept = default;
 
+namespace {
+
+// Every value of a row within its column's plausible bound (none: no bound), else InputError.
+void require_plausible(const std::string& source, long line, const std::vector<std::string>& names, const double* values,
+                       const std::vector<const PlausibleBound*>& bound_of) {
+  for (std::size_t c = 0; c < names.size(); ++c) {
+    const PlausibleBound* bound = bound_of[c];
+    if (bound == nullptr || std::abs(values[c]) <= bound->limit) continue;
+    std::ostringstream message;
+    message << source << ":" << line << ": column " << names[c] << " = " << values[c] << ": beyond any physical value (|"
+            << bound->prefix << "| <= " << bound->limit << " " << bound->unit << "); is the log corrupt?";
+    throw InputError(message.str());
+  }
+}
+
+// The torque hold [s] against the row spacing [s]: more than 0, at most two rows.
+void require_torque_hold(const std::string& source, double hold_s, double row_spacing_s) {
+  if (hold_s > 0 && hold_s <= 2 * row_spacing_s * (1 + 1e-6)) return;
+  std::ostringstream message;
+  message << source << ": the torque hold (--torque-hold, by default the config's controller.period) = " << hold_s
+          << " s: expected more than 0 and at most twice the log's row spacing (" << 2 * row_spacing_s << " s; rows every "
+          << row_spacing_s << " s)";
+  throw InputError(message.str());
+}
+
+}  // namespace
+
 void IdentificationLog::read(const std::string& source, const std::vector<std::string>& names,
                              const std::function<bool(const double*& values, long& line)>& next,
                              const LogReadOptions& options) {
@@ -289,14 +316,7 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
   long line = 0, count = 0, window_first = -1, window_last = -1;
   double first_t = 0, previous_t = 0;
   while (next(values, line)) {
-    for (std::size_t c = 0; c < names.size(); ++c) {
-      const PlausibleBound* bound = bound_of[c];
-      if (bound == nullptr || std::abs(values[c]) <= bound->limit) continue;
-      std::ostringstream message;
-      message << source_ << ":" << line << ": column " << names[c] << " = " << values[c] << ": beyond any physical value (|"
-              << bound->prefix << "| <= " << bound->limit << " " << bound->unit << "); is the log corrupt?";
-      throw InputError(message.str());
-    }
+    require_plausible(source_, line, names, values, bound_of);
     const double t = values[from_field[kTime]];
     if (count > 0 && !(t > previous_t)) {
       std::ostringstream message;
@@ -328,13 +348,7 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
   }
   sample_period_s_ = (previous_t - first_t) / static_cast<double>(count - 1);
   differentiator_ = resolved_half_width(differentiator_, sample_period_s_);
-  if (options.torque_hold_s && !(*options.torque_hold_s > 0 && *options.torque_hold_s <= 2 * sample_period_s_ * (1 + 1e-6))) {
-    std::ostringstream message;
-    message << source_ << ": the torque hold (--torque-hold, by default the config's controller.period) = " << *options.torque_hold_s
-            << " s: expected more than 0 and at most twice the log's row spacing ("
-            << 2 * sample_period_s_ << " s; rows every " << sample_period_s_ << " s)";
-    throw InputError(message.str());
-  }
+  if (options.torque_hold_s) require_torque_hold(source_, *options.torque_hold_s, sample_period_s_);
   if (window_first < 0) window_first = window_last = 0;
   if (logged) {
     first_sample_ = window_first;

@@ -468,37 +468,59 @@ IdentificationResult identify(const IdentificationSamples& samples, const Mechan
   return identify(InMemoryRegression(samples, mechanism, options.friction), mechanism, options);
 }
 
-IdentificationResult identify(const RegressionSource& source, const Mechanism& mechanism,
-                              const IdentifyOptions& options) {
-  const RegressionFactors& data = source.factors();
-  const SampleSpan& span = source.span();
-  IdentificationResult result;
-  result.samples = span.samples;
-  result.t_from = span.t_from;
-  result.t_to = span.t_to;
-  result.covariance_correlated = span.correlated;
-  const RegressionVector torque = unit(kTorqueColumn);
-  result.torque_rms = data.joint_rms(torque);
-  result.residual_rms = result.torque_rms;  // until a fit explains some of it
-  const auto& info = parameter_info();
+namespace {
 
+// What the steps of identify() share: the data, and the fits as they are made.
+struct IdentifyWork {
+  IdentifyWork(const RegressionSource& source_, const Mechanism& mechanism_, const IdentifyOptions& options_)
+      : source(source_), mechanism(mechanism_), options(options_), data(source_.factors()), torque(unit(kTorqueColumn)) {}
+
+  const RegressionSource& source;
+  const Mechanism& mechanism;
+  const IdentifyOptions& options;
+  const RegressionFactors& data;
+  RegressionVector torque;             // unit(kTorqueColumn): the target τ
+  std::vector<int> columns;            // the fitted base (and friction) parameters that stay identifiable
+  std::vector<int> friction_columns;   // the friction parameters among them
+  std::optional<SolvedFit> free_fit, joint_fit, pair_fit;
+  bool inertial_excited = false, gravity_excited = false, still_and_silent = false, pair_separable = true;
+  ParameterVector paper_friction = ParameterVector::Zero();  // friction fitted beside the paper's split
+  ModelFit rigid;
+
+  SolvedFit solve(FitDesign design) const {
+    SolvedFit fit;
+    fit.design = std::move(design);
+    fit.solution = source.solve(fit.design, options.loss);
+    return fit;
+  }
+  // Friction alone, with the mass terms of a model fixed (target: τ minus that model's torque).
+  ParameterVector friction_only(const RegressionVector& target) const {
+    ParameterVector pi = ParameterVector::Zero();
+    if (friction_columns.empty()) return pi;
+    const SolvedFit fit = solve(selection(friction_columns, target));
+    for (std::size_t f = 0; f < friction_columns.size(); ++f) pi[friction_columns[f]] = fit.solution.value[static_cast<long>(f)];
+    return pi;
+  }
+};
+
+void choose_columns(IdentifyWork& w, IdentificationResult& result) {
+  const auto& info = parameter_info();
   // 1. Which parameters the data excite and can separate.
-  const int fitted_count = options.friction ? kParameterCount : kMassParameterCount;
-  std::vector<int> columns;
+  const int fitted_count = w.options.friction ? kParameterCount : kMassParameterCount;
   double largest = 0.0;
-  for (int j = 0; j < fitted_count; ++j) largest = std::max(largest, data.norm(unit(j)));
+  for (int j = 0; j < fitted_count; ++j) largest = std::max(largest, w.data.norm(unit(j)));
   for (int j = 0; j < fitted_count; ++j) {
     ParameterEstimate& p = result.parameters[static_cast<std::size_t>(j)];
     p.fitted = true;
-    if (data.norm(unit(j)) <= kExcitationThreshold * largest) {
+    if (w.data.norm(unit(j)) <= kExcitationThreshold * largest) {
       p.reason = "not excited by these data (its regressor column is zero: no " + excited_by(j) + ")";
     } else {
-      columns.push_back(j);
+      w.columns.push_back(j);
     }
   }
   bool first = true;
-  while (!columns.empty()) {
-    const ScaledSpectrum spectrum = scaled_spectrum(gram(data, selection(columns, torque)));
+  while (!w.columns.empty()) {
+    const ScaledSpectrum spectrum = scaled_spectrum(gram(w.data, selection(w.columns, w.torque)));
     if (first) result.condition_number = spectrum.condition;
     first = false;
     if (spectrum.condition <= kConditionLimit) break;
@@ -510,12 +532,12 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
     std::string partner_names;
     for (Eigen::Index c = 0; c < spectrum.weakest.size(); ++c) {
       if (c != worst && std::abs(spectrum.weakest[c]) > 0.1) {
-        partners.push_back(columns[static_cast<std::size_t>(c)]);
+        partners.push_back(w.columns[static_cast<std::size_t>(c)]);
         partner_names += (partner_names.empty() ? "" : ", ") +
                          std::string(info[static_cast<std::size_t>(partners.back())].name);
       }
     }
-    const int dropped = columns[static_cast<std::size_t>(worst)];
+    const int dropped = w.columns[static_cast<std::size_t>(worst)];
     const std::string dropped_name(info[static_cast<std::size_t>(dropped)].name);
     const std::string condition = "column-scaled condition number " + format(spectrum.condition, 3) +
                                   " > " + format(kConditionLimit, 3);
@@ -528,77 +550,62 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
         reason = "only a combination with " + dropped_name + " is determined by these data (" + condition + ")";
       }
     }
-    columns.erase(columns.begin() + worst);
+    w.columns.erase(w.columns.begin() + worst);
   }
   for (int j = 0; j < fitted_count; ++j) {
     const ParameterEstimate& p = result.parameters[static_cast<std::size_t>(j)];
     if (!p.reason.empty()) result.statements.push_back(std::string(info[static_cast<std::size_t>(j)].name) + ": not identifiable: " + p.reason);
   }
+}
 
+void solve_fits(IdentifyWork& w) {
   // 2. The fits: the free lumped model (every identifiable base parameter >= 0), and the rod split
   // with the mechanism's component masses (docs/model.md §5). All are solved first; their honest
   // covariances then come from one more pass over the samples.
-  const auto solve = [&](FitDesign design) {
-    SolvedFit fit;
-    fit.design = std::move(design);
-    fit.solution = source.solve(fit.design, options.loss);
-    return fit;
-  };
-  std::optional<SolvedFit> free_fit;
-  if (!columns.empty()) free_fit = solve(selection(columns, torque));
+  if (!w.columns.empty()) w.free_fit = w.solve(selection(w.columns, w.torque));
 
-  const RegressionVector base = padded(split_parameters(mechanism, 0.0, 0.0));
-  const RegressionVector y_inertial = padded(split_parameters(mechanism, 1.0, 0.0)) - base;
-  const RegressionVector y_gravity = padded(split_parameters(mechanism, 0.0, 1.0)) - base;
-  const RegressionVector split_target = torque - base;
-  std::vector<int> friction_columns;  // friction parameters that remain identifiable
-  for (int j : columns) {
-    if (j >= kMassParameterCount) friction_columns.push_back(j);
+  const RegressionVector base = padded(split_parameters(w.mechanism, 0.0, 0.0));
+  const RegressionVector y_inertial = padded(split_parameters(w.mechanism, 1.0, 0.0)) - base;
+  const RegressionVector y_gravity = padded(split_parameters(w.mechanism, 0.0, 1.0)) - base;
+  const RegressionVector split_target = w.torque - base;
+  for (int j : w.columns) {
+    if (j >= kMassParameterCount) w.friction_columns.push_back(j);
   }
-  const double torque_norm = data.norm(torque);
-  const bool inertial_excited = data.norm(y_inertial) > kSplitExcitationThreshold * torque_norm;
+  const double torque_norm = w.data.norm(w.torque);
+  w.inertial_excited = w.data.norm(y_inertial) > kSplitExcitationThreshold * torque_norm;
   // A log that holds still with zero torque throughout (no motion, no load) carries nothing about
   // the masses: the gravity columns would be fitted to zero torque exactly, with a zero interval.
-  const bool still_and_silent = !inertial_excited && torque_norm <= 1e-12 * data.norm(y_gravity);
-  const bool gravity_excited = !still_and_silent && data.norm(y_gravity) > kSplitExcitationThreshold * torque_norm;
-  // Friction alone, with the mass terms of a model fixed (target: τ minus that model's torque).
-  const auto friction_only = [&](const RegressionVector& target) {
-    ParameterVector pi = ParameterVector::Zero();
-    if (friction_columns.empty()) return pi;
-    const SolvedFit fit = solve(selection(friction_columns, target));
-    for (std::size_t f = 0; f < friction_columns.size(); ++f) pi[friction_columns[f]] = fit.solution.value[static_cast<long>(f)];
-    return pi;
-  };
-  const ParameterVector paper_friction = friction_only(torque - padded(split_parameters(mechanism, kPaperRodSplit, kPaperRodSplit)));
-  std::optional<SolvedFit> joint_fit;
-  if (inertial_excited && gravity_excited) joint_fit = solve(with_friction({y_inertial + y_gravity}, friction_columns, split_target, 1));
+  w.still_and_silent = !w.inertial_excited && torque_norm <= 1e-12 * w.data.norm(y_gravity);
+  w.gravity_excited = !w.still_and_silent && w.data.norm(y_gravity) > kSplitExcitationThreshold * torque_norm;
+  w.paper_friction = w.friction_only(w.torque - padded(split_parameters(w.mechanism, kPaperRodSplit, kPaperRodSplit)));
+  if (w.inertial_excited && w.gravity_excited) w.joint_fit = w.solve(with_friction({y_inertial + y_gravity}, w.friction_columns, split_target, 1));
   std::vector<RegressionVector> pair;
-  if (inertial_excited) pair.push_back(y_inertial);
-  if (gravity_excited) pair.push_back(y_gravity);
-  const bool pair_separable =
-      pair.size() < 2 || scaled_spectrum(gram(data, with_friction(pair, friction_columns, split_target, 2))).condition <= kConditionLimit;
-  std::optional<SolvedFit> pair_fit;
-  if (!pair.empty() && pair_separable) {
-    pair_fit = solve(with_friction(pair, friction_columns, split_target, static_cast<int>(pair.size())));
+  if (w.inertial_excited) pair.push_back(y_inertial);
+  if (w.gravity_excited) pair.push_back(y_gravity);
+  w.pair_separable =
+      pair.size() < 2 || scaled_spectrum(gram(w.data, with_friction(pair, w.friction_columns, split_target, 2))).condition <= kConditionLimit;
+  if (!pair.empty() && w.pair_separable) {
+    w.pair_fit = w.solve(with_friction(pair, w.friction_columns, split_target, static_cast<int>(pair.size())));
   }
-  ModelFit rigid;
-  rigid.name = "rigid_body";
-  rigid.description = "rigid-body model (exact rod energy), component masses from the mechanism";
-  rigid.parameters = parameter_vector(rigid_parameters(mechanism.geometry, mechanism.masses, mechanism.disk),
+  w.rigid.name = "rigid_body";
+  w.rigid.description = "rigid-body model (exact rod energy), component masses from the mechanism";
+  w.rigid.parameters = parameter_vector(rigid_parameters(w.mechanism.geometry, w.mechanism.masses, w.mechanism.disk),
                                       ActuatorParameters{});
-  rigid.parameters[2] += mechanism.rotor_inertia;
-  rigid.rod_coupling = mechanism.masses.long_rod / 3.0;
-  if (!friction_columns.empty()) {
-    RegressionVector target = torque - padded(rigid.parameters);
-    target[kCouplingColumn] = -rigid.rod_coupling;
-    rigid.parameters += friction_only(target);
-    rigid.fitted_parameters = static_cast<int>(friction_columns.size());
+  w.rigid.parameters[2] += w.mechanism.rotor_inertia;
+  w.rigid.rod_coupling = w.mechanism.masses.long_rod / 3.0;
+  if (!w.friction_columns.empty()) {
+    RegressionVector target = w.torque - padded(w.rigid.parameters);
+    target[kCouplingColumn] = -w.rigid.rod_coupling;
+    w.rigid.parameters += w.friction_only(target);
+    w.rigid.fitted_parameters = static_cast<int>(w.friction_columns.size());
   }
+}
 
+void honest_intervals(IdentifyWork& w, IdentificationResult& result) {
   // 3. The honest covariances of the fits that report intervals.
   {
     std::vector<SolvedFit*> fits;
-    for (std::optional<SolvedFit>* fit : {&free_fit, &joint_fit, &pair_fit}) {
+    for (std::optional<SolvedFit>* fit : {&w.free_fit, &w.joint_fit, &w.pair_fit}) {
       if (*fit) fits.push_back(&**fit);
     }
     std::vector<const FitDesign*> designs;
@@ -611,26 +618,29 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
     // rule's), at least the rule's and the derivative filter's reach.
     // (Not with filtered derivatives, where newey_west_lag uses the filter's reach instead: a pass saved.)
     result.covariance_plug_in =
-        fits.empty() || span.correlated > 0 ? 0.0 : source.score_bandwidth(designs, solutions, options.loss);
-    result.covariance_lag = newey_west_lag(span.samples, span.correlated, result.covariance_plug_in);
-    const std::vector<Eigen::MatrixXd> honest = source.honest_covariances(designs, solutions, result.covariance_lag, options.loss);
+        fits.empty() || w.source.span().correlated > 0 ? 0.0 : w.source.score_bandwidth(designs, solutions, w.options.loss);
+    result.covariance_lag = newey_west_lag(w.source.span().samples, w.source.span().correlated, result.covariance_plug_in);
+    const std::vector<Eigen::MatrixXd> honest = w.source.honest_covariances(designs, solutions, result.covariance_lag, w.options.loss);
     for (std::size_t f = 0; f < fits.size(); ++f) fits[f]->honest = honest[f];
   }
+}
 
+ModelFit free_lumped_fit(const IdentifyWork& w, IdentificationResult& result) {
+  const auto& info = parameter_info();
   // 4. The free lumped fit's parameters.
   ModelFit free_lumped;
   free_lumped.name = "free_lumped";
   free_lumped.description = "lumped model, every identifiable base parameter fitted";
-  if (free_fit) {
-    const LinearSolution& solution = free_fit->solution;
-    const Eigen::VectorXd lower = lower_bounds(free_fit->design);
+  if (w.free_fit) {
+    const LinearSolution& solution = w.free_fit->solution;
+    const Eigen::VectorXd lower = lower_bounds(w.free_fit->design);
     result.ceres_iterations = solution.iterations;
     result.ceres_restarted = solution.restarted;
-    for (std::size_t c = 0; c < columns.size(); ++c) {
-      ParameterEstimate& p = result.parameters[static_cast<std::size_t>(columns[c])];
+    for (std::size_t c = 0; c < w.columns.size(); ++c) {
+      ParameterEstimate& p = result.parameters[static_cast<std::size_t>(w.columns[c])];
       const auto i = static_cast<long>(c);
       p.value = solution.value[i];
-      p.std = std::sqrt(std::max(free_fit->honest(i, i), 0.0));
+      p.std = std::sqrt(std::max(w.free_fit->honest(i, i), 0.0));
       p.std_ordinary = std::sqrt(std::max(solution.covariance(i, i), 0.0));
       p.at_bound = solution.value[i] <= lower[i];
       if (!solution.covariance_ok && p.reason.empty()) p.reason = "the covariance is singular";
@@ -639,20 +649,23 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
         p.reason = "the fit gave a non-finite value or standard error (the data overflow the least-squares problem)";
       }
       p.identifiable = solution.covariance_ok && p.reason.empty();
-      free_lumped.parameters[columns[c]] = solution.value[i];
+      free_lumped.parameters[w.columns[c]] = solution.value[i];
       if (p.at_bound && p.identifiable) {
-        result.statements.push_back(std::string(info[static_cast<std::size_t>(columns[c])].name) +
+        result.statements.push_back(std::string(info[static_cast<std::size_t>(w.columns[c])].name) +
                                     ": held at its bound 0 (the unconstrained fit is negative)");
       }
     }
-    free_lumped.fitted_parameters = static_cast<int>(columns.size());
+    free_lumped.fitted_parameters = static_cast<int>(w.columns.size());
   }
+  return free_lumped;
+}
 
+std::vector<ModelFit> split_verdicts(const IdentifyWork& w, IdentificationResult& result) {
   // 5. The split verdicts and their models.
   const auto friction_of = [&](const LinearSolution& solution, int split_count) {
     ParameterVector pi = ParameterVector::Zero();
-    for (std::size_t f = 0; f < friction_columns.size(); ++f) {
-      pi[friction_columns[f]] = solution.value[split_count + static_cast<long>(f)];
+    for (std::size_t f = 0; f < w.friction_columns.size(); ++f) {
+      pi[w.friction_columns[f]] = solution.value[split_count + static_cast<long>(f)];
     }
     return pi;
   };
@@ -661,46 +674,46 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
     ModelFit model;
     model.name = name;
     model.description = description;
-    model.parameters = split_parameters(mechanism, inertial, gravity) + friction;
+    model.parameters = split_parameters(w.mechanism, inertial, gravity) + friction;
     model.fitted_parameters = fitted;
     return model;
   };
   const std::string no_inertial = "the data do not excite the inertial terms that carry it (no acceleration)";
-  const std::string no_gravity = still_and_silent ? "the log holds still with zero torque throughout: there is no load to weigh the rods by"
+  const std::string no_gravity = w.still_and_silent ? "the log holds still with zero torque throughout: there is no load to weigh the rods by"
                                                   : "the data do not excite the gravity terms that carry it";
-  const double tolerance = options.split_tolerance;
+  const double tolerance = w.options.split_tolerance;
   std::vector<ModelFit> split_models;
   // Paper split: α = 2/3 everywhere, only friction fitted.
   split_models.push_back(split_model("paper_split", "lumped model, the paper's alpha = 2/3, component masses from the mechanism",
-                                     kPaperRodSplit, kPaperRodSplit, paper_friction, static_cast<int>(friction_columns.size())));
+                                     kPaperRodSplit, kPaperRodSplit, w.paper_friction, static_cast<int>(w.friction_columns.size())));
   // Joint split: one α in every term.
-  if (joint_fit) {
-    const SolvedFit& fit = *joint_fit;
+  if (w.joint_fit) {
+    const SolvedFit& fit = *w.joint_fit;
     result.joint = judge_split(fit.solution.value[0], fit.std(0), fit.std_ordinary(0), tolerance);
     if (result.joint.identifiable) {
       split_models.push_back(split_model("fitted_split", "lumped model, one fitted alpha in every term",
                                          result.joint.value, result.joint.value, friction_of(fit.solution, 1),
-                                         1 + static_cast<int>(friction_columns.size())));
+                                         1 + static_cast<int>(w.friction_columns.size())));
     }
   } else {
-    result.joint = not_identifiable(!inertial_excited ? no_inertial : no_gravity);
+    result.joint = not_identifiable(!w.inertial_excited ? no_inertial : no_gravity);
   }
   // Pair: α_I in the inertial terms, α_G in the gravity terms, fitted together.
-  if (!pair_separable) {
+  if (!w.pair_separable) {
     const std::string reason = "the data cannot separate the inertial from the gravity split";
     result.inertial = not_identifiable(reason);
     result.gravity = not_identifiable(reason);
-  } else if (pair_fit) {
-    const SolvedFit& fit = *pair_fit;
+  } else if (w.pair_fit) {
+    const SolvedFit& fit = *w.pair_fit;
     long index = 0;
     double inertial_value = kPaperRodSplit, gravity_value = kPaperRodSplit;
-    if (inertial_excited) {
+    if (w.inertial_excited) {
       result.inertial = judge_split(fit.solution.value[index], fit.std(index), fit.std_ordinary(index), tolerance);
       inertial_value = fit.solution.value[index++];
     } else {
       result.inertial = not_identifiable(no_inertial);
     }
-    if (gravity_excited) {
+    if (w.gravity_excited) {
       result.gravity = judge_split(fit.solution.value[index], fit.std(index), fit.std_ordinary(index), tolerance);
       gravity_value = fit.solution.value[index++];
     } else {
@@ -710,14 +723,17 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
       split_models.push_back(split_model("fitted_split_pair",
                                          "lumped model, alpha_I in the inertial and alpha_G in the gravity terms",
                                          inertial_value, gravity_value, friction_of(fit.solution, static_cast<int>(index)),
-                                         static_cast<int>(index + static_cast<long>(friction_columns.size()))));
+                                         static_cast<int>(index + static_cast<long>(w.friction_columns.size()))));
     }
   } else {
     result.inertial = not_identifiable(no_inertial);
     result.gravity = not_identifiable(no_gravity);
   }
+  return split_models;
+}
 
-  // The one-line answer.
+// The one-line answer, and the split by term.
+void split_statements(IdentificationResult& result, double tolerance) {
   const SplitEstimate& joint = result.joint;
   if (joint.verdict == "not identifiable") {
     result.split_statement = "The paper's rod split 2/3 cannot be tested on these data: " + joint.reason + ".";
@@ -737,12 +753,33 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
         "), gravity alpha_G = " + format(result.gravity.value, 4) + " (" + result.gravity.verdict +
         "); a rigid rod's centre of mass gives alpha_G = 1/2, while its effective inertial split depends on the motion (docs/model.md §2b)");
   }
+}
 
+}  // namespace
+
+IdentificationResult identify(const RegressionSource& source, const Mechanism& mechanism,
+                              const IdentifyOptions& options) {
+  const RegressionFactors& data = source.factors();
+  const SampleSpan& span = source.span();
+  IdentificationResult result;
+  result.samples = span.samples;
+  result.t_from = span.t_from;
+  result.t_to = span.t_to;
+  result.covariance_correlated = span.correlated;
+  IdentifyWork w(source, mechanism, options);
+  result.torque_rms = data.joint_rms(w.torque);
+  result.residual_rms = result.torque_rms;  // until a fit explains some of it
+  choose_columns(w, result);
+  solve_fits(w);
+  honest_intervals(w, result);
+  const ModelFit free_lumped = free_lumped_fit(w, result);
+  const std::vector<ModelFit> split_models = split_verdicts(w, result);
+  split_statements(result, options.split_tolerance);
   // 6. Models compared on these data.
   result.models = split_models;
-  result.models.push_back(rigid);
-  if (!columns.empty()) result.models.push_back(free_lumped);
-  for (ModelFit& model : result.models) model = evaluate_model(model, data);
+  result.models.push_back(w.rigid);
+  if (!w.columns.empty()) result.models.push_back(free_lumped);
+  for (ModelFit& model : result.models) model = evaluate_model(model, w.data);
   for (const ModelFit& model : result.models) {
     if (model.name == "free_lumped") result.residual_rms = model.torque_rms;
   }

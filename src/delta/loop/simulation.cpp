@@ -83,6 +83,12 @@ void accumulate(TrackingMetrics& metrics, double& sum_squares, double& settled_s
   }
 }
 
+// The rms errors from the sums of squares (samples counted by accumulate()).
+void finish_rms(TrackingMetrics& m, double sum_squares, double settled_sum_squares) {
+  if (m.samples > 0) m.rms = std::sqrt(sum_squares / static_cast<double>(m.samples));
+  if (m.settled_samples > 0) m.settled_rms = std::sqrt(settled_sum_squares / static_cast<double>(m.settled_samples));
+}
+
 // A wall's and a hand's bookkeeping (ContactMetrics, the log's contact columns), tick by tick.
 // The wall's work over a period is exact: the torque is held, so ∫ τ·θ̇ dt = τ·Δθ.
 class ContactTracker {
@@ -189,12 +195,102 @@ class ContactTracker {
   double previous_friction_power_ = 0;
 };
 
+// Stepped across a parallel singularity between two ticks? Between two ticks the platform moves
+// as its velocity says (trapezoid rule, error O(period³): a few 1e-4 of the distance in the runs we
+// know); forward kinematics that landed on the other assembly branch breaks that, and |det A| that
+// fell towards 0 and rises again says the same.
+class SingularityWatch {
+ public:
+  // Tick k's true chain: the last tick's |det A|/L³ if the platform crossed since it, else -1.
+  double crossed(long k, const ChainState& truth, double period) {
+    double crossing = -1;
+    if (k > 0) {
+      const Eigen::Vector3d predicted = previous_position_ + 0.5 * period * (previous_velocity_ + truth.velocity);
+      const double jump = (truth.position - predicted).norm();
+      const double travelled = 0.5 * period * (previous_velocity_.norm() + truth.velocity.norm()) + 1e-9;
+      const double extrapolated = 2 * previous_measure_ - measure_before_;  // linear, from the two last ticks
+      const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure_;
+      const bool could_cross = k == 1 || previous_measure_ < kNearSingular ||
+                               previous_measure_ < kCrossingReach * std::abs(previous_measure_ - measure_before_);
+      if (could_cross && (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled))) {
+        crossing = previous_measure_;
+      }
+    }
+    measure_before_ = previous_measure_;
+    previous_position_ = truth.position;
+    previous_velocity_ = truth.velocity;
+    previous_measure_ = truth.parallel_measure;
+    return crossing;
+  }
+
+ private:
+  static constexpr double kAssemblyJump = 0.1;  // of the distance the velocity explains
+  // Only a platform whose |det A|/L³ could reach 0 within the period can have changed assembly
+  // branch: within kCrossingReach of its last tick's change of zero, or below kNearSingular. A
+  // handle that vibrates far from a singularity (near its velocity reversals the velocity explains
+  // almost no distance, and the trapezoid rule's own error is larger than 0.1 of it) never is.
+  static constexpr double kCrossingReach = 10.0;
+  static constexpr double kNearSingular = 0.02;
+  Eigen::Vector3d previous_position_ = Eigen::Vector3d::Zero(), previous_velocity_ = Eigen::Vector3d::Zero();  // W
+  double previous_measure_ = 0, measure_before_ = 0;  // |det A|/L³ at the last two ticks
+};
+
 bool finite(const PlantState& state) {
   for (double x : state) {
     if (!std::isfinite(x)) return false;
   }
   return true;
 }
+
+// The state after a period: finite, and no joint faster than kDivergedVelocity. RunError if not.
+void require_bounded(const PlantState& state) {
+  constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
+  if (!finite(state)) throw RunError("diverged: the state is no longer finite");
+  for (int i = 3; i < 6; ++i) {
+    if (std::abs(state[i]) > kDivergedVelocity) {
+      std::ostringstream message;
+      message.precision(4);
+      message << "diverged: |dtheta" << i - 2 << "| = " << std::abs(state[i]) << " rad/s exceeds "
+              << kDivergedVelocity << " rad/s";
+      throw RunError(message.str());
+    }
+  }
+}
+
+// The log row of tick t: what the sensors read, the logged torque, the desired motion.
+void fill_row(double t, const ChainState& sensed, const Eigen::Vector3d& ddtheta, const Eigen::Vector3d& logged_tau,
+              const DesiredMotion& desired, LogRow& row) {
+  row.t = t;
+  row.theta = sensed.theta;
+  row.dtheta = sensed.dtheta;
+  row.ddtheta = ddtheta;
+  row.tau = logged_tau;
+  row.theta_d = desired.joint.theta;
+  row.position = sensed.position;
+  row.position_d = desired.cartesian.position;
+}
+
+// The true chain at each tick, with cos θ and sin θ by angle addition from the last tick's, afresh
+// from libm every kTrigRefresh ticks so that rounding cannot build up over a long run.
+class TruthChain {
+ public:
+  ChainState at(long k, const Geometry& geometry, const Eigen::Vector3d& theta, const Eigen::Vector3d& dtheta) {
+    constexpr long kTrigRefresh = 64;
+    if (k % kTrigRefresh == 0) {
+      cos_ = theta.array().cos();
+      sin_ = theta.array().sin();
+    } else {
+      trig_near(theta, theta_, cos_, sin_, cos_, sin_);
+    }
+    theta_ = theta;
+    ChainState truth = evaluate_chain(geometry, theta, cos_, sin_);
+    set_chain_velocity(geometry, dtheta, truth);
+    return truth;
+  }
+
+ private:
+  Eigen::Vector3d theta_, cos_, sin_;  // the last tick's θ, cos θ, sin θ
+};
 
 }  // namespace
 
@@ -310,14 +406,6 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   const Geometry& geometry = plant.model.geometry;
   const double period = scenario.controller.period_s;
   const long ticks = tick_count(scenario);
-  constexpr double kDivergedVelocity = 1e3;  // [rad/s]: far beyond any real delta
-  constexpr double kAssemblyJump = 0.1;  // of the distance the velocity explains
-  // Only a platform whose |det A|/L³ could reach 0 within the period can have changed assembly
-  // branch: within kCrossingReach of its last tick's change of zero, or below kNearSingular. A
-  // handle that vibrates far from a singularity (near its velocity reversals the velocity explains
-  // almost no distance, and the trapezoid rule's own error is larger than 0.1 of it) never is.
-  constexpr double kCrossingReach = 10.0;
-  constexpr double kNearSingular = 0.02;
 
   RunOutcome outcome;
   Sensors sensors(scenario.sensors, period * static_cast<double>(scenario.decimation));
@@ -330,16 +418,14 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   const std::unique_ptr<PlantStepper> mujoco = plant.mujoco ? make_plant_stepper(plant, state) : nullptr;
   PlantStepper* const integrator = mujoco ? mujoco.get() : &native;
   Eigen::Vector3d previous_sensed = scenario.initial.theta;
-  Eigen::Vector3d previous_position = Eigen::Vector3d::Zero(), previous_velocity = Eigen::Vector3d::Zero();  // W
-  double previous_measure = 0, measure_before = 0;  // |det A|/L³ at the last two ticks
+  SingularityWatch singularity;
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
   const bool contact_columns = logs_contact(scenario);
   outcome.contact.present = contact_columns;
   ContactTracker contact(scenario, outcome.contact);
   LogRow row;
-  constexpr long kTrigRefresh = 64;
-  Eigen::Vector3d truth_theta, truth_cos, truth_sin;  // the last tick's θ, cos θ, sin θ
+  TruthChain truth_chain;
   ChainState noisy_chain;  // what imperfect sensors report
   double t = 0.0;
   try {
@@ -347,44 +433,17 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       t = static_cast<double>(k) * period;
       const Eigen::Vector3d theta(state[0], state[1], state[2]);
       const Eigen::Vector3d dtheta(state[3], state[4], state[5]);
-      // cos θ, sin θ by angle addition from the last tick's, afresh from libm every
-      // kTrigRefresh ticks so that rounding cannot build up over a long run.
-      if (k % kTrigRefresh == 0) {
-        truth_cos = theta.array().cos();
-        truth_sin = theta.array().sin();
-      } else {
-        trig_near(theta, truth_theta, truth_cos, truth_sin, truth_cos, truth_sin);
+      const ChainState truth = truth_chain.at(k, geometry, theta, dtheta);
+      if (const double measure = singularity.crossed(k, truth, period); measure >= 0) {
+        t -= period;
+        --outcome.steps;
+        std::ostringstream message;
+        message.precision(3);
+        message << "reached a parallel singularity before the next tick (|det A|/L^3 = " << measure
+                << " here, falling; the integrator stepped across it: a smaller step, e.g. more "
+                   "plant.integrator.substeps, stops at it)";
+        throw RunError(message.str());
       }
-      truth_theta = theta;
-      ChainState truth = evaluate_chain(geometry, theta, truth_cos, truth_sin);
-      set_chain_velocity(geometry, dtheta, truth);
-      if (k > 0) {
-        // Stepped across a parallel singularity? Between two ticks the platform moves as its
-        // velocity says (trapezoid rule, error O(period³): a few 1e-4 of the distance in the
-        // runs we know); forward kinematics that landed on the other assembly branch breaks
-        // that, and |det A| that fell towards 0 and rises again says the same.
-        const Eigen::Vector3d predicted = previous_position + 0.5 * period * (previous_velocity + truth.velocity);
-        const double jump = (truth.position - predicted).norm();
-        const double travelled = 0.5 * period * (previous_velocity.norm() + truth.velocity.norm()) + 1e-9;
-        const double extrapolated = 2 * previous_measure - measure_before;  // linear, from the two last ticks
-        const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure;
-        const bool could_cross = k == 1 || previous_measure < kNearSingular ||
-                                 previous_measure < kCrossingReach * std::abs(previous_measure - measure_before);
-        if (could_cross && (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled))) {
-          t -= period;
-          --outcome.steps;
-          std::ostringstream message;
-          message.precision(3);
-          message << "reached a parallel singularity before the next tick (|det A|/L^3 = " << previous_measure
-                  << " here, falling; the integrator stepped across it: a smaller step, e.g. more "
-                     "plant.integrator.substeps, stops at it)";
-          throw RunError(message.str());
-        }
-      }
-      measure_before = previous_measure;
-      previous_position = truth.position;
-      previous_velocity = truth.velocity;
-      previous_measure = truth.parallel_measure;
 
       // Sense.
       const ChainState* sensed_state = &truth;  // ideal sensors: the truth itself, no copy
@@ -422,14 +481,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
                  t >= scenario.settle_time_s - 1e-12);
 
       if (sink && k % scenario.decimation == 0) {
-        row.t = t;
-        row.theta = sensed_chain.theta;
-        row.dtheta = sensed_chain.dtheta;
-        row.ddtheta = ddtheta;
-        row.tau = sensors.logged_torque(tau);
-        row.theta_d = desired.joint.theta;
-        row.position = sensed_chain.position;
-        row.position_d = desired.cartesian.position;
+        fill_row(t, sensed_chain, ddtheta, sensors.logged_torque(tau), desired, row);
         sink->write(row);
       }
       if (k == ticks) break;
@@ -442,16 +494,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
 
       integrator->advance(state, tau, t, period, PeriodStart{&ddtheta, &truth});
       ++outcome.steps;
-      if (!finite(state)) throw RunError("diverged: the state is no longer finite");
-      for (int i = 3; i < 6; ++i) {
-        if (std::abs(state[i]) > kDivergedVelocity) {
-          std::ostringstream message;
-          message.precision(4);
-          message << "diverged: |dtheta" << i - 2 << "| = " << std::abs(state[i]) << " rad/s exceeds "
-                  << kDivergedVelocity << " rad/s";
-          throw RunError(message.str());
-        }
-      }
+      require_bounded(state);
       if (progress && (k + 1) % 1000 == 0) progress(t + period);
     }
   } catch (const KinematicError& error) {
@@ -473,11 +516,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
   outcome.constraint_violation_m = integrator->constraint_violation_m();
-  TrackingMetrics& m = outcome.metrics;
-  if (m.samples > 0) m.rms = std::sqrt(sum_squares / static_cast<double>(m.samples));
-  if (m.settled_samples > 0) {
-    m.settled_rms = std::sqrt(settled_sum_squares / static_cast<double>(m.settled_samples));
-  }
+  finish_rms(outcome.metrics, sum_squares, settled_sum_squares);
   return outcome;
 }
 
