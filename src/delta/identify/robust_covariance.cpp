@@ -21,6 +21,24 @@ double loss_weight(const LossSettings& loss, double s) {
   return 1.0;
 }
 
+// The scores g_kᵀ = w_k (A_kᵀ r_k)ᵀ, one row per sample (blocks of `rows_per_block` rows), and,
+// when asked, the bread H = Σ_k w_k A_kᵀ A_k.
+Eigen::MatrixXd sample_scores(const RowMajorMatrix& design, const Eigen::VectorXd& residual, int rows_per_block,
+                              const LossSettings& loss, Eigen::MatrixXd* bread = nullptr) {
+  const long p = design.cols();
+  const long n = design.rows() / rows_per_block;
+  if (bread) *bread = Eigen::MatrixXd::Zero(p, p);
+  Eigen::MatrixXd scores(n, p);
+  for (long k = 0; k < n; ++k) {
+    const auto a = design.middleRows(k * rows_per_block, rows_per_block);
+    const auto r = residual.segment(k * rows_per_block, rows_per_block);
+    const double w = loss_weight(loss, r.squaredNorm());
+    if (bread) bread->noalias() += w * a.transpose() * a;
+    scores.row(k) = w * (a.transpose() * r).transpose();
+  }
+  return scores;
+}
+
 }  // namespace
 
 Eigen::MatrixXd newey_west_covariance(const RowMajorMatrix& design, const Eigen::VectorXd& residual,
@@ -29,15 +47,8 @@ Eigen::MatrixXd newey_west_covariance(const RowMajorMatrix& design, const Eigen:
   const long n = design.rows() / rows_per_block;
   const Eigen::MatrixXd undefined = Eigen::MatrixXd::Constant(p, p, std::numeric_limits<double>::quiet_NaN());
   if (p == 0 || n <= p) return undefined;
-  Eigen::MatrixXd bread = Eigen::MatrixXd::Zero(p, p);
-  Eigen::MatrixXd scores(n, p);  // g_kᵀ, one row per sample
-  for (long k = 0; k < n; ++k) {
-    const auto a = design.middleRows(k * rows_per_block, rows_per_block);
-    const auto r = residual.segment(k * rows_per_block, rows_per_block);
-    const double w = loss_weight(loss, r.squaredNorm());
-    bread.noalias() += w * a.transpose() * a;
-    scores.row(k) = w * (a.transpose() * r).transpose();
-  }
+  Eigen::MatrixXd bread;
+  const Eigen::MatrixXd scores = sample_scores(design, residual, rows_per_block, loss, &bread);
   const Eigen::MatrixXd white_meat = scores.transpose() * scores;
   Eigen::MatrixXd meat = white_meat;
   lag = std::clamp(lag, 0L, n - 1);
@@ -107,12 +118,8 @@ double ScoreAutocorrelation::bandwidth() const {
 
 void add_scores(const RowMajorMatrix& design, const Eigen::VectorXd& residual, int rows_per_block,
                 const LossSettings& loss, ScoreAutocorrelation& autocorrelation) {
-  const long n = design.rows() / rows_per_block;
-  for (long k = 0; k < n; ++k) {
-    const auto a = design.middleRows(k * rows_per_block, rows_per_block);
-    const auto r = residual.segment(k * rows_per_block, rows_per_block);
-    autocorrelation.add(loss_weight(loss, r.squaredNorm()) * (a.transpose() * r));
-  }
+  const Eigen::MatrixXd scores = sample_scores(design, residual, rows_per_block, loss);
+  for (Eigen::Index k = 0; k < scores.rows(); ++k) autocorrelation.add(scores.row(k).transpose());
 }
 
 long newey_west_lag(long samples, long correlation_samples, double plug_in) {

@@ -177,7 +177,7 @@ class ContactTracker {
       const double b = handle_damping(plant.model.geometry, plant.actuator, wall.point, wall.normal);
       metrics.handle_damping_Ns_per_m = b;
       metrics.colgate_stiffness_limit_N_per_m = colgate_stiffness_limit(b, wall.damping_Ns_per_m, period);
-      metrics.passive = b > 0.5 * wall.stiffness_N_per_m * period + std::abs(wall.damping_Ns_per_m);
+      metrics.passive = colgate_passive(b, wall.stiffness_N_per_m, wall.damping_Ns_per_m, period);
       const SampledContact linear = sampled_contact(plant, wall.point, wall.normal, period,
                                                     scenario_.sensors.velocity == VelocitySource::difference);
       metrics.stability_limit_N_per_m = contact_stiffness_limit(linear, wall.damping_Ns_per_m);

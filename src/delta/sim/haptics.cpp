@@ -34,6 +34,10 @@ double colgate_stiffness_limit(double device_damping, double wall_damping, doubl
   return std::max(0.0, 2.0 * (device_damping - std::abs(wall_damping)) / period_s);
 }
 
+bool colgate_passive(double device_damping, double wall_stiffness, double wall_damping, double period_s) {
+  return device_damping > 0.5 * wall_stiffness * period_s + std::abs(wall_damping);
+}
+
 SampledContact sampled_contact(const Plant& plant, const Eigen::Vector3d& position, const Eigen::Vector3d& normal,
                                double period_s, bool difference_velocity) {
   const Geometry& geometry = plant.model.geometry;

@@ -26,6 +26,8 @@ double handle_damping(const Geometry& geometry, const ActuatorParameters& actuat
 /// damping b [N·s/m], is passive when b > K T / 2 + |B|. The largest such K: 2 (b - |B|) / T,
 /// 0 when |B| >= b.
 double colgate_stiffness_limit(double device_damping, double wall_damping, double period_s);
+/// That condition itself: b > K T / 2 + |B|.
+bool colgate_passive(double device_damping, double wall_stiffness, double wall_damping, double period_s);
 
 /// The handle, and the hand holding it, linearised at a pose (docs/haptics.md "Stable"): in
 /// world coordinates about the pose, mass · P̈ = -damping · Ṗ - hand_stiffness · P + f n, where
