@@ -1,6 +1,7 @@
 // What the subcommands share (cli.hpp).
 #include "cli.hpp"
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstdio>
@@ -12,6 +13,7 @@
 #include "delta/errors.hpp"
 #include "delta/io/escape.hpp"
 #include "delta/io/json_reader.hpp"
+#include "delta/io/schemas.hpp"
 
 namespace cli {
 
@@ -53,6 +55,28 @@ const CLI::Validator kPositive =
     number_check([](double x) { return std::isfinite(x) && x > 0; }, "must be a positive finite number", "positive");
 const CLI::Validator kNonNegative =
     number_check([](double x) { return std::isfinite(x) && x >= 0; }, "must be a finite number >= 0", "non-negative");
+
+CLI::Validator folder_not_stream(const std::string& what_is_written) {
+  return CLI::Validator(
+      [what_is_written](const std::string& value) {
+        return value == "-" ? "`-` would be standard output, but this writes " + what_is_written +
+                                  " into a folder, not one stream; give a folder name (./- for a folder called -)"
+                            : std::string();
+      },
+      "", "not -");
+}
+
+CLI::Validator file_not_stream(const std::string& why) {
+  return CLI::Validator(
+      [why](const std::string& value) { return value == "-" ? "`-` (standard input) is not accepted here: " + why : std::string(); },
+      "", "not -");
+}
+
+void print_warnings(const std::vector<std::string>& warnings) {
+  for (const std::string& warning : warnings) std::cerr << "delta-sim: warning: " << delta::visible_text(warning) << "\n";
+}
+
+std::string input_stem(const std::string& file) { return file == "-" ? "stdin" : std::filesystem::path(file).stem().string(); }
 
 // A whole number >= 1 (--jobs).
 const CLI::Validator kPositiveWhole(
@@ -97,6 +121,81 @@ std::string millimetres(double metres) {
   char text[32];
   std::snprintf(text, sizeof text, "%.4g mm", 1e3 * metres);
   return text;
+}
+
+namespace {
+
+std::vector<std::string> subcommand_names(const CLI::App& app) {
+  std::vector<std::string> names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; })) names.push_back(sub->get_name());
+  return names;
+}
+
+std::string joined(const std::vector<std::string>& words) {
+  std::string text;
+  for (const std::string& word : words) text += (text.empty() ? "" : ", ") + word;
+  return text;
+}
+
+}  // namespace
+
+std::optional<int> answer_help_or_unknown_subcommand(CLI::App& app, int argc, char** argv) {
+  if (argc < 2) return std::nullopt;
+  const std::string first = argv[1];
+  const std::vector<std::string> names = subcommand_names(app);
+  const bool known = std::find(names.begin(), names.end(), first) != names.end();
+  if (first == "help") {
+    if (argc == 2) {
+      std::cout << app.help();
+      return delta::kExitOk;
+    }
+    const std::string topic = argv[2];
+    if (topic == "keys") {  // every config key, for --set (and its bash completion)
+      for (const auto& [key, description] : delta::schema_keys(delta::SchemaId::config)) {
+        std::cout << key << (key.size() < 40 ? std::string(40 - key.size(), ' ') : std::string("  ")) << description << "\n";
+      }
+      return delta::kExitOk;
+    }
+    if (std::find(names.begin(), names.end(), topic) != names.end()) {
+      std::cout << app.get_subcommand(topic)->help(app.get_name());
+      return delta::kExitOk;
+    }
+    const std::string near = delta::nearest_word(topic, names);
+    std::cerr << "delta-sim: help: `" << delta::visible_text(delta::shown_text(topic, 40)) << "` is not a subcommand"
+              << (near.empty() ? std::string() : " (did you mean `" + near + "`?)") << "; the subcommands are "
+              << joined(names) << ", or keys (every config key)\n";
+    return delta::kExitBadInput;
+  }
+  if (known || first.empty() || first[0] == '-') return std::nullopt;
+  std::string hint;
+  if (first == "version") {
+    hint = " (did you mean `delta-sim --version`?)";
+  } else if (const std::string near = delta::nearest_word(first, names); !near.empty()) {
+    hint = " (did you mean `delta-sim " + near + "`?)";
+  }
+  std::cerr << "delta-sim: `" << delta::visible_text(delta::shown_text(first, 40)) << "` is not a subcommand" << hint
+            << "; the subcommands are " << joined(names) << " (see delta-sim help SUBCOMMAND)\n";
+  return delta::kExitBadInput;
+}
+
+std::string unknown_option_hints(const CLI::App& subcommand, int argc, char** argv) {
+  std::vector<std::string> known;
+  for (const CLI::Option* option : subcommand.get_options()) {
+    for (const std::string& name : option->get_lnames()) known.push_back("--" + name);
+  }
+  std::string hints;
+  for (int i = 1; i < argc; ++i) {
+    std::string word = argv[i];
+    if (word == "--") break;  // what follows is an argument, not an option
+    if (word.rfind("--", 0) != 0 || word.size() == 2) continue;
+    word = word.substr(0, word.find('='));
+    if (std::find(known.begin(), known.end(), word) != known.end()) continue;
+    const std::string near = delta::nearest_word(word, known);
+    hints += subcommand.get_name() + ": unknown option " + delta::visible_text(delta::shown_text(word, 40)) +
+             (near.empty() ? std::string(" (its options: delta-sim " + subcommand.get_name() + " --help)")
+                           : " (did you mean " + near + "?)") + "\n";
+  }
+  return hints;
 }
 
 int report_failure(const std::exception_ptr& failure) {

@@ -3,7 +3,9 @@
 // a subcommand (its CLI11 options, and what to run when it is the one given).
 #include <exception>
 #include <functional>
+#include <optional>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -13,6 +15,18 @@ namespace cli {
 extern const CLI::Validator kNotEmpty, kNotEmptyFile;
 /// Numbers on the command line: finite, positive, >= 0, a whole number >= 1.
 extern const CLI::Validator kFinite, kPositive, kNonNegative, kPositiveWhole;
+
+/// `-` on the command line is standard input or output where one stream makes sense (a config
+/// read, a report or config written) and refused where it does not: these say why ("--out -: run
+/// writes a folder (...), not one stream; give a folder name, ./- for one called -").
+CLI::Validator folder_not_stream(const std::string& what_is_written);
+CLI::Validator file_not_stream(const std::string& why);
+/// The name default outputs take from an input: its stem, `stdin` for `-`.
+std::string input_stem(const std::string& file);
+
+/// The config's plausibility warnings on stderr ("delta-sim: warning: FILE: controller.period = 1 s
+/// is far outside ..."), before any work.
+void print_warnings(const std::vector<std::string>& warnings);
 
 /// "0.341 s", "20 s", "600 s (10 min)", "3600 s (1 h 0 min)".
 std::string duration_text(double seconds);
@@ -36,6 +50,15 @@ Subcommand add_excite(CLI::App& app);
 Subcommand add_workspace(CLI::App& app);
 Subcommand add_sweep(CLI::App& app);
 Subcommand add_plot(CLI::App& app);
+
+/// Before parsing: `delta-sim help [SUBCOMMAND]` prints that help (exit 0), and a first word that
+/// is no subcommand (`delta-sim rn`, `delta-sim version`) is answered with the nearest one and the
+/// list (exit 2). Otherwise nullopt: parse as usual.
+std::optional<int> answer_help_or_unknown_subcommand(CLI::App& app, int argc, char** argv);
+
+/// After a parse error: a line for each `--option` the subcommand does not have, with the nearest
+/// it does have ("run: unknown option --outt (did you mean --out?)"); empty when none.
+std::string unknown_option_hints(const CLI::App& subcommand, int argc, char** argv);
 
 /// The message on stderr and the exit code for an exception a subcommand threw (docs: exit codes).
 int report_failure(const std::exception_ptr& failure);

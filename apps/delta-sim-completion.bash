@@ -1,5 +1,6 @@
 # bash completion for delta-sim: subcommands, each subcommand's options, the values of the options
-# that take a fixed set, and file names by what each subcommand reads (configs *.json, logs *.csv).
+# that take a fixed set, the config keys of --set (from `delta-sim help keys`, the schema's list),
+# nothing for numbers, and file names by what each subcommand reads (configs *.json, logs *.csv).
 # Installed as share/bash-completion/completions/delta-sim (bash-completion loads it on first use);
 # or source it from ~/.bashrc. scripts/test_completion.sh checks it against the program's --help.
 
@@ -35,11 +36,15 @@ _delta_sim() {
   local command="" i
   for ((i = 1; i < COMP_CWORD; i++)); do
     case ${COMP_WORDS[i]} in
-      run | identify | validate | export-mjcf | excite | workspace | sweep | plot) command=${COMP_WORDS[i]}; break ;;
+      run | identify | validate | export-mjcf | excite | workspace | sweep | plot | help) command=${COMP_WORDS[i]}; break ;;
     esac
   done
   if [ -z "$command" ]; then
-    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot --help -h --version" -- "$cur"))
+    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot help --help -h --version" -- "$cur"))
+    return
+  fi
+  if [ "$command" = help ]; then
+    [ "$prev" = help ] && COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot keys" -- "$cur"))
     return
   fi
 
@@ -58,9 +63,14 @@ _delta_sim() {
     *:--out)        COMPREPLY=($(compgen -d -- "$cur")); compopt -o filenames 2>/dev/null
                     [ "$command" = identify ] && _delta_sim_files "$cur" json
                     return ;;
-    *:--set | *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--torque-hold | *:--coulomb-velocity | \
+    *:--set)        # KEY=VALUE: the config's keys, each with its `=`; then the value is the user's
+                    [[ $cur == *=* ]] && return
+                    COMPREPLY=($(compgen -W "$("${COMP_WORDS[0]}" help keys 2>/dev/null | awk '{ print $1 "=" }')" -- "$cur"))
+                    compopt -o nospace 2>/dev/null
+                    return ;;
+    *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--torque-hold | *:--coulomb-velocity | \
     *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y | *:--harmonics | *:--period | *:--seed | *:--starts | \
-    *:--evaluations | *:--grid | *:--slice | *:--force)
+    *:--evaluations | *:--grid | *:--step | *:--low | *:--high | *:--joint-range | *:--slice | *:--force)
                     return ;;  # a value the user types
   esac
 

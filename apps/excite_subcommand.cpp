@@ -29,6 +29,7 @@ struct ExciteCliOptions {
 
 int excite_command(ExciteCliOptions& cli) {
   const delta::LoadedConfig config = delta::load_config(cli.config, cli.overrides);
+  print_warnings(config.warnings);
   if (cli.criterion == "cond") {
     cli.options.criterion = delta::ExcitationCriterion::condition;
   } else if (cli.criterion == "logdet") {
@@ -40,7 +41,7 @@ int excite_command(ExciteCliOptions& cli) {
   }
   const std::filesystem::path out = !cli.out.empty() ? std::filesystem::path(cli.out)
                                                      : std::filesystem::path("out") /
-                                                           (std::filesystem::path(cli.config).stem().string() + "-excitation.json");
+                                                           (input_stem(cli.config) + "-excitation.json");
   delta::refuse_output_that_is_an_input(out, {{cli.config, "the config"}});
   if (!cli.quiet && isatty(STDERR_FILENO)) {
     cli.options.progress = [](int done, int all, double best) {
@@ -50,22 +51,28 @@ int excite_command(ExciteCliOptions& cli) {
     };
   }
   const delta::ExciteOutcome outcome = delta::excite(config, cli.options);
-  std::filesystem::create_directories(out.parent_path().empty() ? std::filesystem::path(".") : out.parent_path());
-  delta::write_file_atomically(out, outcome.config.dump(2) + "\n");
+  const bool to_stdout = cli.out == "-";  // the config on stdout, the report on stderr
+  if (to_stdout) {
+    std::fputs((outcome.config.dump(2) + "\n").c_str(), stdout);
+  } else {
+    std::filesystem::create_directories(out.parent_path().empty() ? std::filesystem::path(".") : out.parent_path());
+    delta::write_file_atomically(out, outcome.config.dump(2) + "\n");
+  }
+  FILE* report = to_stdout ? stderr : stdout;
   if (!cli.quiet) {
-    std::printf("delta-sim excite: %d harmonics, period %s s, %d starts (%d within the limits, %d at the best), %s s\n",
+    std::fprintf(report, "delta-sim excite: %d harmonics, period %s s, %d starts (%d within the limits, %d at the best), %s s\n",
                 cli.options.harmonics, delta::format_number(cli.options.period_s).c_str(), outcome.starts,
                 outcome.feasible_starts, outcome.starts_at_best, delta::format_number(outcome.wall_time_s, 3).c_str());
-    if (outcome.before) std::printf("  before (the config's trajectory): %s\n", delta::describe_excitation(*outcome.before).c_str());
-    std::printf("  after: %s%s\n", delta::describe_excitation(outcome.after).c_str(),
+    if (outcome.before) std::fprintf(report, "  before (the config's trajectory): %s\n", delta::describe_excitation(*outcome.before).c_str());
+    std::fprintf(report, "  after: %s%s\n", delta::describe_excitation(outcome.after).c_str(),
                 outcome.from_config ? " (from the config's own trajectory)" : "");
     const delta::ExcitationLimits& l = config.excitation;
-    std::printf("  limits (config excitation): |dtheta| <= %s rad/s, |tau| <= %s N*m, cond J <= %s, theta in [%s, %s] deg%s\n",
+    std::fprintf(report, "  limits (config excitation): |dtheta| <= %s rad/s, |tau| <= %s N*m, cond J <= %s, theta in [%s, %s] deg%s\n",
                 delta::format_number(l.max_joint_speed).c_str(), delta::format_number(l.max_torque).c_str(),
                 delta::format_number(l.max_jacobian_condition).c_str(), delta::format_number(l.min_theta_deg).c_str(),
                 delta::format_number(l.max_theta_deg).c_str(),
                 l.max_regressor_condition < 1e6 ? (", regressor condition <= " + delta::format_number(l.max_regressor_condition)).c_str() : "");
-    std::printf("  wrote %s (delta-sim run %s)\n", out.string().c_str(), out.string().c_str());
+    if (!to_stdout) std::fprintf(report, "  wrote %s (delta-sim run %s)\n", out.string().c_str(), out.string().c_str());
   }
   return delta::kExitOk;
 }
@@ -83,7 +90,7 @@ Subcommand add_excite(CLI::App& app) {
       "torque, Jacobian condition, joint range). NLopt COBYLA from seeded starts. Writes the config with the new\n"
       "trajectory: run it, then identify.\n"
       "See docs/identification.md.");
-  excite_app->add_option("CONFIG", excite.config, "Config file (JSON): the mechanism, the controller model, the initial pose, the limits")
+  excite_app->add_option("CONFIG", excite.config, "Config file (JSON): the mechanism, the controller model, the initial pose, the limits; - reads it from standard input")
       ->required();
   excite_app->add_option("--set", excite.overrides, "Override a value by dotted path, as for run (repeatable)");
   excite_app->add_option("--harmonics", excite.options.harmonics, "Harmonics of the Fourier series")->capture_default_str();
@@ -95,7 +102,7 @@ Subcommand add_excite(CLI::App& app) {
   excite_app->add_option("--starts", excite.options.starts, "Random starts (plus the config's own Fourier trajectory)")
       ->capture_default_str();
   excite_app->add_option("--evaluations", excite.options.evaluations, "Criterion evaluations per start")->capture_default_str();
-  excite_app->add_option("--out", excite.out, "The config to write (default: out/<config name>-excitation.json)")->check(kNotEmptyFile);
+  excite_app->add_option("--out", excite.out, "The config to write (default: out/<config name>-excitation.json); - writes it to standard output (the report then goes to standard error)")->check(kNotEmptyFile);
   excite_app->add_flag("--quiet,-q", excite.quiet, "Print nothing but errors");
   return {excite_app, [options] { return excite_command(*options); }};
 }

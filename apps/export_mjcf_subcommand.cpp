@@ -31,6 +31,7 @@ std::string joint_values(const Eigen::Vector3d& values) {
 
 int export_mjcf_command(const ExportOptions& options) {
   const delta::LoadedConfig config = delta::load_config(options.config, options.overrides);
+  print_warnings(config.warnings);
   const delta::Scenario& scenario = config.scenario;
   delta::MujocoMechanism mechanism = scenario.plant.mujoco.value_or(delta::MujocoMechanism{
       scenario.plant.model.geometry, scenario.plant.model.gravity, config.plant_masses, config.plant_disk,
@@ -71,8 +72,8 @@ Subcommand add_export_mjcf(CLI::App& app) {
       "Write the config's mechanism as a MuJoCo model (MJCF): the bodies, joints and loop-closure\n"
       "constraints the mujoco plant simulates, with the config's initial state as keyframe \"initial\".\n"
       "Open it in MuJoCo's viewer (simulate FILE) to look at it.");
-  export_app->add_option("CONFIG", export_options.config, "Config file (JSON)")->required();
-  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default: standard output)")->check(kNotEmptyFile);
+  export_app->add_option("CONFIG", export_options.config, "Config file (JSON); - reads it from standard input")->required();
+  export_app->add_option("-o,--out", export_options.out, "MJCF file to write (default, or -: standard output)")->check(kNotEmptyFile);
   export_app->add_option("--set", export_options.overrides, "Override a value by dotted path, as for run (repeatable)");
   return {export_app, [options] { return export_mjcf_command(*options); }};
 }

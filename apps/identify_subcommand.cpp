@@ -42,6 +42,10 @@ std::filesystem::path report_path(const IdentifyCliOptions& cli) {
 }
 
 int identify_command(IdentifyCliOptions& cli) {
+  // A run's folder or summary.json stands for its log; a folder for its config.
+  for (std::string& log : cli.logs) log = delta::identify_log_file(log).string();
+  if (!cli.validate.empty()) cli.validate = delta::identify_log_file(cli.validate).string();
+  if (!cli.config.empty()) cli.config = delta::identify_config_file(cli.config).string();
   delta::IdentifyRequest& request = cli.request;
   request.log = cli.logs.front();
   request.pooled_with.assign(cli.logs.begin() + 1, cli.logs.end());
@@ -59,7 +63,13 @@ int identify_command(IdentifyCliOptions& cli) {
   delta::refuse_output_that_is_an_input(file, inputs);
   const delta::IdentifyOutcome outcome = delta::run_identification(request);
   for (const std::string& warning : outcome.warnings) std::fprintf(stderr, "delta-sim identify: warning: %s\n", warning.c_str());
-  delta::write_file_in_locked_folder(file, outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+  const std::string report = outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  if (file == "-") {  // the report on stdout, the summary on stderr
+    std::fputs(report.c_str(), stdout);
+    if (!cli.quiet) std::fputs(delta::identify_summary_text(outcome).c_str(), stderr);
+    return delta::kExitOk;
+  }
+  delta::write_file_in_locked_folder(file, report);
   if (!cli.quiet) {
     std::fputs(delta::identify_summary_text(outcome).c_str(), stdout);
     std::printf("  wrote %s\n", file.string().c_str());
@@ -77,21 +87,26 @@ Subcommand add_identify(CLI::App& app) {
       "Fit the lumped model's masses and inertias to a log (Ceres least squares) and test the\n"
       "paper's 2/3-1/3 rod split; writes a report JSON (docs/model.md §4, §5).");
   identify_app->add_option("LOG", identify.logs,
-                           "Log CSV with a header (or the same gzip-compressed, log.csv.gz): needs t, theta1..3, "
+                           "Log CSV with a header (or the same gzip-compressed, log.csv.gz), or a run's folder or summary.json "
+                           "(its log): needs t, theta1..3, "
                            "tau1..3; dtheta1..3 and ddtheta1..3 are used when present, else estimated. Several logs "
                            "of one mechanism: each is fitted alone and all together, and the report says whether "
                            "each split is the same on every log (give --out)")
-      ->required();
+      ->required()
+      ->check(file_not_stream("identify reads a log by name, more than once, and finds the run's config beside it; "
+                              "save the stream to a file first (a .csv.gz is read as it is)"));
   identify_app->add_option("--set", identify.request.overrides,
                            "Override a value of the --config by dotted path, as for run (repeatable): "
                            "the mechanism the log was made with");
   identify_app->add_option("--config", identify.config,
                            "Config of the mechanism (geometry, gravity, plant masses), needed for the split test: a "
-                           "config, or a run's config.json or summary.json; default the run's config beside the log, "
+                           "config, or a run's folder, config.json or summary.json; - reads it from standard input; "
+                           "default the run's config beside the log (config.json, else summary.json), "
                            "else the default mechanism of docs/model.md §1");
   identify_app->add_option("--validate", identify.validate,
                            "A second log, not used in the fit: report each model's torque error on it "
-                           "(same window and differentiator)");
+                           "(same window and differentiator)")
+      ->check(file_not_stream("the --validate log is read by name; save the stream to a file first"));
   identify_app->add_flag("--friction", identify.request.options.friction,
                          "Also fit viscous b_i and Coulomb f_c,i per joint");
   identify_app->add_option("--from", identify.from, "Use samples with t >= FROM [s] (skip a start-up transient)")->check(kFinite);
@@ -103,7 +118,7 @@ Subcommand add_identify(CLI::App& app) {
   identify_app->add_option("--loss", identify.loss,
                            "Robust loss per sample: none, huber:DELTA or cauchy:DELTA (DELTA in N*m); a robust loss holds every sample in memory (least squares streams the log)")
       ->capture_default_str();
-  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json)")->check(kNotEmptyFile);
+  identify_app->add_option("--out", identify.out, "Report JSON (default: LOG's folder, <log name>-identify.json); - writes it to standard output (the summary then goes to standard error)")->check(kNotEmptyFile);
   identify_app->add_flag("--strict", identify.request.read.strict,
                          "Refuse (exit 2) a log whose dtheta/ddtheta columns disagree with the derivatives of its theta "
                          "(by default a warning, and the report's derivatives.check)");

@@ -57,9 +57,11 @@ Subcommand add_plot(CLI::App& app) {
       "Long logs are decimated for drawing (min and max of each bucket), and the figure says so.\n"
       "See docs/plotting.md.");
   plot_app->add_option("INPUT", plot.inputs, "log.csv | run folder | summary.json | report.json | results.csv | sweep folder")
-      ->required();
+      ->required()
+      ->check(file_not_stream("plot reads its input by name (what it is decides the figures, and a log is read twice)"));
   plot_app->add_option("--out", plot.out, "Folder for the images (default: the input's folder; required for several inputs)")
-      ->check(kNotEmpty);
+      ->check(kNotEmpty)
+      ->check(folder_not_stream("one image per figure"));
   plot_app->add_option("--format", plot.format, "png, svg or pdf")->capture_default_str();
   plot_app->add_option("--size", plot.size, "Image size WxH in pixels (pdf: 100 px per inch), default 1000x750");
   plot_app->add_option("--metric", plot.metric,

@@ -31,7 +31,7 @@ struct RunOptions {
 std::filesystem::path output_directory(const RunOptions& options, const delta::LoadedConfig& config) {
   if (!options.out.empty()) return options.out;
   if (config.output.directory) return *config.output.directory;
-  return std::filesystem::path("out") / std::filesystem::path(options.config).stem();
+  return std::filesystem::path("out") / input_stem(options.config);
 }
 
 // The wall's three lines: the contact, passivity (theory, and what this run's energy did),
@@ -98,6 +98,7 @@ void print_run_report(const delta::LoadedConfig& config, const delta::RunReport&
 int run_command(const RunOptions& options) {
   delta::install_interrupt_handlers();
   const delta::LoadedConfig config = delta::load_config(options.config, options.overrides);
+  print_warnings(config.warnings);
   const std::filesystem::path directory = output_directory(options, config);
   if (const int signal = delta::interrupt_flag().load()) {
     std::fprintf(stderr, "delta-sim run: interrupted by %s before the run started; nothing written\n",
@@ -141,12 +142,14 @@ Subcommand add_run(CLI::App& app) {
   CLI::App* run_app = app.add_subcommand(
       "run", "Simulate a config: writes log.csv (one row per control tick; log.csv.gz with output.format \"csv.gz\"),\n"
              "summary.json and config.json (the resolved config).");
-  run_app->add_option("CONFIG", run.config, "Config file (JSON), e.g. data/paper.json")->required();
+  run_app->add_option("CONFIG", run.config, "Config file (JSON), e.g. data/paper.json; - reads it from standard input (file names in it are then relative to the working folder)")->required();
   run_app->add_option("--set", run.overrides,
                       "Override a config value by dotted path, VALUE as JSON: --set controller.kp=2500 "
                       "--set controller.kd=[10,10,12] --set plant.model=lumped (repeatable)");
   run_app->add_option("--out", run.out,
-                      "Output folder (default: output.directory from the config, else out/<config name>)")->check(kNotEmpty);
+                      "Output folder (default: output.directory from the config, else out/<config name>, out/stdin for -)")
+      ->check(kNotEmpty)
+      ->check(folder_not_stream("log.csv, summary.json and config.json"));
   run_app->add_flag("--quiet,-q", run.quiet, "Print nothing but errors");
   run_app->add_flag("--wait", run.wait,
                     "If another delta-sim is writing the same output folder, wait for it instead of "

@@ -84,14 +84,17 @@ Subcommand add_sweep(CLI::App& app) {
       "--merge, points missing), 2 bad input, 3 outputs could not be written.");
   sweep_app->add_option("SWEEP", sweep.inputs,
                         "Sweep file (JSON, schemas/sweep.schema.json); with --merge: the shards' folders")
-      ->required();
-  sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per core; never more than the points, nor 256)")
+      ->required()
+      ->check(file_not_stream("a sweep file is read by name (its base config is found relative to it, and a resumed sweep reads it again)"));
+  sweep_app->add_option("--jobs,-j", sweep.jobs, "Worker threads (default: one per CPU this process may use: its affinity mask, e.g. a Slurm step's allocation or taskset, and its cgroup CPU quota; never more than the points, nor 256)")
       ->check(kPositiveWhole);
   sweep_app->add_option("--shard", sweep.shard,
                         "K/N: run only the points i with i mod N = K (0 <= K < N), e.g. one Slurm array task "
                         "each; gather them with --merge")
       ->capture_default_str();
-  sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)")->check(kNotEmpty);
+  sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)")
+      ->check(kNotEmpty)
+      ->check(folder_not_stream("a folder per run and results.csv"));
   sweep_app->add_flag("--merge", sweep.merge,
                       "Gather the results of shards: delta-sim sweep --merge DIR... --out DIR");
   sweep_app->add_flag("--quiet,-q", sweep.quiet, "No progress and no closing line, only errors");

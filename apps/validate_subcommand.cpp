@@ -38,6 +38,7 @@ int validate_command(const ValidateOptions& options) {
   if (terminal && last != start) std::fprintf(stderr, "\r%60s\r", "");
   for (const std::string& problem : problems) std::cerr << "delta-sim: " << problem << "\n";
   if (!problems.empty()) return delta::kExitBadInput;
+  print_warnings(delta::load_config(options.config, options.overrides).warnings);  // it loads: checked above
   std::printf("%s: ok (schema, geometry, models, initial pose and every trajectory tick checked)\n",
               options.config.c_str());
   return delta::kExitOk;
@@ -52,7 +53,7 @@ Subcommand add_validate(CLI::App& app) {
       "validate",
       "Check a config and change nothing: print every problem (JSON path, value, rule), one line\n"
       "each, then exit 2; or say ok. The same checks run before `run` starts.");
-  validate_app->add_option("CONFIG", validate.config, "Config file (JSON)")->required();
+  validate_app->add_option("CONFIG", validate.config, "Config file (JSON); - reads it from standard input")->required();
   validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
   return {validate_app, [options] { return validate_command(*options); }};
 }

@@ -31,6 +31,7 @@ struct WorkspaceCliOptions {
 
 int workspace_command(WorkspaceCliOptions& cli) {
   const delta::LoadedConfig config = delta::load_config(cli.config, cli.overrides);
+  print_warnings(config.warnings);
   if (!cli.slice.empty()) {
     const std::size_t equals = cli.slice.find('=');
     const std::string axis = cli.slice.substr(0, equals);
@@ -57,7 +58,7 @@ int workspace_command(WorkspaceCliOptions& cli) {
   }
   const std::filesystem::path out = !cli.out.empty() ? std::filesystem::path(cli.out)
                                                      : std::filesystem::path("out") /
-                                                           (std::filesystem::path(cli.config).stem().string() + "-workspace");
+                                                           (input_stem(cli.config) + "-workspace");
   delta::install_interrupt_handlers();  // Ctrl-C: the staging folder goes, the previous map stays
   const delta::WorkspaceOutcome outcome = delta::map_workspace(config, cli.request, out);
   if (!cli.quiet) {
@@ -78,7 +79,7 @@ Subcommand add_workspace(CLI::App& app) {
       "Map the workspace on a grid (the box the arms reach): reachability, singularity margins, Jacobian\n"
       "condition, the force the motors hold in every direction (needs plant.actuator.torque_limit), the mass the\n"
       "hand feels, position resolution and gravity torques; writes workspace.csv and workspace-summary.json.");
-  workspace_app->add_option("CONFIG", workspace.config, "Config file (JSON)")->required();
+  workspace_app->add_option("CONFIG", workspace.config, "Config file (JSON); - reads it from standard input")->required();
   workspace_app->add_option("--set", workspace.overrides, "Override a value by dotted path, as for run (repeatable)");
   CLI::Option* grid = workspace_app->add_option("--grid", workspace.request.grid, "Points per axis")->capture_default_str();
   workspace_app->add_option("--step", workspace.step, "Grid spacing [m], the same on every axis (instead of --grid)")
@@ -92,9 +93,11 @@ Subcommand add_workspace(CLI::App& app) {
   workspace_app->add_option("--joint-range", workspace.joint_range,
                             "MIN,MAX [deg]: the joints' range; poses outside it are out of reach (default -90,120)")
       ->expected(2)->delimiter(',')->check(kFinite);
-  workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per core, at most 256)")
+  workspace_app->add_option("--jobs,-j", workspace.request.jobs, "Threads (default: one per CPU this process may use: its affinity mask and cgroup CPU quota; at most 256)")
       ->check(kPositiveWhole);
-  workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")->check(kNotEmpty);
+  workspace_app->add_option("--out", workspace.out, "Output folder (default: out/<config name>-workspace)")
+      ->check(kNotEmpty)
+      ->check(folder_not_stream("workspace.csv and workspace-summary.json"));
   workspace_app->add_flag("--quiet,-q", workspace.quiet, "Print nothing but errors");
   return {workspace_app, [options] { return workspace_command(*options); }};
 }

@@ -4,7 +4,8 @@
 #   bash scripts/test_completion.sh PATH/TO/delta-sim
 set -uo pipefail
 cd "$(dirname "$0")/.."
-exe=$1
+exe=$(realpath "$1")
+PATH="$(dirname "$exe"):$PATH"  # the completion asks `delta-sim help keys` for the config keys
 source apps/delta-sim-completion.bash
 failures=0
 
@@ -28,7 +29,8 @@ expect() {  # LINE EXPECTED
 
 # The subcommands `delta-sim --help` lists: a new one must be added to the completion.
 commands=$("$exe" --help | sed -n '/^Subcommands:/,$p' | sed -n -E 's/^  ([a-z][a-z-]*) .*/\1/p')
-expect "delta-sim " "$(printf '%s\n' --help --version -h $commands | sort -u | tr '\n' ' ' | sed 's/ $//')"
+expect "delta-sim " "$(printf '%s\n' --help --version -h help $commands | sort -u | tr '\n' ' ' | sed 's/ $//')"
+expect "delta-sim help " "$(printf '%s\n' keys $commands | sort -u | tr '\n' ' ' | sed 's/ $//')"
 expect "delta-sim id" "identify"
 expect "delta-sim excite data/identify-rigid.json --criterion " "cond logdet split"
 for command in $commands; do
@@ -42,7 +44,16 @@ expect "delta-sim run data/paper" "data/paper-literal.json data/paper-pd.json da
 expect "delta-sim run --quiet data/paper.j" "data/paper.json"
 expect "delta-sim identify tests/data/identify/rigid-v" "tests/data/identify/rigid-validate.csv"
 expect "delta-sim identify tests/data/identify/tr" ""
-expect "delta-sim run data/paper.json --set " ""
+# --set: the schema's keys, each with its `=` (here those under controller.wall), then nothing for the value.
+expect "delta-sim run data/paper.json --set controller.wa" \
+  "controller.wall.damping= controller.wall.normal= controller.wall.point= controller.wall.stiffness= controller.wall="
+expect "delta-sim run data/paper.json --set controller.kp=" ""
+[ "$("$exe" help keys | wc -l)" -gt 80 ] || { echo "test_completion: delta-sim help keys lists too few keys" >&2; failures=$((failures + 1)); }
+# Numbers complete as nothing, not as file names.
+for option in "workspace data/paper.json --step" "workspace data/paper.json --low" "workspace data/paper.json --joint-range" \
+              "identify x.csv --from" "sweep s.json --jobs" "excite data/paper.json --period"; do
+  expect "delta-sim $option " ""
+done
 
 [ "$failures" -eq 0 ] || exit 1
 echo "test_completion: subcommands, options (as --help lists them), values and files complete"

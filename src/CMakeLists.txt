@@ -55,6 +55,8 @@ add_library(delta_sim STATIC
   delta/sim/trajectory.cpp
   delta/design/workspace.cpp
   delta/sim/haptics.cpp
+  delta/io/json_text.cpp
+  delta/commands/plausibility.cpp
 )
 add_library(delta_sim::delta_sim ALIAS delta_sim)
 # No FMA contraction: the hot functions have an AVX2 clone beside the baseline one

@@ -10,6 +10,7 @@ add_executable(delta_sim_tests
   integrity_test.cpp
   hardening_test.cpp
   log_format_test.cpp
+  newcomer_test.cpp
   identify_test.cpp
   dynamics_test.cpp
   excite_test.cpp

@@ -14,6 +14,8 @@
 #include "delta/errors.hpp"
 #include "delta/io/input_files.hpp"
 #include "delta/io/json_reader.hpp"
+#include "delta/io/json_text.hpp"
+#include "delta/commands/plausibility.hpp"
 #include "delta/io/schemas.hpp"
 
 namespace delta {
@@ -348,9 +350,12 @@ class JsonGuard {
 }  // namespace
 
 nlohmann::json parse_json_text(const std::string& text, const std::string& source) {
+  const std::string json = strip_json_extras(text, source);  // comments and trailing commas allowed
   try {
-    return nlohmann::json::parse(text, JsonGuard(text, source));
-  } catch (const nlohmann::json::exception& error) {  // parse_error, or out_of_range (number overflow)
+    return nlohmann::json::parse(json, JsonGuard(json, source));
+  } catch (const nlohmann::json::parse_error& error) {
+    throw InputError(source + ": malformed JSON " + describe_json_syntax_error(error.what()));
+  } catch (const nlohmann::json::exception& error) {  // out_of_range: a number overflowing a double
     std::string what = error.what();
     const auto bracket = what.find("] ");
     if (what.rfind("[json.exception", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
@@ -377,6 +382,29 @@ void apply_override(nlohmann::json& document, const std::string& assignment) {
   set_config_value(document, path, value, where);
 }
 
+namespace {
+
+// JSON Merge Patch (RFC 7396), with one refinement: an object whose `type` differs from the
+// `type` of the object there replaces it (a new kind of trajectory, controller or model has
+// other keys, and the old kind's would be unknown to it).
+void merge_patch(nlohmann::json& target, const nlohmann::json& patch) {
+  if (!patch.is_object()) {
+    target = patch;
+    return;
+  }
+  const bool new_kind = target.is_object() && patch.contains("type") && target.contains("type") && patch["type"] != target["type"];
+  if (!target.is_object() || new_kind) target = nlohmann::json::object();
+  for (const auto& [key, value] : patch.items()) {
+    if (value.is_null()) {
+      target.erase(key);
+    } else {
+      merge_patch(target[key], value);
+    }
+  }
+}
+
+}  // namespace
+
 void set_config_value(nlohmann::json& document, const std::string& path, const nlohmann::json& value,
                       const std::string& where) {
   if (static_cast<std::size_t>(std::count(path.begin(), path.end(), '.')) >= kMaxJsonDepth) {
@@ -394,7 +422,14 @@ void set_config_value(nlohmann::json& document, const std::string& path, const n
                        key + "`");
     }
     if (dot == std::string::npos) {
-      (*node)[key] = value;
+      // JSON Merge Patch (RFC 7396) of {key: value}: an object merges into the one there, key by
+      // key (so `plant.masses={"platform":0.2}` keeps the config's other masses); a null removes
+      // the key (its default applies); anything else replaces it.
+      if (value.is_null()) {
+        node->erase(key);
+      } else {
+        merge_patch((*node)[key], value);
+      }
       return;
     }
     node = &(*node)[key];
@@ -608,9 +643,10 @@ ExcitationLimits read_excitation(JsonReader excitation) {
   return e;
 }
 
-LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
-                         const std::filesystem::path& base_directory) {
-  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+namespace {
+
+LoadedConfig read_config_sections(const nlohmann::json& document, const std::string& source,
+                                  const std::filesystem::path& base_directory) {
   std::vector<std::string> problems = schema_problems(document, SchemaId::config);
   if (!problems.empty()) {
     for (std::string& line : problems) line = source + ": " + line;
@@ -657,6 +693,32 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   }
   root.finish();
   return config;
+}
+
+}  // namespace
+
+LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
+                         const std::filesystem::path& base_directory) {
+  if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
+  // The values as given (defaults are plausible): a unit slip is named even when it makes the
+  // config fail (a rod of 243.51 "m" is a singular pose), after the failure's own line.
+  std::vector<std::string> warnings = plausibility_warnings(document);
+  for (std::string& warning : warnings) warning = source + ": " + warning;
+  try {
+    LoadedConfig config = read_config_sections(document, source, base_directory);
+    config.warnings = std::move(warnings);
+    return config;
+  } catch (const InputError& error) {
+    if (warnings.empty()) throw;
+    std::vector<std::string> lines;
+    if (const auto* several = dynamic_cast<const InputProblems*>(&error)) {
+      lines = several->problems();
+    } else {
+      lines.push_back(error.what());
+    }
+    for (const std::string& warning : warnings) lines.push_back("warning: " + warning);
+    throw InputProblems(std::move(lines));
+  }
 }
 
 std::string other_delta_sim_file(const nlohmann::json& document) {

@@ -43,6 +43,7 @@ struct LoadedConfig {
   nlohmann::json resolved;  // the config as used, defaults included
   std::string source;       // the config file's name
   std::vector<std::filesystem::path> input_files;  // CSV files the config reads (trajectory, torques)
+  std::vector<std::string> warnings;  // "SOURCE: key = value ...": likely unit slips (plausibility.hpp)
 };
 
 /// Deepest nesting of objects and arrays accepted in a JSON input (a config is 4 deep).
@@ -55,11 +56,15 @@ nlohmann::json read_json_file(const std::filesystem::path& file);
 nlohmann::json parse_json_text(const std::string& text, const std::string& source);
 
 /// Applies one "dotted.path=VALUE" override. VALUE is JSON (`2500`, `[1,2,3]`, `"rigid"`) or,
-/// if it does not parse as JSON, a bare string. Missing intermediate objects are created;
-/// whether the key is known is decided when the config is read.
+/// if it does not parse as JSON, a bare string. It is applied as a JSON Merge Patch (RFC 7396):
+/// an object merges key by key into the object there, `null` removes the key (its default
+/// applies), any other value (arrays included) replaces it; so does an object whose `type` is not
+/// the `type` of the object there (`trajectory={"type":"hold",...}`). Missing intermediate objects are
+/// created; whether the key is known is decided when the config is read.
 void apply_override(nlohmann::json& document, const std::string& assignment);
 
-/// Sets the value at a dotted path ("controller.kp"), creating missing objects; InputError
+/// Merges `value` at a dotted path ("controller.kp") as apply_override does (RFC 7396), creating
+/// missing objects; InputError
 /// starting with `where` when a part of the path is not an object.
 void set_config_value(nlohmann::json& document, const std::string& path, const nlohmann::json& value,
                       const std::string& where);

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -105,8 +106,12 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, con
   }
   if (!document.is_object()) throw InputError(config->string() + ": expected a JSON object at the top level");
   if (const std::string kind = other_delta_sim_file(document); !kind.empty()) {
-    throw InputError("--config " + config->string() + ": is " + kind +
-                     "; expected the mechanism: a config, a run's config.json or its summary.json");
+    std::string instead = "expected the mechanism: a config, a run's config.json or its summary.json";
+    if (document.contains("base") && document["base"].is_string()) {
+      instead = "give its base config, " + shown_text(document["base"].get<std::string>(), 80) + " (relative to " +
+                (config->parent_path().empty() ? std::string("it") : config->parent_path().string()) + ")";
+    }
+    throw InputError("--config " + config->string() + ": is " + kind + "; " + instead);
   }
   for (const std::string& assignment : overrides) apply_override(document, assignment);
   std::optional<double> control_period;
@@ -119,6 +124,7 @@ Mechanism load_mechanism(const std::optional<std::filesystem::path>& config, con
   const LoadedConfig loaded = read_config(document, config->string(), config->parent_path());
   mechanism = mechanism_of(loaded);
   mechanism.control_period_s = control_period;
+  mechanism.warnings = loaded.warnings;
   mechanism.source = config->string();
   for (const std::string& assignment : overrides) mechanism.source += " --set " + shown_text(assignment);
   return mechanism;
@@ -178,6 +184,77 @@ std::optional<std::filesystem::path> run_config_beside(const std::filesystem::pa
     if (std::filesystem::is_regular_file(candidate, error)) return candidate;
   }
   return std::nullopt;
+}
+
+namespace {
+
+// The first bytes of a regular file, to tell JSON from CSV without reading a long log.
+std::string file_start(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::string start(4096, '\0');
+  in.read(start.data(), static_cast<std::streamsize>(start.size()));
+  start.resize(static_cast<std::size_t>(in.gcount()));
+  return start;
+}
+
+constexpr const char* kWhatIdentifyReads =
+    "identify reads a log (CSV with t, theta1..3, tau1..3): a run's log.csv, its folder or its summary.json, or a "
+    "recording of the device";
+
+}  // namespace
+
+std::filesystem::path identify_log_file(const std::filesystem::path& given) {
+  namespace fs = std::filesystem;
+  std::error_code error;
+  const std::string name = given.string();
+  if (fs::is_directory(given, error)) {
+    for (const char* log : {"log.csv", "log.csv.gz"}) {
+      if (fs::is_regular_file(given / log, error)) return given / log;
+    }
+    if (fs::exists(given / "sweep-manifest.json", error)) {
+      throw InputError(name + ": is a sweep's folder; identify fits one run's log: " + (given / "run-K/log.csv").string() +
+                       " (kept when the sweep file says \"keep_logs\": true)");
+    }
+    if (fs::exists(given / "workspace-summary.json", error)) {
+      throw InputError(name + ": is a workspace map's folder (delta-sim workspace), not a run; " + kWhatIdentifyReads);
+    }
+    if (fs::exists(given / "summary.json", error)) {
+      throw InputError(name + ": is a run's folder without a log (a sweep's run without \"keep_logs\": true?); " +
+                       kWhatIdentifyReads);
+    }
+    throw InputError(name + ": is a folder with no log.csv or log.csv.gz in it; " + kWhatIdentifyReads);
+  }
+  if (!fs::is_regular_file(given, error)) return given;  // the reader says what is wrong with it
+  const std::string start = file_start(given);
+  const std::size_t first = start.find_first_not_of(" \t\r\n");
+  if (first == std::string::npos || start[first] != '{') return given;  // CSV (or gzip): the reader's
+  const nlohmann::json document = read_json_file(given);
+  if (document.contains("tracking_error_m") && document.contains("log")) {  // a run's summary.json
+    const nlohmann::json& log = document["log"];
+    if (!log.is_object() || !log.contains("file") || !log["file"].is_string()) {
+      throw InputError(name + ": is the summary of a run that kept no log (\"log\": null); " + kWhatIdentifyReads);
+    }
+    const std::string file = log["file"].get<std::string>();
+    if (file.empty() || file.find('/') != std::string::npos || file == "." || file == "..") {
+      throw InputError(name + ": log.file = " + shown_text(file, 60) + ": expected a file name beside the summary");
+    }
+    return given.parent_path() / file;
+  }
+  if (const std::string kind = other_delta_sim_file(document); !kind.empty()) {
+    throw InputError(name + ": is " + kind + ", not a log; " + kWhatIdentifyReads);
+  }
+  throw InputError(name + ": is JSON (a config?), not a log: give it as --config, and as LOG the log.csv that `delta-sim run " +
+                   name + " --out DIR` writes (DIR/log.csv)");
+}
+
+std::filesystem::path identify_config_file(const std::filesystem::path& given) {
+  std::error_code error;
+  if (!std::filesystem::is_directory(given, error)) return given;
+  for (const char* name : {"config.json", "summary.json"}) {
+    if (std::filesystem::is_regular_file(given / name, error)) return given / name;
+  }
+  throw InputError("--config " + given.string() + ": is a folder with no config.json or summary.json (expected a config, "
+                   "or a run's folder, config.json or summary.json)");
 }
 
 nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechanism& mechanism,
@@ -383,6 +460,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   };
   constexpr double kAll = -std::numeric_limits<double>::infinity();
   IdentifyOutcome outcome;
+  outcome.warnings = mechanism.warnings;
   std::string source = log.source();
   std::vector<IdentificationLog> others;
   if (!request.pooled_with.empty()) {

@@ -79,6 +79,15 @@ Mechanism mechanism_of(const LoadedConfig& loaded);
 /// summary.json), for an identify given no --config.
 std::optional<std::filesystem::path> run_config_beside(const std::filesystem::path& log);
 
+/// A LOG argument as users give it: a log file as it is; a run's folder: its log.csv (or
+/// log.csv.gz); a run's summary.json: the log it names beside it. Anything else delta-sim makes
+/// (a config, a sweep file or folder, a report, a workspace map) is an InputError saying what it
+/// is and what identify reads instead.
+std::filesystem::path identify_log_file(const std::filesystem::path& given);
+
+/// A --config argument: a file as it is; a run's folder: its config.json (else summary.json).
+std::filesystem::path identify_config_file(const std::filesystem::path& given);
+
 /// Reads the log(s), identifies, and builds the report. Throws InputError for bad input.
 IdentifyOutcome run_identification(const IdentifyRequest& request);
 

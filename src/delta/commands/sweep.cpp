@@ -140,6 +140,29 @@ Json checked_parameters(const nlohmann::ordered_json& parameters, const std::str
   return resolved;
 }
 
+// `"step": 500` reads naturally as a spacing, which a sweep file does not take: say what `steps`
+// is, and the count that spacing gives, before the schema's plain "unknown key".
+void explain_step_key(const Json& document, const std::string& source) {
+  const Json* parameters = document.contains("parameters") ? &document["parameters"] : nullptr;
+  if (!parameters || !parameters->is_object()) return;
+  for (const auto& [path, spec] : parameters->items()) {
+    if (!spec.is_object() || !spec.contains("step") || spec.contains("steps")) continue;
+    std::string example;
+    if (spec["step"].is_number() && spec.contains("from") && spec["from"].is_number() && spec.contains("to") &&
+        spec["to"].is_number()) {
+      const double from = spec["from"].get<double>(), to = spec["to"].get<double>(), step = spec["step"].get<double>();
+      const double count = step > 0 ? (to - from) / step + 1 : 0;
+      if (std::isfinite(count) && count >= 1 && std::abs(count - std::round(count)) < 1e-9 * count) {
+        example = "; from " + format_number(from) + " to " + format_number(to) + " in steps of " + format_number(step) +
+                  " is \"steps\": " + format_number(std::round(count));
+      }
+    }
+    throw InputError(source + ": parameters." + path +
+                     ".step: unknown key: a range is {from, to, steps}, where `steps` is how many values "
+                     "(both ends included), not their spacing" + example);
+  }
+}
+
 }  // namespace
 
 SweepDefinition read_sweep(const fs::path& file) {
@@ -151,6 +174,7 @@ SweepDefinition read_sweep(const fs::path& file) {
     throw InputError(source + ": not a sweep file (it has neither `base` nor `parameters`; a config is run "
                               "with `delta-sim run`, swept with a sweep file naming it as its base)");
   }
+  explain_step_key(document, source);
   std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
   if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), source + ": "));
   const std::string mode = document.value("mode", "grid");

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <map>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
@@ -211,19 +212,45 @@ std::vector<std::string> hashes_of(const SweepDefinition& sweep, const std::vect
       hashes[k] = config_hash(load_point(sweep, i, points.size(), points[i], check_scenario));
     } catch (const InputProblems& error) {
       problems[k] = error.problems();
+    } catch (const Interrupted&) {
+      // The flag stays set: parallel_for stops and the caller says what was not done.
     } catch (const std::exception& error) {
       problems[k] = {error.what()};
     }
   });
+  throw_if_interrupted("sweep, while checking the points");  // nothing written yet
+  // A problem every point shares (a misspelt parameter) is one line, not one per point: lines are
+  // grouped by what follows the point's "SWEEP run-K [values]: " prefix.
   std::vector<std::string> lines;
-  std::size_t bad = 0;
+  std::vector<std::size_t> repeats;  // per line: how many more points said the same
+  std::map<std::string, std::size_t> line_of_reason;
+  std::size_t bad = 0, bad_shown = 0, unshown = 0;
   constexpr std::size_t kShown = 20;
   for (const std::vector<std::string>& point_problems : problems) {
     if (point_problems.empty()) continue;
-    if (++bad <= kShown) lines.insert(lines.end(), point_problems.begin(), point_problems.end());
+    ++bad;
+    bool shown = false, repeated = false;
+    for (const std::string& line : point_problems) {
+      const std::size_t prefix = line.find("]: ");
+      const std::string reason = prefix == std::string::npos ? line : line.substr(prefix + 3);
+      if (const auto seen = line_of_reason.find(reason); seen != line_of_reason.end()) {
+        ++repeats[seen->second];
+        repeated = true;
+      } else if (bad_shown < kShown) {
+        line_of_reason.emplace(reason, lines.size());
+        lines.push_back(line);
+        repeats.push_back(0);
+        shown = true;
+      }
+    }
+    bad_shown += shown ? 1 : 0;
+    unshown += shown || repeated ? 0 : 1;
+  }
+  for (std::size_t k = 0; k < lines.size(); ++k) {
+    if (repeats[k] > 0) lines[k] += " (and the same at " + std::to_string(repeats[k]) + " more point" + (repeats[k] == 1 ? "" : "s") + ")";
   }
   if (bad > 0) {
-    if (bad > kShown) lines.push_back("... and " + std::to_string(bad - kShown) + " more bad points");
+    if (unshown > 0) lines.push_back("... and " + std::to_string(unshown) + " more bad points");
     lines.push_back(sweep.source + ": " + std::to_string(bad) + " of " + std::to_string(indices.size()) + " points " + consequence);
     throw InputProblems(std::move(lines));
   }

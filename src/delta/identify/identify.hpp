@@ -27,6 +27,7 @@ struct Mechanism {
   double coulomb_velocity = 0.01; // ω_s [rad/s] of the f_c tanh(θ̇/ω_s) columns
   std::string source;             // where it came from, for the report
   std::optional<double> control_period_s;  // the config's controller.period when it states one [s]: the default torque hold
+  std::vector<std::string> warnings;       // the config's likely unit slips (commands/plausibility.hpp)
 };
 
 struct IdentifyOptions {

@@ -5,6 +5,7 @@
 #include <cerrno>
 #include <algorithm>
 #include <cstring>
+#include <iostream>
 
 #include <zlib.h>
 
@@ -31,19 +32,32 @@ std::ifstream open_input_file(const fs::path& file) {
   return in;
 }
 
-std::string read_text_file(const fs::path& file, std::size_t max_bytes) {
-  std::ifstream in = open_input_file(file);
+namespace {
+
+// Up to `max_bytes` of `in`, named `source` in messages.
+std::string read_all(std::istream& in, const std::string& source, std::size_t max_bytes) {
   std::string text;
   char chunk[65536];
   while (in.read(chunk, sizeof chunk) || in.gcount() > 0) {
     text.append(chunk, static_cast<std::size_t>(in.gcount()));
     if (text.size() > max_bytes) {
-      throw InputError(file.string() + ": larger than " + std::to_string(max_bytes >> 20) +
+      throw InputError(source + ": larger than " + std::to_string(max_bytes >> 20) +
                        " MiB, which no delta-sim JSON file is (is it the right file?)");
     }
   }
-  if (in.bad()) throw InputError(system_reason(file.string() + ": cannot read", errno));
+  if (in.bad()) throw InputError(system_reason(source + ": cannot read", errno));
   return text;
+}
+
+}  // namespace
+
+std::string read_text_file(const fs::path& file, std::size_t max_bytes) {
+  if (file == "-") {  // standard input, read once: later calls see the same text
+    static const std::string text = read_all(std::cin, "- (standard input)", max_bytes);
+    return text;
+  }
+  std::ifstream in = open_input_file(file);
+  return read_all(in, file.string(), max_bytes);
 }
 
 struct TextLines::Inflate {

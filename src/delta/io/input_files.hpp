@@ -28,6 +28,7 @@ void require_regular_file(const std::filesystem::path& file);
 std::ifstream open_input_file(const std::filesystem::path& file);
 
 /// The whole of a regular file of at most `max_bytes`; InputError when larger, naming the cap.
+/// The name `-` is standard input (a config piped in): read once, the same text on each call.
 std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes = kMaxJsonFileBytes);
 
 /// Lines of a text stream, without their '\n' (a trailing '\r' is kept for the caller to trim).

@@ -1,6 +1,7 @@
 #include "delta/io/json_reader.hpp"
 
 #include <algorithm>
+#include <set>
 #include <cmath>
 #include <sstream>
 
@@ -62,6 +63,22 @@ std::size_t edit_distance(const std::string& a, const std::string& b) {
 }
 
 std::string nearest_word(const std::string& word, const std::vector<std::string>& candidates) {
+  // The same quantity first: `theta` means `theta_deg` (the word with its unit), not `dtheta` (a
+  // rate, one letter away); `theta_rad` also means `theta_deg` (the same stem, another unit).
+  static const std::set<std::string> kUnits{"deg", "rad", "hz", "s", "ms", "us", "m", "mm", "cm", "g", "kg", "n", "nm", "nmm", "Hz", "N", "Nm"};
+  const auto stem = [](const std::string& name) { return name.substr(0, name.rfind('_')); };
+  const std::size_t underscore = word.rfind('_');
+  const bool word_has_unit = underscore != std::string::npos && kUnits.count(word.substr(underscore + 1)) > 0;
+  std::string same_quantity;
+  for (const std::string& candidate : candidates) {
+    const bool with_unit = candidate.rfind(word + "_", 0) == 0;
+    const bool other_unit = word_has_unit && candidate.find('_') != std::string::npos && stem(word) == stem(candidate);
+    if (word.size() >= 3 && (with_unit || other_unit) &&
+        (same_quantity.empty() || candidate.size() < same_quantity.size())) {
+      same_quantity = candidate;
+    }
+  }
+  if (!same_quantity.empty()) return same_quantity;
   std::string best;
   std::size_t best_distance = std::max<std::size_t>(3, word.size() / 2) + 1;
   for (const std::string& candidate : candidates) {

@@ -40,7 +40,9 @@ const char* json_type_name(const nlohmann::json& value);
 
 /// Edit distance, for "did you mean" suggestions.
 std::size_t edit_distance(const std::string& a, const std::string& b);
-/// The candidate closest to `word` if it is close enough to be a likely typo, else empty.
+/// The candidate closest to `word` if it is close enough to be a likely typo, else empty. A
+/// candidate naming the same quantity with a unit (`theta` → `theta_deg`, `theta_rad` →
+/// `theta_deg`) comes before any that is merely fewer letters away.
 std::string nearest_word(const std::string& word, const std::vector<std::string>& candidates);
 
 class JsonReader {

@@ -431,4 +431,52 @@ std::vector<std::string> schema_problems(const Json& input, SchemaId id) {
   return problems;
 }
 
+namespace {
+
+void list_keys(const Json& root, const Json* node, const std::string& path, int depth,
+               std::vector<std::pair<std::string, std::string>>& keys) {
+  node = resolve(root, node);
+  if (!node || !node->is_object() || depth > 8) return;
+  std::vector<const Json*> parts{node};
+  for (const char* combinator : {"oneOf", "anyOf"}) {
+    if (!node->contains(combinator)) continue;
+    for (const Json& alternative : (*node)[combinator]) {
+      if (const Json* a = resolve(root, &alternative); a && a->is_object() && a->contains("properties")) parts.push_back(a);
+    }
+  }
+  if (node->contains("allOf")) {
+    for (const Json& part : (*node)["allOf"]) {
+      if (part.contains("then")) {
+        if (const Json* then = resolve(root, &part["then"])) parts.push_back(then);
+      }
+    }
+  }
+  for (const Json* part : parts) {
+    if (!part->contains("properties")) continue;
+    for (const auto& [key, child] : (*part)["properties"].items()) {
+      if (key == "$schema") continue;
+      const std::string full = path.empty() ? key : path + "." + key;
+      if (std::any_of(keys.begin(), keys.end(), [&](const auto& k) { return k.first == full; })) continue;
+      const Json* rule = resolve(root, &child);
+      std::string description;
+      if (rule && rule->is_object() && rule->contains("description") && (*rule)["description"].is_string()) {
+        description = (*rule)["description"].get<std::string>();
+      } else if (child.contains("description") && child["description"].is_string()) {
+        description = child["description"].get<std::string>();
+      }
+      keys.emplace_back(full, description);
+      list_keys(root, &child, full, depth + 1, keys);
+    }
+  }
+}
+
+}  // namespace
+
+std::vector<std::pair<std::string, std::string>> schema_keys(SchemaId id) {
+  const Json& root = schema_document(id);
+  std::vector<std::pair<std::string, std::string>> keys;
+  list_keys(root, &root, "", 0, keys);
+  return keys;
+}
+
 }  // namespace delta

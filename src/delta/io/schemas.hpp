@@ -19,6 +19,11 @@ const nlohmann::json& schema_document(SchemaId id);
 /// In a config, null members count as absent ("not given").
 std::vector<std::string> schema_problems(const nlohmann::json& document, SchemaId id);
 
+/// Every key path a document may hold ("plant.masses.long_rod"), with its schema description, in
+/// the schema's order; objects are listed and so are their keys (`delta-sim help keys`, the bash
+/// completion of --set). The `then` of conditional parts and object alternatives are included.
+std::vector<std::pair<std::string, std::string>> schema_keys(SchemaId id);
+
 /// `document` without its null object members, recursively.
 nlohmann::json without_nulls(const nlohmann::json& document);
 

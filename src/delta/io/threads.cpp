@@ -1,14 +1,75 @@
 #include "delta/io/threads.hpp"
 
+#include <sched.h>
+
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <system_error>
 
 namespace delta {
 
+std::optional<double> cgroup_cpu_limit(const std::string& cpu_max) {
+  std::istringstream in(cpu_max);
+  std::string quota;
+  double period = 0;
+  if (!(in >> quota) || quota == "max") return std::nullopt;
+  if (!(in >> period)) period = 100000;  // the kernel's default period
+  char* end = nullptr;
+  const double microseconds = std::strtod(quota.c_str(), &end);
+  if (end == quota.c_str() || *end != '\0' || !(microseconds > 0) || !(period > 0)) return std::nullopt;
+  return microseconds / period;
+}
+
+namespace {
+
+std::string first_line(const std::string& file) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  return line;
+}
+
+// The tightest CPU quota on this process's cgroup and its ancestors (cgroup v2 cpu.max, else v1
+// cpu.cfs_quota_us / cpu.cfs_period_us), in CPUs; nullopt when there is none or it cannot be read.
+std::optional<double> cgroup_quota() {
+  std::optional<double> tightest;
+  const auto take = [&](std::optional<double> limit) {
+    if (limit && (!tightest || *limit < *tightest)) tightest = limit;
+  };
+  std::ifstream membership("/proc/self/cgroup");
+  for (std::string line; std::getline(membership, line);) {
+    if (line.rfind("0::", 0) == 0) {  // v2: walk from the process's group up to the root
+      for (std::string path = line.substr(3);; path = path.substr(0, path.rfind('/'))) {
+        take(cgroup_cpu_limit(first_line("/sys/fs/cgroup" + path + "/cpu.max")));
+        if (path.empty() || path == "/") break;
+      }
+    }
+  }
+  const std::string v1_quota = first_line("/sys/fs/cgroup/cpu/cpu.cfs_quota_us");
+  const std::string v1_period = first_line("/sys/fs/cgroup/cpu/cpu.cfs_period_us");
+  if (!v1_quota.empty() && v1_quota != "-1") take(cgroup_cpu_limit(v1_quota + " " + v1_period));
+  return tightest;
+}
+
+}  // namespace
+
+int jobs_for(int affinity_cpus, std::optional<double> quota_cpus) {
+  int jobs = std::max(affinity_cpus, 1);
+  if (quota_cpus) jobs = std::min(jobs, std::max(1, static_cast<int>(std::ceil(*quota_cpus - 1e-9))));
+  return std::min(jobs, kMaxThreads);
+}
+
 int default_jobs() {
-  const unsigned cores = std::thread::hardware_concurrency();
-  return cores == 0 ? 1 : static_cast<int>(std::min<unsigned>(cores, kMaxThreads));
+  int cpus = 0;
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  if (sched_getaffinity(0, sizeof set, &set) == 0) cpus = CPU_COUNT(&set);
+  if (cpus <= 0) cpus = static_cast<int>(std::thread::hardware_concurrency());
+  return jobs_for(cpus, cgroup_quota());
 }
 
 int worker_count(int requested, std::size_t work_items) {

@@ -3,6 +3,8 @@
 // a refused thread (a memory or process limit) is a message, not std::terminate.
 #include <cstddef>
 #include <functional>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -12,8 +14,16 @@ namespace delta {
 /// machine, far below what a process limit allows.
 inline constexpr int kMaxThreads = 256;
 
-/// Worker threads when none are asked for: one per core.
+/// Worker threads when none are asked for: one per CPU this process may run on (its affinity
+/// mask: `taskset -c 0`, a Slurm step's allocation), fewer when its cgroup has a CPU quota
+/// (a container's or systemd's `cpu.max`: the quota rounded up), at most kMaxThreads.
 int default_jobs();
+
+/// The rule of default_jobs, for given counts: min(affinity, ceil(quota)), at least 1.
+int jobs_for(int affinity_cpus, std::optional<double> quota_cpus);
+
+/// A cgroup `cpu.max` line ("150000 100000": 1.5 CPUs; "max 100000": none) in CPUs, or nullopt.
+std::optional<double> cgroup_cpu_limit(const std::string& cpu_max);
 
 /// Threads for `work_items` items when `requested` were asked for (0: default_jobs()): at least 1,
 /// at most the items and kMaxThreads.

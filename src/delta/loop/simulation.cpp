@@ -366,6 +366,7 @@ std::optional<std::string> trajectory_problem(const Scenario& scenario, long fir
       return "trajectory: " + at_time(t) + error.what();
     }
     if (progress && k % report_every == 0) progress(static_cast<double>(k) / static_cast<double>(last));
+    if (k % 16384 == 0) throw_if_interrupted("checking the trajectory");  // a long one answers Ctrl-C too
   }
   return std::nullopt;
 }
