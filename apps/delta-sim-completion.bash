@@ -52,7 +52,7 @@ _delta_sim() {
   case $command:$prev in
     plot:--format)  COMPREPLY=($(compgen -W "png svg pdf" -- "$cur")); return ;;
     plot:--log)     COMPREPLY=($(compgen -W "x y xy" -- "$cur")); return ;;
-    plot:--metric)  COMPREPLY=($(compgen -W "rms max settled_rms settled_max max_abs_torque_Nm1 max_abs_torque_Nm2
+    plot:--metric)  COMPREPLY=($(compgen -W "rms_m max_m settled_rms_m settled_max_m max_abs_torque_Nm1 max_abs_torque_Nm2
                                             max_abs_torque_Nm3 wall_time_s" -- "$cur")); return ;;
     identify:--loss) COMPREPLY=($(compgen -W "none huber: cauchy:" -- "$cur")); compopt -o nospace 2>/dev/null; return ;;
     excite:--criterion) COMPREPLY=($(compgen -W "cond logdet split" -- "$cur")); return ;;

@@ -17,7 +17,7 @@ namespace {
 
 struct PlotCliOptions {
   std::vector<std::string> inputs;
-  std::string out, format = "png", size, metric = "settled_max", x, y, log;
+  std::string out, format = "png", size, metric = "settled_max_m", x, y, log;
   bool quiet = false;
 };
 
@@ -65,7 +65,7 @@ Subcommand add_plot(CLI::App& app) {
   plot_app->add_option("--format", plot.format, "png, svg or pdf")->capture_default_str();
   plot_app->add_option("--size", plot.size, "Image size WxH in pixels (pdf: 100 px per inch), default 1000x750");
   plot_app->add_option("--metric", plot.metric,
-                       "Sweeps: the results.csv column to draw (rms, max, settled_rms, settled_max, "
+                       "Sweeps: the results.csv column to draw (rms_m, max_m, settled_rms_m, settled_max_m, "
                        "max_abs_torque_Nm1..3, wall_time_s)")
       ->capture_default_str();
   plot_app->add_option("--x", plot.x, "Sweeps: the swept parameter on the horizontal axis (default: the first)");

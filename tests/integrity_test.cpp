@@ -78,7 +78,7 @@ TEST(MergeIntegrity, ARunFolderOfAnotherSweepOrALinkIsMissingNotMerged) {
   EXPECT_NE(forged.refused[0].find("config_hash"), std::string::npos) << forged.refused[0];
   const auto rows = results_of(dir / "m1/results.csv");
   EXPECT_EQ(rows[0].at("status"), "missing");
-  EXPECT_EQ(rows[0].at("rms"), "");
+  EXPECT_EQ(rows[0].at("rms_m"), "");
   EXPECT_EQ(rows[1].at("status"), "ok");
   // A run folder that is a link to the right run is not followed either.
   fs::create_directories(dir / "linked");

@@ -303,6 +303,9 @@ TEST(Streams, DashIsStandardInOrOutWhereOneStreamMakesSenseAndRefusedElsewhere) 
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_TRUE(Json::parse(r.out).contains("rod_split"));
   EXPECT_NE(r.err.find("alpha"), std::string::npos) << r.err;
+  // Two kinds of "+-", each labelled: a parameter's standard error, a split's 95 % half-width.
+  EXPECT_NE(r.err.find(" kg (1 sigma)\n"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(" (95%)"), std::string::npos) << r.err;
   r = run("export-mjcf " + kPaper + " -o -", dir);
   EXPECT_NE(r.out.find("<mujoco"), std::string::npos);
   // Refused, with the reason: several files, or an input read by name.

@@ -330,7 +330,7 @@ TEST(PlotCommand, ASweepGivesAHeatMapOfTwoParametersAndALineOfOneWithFailuresMar
   const Result drawn = run("plot " + (dir / "line/results.csv").string() + " --log xy", dir);
   ASSERT_EQ(drawn.exit_code, 0) << drawn.err;
   EXPECT_EQ(drawn.err, "");
-  expect_png_files(dir / "line", {"sweep-settled_max.png"});
+  expect_png_files(dir / "line", {"sweep-settled_max_m.png"});
 
   const Result bad = run("plot " + (dir / "line").string() + " --metric settled", dir);
   EXPECT_EQ(bad.exit_code, 2);

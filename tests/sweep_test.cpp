@@ -65,7 +65,7 @@ TEST(Sweep, AThreeByThreeGridGivesNineRowsWithTheSweptValues) {
     EXPECT_EQ(row.at("status"), "ok");
     EXPECT_EQ(row.at("controller.kp"), kp[i / 3]);  // the first parameter varies slowest
     EXPECT_EQ(row.at("plant.masses.long_rod"), rod[i % 3]);
-    EXPECT_GT(std::stod(row.at("settled_max")), 0.0);
+    EXPECT_GT(std::stod(row.at("settled_max_m")), 0.0);
     EXPECT_EQ(row.at("error"), "");
     // The run used those values.
     const Json summary = Json::parse(slurp(dir / "out" / row.at("run") / "summary.json"));
@@ -75,7 +75,7 @@ TEST(Sweep, AThreeByThreeGridGivesNineRowsWithTheSweptValues) {
     EXPECT_FALSE(fs::exists(dir / "out" / row.at("run") / "log.csv"));
   }
   // Each point is its own run: the rod mass changes the result at the same gains.
-  EXPECT_NE(rows[3].at("settled_max"), rows[5].at("settled_max"));
+  EXPECT_NE(rows[3].at("settled_max_m"), rows[5].at("settled_max_m"));
 }
 
 TEST(Sweep, ZipTakesTheListsSideBySideInTheFilesOrder) {
@@ -167,7 +167,7 @@ TEST(Sweep, AFailingPointIsRecordedAndTheOthersComplete) {
   EXPECT_EQ(rows[1].at("status"), "failed");
   EXPECT_NE(rows[1].at("error").find("parallel singularity"), std::string::npos) << rows[1].at("error");
   EXPECT_EQ(rows[2].at("status"), "ok");
-  EXPECT_EQ(rows[0].at("settled_max"), "");  // duration 1 s < settle time 2 s: undefined, not 0
+  EXPECT_EQ(rows[0].at("settled_max_m"), "");  // duration 1 s < settle time 2 s: undefined, not 0
   // A failed run is complete: a rerun does not repeat it.
   EXPECT_EQ(sweep_into(dir / "fail.json", dir / "out").skipped, 3u);
 }

@@ -123,7 +123,7 @@ TEST(Workspace, TheMapWritesOneRowPerPointAndASummary) {
   EXPECT_EQ(summary["points"], 144);
   EXPECT_GT(summary["reachable_points"].get<long>(), 0);
   EXPECT_LE(summary["area_above_threshold_m2"].get<double>(), summary["reachable_area_m2"].get<double>());
-  // Unreachable points say so (reachable 0) and carry "nan" in the other columns.
+  // Unreachable points say so (reachable 0) and leave the other columns empty.
   const CsvRecords records = read_csv_records(dir / "map/workspace.csv");
   ASSERT_EQ(records.rows.size(), 144u);
   const int x = records.find("x"), reachable = records.find("reachable"), force = records.find("isotropic_force_N");
@@ -132,7 +132,7 @@ TEST(Workspace, TheMapWritesOneRowPerPointAndASummary) {
     EXPECT_NEAR(std::stod(row[static_cast<std::size_t>(x)]), 0.2, 1e-8);
     const bool is_reachable = row[static_cast<std::size_t>(reachable)] == "1";
     reached += is_reachable;
-    EXPECT_EQ(row[static_cast<std::size_t>(force)] == "nan", !is_reachable);
+    EXPECT_EQ(row[static_cast<std::size_t>(force)].empty(), !is_reachable);
   }
   EXPECT_EQ(reached, summary["reachable_points"].get<long>());
 }

@@ -569,7 +569,7 @@ std::string identify_summary_text(const IdentifyOutcome& outcome) {
     out << "  " << info[static_cast<std::size_t>(j)].name << " = ";
     if (p.identifiable) {
       out << format_number(p.value, 6) << " +- " << format_number(p.std, 2) << " " << info[static_cast<std::size_t>(j)].unit
-          << (p.at_bound ? " (at bound)" : "") << "\n";
+          << " (1 sigma)" << (p.at_bound ? " (at bound)" : "") << "\n";
     } else {
       out << "not identifiable\n";
     }
@@ -586,7 +586,7 @@ std::string identify_summary_text(const IdentifyOutcome& outcome) {
   }
   for (const LogSplits& log : outcome.per_log) {
     const auto split = [](const SplitEstimate& e) {
-      return e.identifiable ? format_number(e.value, 4) + " +- " + format_number(e.ci95_high - e.value, 2) : std::string("n/a");
+      return e.identifiable ? format_number(e.value, 4) + " +- " + format_number(e.ci95_high - e.value, 2) + " (95%)" : std::string("n/a");
     };
     out << "  log " << log.log << ": " << log.samples << " samples, alpha " << split(log.joint) << ", alpha_I "
         << split(log.inertial) << ", alpha_G " << split(log.gravity) << "\n";
@@ -603,7 +603,7 @@ std::string transient_hint_text(const IdentifyOutcome& outcome) {
   if (!outcome.transient) return {};
   const StartupTransient& t = outcome.transient->transient;
   const auto split = [](const SplitEstimate& s) {
-    return s.identifiable ? format_number(s.value, 5) + " +- " + format_number(s.ci95_high - s.value, 2) + " (" + s.verdict + ")"
+    return s.identifiable ? format_number(s.value, 5) + " +- " + format_number(s.ci95_high - s.value, 2) + " (95%, " + s.verdict + ")"
                           : std::string("not identifiable");
   };
   const std::string from = format_number(t.suggested_from_s, 3);

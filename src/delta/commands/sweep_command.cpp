@@ -68,7 +68,7 @@ std::string results_line(const std::string& run, const std::string& status, cons
     return object.is_object() && object.contains(key) ? object[key] : null;
   };
   const Json& tracking = summary ? at(*summary, "tracking_error_m") : null;
-  for (const char* key : {"rms", "max", "settled_rms", "settled_max"}) cells.push_back(at(tracking, key));
+  for (const char* key : {"rms", "max", "settled_rms", "settled_max"}) cells.push_back(at(tracking, key));  // the *_m columns
   const Json& torque = summary ? at(*summary, "max_abs_torque_Nm") : null;
   for (std::size_t i = 0; i < 3; ++i) cells.push_back(torque.is_array() && torque.size() == 3 ? torque[i] : null);
   if (contact) {
@@ -498,7 +498,7 @@ class SweepRun {
 std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   std::vector<std::string> columns{"run", "status"};
   for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);
-  for (const char* metric : {"rms", "max", "settled_rms", "settled_max", "max_abs_torque_Nm1", "max_abs_torque_Nm2",
+  for (const char* metric : {"rms_m", "max_m", "settled_rms_m", "settled_max_m", "max_abs_torque_Nm1", "max_abs_torque_Nm2",
                              "max_abs_torque_Nm3"}) {
     columns.emplace_back(metric);
   }

@@ -371,6 +371,10 @@ void CsvWriter::write_row(const double* values, std::size_t count) {
   char* out = buffer_.data() + used_;
   char* const end = buffer_.data() + buffer_.size();
   for (std::size_t i = 0; i < count; ++i) {
+    if (std::isnan(values[i])) {  // undefined: an empty cell, as in every CSV delta-sim writes
+      *out++ = ',';
+      continue;
+    }
     out = format_.precision == 0
               ? write_shortest(out, values[i])
               : std::to_chars(out, end, values[i], std::chars_format::general, format_.precision).ptr;

@@ -75,7 +75,7 @@ std::vector<Figure> identification_figures(const nlohmann::json& report, const s
 // ---- sweeps -------------------------------------------------------------------------------------
 
 struct SweepPlotOptions {
-  std::string metric = "settled_max";  // a metric column of results.csv
+  std::string metric = "settled_max_m";  // a metric column of results.csv
   std::string x, y;                    // swept parameters on the axes; default the swept ones
   bool log_x = false, log_y = false;   // logarithmic axes (the line plot's value axis is y)
 };

@@ -20,7 +20,18 @@ struct MetricDisplay {
   double scale = 1;
 };
 
-MetricDisplay display_of(const std::string& metric) {
+// The tracking errors were `rms`, `max`, `settled_rms`, `settled_max` in results.csv files of
+// earlier versions; either name finds the column.
+std::string tracking_alias(const std::string& metric) {
+  for (const char* name : {"rms", "max", "settled_rms", "settled_max"}) {
+    if (metric == name) return metric + "_m";
+    if (metric == std::string(name) + "_m") return name;
+  }
+  return {};
+}
+
+MetricDisplay display_of(std::string metric) {
+  if (metric == "rms_m" || metric == "max_m" || metric == "settled_rms_m" || metric == "settled_max_m") metric.resize(metric.size() - 2);
   if (metric == "rms") return {"rms tracking error |X - X_d| [mm]", 1e3};
   if (metric == "max") return {"max tracking error |X - X_d| [mm]", 1e3};
   if (metric == "settled_rms") return {"settled rms tracking error [mm]", 1e3};
@@ -96,11 +107,12 @@ SweepTable sweep_table(const CsvRecords& results, const std::string& metric, dou
   if (results.header.size() < 3 || results.header[0] != "run" || results.header[1] != "status") {
     throw InputError(results.source + ":1: expected a sweep's results.csv (columns run, status, the swept parameters, the metrics)");
   }
-  const int first_metric = results.find("rms");
-  if (first_metric < 2) throw InputError(results.source + ":1: missing column rms (expected a sweep's results.csv)");
+  const int first_metric = results.find("rms_m") >= 2 ? results.find("rms_m") : results.find("rms");
+  if (first_metric < 2) throw InputError(results.source + ":1: missing column rms_m (expected a sweep's results.csv)");
   SweepTable table;
   table.parameters.assign(results.header.begin() + 2, results.header.begin() + first_metric);
-  const int column = results.find(metric);
+  int column = results.find(metric);
+  if (column < first_metric && !tracking_alias(metric).empty()) column = results.find(tracking_alias(metric));
   if (column < first_metric || metric == "error") {
     std::string known;
     for (std::size_t c = static_cast<std::size_t>(first_metric); c < results.header.size(); ++c) {
@@ -113,7 +125,8 @@ SweepTable sweep_table(const CsvRecords& results, const std::string& metric, dou
     const std::string& cell = results.rows[r][static_cast<std::size_t>(column)];
     const std::optional<double> value = parse_number(cell);
     if (!cell.empty() && !value) {
-      throw InputError(results.source + ":" + std::to_string(results.lines[r]) + ": " + metric + " = '" + cell + "': expected a number");
+      throw InputError(results.source + ":" + std::to_string(results.lines[r]) + ": " + results.header[static_cast<std::size_t>(column)] +
+                       " = '" + cell + "': expected a number");
     }
     const Outcome outcome = status == "ok" ? Outcome::ok : status == "failed" ? Outcome::failed : Outcome::not_finished;
     table.outcomes.push_back(outcome);

@@ -12,15 +12,16 @@ namespace delta {
 
 namespace {
 
-// A cell of workspace.csv as a number; "nan" (an unreachable point) as NaN.
+// A cell of workspace.csv as a number; an empty cell (an unreachable point; `nan` in maps an
+// earlier delta-sim wrote) as NaN.
 double workspace_number(const CsvRecords& map, std::size_t row, int column) {
   const std::string& text = map.rows[row][static_cast<std::size_t>(column)];
-  if (text == "nan") return std::nan("");
+  if (text.empty() || text == "nan") return std::nan("");
   double value = 0;
   const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (text.empty() || error != std::errc() || end != text.data() + text.size()) {
     throw InputError(map.source + ":" + std::to_string(map.lines[row]) + ": " + map.header[static_cast<std::size_t>(column)] +
-                     " = \"" + text + "\": expected a number or nan");
+                     " = \"" + text + "\": expected a number, or an empty cell");
   }
   return value;
 }
