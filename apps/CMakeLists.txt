@@ -18,6 +18,7 @@ set(delta_manpage ${CMAKE_CURRENT_BINARY_DIR}/delta-sim.1)
 if(DELTA_HELP2MAN)
   add_custom_command(OUTPUT ${delta_manpage}
     COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/make_manpage.sh $<TARGET_FILE:delta-sim> ${delta_manpage}
+            ${CMAKE_INSTALL_FULL_DATADIR}/delta-sim ${CMAKE_INSTALL_FULL_DOCDIR}
     DEPENDS delta-sim ${PROJECT_SOURCE_DIR}/scripts/make_manpage.sh
     COMMENT "Writing the man page delta-sim.1 (help2man)")
   add_custom_target(delta-sim-manpage ALL DEPENDS ${delta_manpage})
@@ -34,6 +35,13 @@ if(DELTA_HELP2MAN)
 endif()
 install(FILES delta-sim-completion.bash DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions
         RENAME delta-sim)
+# The shipped configs and examples sit beside the schemas they name ("$schema": "../schemas/...",
+# a sweep's "base": "../data/paper.json"), so they run from there as they do in the repository.
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/schemas/ DESTINATION ${CMAKE_INSTALL_DATADIR}/delta-sim/schemas)
-install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/data/ DESTINATION ${CMAKE_INSTALL_DATADIR}/delta-sim/data)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/examples/ DESTINATION ${CMAKE_INSTALL_DATADIR}/delta-sim/examples
+        USE_SOURCE_PERMISSIONS)
+# The README and docs/ keep their relative layout, so the README's links work where installed.
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR}/docs)
+install(FILES ${PROJECT_SOURCE_DIR}/README.md ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/CITATION.cff
+        DESTINATION ${CMAKE_INSTALL_DOCDIR})

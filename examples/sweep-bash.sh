@@ -7,6 +7,9 @@ set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 delta_sim="${DELTA_SIM:-delta-sim}"
 out="${1:-out/sweep-bash}"
+# What it needs, checked before anything runs: a half-done table is worse than none.
+command -v "$delta_sim" >/dev/null || { echo "sweep-bash.sh: cannot run $delta_sim (install delta-sim, see README.md, or set DELTA_SIM)" >&2; exit 2; }
+command -v jq >/dev/null || { echo "sweep-bash.sh: needs jq to gather the summaries (Debian: apt-get install jq)" >&2; exit 2; }
 mkdir -p "$out"
 
 for kp in 1000 1900 3000; do

@@ -8,6 +8,10 @@
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 delta_sim="${DELTA_SIM:-delta-sim}"
+# What it needs, checked before anything runs: a half-done table is worse than none.
+command -v "$delta_sim" >/dev/null || { echo "sweep-parallel.sh: cannot run $delta_sim (install delta-sim, see README.md, or set DELTA_SIM)" >&2; exit 2; }
+command -v parallel >/dev/null || { echo "sweep-parallel.sh: needs GNU parallel (Debian: apt-get install parallel)" >&2; exit 2; }
+command -v jq >/dev/null || { echo "sweep-parallel.sh: needs jq to gather the summaries (Debian: apt-get install jq)" >&2; exit 2; }
 out="$(mkdir -p "${1:-out/sweep-parallel}" && cd "${1:-out/sweep-parallel}" && pwd)"
 config="$here/../data/paper.json"
 hosts=()

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Sweep throughput and memory (README, "Sweep speed"):
+# Sweep throughput and memory (docs/performance.md, "Sweeps"):
 #  1. runs per second of the paper scenario (5 s at 1 kHz, summaries only) with --jobs 1 and
 #     --jobs 2, side by side in one hyperfine invocation (medians), and their ratio;
 #  2. the wall time and peak resident memory (/usr/bin/time -v) of sweeps of 100, 1,000 and

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Regenerates the figures in docs/figures/ (shown in the README) from the shipped configs, after a
+# Regenerates the figures in docs/figures/ (shown in the README and docs/) from the shipped configs, after a
 # release build (scripts/setup.sh build), from the repository root or anywhere:
 #   - the paper's Figs. 4-8 for data/paper.json (computed torque);
 #   - its Cartesian errors beside data/paper-pd.json's (plain PD), overlaid;

@@ -1,10 +1,14 @@
 #!/usr/bin/env bash
 # Writes the man page delta-sim.1 from the program's own --help and --version (Debian: help2man),
 # with one section per subcommand (its --help), so the page and the program cannot disagree.
-#   bash scripts/make_manpage.sh PATH/TO/delta-sim OUT.1      (the build runs this)
+#   bash scripts/make_manpage.sh PATH/TO/delta-sim OUT.1 [DATADIR DOCDIR]   (the build runs this)
+# DATADIR and DOCDIR: where `cmake --install` puts share/delta-sim and the documentation (default
+# /usr/local/...), named in FILES and EXAMPLES.
 set -euo pipefail
 exe=$1
 out=$2
+datadir=${3:-/usr/local/share/delta-sim}
+docdir=${4:-/usr/local/share/doc/delta-sim}
 source_dir="$(cd "$(dirname "$0")/.." && pwd)"
 command -v help2man >/dev/null || { echo "make_manpage: help2man is not installed (Debian: help2man)" >&2; exit 1; }
 include=$(mktemp)
@@ -34,31 +38,42 @@ subcommand_roff() {
     echo ".SS $command"
     "$exe" "$command" --help | subcommand_roff
   done
-  cat <<'SECTIONS'
+  cat <<SECTIONS
 [FILES]
 .TP
 .I log.csv, summary.json, config.json
-What \fBrun\fR writes in its output folder: one row per control tick, the run's metrics and status,
+What \\fBrun\\fR writes in its output folder: one row per control tick, the run's metrics and status,
 and the resolved config.
 .TP
-.I share/delta-sim/schemas/
+.I $datadir/data/
+The shipped configs: paper.json (the paper's scenario), paper-pd.json, paper-literal.json, the
+identification experiments (identify-*.json) and wall.json (a virtual wall and a hand).
+.TP
+.I $datadir/examples/
+Sweep files (kp-sweep.json, lhs-sweep.json) and recipes for a shell loop, GNU parallel and Slurm.
+.TP
+.I $datadir/schemas/
 The JSON Schemas of the config, the summary, the identification report and the sweep file.
 .TP
-.I share/doc/delta-sim/
-The user documentation: the model and its conventions (model.md), every file format (formats.md),
-identification (identification.md) and plotting (plotting.md).
+.I $docdir/
+README.md first, then docs/: usage.md (commands, config keys, outputs, exit codes), installing.md,
+model.md (the model, its conventions and the paper's errata), formats.md (every file format),
+identification.md, plotting.md, studies.md (sweeps, GNU parallel, Slurm), workspace.md,
+haptics.md (virtual walls, passivity, Z-width), mujoco.md, results.md, reliability.md,
+performance.md; LICENSE and CITATION.cff.
 [EXAMPLES]
 .nf
-delta-sim run data/paper.json
-delta-sim run data/paper.json \-\-set controller.kp=2500 \-\-out out/kp2500
-delta-sim identify out/paper/log.csv \-\-from 1
+delta-sim run $datadir/data/paper.json \\-\\-out out/paper
+delta-sim run $datadir/data/paper.json \\-\\-set controller.kp=2500 \\-\\-out out/kp2500
 delta-sim plot out/paper
-delta-sim sweep examples/kp-sweep.json \-\-jobs 2
+delta-sim identify out/paper \\-\\-from 1
+delta-sim sweep $datadir/examples/kp-sweep.json \\-\\-out out/kp
+delta-sim help keys
 .fi
 [SEE ALSO]
-The documentation in share/doc/delta-sim (README.md first). The mechanism and the controller are
-those of the paper \fIDynamic modeling and control simulation of a cable-driven modified delta
-manipulator for haptic interface\fR; docs/model.md lists its errata and where the code departs.
+The documentation in $docdir (README.md first). The mechanism and the controller are
+those of the paper \\fIDynamic modeling and control simulation of a cable-driven modified delta
+manipulator for haptic interface\\fR; docs/model.md lists its errata and where the code departs.
 SECTIONS
 } > "$include"
 

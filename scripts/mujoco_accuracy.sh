@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The MuJoCo plant's accuracy against its speed (README, "The MuJoCo plant"): the paper scenario
+# The MuJoCo plant's accuracy against its speed (docs/mujoco.md): the paper scenario
 # (5 s, computed torque) on the MuJoCo plant for several steps and constraint time constants,
 # compared with the rigid-body plant integrated by RKF78 at 1e-12 (the reference) and with the
 # rigid plant's default RK4: max joint-angle difference over the run, MuJoCo's largest loop-closure

@@ -34,6 +34,16 @@ check_table parallel-out/table.csv
 bash "$root/examples/sweep-parallel.sh" ssh-out : >/dev/null
 check_table ssh-out/table.csv
 [ "$(tail -n +2 ssh-out/joblog.tsv | wc -l)" -eq 3 ] || fail "the --sshlogin run's job log has not 3 jobs"
+# Without jq (a PATH with only what the scripts call before their check) each says so and exits 2,
+# leaving no half-written table.
+mkdir nojq && ln -s "$(command -v dirname)" nojq/dirname
+for script in sweep-bash.sh sweep-parallel.sh; do
+  status=0
+  PATH="$work/nojq" /bin/bash "$root/examples/$script" "nojq-$script" 2>nojq.err >/dev/null || status=$?
+  [ "$status" -eq 2 ] || fail "$script without jq: exit $status, expected 2"
+  grep -q -E "needs (jq|GNU parallel)" nojq.err || fail "$script without jq: $(cat nojq.err)"
+  [ ! -e "nojq-$script/table.csv" ] || fail "$script without jq wrote a table"
+done
 # The same values give the same numbers whichever way they ran.
 cmp <(cut -d, -f1-3 bash-out/table.csv) <(cut -d, -f1-3 parallel-out/table.csv) || fail "bash and parallel tables differ"
-echo "test_examples: 3 passed, 0 failed"
+echo "test_examples: 4 passed, 0 failed"

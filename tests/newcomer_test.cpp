@@ -290,6 +290,15 @@ TEST(IdentifyInputs, TheWrongKindOfFileSaysWhatItIs) {
   EXPECT_NE(c.err.find("is a sweep file (delta-sim sweep SWEEP.json); give its base config, " + kPaper), std::string::npos) << c.err;
 }
 
+TEST(PlotInputs, AWorkspaceFolderStandsForItsMapAsARunFolderForItsLog) {
+  const fs::path dir = scratch("plot_workspace_folder");
+  ASSERT_EQ(run("workspace " + kPaper + " --set plant.actuator.torque_limit=2 --slice x=0.2 --grid 9 -q --out " +
+                    (dir / "ws").string(), dir).exit_code, 0);
+  const Result r = run("plot " + (dir / "ws").string() + " -q", dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(dir / "ws/workspace-x-slice.png"));
+}
+
 TEST(Streams, DashIsStandardInOrOutWhereOneStreamMakesSenseAndRefusedElsewhere) {
   const fs::path dir = scratch("dash");
   // A config on standard input.

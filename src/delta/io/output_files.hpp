@@ -1,5 +1,5 @@
 #pragma once
-// Output files that stay whole under failures and concurrency (README, "Outputs that stay whole"):
+// Output files that stay whole under failures and concurrency (docs/reliability.md, "Outputs that stay whole"):
 // - a folder lock (flock) that a second process meets at once, with the holder named;
 // - a run's files written into a fresh staging folder beside its output folder and swapped in
 //   with one rename, so the folder holds the old complete set or the new one, never a mix;

@@ -1,7 +1,7 @@
 #pragma once
 // The mechanism as a MuJoCo model (MJCF text), generated from a config: an independent virtual
 // prototype, the role ADAMS played in the paper. Needs no MuJoCo to generate (export-mjcf); the
-// mujoco plant (mujoco_plant.hpp) loads it. README "The MuJoCo plant" explains the bodies, the
+// mujoco plant (mujoco_plant.hpp) loads it. docs/mujoco.md explains the bodies, the
 // loop closures and the solver settings.
 //
 // Bodies (all frames aligned with W at the home pose θ = 0, which is MuJoCo's qpos0):

@@ -34,11 +34,15 @@ std::string first_line(const fs::path& file) {
   return line;
 }
 
-// An input's data file: a folder stands for its log.csv or results.csv; a run's summary.json for
-// the log beside it.
+// An input's data file: a folder stands for its log.csv, results.csv or workspace.csv; a run's
+// summary.json for the log beside it.
 fs::path data_file(const fs::path& input, PlotInputKind kind) {
   std::error_code error;
-  if (fs::is_directory(input, error)) return kind == PlotInputKind::sweep_results ? input / "results.csv" : run_log_in(input);
+  if (fs::is_directory(input, error)) {
+    if (kind == PlotInputKind::sweep_results) return input / "results.csv";
+    if (kind == PlotInputKind::workspace_map) return input / "workspace.csv";
+    return run_log_in(input);
+  }
   if (kind == PlotInputKind::run_log && input.extension() == ".json") return run_log_in(input.parent_path());
   return input;
 }
@@ -63,7 +67,9 @@ PlotInputKind plot_input_kind(const fs::path& input) {
   if (fs::is_directory(input, error)) {
     if (fs::exists(run_log_in(input), error)) return PlotInputKind::run_log;
     if (fs::exists(input / "results.csv", error)) return PlotInputKind::sweep_results;
-    throw InputError(input.string() + ": a folder with neither log.csv or log.csv.gz (a run) nor results.csv (a sweep)");
+    if (fs::exists(input / "workspace.csv", error)) return PlotInputKind::workspace_map;
+    throw InputError(input.string() + ": a folder with no log.csv or log.csv.gz (a run), results.csv (a sweep) or "
+                     "workspace.csv (a workspace map)");
   }
   if (!fs::exists(input, error)) throw InputError(input.string() + ": no such file or folder");
   if (!fs::is_regular_file(input, error)) throw InputError(input.string() + ": not a regular file");
@@ -120,7 +126,7 @@ PlotOutcome run_plot(const PlotRequest& request) {
       break;
     }
     case PlotInputKind::workspace_map: {
-      figures = workspace_figures(read_csv_records(request.inputs.front()));
+      figures = workspace_figures(read_csv_records(data_file(request.inputs.front(), outcome.kind)));
       break;
     }
   }

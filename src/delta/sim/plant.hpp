@@ -29,7 +29,7 @@ struct IntegratorSettings {
   int substeps = 1;  // rk4 only
 };
 
-/// The MuJoCo plant's solver settings (config plant.mujoco; README "The MuJoCo plant").
+/// The MuJoCo plant's solver settings (config plant.mujoco; docs/mujoco.md).
 struct MujocoSettings {
   double timestep_s = 2e-4;            // MuJoCo's step [s]; a whole number of them per control period
   double solref_timeconst_s = 4e-4;    // loop-closure constraints: time constant [s] (2 steps: MuJoCo's
