@@ -28,6 +28,7 @@ struct ExciteCliOptions {
 };
 
 int excite_command(ExciteCliOptions& cli) {
+  delta::install_stop_at_once_handlers("excite");  // Ctrl-C during the search: stop now
   const delta::LoadedConfig config = delta::load_config(cli.config, cli.overrides);
   print_warnings(config.warnings);
   if (cli.criterion == "cond") {
@@ -51,6 +52,7 @@ int excite_command(ExciteCliOptions& cli) {
     };
   }
   const delta::ExciteOutcome outcome = delta::excite(config, cli.options);
+  delta::install_interrupt_handlers();  // from here a signal waits: the config is written whole
   const bool to_stdout = cli.out == "-";  // the config on stdout, the report on stderr
   if (to_stdout) {
     std::fputs((outcome.config.dump(2) + "\n").c_str(), stdout);

@@ -13,6 +13,7 @@
 #include "delta/errors.hpp"
 #include "delta/io/output_files.hpp"
 #include "delta/io/escape.hpp"
+#include "delta/io/interrupt.hpp"
 
 namespace cli {
 
@@ -42,6 +43,7 @@ std::filesystem::path report_path(const IdentifyCliOptions& cli) {
 }
 
 int identify_command(IdentifyCliOptions& cli) {
+  delta::install_stop_at_once_handlers("identify");  // Ctrl-C while reading and fitting: stop now
   // A run's folder or summary.json stands for its log; a folder for its config.
   for (std::string& log : cli.logs) log = delta::identify_log_file(log).string();
   if (!cli.validate.empty()) cli.validate = delta::identify_log_file(cli.validate).string();
@@ -64,6 +66,7 @@ int identify_command(IdentifyCliOptions& cli) {
   const delta::IdentifyOutcome outcome = delta::run_identification(request);
   for (const std::string& warning : outcome.warnings) std::fprintf(stderr, "delta-sim identify: warning: %s\n", warning.c_str());
   const std::string report = outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
+  delta::install_interrupt_handlers();  // from here a signal waits: the report is written whole
   if (file == "-") {  // the report on stdout, the summary on stderr
     std::fputs(report.c_str(), stdout);
     if (!cli.quiet) std::fputs(delta::identify_summary_text(outcome).c_str(), stderr);

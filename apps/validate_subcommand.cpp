@@ -12,6 +12,7 @@
 #include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/escape.hpp"
+#include "delta/io/interrupt.hpp"
 #include "delta/loop/simulation.hpp"
 
 namespace cli {
@@ -24,6 +25,7 @@ struct ValidateOptions {
 };
 
 int validate_command(const ValidateOptions& options) {
+  delta::install_stop_at_once_handlers("validate");  // it writes nothing: Ctrl-C stops it at once
   // A long trajectory takes a while to check tick by tick: say how far it is, on a terminal.
   const bool terminal = isatty(STDERR_FILENO) != 0;
   const auto start = std::chrono::steady_clock::now();

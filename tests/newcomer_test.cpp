@@ -232,6 +232,27 @@ TEST(SweepMessages, CtrlCWhileCheckingThePointsIsAnsweredWithinASecond) {
   EXPECT_FALSE(fs::exists(dir / "o"));
 }
 
+TEST(SweepMessages, CommandsThatWriteAtTheEndStopAtOnceOnCtrlCAndSaySo) {
+  // excite with far more starts than it can finish in the test: SIGINT ends it within a second,
+  // names what was not done, and leaves no file.
+  const fs::path dir = scratch("excite_sigint");
+  test::Spawned exciting({"excite", kPaper, "--starts", "2000", "--evaluations", "100000", "--out", (dir / "e.json").string()},
+                         dir, "excite");
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  const auto signalled = std::chrono::steady_clock::now();
+  exciting.signal(SIGINT);
+  int status = 0;
+  const bool ended = test::eventually([&] { return waitpid(exciting.pid(), &status, WNOHANG) == exciting.pid(); },
+                                      std::chrono::milliseconds(1000));
+  EXPECT_TRUE(ended) << "still designing after SIGINT";
+  if (!ended) return;
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count(), 1.0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 130) << status;
+  EXPECT_NE(slurp(dir / "excite.err").find("delta-sim excite: interrupted by SIGINT; nothing written"), std::string::npos)
+      << slurp(dir / "excite.err");
+  EXPECT_FALSE(fs::exists(dir / "e.json"));
+}
+
 TEST(Jobs, TheDefaultIsTheAffinityMaskBoundedByTheCgroupQuota) {
   EXPECT_EQ(jobs_for(8, std::nullopt), 8);
   EXPECT_EQ(jobs_for(8, 1.5), 2);  // a quota of 1.5 CPUs: two threads share it

@@ -1,6 +1,10 @@
 #include "delta/io/interrupt.hpp"
 
+#include <unistd.h>
+
+#include <algorithm>
 #include <csignal>
+#include <cstdio>
 
 #include "delta/errors.hpp"
 
@@ -16,7 +20,35 @@ extern "C" void record_signal(int signal_number) {
   g_interrupt.compare_exchange_strong(expected, signal_number);
 }
 
+// The lines the stop-at-once handler writes, made before any signal (a handler may only write).
+char g_sigint_line[160], g_sigterm_line[160];
+std::size_t g_sigint_length = 0, g_sigterm_length = 0;
+
+extern "C" void stop_at_once(int signal_number) {
+  if (signal_number == SIGINT) {
+    (void)!::write(STDERR_FILENO, g_sigint_line, g_sigint_length);
+  } else {
+    (void)!::write(STDERR_FILENO, g_sigterm_line, g_sigterm_length);
+  }
+  ::_exit(128 + signal_number);
+}
+
+std::size_t make_line(char* buffer, std::size_t size, const std::string& command, const char* signal) {
+  const int length = std::snprintf(buffer, size, "delta-sim %s: interrupted by %s; nothing written\n", command.c_str(), signal);
+  return length < 0 ? 0 : std::min(static_cast<std::size_t>(length), size - 1);
+}
+
 }  // namespace
+
+void install_stop_at_once_handlers(const std::string& command) {
+  g_sigint_length = make_line(g_sigint_line, sizeof g_sigint_line, command, "SIGINT");
+  g_sigterm_length = make_line(g_sigterm_line, sizeof g_sigterm_line, command, "SIGTERM");
+  struct sigaction action {};
+  action.sa_handler = stop_at_once;
+  sigemptyset(&action.sa_mask);
+  sigaction(SIGINT, &action, nullptr);
+  sigaction(SIGTERM, &action, nullptr);
+}
 
 void install_interrupt_handlers() {
   struct sigaction action {};

@@ -10,6 +10,12 @@ namespace delta {
 /// Installs the handlers (once per process). A second signal of the same kind kills as usual.
 void install_interrupt_handlers();
 
+/// For a command that writes its one output at the end (identify, excite, validate): SIGINT or
+/// SIGTERM ends it at once, with the line "delta-sim COMMAND: interrupted by SIGINT; nothing
+/// written" and exit 128 + signal. What it writes is written whole (a temporary and a rename), so
+/// stopping anywhere leaves the previous output as it was.
+void install_stop_at_once_handlers(const std::string& command);
+
 /// The flag: 0, or the number of the first signal that asked to stop.
 const std::atomic<int>& interrupt_flag();
 
