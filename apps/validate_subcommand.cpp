@@ -12,6 +12,7 @@
 #include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/escape.hpp"
+#include "delta/io/input_files.hpp"
 #include "delta/io/interrupt.hpp"
 #include "delta/loop/simulation.hpp"
 
@@ -42,7 +43,7 @@ int validate_command(const ValidateOptions& options) {
   if (!problems.empty()) return delta::kExitBadInput;
   print_warnings(delta::load_config(options.config, options.overrides).warnings);  // it loads: checked above
   std::printf("%s: ok (schema, geometry, models, initial pose and every trajectory tick checked)\n",
-              options.config.c_str());
+              delta::input_name(options.config).c_str());
   return delta::kExitOk;
 }
 

@@ -328,6 +328,9 @@ TEST(Streams, DashIsStandardInOrOutWhereOneStreamMakesSenseAndRefusedElsewhere) 
   EXPECT_EQ(Json::parse(slurp(dir / "r/config.json"))["controller"]["kp"], 1900.0);
   r = run("validate - < " + kPaper, dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out.rfind("standard input: ok", 0), 0u) << r.out;
+  r = run("validate - --set controller.kp=-1 < " + kPaper, dir);
+  EXPECT_NE(r.err.find("delta-sim: standard input: controller.kp = -1: must be >= 0"), std::string::npos) << r.err;
   // A report on standard output, its summary on stderr.
   r = run("identify " + (dir / "r/log.csv").string() + " --out -", dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;

@@ -255,7 +255,7 @@ void require_positive_definite(const DynamicModel& model, const std::string& wha
 }  // namespace
 
 nlohmann::json read_json_file(const std::filesystem::path& file) {
-  return parse_json_text(read_text_file(file), file.string());
+  return parse_json_text(read_text_file(file), input_name(file));
 }
 
 namespace {
@@ -733,14 +733,15 @@ std::string other_delta_sim_file(const nlohmann::json& document) {
 
 LoadedConfig load_config(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
   nlohmann::json document = read_json_file(file);
+  const std::string name = input_name(file);
   if (!document.is_object()) {
-    throw InputError(file.string() + ": expected a JSON object at the top level");
+    throw InputError(name + ": expected a JSON object at the top level");
   }
   if (const std::string kind = other_delta_sim_file(document); !kind.empty()) {
-    throw InputError(file.string() + ": is " + kind + ", not a config (expected a config such as data/paper.json, or a run's config.json)");
+    throw InputError(name + ": is " + kind + ", not a config (expected a config such as data/paper.json, or a run's config.json)");
   }
   for (const std::string& assignment : overrides) apply_override(document, assignment);
-  return read_config(document, file.string(), file.parent_path());
+  return read_config(document, name, file.parent_path());
 }
 
 std::vector<std::string> config_problems(const std::filesystem::path& file,

@@ -51,9 +51,11 @@ std::string read_all(std::istream& in, const std::string& source, std::size_t ma
 
 }  // namespace
 
+std::string input_name(const fs::path& file) { return file == "-" ? std::string("standard input") : file.string(); }
+
 std::string read_text_file(const fs::path& file, std::size_t max_bytes) {
   if (file == "-") {  // standard input, read once: later calls see the same text
-    static const std::string text = read_all(std::cin, "- (standard input)", max_bytes);
+    static const std::string text = read_all(std::cin, input_name(file), max_bytes);
     return text;
   }
   std::ifstream in = open_input_file(file);

@@ -27,6 +27,9 @@ void require_regular_file(const std::filesystem::path& file);
 /// Opens a regular file for reading (binary); InputError naming the file and the reason.
 std::ifstream open_input_file(const std::filesystem::path& file);
 
+/// How messages name an input: its path, or "standard input" for `-`.
+std::string input_name(const std::filesystem::path& file);
+
 /// The whole of a regular file of at most `max_bytes`; InputError when larger, naming the cap.
 /// The name `-` is standard input (a config piped in): read once, the same text on each call.
 std::string read_text_file(const std::filesystem::path& file, std::size_t max_bytes = kMaxJsonFileBytes);
