@@ -7,7 +7,7 @@
 _delta_sim_options() {
   case $1 in
     run)         echo "--help -h --set --out --quiet -q --wait" ;;
-    identify)    echo "--help -h --set --config --validate --friction --from --to --split-tolerance --loss --out
+    identify)    echo "--help -h --set --config --default-mechanism --validate --friction --from --to --split-tolerance --loss --out
                        --strict --estimate-derivatives --sg-half-width --sg-order --torque-hold --coulomb-velocity --quiet -q" ;;
     validate)    echo "--help -h --set" ;;
     export-mjcf) echo "--help -h --out -o --set" ;;

@@ -104,12 +104,15 @@ Subcommand add_identify(CLI::App& app) {
   identify_app->add_option("--config", identify.config,
                            "Config of the mechanism (geometry, gravity, plant masses), needed for the split test: a "
                            "config, or a run's folder, config.json or summary.json; - reads it from standard input; "
-                           "default the run's config beside the log (config.json, else summary.json), "
-                           "else the default mechanism of docs/model.md §1");
+                           "default the run's config beside the log (config.json, else summary.json); with neither, identify "
+                           "refuses unless --default-mechanism");
   identify_app->add_option("--validate", identify.validate,
                            "A second log, not used in the fit: report each model's torque error on it "
                            "(same window and differentiator)")
       ->check(file_not_stream("the --validate log is read by name; save the stream to a file first"));
+  identify_app->add_flag("--default-mechanism", identify.request.default_mechanism,
+                         "With no --config and no run's config beside the log, fit against the default device of "
+                         "docs/model.md §1 (without it, identify refuses: an answer needs the device's mechanism)");
   identify_app->add_flag("--friction", identify.request.options.friction,
                          "Also fit viscous b_i and Coulomb f_c,i per joint");
   identify_app->add_option("--from", identify.from, "Use samples with t >= FROM [s] (skip a start-up transient)")->check(kFinite);

@@ -12,6 +12,7 @@ add_executable(delta_sim_tests
   log_format_test.cpp
   newcomer_test.cpp
   identify_test.cpp
+  identify_doubt_test.cpp
   dynamics_test.cpp
   excite_test.cpp
   kinematics_test.cpp

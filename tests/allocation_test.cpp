@@ -157,6 +157,7 @@ std::filesystem::path synthetic_log(const std::filesystem::path& file, long samp
 long identify_peak_bytes(const std::filesystem::path& log) {
   IdentifyRequest request;
   request.log = log;
+  request.default_mechanism = true;
   g_peak_bytes.store(g_live_bytes.load());
   const long before = g_live_bytes.load();
   const IdentifyOutcome outcome = run_identification(request);

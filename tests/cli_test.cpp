@@ -165,7 +165,7 @@ TEST(Cli, IdentifyWritesTheReportAndSaysWhatTheDataSayAboutTwoThirds) {
   // --from/--to select the window; the default report name sits beside the log.
   const fs::path copy = dir / "copy.csv";
   fs::copy_file(golden + "lumped-0.60.csv", copy);
-  const Result windowed = run("identify " + copy.string() + " -q --from 1 --to 3", dir);
+  const Result windowed = run("identify " + copy.string() + " -q --from 1 --to 3 --config " + (kSourceDir / "data/identify-lumped-0.60.json").string(), dir);
   ASSERT_EQ(windowed.exit_code, 0) << windowed.err;
   const nlohmann::json w = nlohmann::json::parse(slurp(dir / "copy-identify.json"));
   EXPECT_EQ(w["window"], nlohmann::json({1.0, 3.0}));

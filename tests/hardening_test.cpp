@@ -65,7 +65,7 @@ TEST(Hardening, AHugeSparseFileOrAnEndlessLineFailsAtItsFirstLine) {
 TEST(Hardening, LoggedDerivativesThatAreNotThetasAreFlagged) {
   const fs::path dir = scratch("hardening_derivatives");
   const std::string log = (kSourceDir / "tests/bad_inputs/logs/derivatives-not-of-theta.csv").string();
-  const Result r = run("identify " + log + " -q --out " + (dir / "r.json").string(), dir);
+  const Result r = run("identify " + log + " -q --default-mechanism --out " + (dir / "r.json").string(), dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("delta-sim identify: warning: "), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("ddtheta differs by 5 rad/s^2 rms"), std::string::npos) << r.err;
@@ -76,7 +76,8 @@ TEST(Hardening, LoggedDerivativesThatAreNotThetasAreFlagged) {
   for (const auto& line : report["statements"]) stated = stated || line.get<std::string>().find("disagree") != std::string::npos;
   EXPECT_TRUE(stated);
   // A log made by the simulator agrees with itself: no warning.
-  const Result golden = run("identify " + (kSourceDir / "tests/data/identify/rigid.csv").string() + " -q --out " +
+  const Result golden = run("identify " + (kSourceDir / "tests/data/identify/rigid.csv").string() + " -q --config " +
+                                (kSourceDir / "data/identify-rigid.json").string() + " --out " +
                                 (dir / "g.json").string(), dir);
   EXPECT_EQ(golden.exit_code, 0);
   EXPECT_EQ(golden.err, "");

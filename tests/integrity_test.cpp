@@ -357,7 +357,7 @@ TEST(PooledLogs, AStillLogWithZeroTorqueIsNotIdentifiable) {
   std::string log = "t,theta1,theta2,theta3,tau1,tau2,tau3\n";
   for (int i = 0; i < 2000; ++i) log += std::to_string(0.001 * i) + ",0,0,0,0,0,0\n";
   write(dir, "zero.csv", log);
-  const Result r = run("identify '" + (dir / "zero.csv").string() + "' -q --out '" + (dir / "zero.json").string() + "'", dir);
+  const Result r = run("identify '" + (dir / "zero.csv").string() + "' -q --default-mechanism --out '" + (dir / "zero.json").string() + "'", dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const Json report = Json::parse(slurp(dir / "zero.json"));
   for (const char* split : {"joint", "inertial", "gravity"}) {

@@ -103,12 +103,12 @@ TEST(Outputs, DevicesAreNeverReplaced) {
   EXPECT_NE(r.err.find("/dev/null: exists and is not a folder"), std::string::npos) << r.err;
   // identify --out /dev/null writes to the device as it is (the report is discarded).
   const std::string golden = (kSourceDir / "tests/data/identify/lumped-0.60.csv").string();
-  r = run("identify " + golden + " -q --out /dev/null", dir);
+  r = run("identify " + golden + " -q --default-mechanism --out /dev/null", dir);
   EXPECT_EQ(r.exit_code, 0) << r.err;
   struct stat st {};
   ASSERT_EQ(stat("/dev/null", &st), 0);
   EXPECT_TRUE(S_ISCHR(st.st_mode));
-  r = run("identify " + golden + " -q --out " + dir.string(), dir);
+  r = run("identify " + golden + " -q --default-mechanism --out " + dir.string(), dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("is a folder"), std::string::npos) << r.err;
   r = run("run " + kPaper + " -q --set duration=0.1 --out .", dir);

@@ -198,6 +198,7 @@ TEST(OutputSchemas, IdentifyReportsValidate) {
     IdentifyRequest request;
     request.log = golden / c.log;
     if (!c.config.empty()) request.config = kSourceDir / "data" / c.config;
+    request.default_mechanism = c.config.empty();
     if (!c.validate.empty()) request.validate = golden / c.validate;
     request.options.friction = c.friction;
     request.read.estimate_derivatives = c.estimate;

@@ -326,6 +326,7 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
                          {"inertial", split_json(r.inertial)},
                          {"gravity", split_json(r.gravity)},
                          {"verdict", r.joint.verdict},
+                         {"doubts", r.doubts},
                          {"statement", r.split_statement}};
   report["models"] = models_json(r.models, true);
   report["statements"] = r.statements;
@@ -442,8 +443,15 @@ void refuse_duplicate_logs(const IdentifyRequest& request) {
 
 IdentifyOutcome run_identification(const IdentifyRequest& request) {
   const auto start = std::chrono::steady_clock::now();
-  // No --config: the mechanism of the run that wrote the log, if its folder says.
+  // No --config: the mechanism of the run that wrote the log, if its folder says. With neither,
+  // no answer is given from a mechanism nobody named.
   const std::optional<std::filesystem::path> beside = request.config ? std::nullopt : run_config_beside(request.log);
+  if (!request.config && !beside && !request.default_mechanism) {
+    IdentificationLog(request.log, request.read);  // what is wrong with the log itself comes first
+    throw InputError(request.log.string() + ": no mechanism to fit it with: no --config, and no config.json or summary.json "
+                     "beside the log; give the device's config (--config DEVICE.json), or --default-mechanism to fit "
+                     "against the default device of docs/model.md §1 knowingly");
+  }
   Mechanism mechanism = load_mechanism(request.config ? request.config : beside, request.overrides);
   if (request.coulomb_velocity) mechanism.coulomb_velocity = *request.coulomb_velocity;
   LogReadOptions read = request.read;
@@ -471,6 +479,10 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
       if (!request.config) {
         // Each log's own mechanism (the run beside it, else the default): pooled only if it is the first's.
         const std::optional<std::filesystem::path> its = run_config_beside(file);
+        if (!its && !request.default_mechanism) {
+          throw InputError(file.string() + ": no mechanism to fit it with: no config.json or summary.json beside it; "
+                           "give --config (the mechanism of every log), or --default-mechanism");
+        }
         Mechanism other = load_mechanism(its, request.overrides);
         if (request.coulomb_velocity) other.coulomb_velocity = *request.coulomb_velocity;
         if (const std::string difference = mechanism_difference(mechanism, other); !difference.empty()) {
@@ -531,7 +543,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
                                          (request.pooled_with.empty() ? "" : " (each log's own, the same for all)"));
   } else if (!request.config) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
-                                     "no --config: the regressor and the split test assume the default mechanism of docs/model.md §1 "
+                                     "--default-mechanism: the regressor and the split test assume the default mechanism of docs/model.md §1 "
                                      "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");
   }
   if (!log.logged_check().agree()) {
@@ -563,6 +575,7 @@ std::string identify_summary_text(const IdentifyOutcome& outcome) {
   out << "delta-sim identify: " << r.samples << " samples, t in [" << r.t_from << ", " << r.t_to
       << "] s, condition number " << format_number(r.condition_number, 3) << ", " << format_number(outcome.wall_time_s, 3)
       << " s\n";
+  for (const std::string& doubt : r.doubts) out << "  DOUBT: " << doubt << "\n";  // before any number
   for (int j = 0; j < kParameterCount; ++j) {
     const ParameterEstimate& p = r.parameters[static_cast<std::size_t>(j)];
     if (!p.fitted) continue;

@@ -20,6 +20,9 @@ struct IdentifyRequest {
   std::optional<std::filesystem::path> config;    // the mechanism: a config, a run's config.json or
                                                   // summary.json; default the run's beside the log,
                                                   // else docs/model.md §1's
+  bool default_mechanism = false;                 // --default-mechanism: with no config anywhere, fit
+                                                  // against docs/model.md §1's device knowingly
+                                                  // (without it, no mechanism is an InputError)
   std::vector<std::string> overrides;             // --set KEY=VALUE on that config, as for run
   std::optional<std::filesystem::path> validate;  // a second log, not used in the fit
   std::optional<double> coulomb_velocity;         // ω_s [rad/s]; default the config's or 0.01

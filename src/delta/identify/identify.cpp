@@ -19,6 +19,14 @@ namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kZ95 = 1.959963984540054;  // two-sided 95% normal quantile
+// The share of the torque rms a free lumped fit may leave unexplained before its split is no
+// evidence: the shipped logs leave 0.5-2.8 % (model error and noise), a log of another device or
+// with wrong columns far more.
+constexpr double kMisfitShare = 0.05;
+// The same for the rigid-body model of the mechanism given: a real device is a rigid-body one, and
+// a simulated lumped device (the paper's model taken literally) differs from it by up to 15 % on
+// the shipped excitations; beyond 20 % the mechanism given is not the device's.
+constexpr double kRigidMisfitShare = 0.20;
 
 std::string format(double value, int precision = 4) { return format_number(value, precision); }
 
@@ -87,6 +95,12 @@ SplitEstimate judge_split(double value, double std, double std_ordinary, double 
     return split;
   }
   split.identifiable = true;
+  if (split.ci95_high < 0 || split.ci95_low > 1) {  // no mass distribution along a rod gives it
+    split.verdict = "impossible";
+    split.reason = "its 95% interval [" + format(split.ci95_low, 4) + ", " + format(split.ci95_high, 4) +
+                   "] lies outside [0, 1], where every split of a rod's mass between its ends is";
+    return split;
+  }
   split.verdict = std::abs(value - kPaperRodSplit) <= std::max(kZ95 * std, tolerance) ? "consistent"
                                                                                       : "rejected";
   return split;
@@ -737,6 +751,8 @@ void split_statements(IdentificationResult& result, double tolerance) {
   const SplitEstimate& joint = result.joint;
   if (joint.verdict == "not identifiable") {
     result.split_statement = "The paper's rod split 2/3 cannot be tested on these data: " + joint.reason + ".";
+  } else if (joint.verdict == "impossible") {
+    result.split_statement = "The fitted split is alpha = " + format(joint.value, 5) + " +- " + format(kZ95 * joint.std, 2) + " (95%).";
   } else {
     const std::string estimate = "alpha = " + format(joint.value, 5) + " +- " + format(kZ95 * joint.std, 2) +
                                  " (95%)";
@@ -753,6 +769,52 @@ void split_statements(IdentificationResult& result, double tolerance) {
         "), gravity alpha_G = " + format(result.gravity.value, 4) + " (" + result.gravity.verdict +
         "); a rigid rod's centre of mass gives alpha_G = 1/2, while its effective inertial split depends on the motion (docs/model.md §2b)");
   }
+}
+
+// What makes this fit no evidence about the split, said before its verdict (docs/identification.md,
+// "When the answer is not about the split"): an impossible split or mass, or a lumped model that
+// leaves much of the torque unexplained even with every parameter free.
+void state_doubts(IdentificationResult& result) {
+  // First whether the models explain the data at all; a log that excites nothing leaves its
+  // torque unexplained, so only where a split is tested.
+  for (const char* wanted : {"free_lumped", "rigid_body"}) {
+    for (const ModelFit& model : result.models) {
+      if (!result.joint.identifiable || model.name != wanted) continue;
+      if (model.name == "free_lumped" && model.relative_rms > kMisfitShare) {
+        result.doubts.push_back("the lumped model leaves " + format(100 * model.relative_rms, 3) +
+                                " % of the torque rms unexplained even with every parameter free (over " + format(100 * kMisfitShare, 2) +
+                                " %: the model, the log's columns or the mechanism do not describe this device)");
+      }
+      if (model.name == "rigid_body" && model.relative_rms > kRigidMisfitShare) {
+        result.doubts.push_back("the rigid-body model of the mechanism given misses " + format(100 * model.relative_rms, 3) +
+                                " % of the torque rms (over " + format(100 * kRigidMisfitShare, 2) +
+                                " %: a real device is a rigid-body one, so its masses or geometry are not the ones given)");
+      } else if (model.name == "rigid_body" && model.relative_rms > kMisfitShare) {
+        result.statements.push_back("the rigid-body model of the mechanism given misses " + format(100 * model.relative_rms, 3) +
+                                    " % of the torque rms: if the log is from a rigid device, its masses or geometry are not the ones given");
+      }
+    }
+  }
+  for (const auto& [name, split] : {std::pair{"alpha", &result.joint}, std::pair{"alpha_I", &result.inertial},
+                                    std::pair{"alpha_G", &result.gravity}}) {
+    if (split->verdict == "impossible") {
+      result.doubts.push_back(std::string(name) + " = " + format(split->value, 4) + " (95% interval [" + format(split->ci95_low, 4) +
+                              ", " + format(split->ci95_high, 4) + "]) is outside [0, 1], where a rod's mass split must be");
+    }
+  }
+  const auto& info = parameter_info();
+  for (int j = 0; j < kParameterCount; ++j) {  // a device has mass and inertia
+    const ParameterEstimate& p = result.parameters[static_cast<std::size_t>(j)];
+    const std::string name(info[static_cast<std::size_t>(j)].name);
+    if (p.fitted && p.identifiable && p.at_bound && (name == "m_e" || name == "m_e_grav" || name == "I_arm")) {
+      result.doubts.push_back(name + " is held at 0 (the unconstrained fit is negative), which no device has");
+    }
+  }
+  if (result.doubts.empty()) return;
+  const std::size_t more = result.doubts.size() - 1;
+  result.split_statement = "Not a finding about the paper's rod split: " + result.doubts.front() +
+                           (more ? " (and " + std::to_string(more) + " more doubt" + (more > 1 ? "s" : "") + ", listed in the report)" : "") +
+                           ". As fitted: " + result.split_statement;
 }
 
 }  // namespace
@@ -783,6 +845,7 @@ IdentificationResult identify(const RegressionSource& source, const Mechanism& m
   for (const ModelFit& model : result.models) {
     if (model.name == "free_lumped") result.residual_rms = model.torque_rms;
   }
+  state_doubts(result);
   return result;
 }
 

@@ -63,7 +63,8 @@ struct SplitEstimate {
   double ci95_low = 0, ci95_high = 0;
   double std_ordinary = 0;             // independent residuals assumed, for comparison
   double ci95_ordinary_low = 0, ci95_ordinary_high = 0;
-  std::string verdict = "not identifiable";  // "consistent" | "rejected" | "not identifiable"
+  std::string verdict = "not identifiable";  // "consistent" | "rejected" | "impossible" | "not identifiable"
+                                             // impossible: the 95% interval lies outside [0, 1]
   std::string reason;
 };
 
@@ -209,6 +210,9 @@ struct IdentificationResult {
   Eigen::Vector3d torque_rms = Eigen::Vector3d::Zero();    // of the data [N·m]
   SplitEstimate joint, inertial, gravity;
   std::string split_statement;  // one line: is the paper's 2/3 consistent with the data?
+  std::vector<std::string> doubts;  // why the fit is not evidence about the split (an impossible
+                                    // estimate, a model that does not explain the data); first in
+                                    // split_statement when there is one
   std::vector<std::string> statements;  // not-identifiable parameters and other findings
   std::vector<ModelFit> models;  // paper_split, fitted_split, fitted_split_pair, free_lumped, rigid_body
   int ceres_iterations = 0;      // of the free lumped fit
