@@ -7,7 +7,7 @@
 _delta_sim_options() {
   case $1 in
     run)         echo "--help -h --set --out --quiet -q --wait" ;;
-    identify)    echo "--help -h --set --config --default-mechanism --validate --friction --from --to --split-tolerance --loss --out
+    identify)    echo "--help -h --set --config --default-mechanism --recording --validate --friction --from --to --split-tolerance --loss --out
                        --strict --estimate-derivatives --sg-half-width --sg-order --torque-hold --coulomb-velocity --quiet -q" ;;
     validate)    echo "--help -h --set" ;;
     export-mjcf) echo "--help -h --out -o --set" ;;
@@ -57,7 +57,7 @@ _delta_sim() {
     identify:--loss) COMPREPLY=($(compgen -W "none huber: cauchy:" -- "$cur")); compopt -o nospace 2>/dev/null; return ;;
     excite:--criterion) COMPREPLY=($(compgen -W "cond logdet split" -- "$cur")); return ;;
     excite:--out)   _delta_sim_files "$cur" json; return ;;
-    identify:--config) _delta_sim_files "$cur" json; return ;;
+    identify:--config | identify:--recording) _delta_sim_files "$cur" json; return ;;
     identify:--validate) _delta_sim_files "$cur" csv gz; return ;;
     export-mjcf:--out | export-mjcf:-o) _delta_sim_files "$cur" xml; return ;;
     *:--out)        COMPREPLY=($(compgen -d -- "$cur")); compopt -o filenames 2>/dev/null

@@ -21,7 +21,7 @@ namespace {
 
 struct IdentifyCliOptions {
   std::vector<std::string> logs;
-  std::string config, validate, out, loss = "none";
+  std::string config, validate, out, recording, loss = "none";
   double from = std::numeric_limits<double>::quiet_NaN();
   double to = std::numeric_limits<double>::quiet_NaN();
   double coulomb_velocity = std::numeric_limits<double>::quiet_NaN();
@@ -52,6 +52,9 @@ int identify_command(IdentifyCliOptions& cli) {
   request.log = cli.logs.front();
   request.pooled_with.assign(cli.logs.begin() + 1, cli.logs.end());
   if (!cli.config.empty()) request.config = cli.config;
+  if (!cli.recording.empty()) {
+    request.read.recording = std::make_shared<const delta::RecordingMap>(delta::read_recording_map(cli.recording));
+  }
   if (!cli.validate.empty()) request.validate = cli.validate;
   if (!std::isnan(cli.from)) request.read.from_s = cli.from;
   if (!std::isnan(cli.to)) request.read.to_s = cli.to;
@@ -110,6 +113,11 @@ Subcommand add_identify(CLI::App& app) {
                            "A second log, not used in the fit: report each model's torque error on it "
                            "(same window and differentiator)")
       ->check(file_not_stream("the --validate log is read by name; save the stream to a file first"));
+  identify_app->add_option("--recording", identify.recording,
+                           "MAP.json: the logs are recordings in a lab's own columns and units (time in s/ms/us or a "
+                           "rate, angles in rad/deg/motor-side encoder counts, torques in N*m/mN*m/motor current), "
+                           "converted by the map (docs/formats.md, \"Recording maps\")")
+      ->check(kNotEmptyFile);
   identify_app->add_flag("--default-mechanism", identify.request.default_mechanism,
                          "With no --config and no run's config beside the log, fit against the default device of "
                          "docs/model.md §1 (without it, identify refuses: an answer needs the device's mechanism)");

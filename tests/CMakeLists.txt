@@ -13,6 +13,7 @@ add_executable(delta_sim_tests
   newcomer_test.cpp
   identify_test.cpp
   identify_doubt_test.cpp
+  recording_test.cpp
   dynamics_test.cpp
   excite_test.cpp
   kinematics_test.cpp

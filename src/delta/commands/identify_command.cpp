@@ -7,11 +7,13 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <numbers>
 #include <sstream>
 
 #include <boost/math/special_functions/gamma.hpp>
 
 #include "delta/commands/config.hpp"
+#include "delta/identify/recording.hpp"
 #include "delta/io/output_files.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/json_reader.hpp"
@@ -202,6 +204,87 @@ constexpr const char* kWhatIdentifyReads =
     "recording of the device";
 
 }  // namespace
+
+namespace {
+
+std::array<std::string, 3> three_columns(JsonReader& part, const std::string& where) {
+  const nlohmann::json* columns = part.raw("columns");
+  if (!columns || !columns->is_array() || columns->size() != 3) {
+    throw InputError(part.source() + ": " + where + ".columns: expected three column names, one per joint");
+  }
+  std::array<std::string, 3> names;
+  for (std::size_t i = 0; i < 3; ++i) {
+    if (!(*columns)[i].is_string() || (*columns)[i].get<std::string>().empty()) {
+      throw InputError(part.source() + ": " + where + ".columns[" + std::to_string(i) + "]: expected a column name");
+    }
+    names[i] = (*columns)[i].get<std::string>();
+  }
+  return names;
+}
+
+Eigen::Vector3d signs(JsonReader& part, const std::string& where) {
+  const Eigen::Vector3d sign = part.vector3("sign", Eigen::Vector3d::Ones(), Range::closed(-1, 1), true);
+  for (int i = 0; i < 3; ++i) {
+    if (std::abs(sign[i]) != 1) throw InputError(part.source() + ": " + where + ".sign: expected 1 or -1 per joint");
+  }
+  return sign;
+}
+
+}  // namespace
+
+RecordingMap read_recording_map(const std::filesystem::path& file) {
+  const nlohmann::json document = read_json_file(file);
+  RecordingMap map;
+  map.source = file.string();
+  nlohmann::json resolved;
+  JsonReader root(document, "", map.source, resolved);
+  {
+    JsonReader time = root.object("time");
+    if (time.has("column")) {
+      map.time_column = time.text("column", "");
+      const std::string unit = time.text("unit", "s", {"s", "ms", "us"});
+      map.seconds_per_unit = unit == "ms" ? 1e-3 : unit == "us" ? 1e-6 : 1.0;
+    } else {
+      map.rate_hz = time.required_number("rate_hz", Range::positive());
+    }
+    time.finish();
+  }
+  {
+    JsonReader theta = root.object("theta");
+    map.theta_columns = three_columns(theta, "theta");
+    const std::string unit = theta.text("unit", "rad", {"rad", "deg", "counts"});
+    map.theta_unit = unit == "deg" ? RecordingMap::AngleUnit::deg : unit == "counts" ? RecordingMap::AngleUnit::counts : RecordingMap::AngleUnit::rad;
+    map.theta_sign = signs(theta, "theta");
+    if (map.theta_unit == RecordingMap::AngleUnit::counts) {
+      map.counts_per_rev = theta.required_number("counts_per_rev", Range::positive());
+      map.theta_ratio = theta.vector3("ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
+      map.zero_counts = theta.vector3("zero_counts", Eigen::Vector3d::Zero(), Range::any(), true);
+    }
+    map.zero_theta_rad = theta.vector3("zero_theta_deg", Eigen::Vector3d::Zero(), Range::any(), true) * std::numbers::pi / 180;
+    theta.finish();
+  }
+  {
+    JsonReader torque = root.object("torque");
+    map.torque_columns = three_columns(torque, "torque");
+    const std::string unit = torque.text("unit", "N*m", {"N*m", "mN*m", "A"});
+    map.torque_unit = unit == "A" ? RecordingMap::TorqueUnit::ampere
+                      : unit == "mN*m" ? RecordingMap::TorqueUnit::millinewton_metre
+                                       : RecordingMap::TorqueUnit::newton_metre;
+    map.torque_sign = signs(torque, "torque");
+    if (map.torque_unit == RecordingMap::TorqueUnit::ampere) {
+      map.torque_constant = torque.vector3("torque_constant", Eigen::Vector3d::Zero(), Range::positive(), true);
+      if (!(map.torque_constant.array() > 0).all()) {
+        throw InputError(map.source + ": torque.torque_constant: missing (K_t [N*m/A] of each motor: unit A needs it)");
+      }
+      map.torque_ratio = torque.vector3("ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
+      map.efficiency = torque.vector3("efficiency", Eigen::Vector3d::Ones(), {0, 1, true, false}, true);
+    }
+    map.torque_offset_Nm = torque.vector3("offset_Nm", Eigen::Vector3d::Zero(), Range::any(), true);
+    torque.finish();
+  }
+  root.finish();
+  return map;
+}
 
 std::filesystem::path identify_log_file(const std::filesystem::path& given) {
   namespace fs = std::filesystem;

@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "delta/commands/config.hpp"
+#include "delta/identify/recording.hpp"
 #include "delta/identify/identify.hpp"
 
 namespace delta {
@@ -87,6 +88,9 @@ std::optional<std::filesystem::path> run_config_beside(const std::filesystem::pa
 /// (a config, a sweep file or folder, a report, a workspace map) is an InputError saying what it
 /// is and what identify reads instead.
 std::filesystem::path identify_log_file(const std::filesystem::path& given);
+
+/// Reads and checks a recording map (identify --recording; InputError naming the file and key).
+RecordingMap read_recording_map(const std::filesystem::path& file);
 
 /// A --config argument: a file as it is; a run's folder: its config.json (else summary.json).
 std::filesystem::path identify_config_file(const std::filesystem::path& given);

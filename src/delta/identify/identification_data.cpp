@@ -219,6 +219,21 @@ IdentificationLog::IdentificationLog(const std::filesystem::path& file, const Lo
     throw InputError("--from " + format_number(*options.from_s) + " must be less than --to " +
                      format_number(*options.to_s));
   }
+  if (options.recording) {  // the lab's columns, converted row by row into t, theta, tau in SI
+    const RecordingMap& map = *options.recording;
+    CsvRowReader reader(file, recording_columns(map));
+    const std::vector<std::string> names{"t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"};
+    std::array<double, 7> row{};
+    long rows = 0;
+    read(reader.source(), names, [&](const double*& values, long& line) {
+      if (!reader.next()) return false;
+      row = recording_row(map, reader.values(), rows++);
+      values = row.data();
+      line = reader.line();
+      return true;
+    }, options);
+    return;
+  }
   const auto [required, optional] = identification_log_columns();
   CsvRowReader reader(file, required, optional);
   read(reader.source(), reader.names(), [&reader](const double*& values, long& line) {

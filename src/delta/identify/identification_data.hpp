@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "delta/identify/recording.hpp"
 #include "delta/identify/savitzky_golay.hpp"
 
 namespace delta {
@@ -76,6 +77,8 @@ struct LogReadOptions {
   /// applied torque at t_k is the logged one of half a hold earlier, interpolated between rows.
   /// At most two row spacings.
   std::optional<double> torque_hold_s;
+  /// A recording in a lab's own columns and units (identify --recording): read through the map.
+  std::shared_ptr<const RecordingMap> recording;
 };
 
 /// A log that starts far from its desired motion (a run started off the trajectory): its first
