@@ -94,8 +94,9 @@ Subcommand add_identify(CLI::App& app) {
       "paper's 2/3-1/3 rod split; writes a report JSON (docs/model.md §4, §5).");
   identify_app->add_option("LOG", identify.logs,
                            "Log CSV with a header (or the same gzip-compressed, log.csv.gz), or a run's folder or summary.json "
-                           "(its log): needs t, theta1..3, "
-                           "tau1..3; dtheta1..3 and ddtheta1..3 are used when present, else estimated. Several logs "
+                           "(its log): needs t, theta1..3, tau1..3 (with --recording, the map's columns); "
+                           "dtheta1..3 and ddtheta1..3 are used when present, else estimated (the stamps may jitter "
+                           "about one period; a dropped row is a gap, and the log is differentiated between gaps). Several logs "
                            "of one mechanism: each is fitted alone and all together, and the report says whether "
                            "each split is the same on every log (give --out)")
       ->required()
@@ -116,7 +117,8 @@ Subcommand add_identify(CLI::App& app) {
   identify_app->add_option("--recording", identify.recording,
                            "MAP.json: the logs are recordings in a lab's own columns and units (time in s/ms/us or a "
                            "rate, angles in rad/deg/motor-side encoder counts, torques in N*m/mN*m/motor current), "
-                           "converted by the map (docs/formats.md, \"Recording maps\")")
+                           "converted by the map (docs/formats.md, \"Recording maps\"; walk-through: docs/identification.md, \"Identifying "
+                           "your own device\")")
       ->check(kNotEmptyFile);
   identify_app->add_flag("--default-mechanism", identify.request.default_mechanism,
                          "With no --config and no run's config beside the log, fit against the default device of "

@@ -12,6 +12,7 @@ cmake --install "$build" --prefix "$prefix" >/dev/null
 for file in bin/delta-sim share/man/man1/delta-sim.1 share/bash-completion/completions/delta-sim \
             share/delta-sim/schemas/config.schema.json share/delta-sim/schemas/summary.schema.json \
             share/delta-sim/schemas/identify-report.schema.json share/delta-sim/schemas/sweep.schema.json \
+            share/delta-sim/schemas/recording.schema.json \
             share/doc/delta-sim/README.md share/doc/delta-sim/LICENSE share/doc/delta-sim/CITATION.cff \
             share/doc/delta-sim/docs/usage.md share/doc/delta-sim/docs/model.md share/doc/delta-sim/docs/formats.md \
             share/delta-sim/data/paper.json share/delta-sim/data/wall.json share/delta-sim/examples/kp-sweep.json \

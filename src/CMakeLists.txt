@@ -1,7 +1,7 @@
 configure_file(delta/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/delta/version.hpp @ONLY)
 
 # The JSON Schemas, compiled in (one source of truth: schemas/ is what the program validates against).
-foreach(schema config summary identify-report sweep)
+foreach(schema config summary identify-report sweep recording)
   set(schema_file ${PROJECT_SOURCE_DIR}/schemas/${schema}.schema.json)
   set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${schema_file})
   string(TOUPPER ${schema} schema_variable)

@@ -1,12 +1,14 @@
 // identify --recording: a log in a lab's own columns and units (motor-side encoder counts behind a
 // reduction, motor currents, ms stamps, a joint's sign flipped, zeroed at a homing pose) gives the
-// same fit as the same log in delta-sim's columns. (Jitter and gaps are not handled yet; these
-// stamps are uniform.)
+// same fit as the same log in delta-sim's columns; stamps that jitter and dropped rows are read
+// as a clock's ticks and gaps (docs/identification.md, "Identifying your own device").
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <fstream>
 #include <numbers>
+#include <random>
+#include <set>
 #include <sstream>
 
 #include <nlohmann/json.hpp>
@@ -80,6 +82,208 @@ TEST(Recording, CountsAndCurrentsBehindAReductionIdentifyAsTheNativeLogDoes) {
   r = test::run("identify " + (dir / "rec.csv").string() + " --recording " + (dir / "no-kt.json").string() + " --config " + config, dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("no-kt.json: torque.torque_constant: missing"), std::string::npos) << r.err;
+}
+
+// A lab's recording made from a delta-sim log (docs/identification.md, "Identifying your own
+// device"): motor-side counts (16384 per revolution behind 20:1, zeroed at the first row's pose
+// plus an offset), motor currents (K_t 0.0302 N*m/A, 20:1, 2 mA noise), joint 2's sign flipped,
+// stamps in ms with uniform jitter of +-20 us, and some rows dropped. With `sampled_at_stamps`
+// the angles are those at the jittered instants (cubic interpolation of the log), as when the
+// logger samples late, not only stamps late.
+struct DeviceRecording {
+  double counts_per_rev = 16384, ratio = 20, torque_constant = 0.0302, current_noise_A = 0.002, jitter_s = 20e-6;
+  std::array<double, 3> sign{1, -1, 1}, zero_counts{1200, -3400, 560};
+  std::set<long> dropped{1000, 2000, 3000};
+  bool sampled_at_stamps = false;
+  unsigned seed = 27;
+  std::array<double, 3> zero_theta{};  // [rad], the pose at zero_counts: set from the first row
+
+  Json map() const {
+    const auto degrees = [](double rad) { return rad * 180 / std::numbers::pi; };
+    return {{"description", "a recording of a simulated device: counts behind 20:1, motor currents, ms stamps with jitter"},
+            {"time", {{"column", "time_ms"}, {"unit", "ms"}}},
+            {"theta", {{"columns", {"enc_a", "enc_b", "enc_c"}}, {"unit", "counts"}, {"counts_per_rev", counts_per_rev},
+                       {"ratio", ratio}, {"sign", sign}, {"zero_counts", zero_counts},
+                       {"zero_theta_deg", {degrees(zero_theta[0]), degrees(zero_theta[1]), degrees(zero_theta[2])}}}},
+            {"torque", {{"columns", {"cur_a", "cur_b", "cur_c"}}, {"unit", "A"}, {"torque_constant", torque_constant},
+                        {"ratio", ratio}, {"sign", sign}}}};
+  }
+
+  // Reads the log (t, theta1..3, tau1..3 by name) and writes the recording; returns the rows written.
+  long write(const fs::path& log, const fs::path& recording) {
+    std::ifstream in(log);
+    std::string line;
+    std::getline(in, line);
+    std::vector<std::string> header;
+    for (std::stringstream s(line); std::getline(s, line, ',');) header.push_back(line);
+    const auto column = [&](const std::string& name) {
+      return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+    };
+    std::vector<std::array<double, 7>> rows;
+    while (std::getline(in, line)) {
+      std::vector<double> v;
+      for (std::stringstream s(line); std::getline(s, line, ',');) v.push_back(std::stod(line));
+      std::array<double, 7> row{};
+      row[0] = v[column("t")];
+      for (int i = 0; i < 3; ++i) {
+        row[static_cast<std::size_t>(1 + i)] = v[column("theta" + std::to_string(i + 1))];
+        row[static_cast<std::size_t>(4 + i)] = v[column("tau" + std::to_string(i + 1))];
+      }
+      rows.push_back(row);
+    }
+    for (int i = 0; i < 3; ++i) zero_theta[static_cast<std::size_t>(i)] = rows.front()[static_cast<std::size_t>(1 + i)];
+    std::mt19937 random(seed);
+    std::uniform_real_distribution<double> jitter(-jitter_s, jitter_s);
+    std::normal_distribution<double> noise(0, current_noise_A);
+    std::ofstream out(recording);
+    out << "time_ms,enc_a,enc_b,enc_c,cur_a,cur_b,cur_c\n";
+    char text[256];
+    long written = 0;
+    const double dt = rows[1][0] - rows[0][0];
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      const double delta = k == 0 ? 0 : jitter(random);
+      double current[3], counts[3];
+      for (std::size_t i = 0; i < 3; ++i) current[i] = sign[i] * rows[k][4 + i] / (ratio * torque_constant) + noise(random);
+      for (std::size_t i = 0; i < 3; ++i) {
+        double theta = rows[k][1 + i];
+        if (sampled_at_stamps && k >= 1 && k + 2 < rows.size()) {  // Catmull-Rom between rows k and k + 1 (or k - 1)
+          const double u = delta / dt;
+          const std::size_t b = u >= 0 ? k : k - 1;
+          const double x = u >= 0 ? u : 1 + u;
+          const double p0 = rows[b - (b > 0 ? 1 : 0)][1 + i], p1 = rows[b][1 + i], p2 = rows[b + 1][1 + i], p3 = rows[b + 2][1 + i];
+          theta = p1 + 0.5 * x * (p2 - p0 + x * (2 * p0 - 5 * p1 + 4 * p2 - p3 + x * (3 * (p1 - p2) + p3 - p0)));
+        }
+        counts[i] = std::round(zero_counts[i] + sign[i] * (theta - zero_theta[i]) * counts_per_rev * ratio / (2 * std::numbers::pi));
+      }
+      if (dropped.count(static_cast<long>(k))) continue;
+      std::snprintf(text, sizeof text, "%.3f,%.0f,%.0f,%.0f,%.6f,%.6f,%.6f\n", 1e3 * (rows[k][0] + delta), counts[0], counts[1],
+                    counts[2], current[0], current[1], current[2]);
+      out << text;
+      ++written;
+    }
+    return written;
+  }
+};
+
+// The simulated device of the proof (data/identify-lumped-0.60.json: lumped plant, rod split
+// 0.6) logged at 1 kHz without torque noise (the recording's current noise is the noise).
+fs::path simulated_device_log(const fs::path& dir) {
+  const test::Result r = test::run("run " + (test::kSourceDir / "data/identify-lumped-0.60.json").string() +
+                                       " --set output.decimation=1 --set sensors.tau_noise_std=0 -q --out " + (dir / "run").string(),
+                                   dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return dir / "run";
+}
+
+Json identify_report(const fs::path& dir, const std::string& arguments, const std::string& name) {
+  const test::Result r = test::run("identify " + arguments + " -q --out " + (dir / name).string(), dir);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  return r.exit_code == 0 ? Json::parse(test::slurp(dir / name)) : Json::object();
+}
+
+// Every split's 95 % interval covers the simulated 0.6, and the recording's split is the native
+// log's within one interval (the wider of the two: the recording's, which has the current noise
+// and the quantisation the native log lacks).
+void expect_recovered(const Json& recording, const Json& native, const std::string& what) {
+  for (const char* split : {"joint", "inertial", "gravity"}) {
+    const Json& r = recording["rod_split"][split];
+    const Json& n = native["rod_split"][split];
+    ASSERT_TRUE(r.contains("value") && n.contains("value")) << what << " " << split << ": " << r;
+    EXPECT_LE(r["ci95"][0].get<double>(), 0.6) << what << " " << split << " = " << r["value"];
+    EXPECT_GE(r["ci95"][1].get<double>(), 0.6) << what << " " << split << " = " << r["value"];
+    const double half_width = std::max(r["ci95"][1].get<double>() - r["value"].get<double>(),
+                                       n["ci95"][1].get<double>() - n["value"].get<double>());
+    EXPECT_LT(std::abs(r["value"].get<double>() - n["value"].get<double>()), half_width)
+        << what << " " << split << ": " << r["value"] << " vs native " << n["value"];
+  }
+  EXPECT_TRUE(recording["rod_split"]["doubts"].empty()) << recording["rod_split"]["doubts"];
+}
+
+TEST(Recording, ASimulatedDeviceRecordedInCountsAndCurrentsWithJitterAndDropsGivesItsSplit) {
+  const fs::path dir = test::scratch("recording-proof");
+  const fs::path run = simulated_device_log(dir);
+  const std::string config = " --config " + (run / "config.json").string();
+  const Json native = identify_report(dir, (run / "log.csv").string() + " --estimate-derivatives" + config, "native.json");
+  DeviceRecording device;
+  EXPECT_EQ(device.write(run / "log.csv", dir / "rec.csv"), 4001 - 3);
+  test::write(dir, "map.json", device.map().dump(1));
+  const Json recording = identify_report(dir, (dir / "rec.csv").string() + " --recording " + (dir / "map.json").string() + config,
+                                         "rec.json");
+  expect_recovered(recording, native, "stamps late");
+  const Json& sampling = recording["derivatives"]["sampling"];
+  EXPECT_EQ(sampling["gaps"], 3);
+  EXPECT_EQ(sampling["missing_samples"], 3);
+  EXPECT_EQ(sampling["segments"], 4);
+  EXPECT_EQ(sampling["rows"], 4001 - 3);
+  EXPECT_NEAR(sampling["period_s"].get<double>(), 0.001, 1e-8);
+  // Uniform on +-20 us, stamped to 1 us: rms 20/sqrt(3) = 11.5 us, the largest near 20 us.
+  EXPECT_NEAR(sampling["jitter_rms_s"].get<double>(), 20e-6 / std::sqrt(3.0), 1.5e-6);
+  EXPECT_GT(sampling["jitter_max_s"].get<double>(), 18e-6);
+  EXPECT_LT(sampling["jitter_max_s"].get<double>(), 21e-6);
+  // 3 gaps, 4 segments: each loses 2 M rows.
+  const long m = recording["derivatives"]["half_width"];
+  EXPECT_EQ(recording["samples"].get<long>(), 4001 - 3 - 4 * 2 * m);
+  bool said = false;
+  for (const Json& note : recording["statements"]) said = said || note.get<std::string>().find("3 gap(s)") != std::string::npos;
+  EXPECT_TRUE(said) << recording["statements"];
+
+  // The logger sampled at the jittered instants (the stamps are the truth): read on the grid, the
+  // angles are off by |dtheta| * 20 us at most, and the answer holds.
+  device.sampled_at_stamps = true;
+  device.write(run / "log.csv", dir / "late.csv");
+  const Json late = identify_report(dir, (dir / "late.csv").string() + " --recording " + (dir / "map.json").string() + config,
+                                    "late.json");
+  expect_recovered(late, native, "samples late");
+
+  // The same recording with --from/--to and as csv.gz, and as a validation log.
+  const Json window = identify_report(dir, (dir / "rec.csv").string() + " --recording " + (dir / "map.json").string() + config +
+                                               " --from 0.5 --to 3.5", "window.json");
+  EXPECT_GE(window["window"][0].get<double>(), 0.5);
+  EXPECT_LE(window["window"][1].get<double>(), 3.5);
+  ASSERT_EQ(std::system(("gzip -kf " + (dir / "rec.csv").string()).c_str()), 0);
+  const Json gz = identify_report(dir, (dir / "rec.csv.gz").string() + " --recording " + (dir / "map.json").string() + config +
+                                           " --validate " + (dir / "late.csv").string(), "gz.json");
+  EXPECT_EQ(gz["rod_split"]["joint"]["value"], recording["rod_split"]["joint"]["value"]);  // the same rows, bit for bit
+  ASSERT_TRUE(gz.contains("validation"));
+  EXPECT_EQ(gz["validation"]["samples"], late["samples"]);
+  // Both recordings pooled: each alone and together, from one map.
+  const Json pooled = identify_report(dir, (dir / "rec.csv").string() + " " + (dir / "late.csv").string() + " --recording " +
+                                               (dir / "map.json").string() + config, "pooled.json");
+  ASSERT_EQ(pooled["logs"].size(), 2u);
+  EXPECT_EQ(pooled["logs"][0]["joint"]["value"], recording["rod_split"]["joint"]["value"]);
+}
+
+TEST(Recording, StampsOffTheClockAndGapsTooLongToFitAreRefusedNamingTheLine) {
+  const fs::path dir = test::scratch("recording-stamps");
+  std::string text = "time_ms,a,b,c,x,y,z\n";
+  for (int k = 0; k < 400; ++k) {
+    const double t = k + (k >= 200 ? 0.4 : 0.0);  // from row 200 on, half a period late: no clock's tick
+    text += std::to_string(t) + ",0.1,0.2,0.3,0,0,0\n";
+  }
+  test::write(dir, "off.csv", text);
+  const Json map = {{"time", {{"column", "time_ms"}, {"unit", "ms"}}},
+                    {"theta", {{"columns", {"a", "b", "c"}}}},
+                    {"torque", {{"columns", {"x", "y", "z"}}}}};
+  test::write(dir, "map.json", map.dump());
+  const std::string config = " --config " + (test::kSourceDir / "data/identify-rigid.json").string();
+  test::Result r = test::run("identify " + (dir / "off.csv").string() + " --recording " + (dir / "map.json").string() + config, dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("off.csv:202: column time_ms (as t [s]) = 0.2004: spacing"), std::string::npos) << r.err;
+  // A gap every 10 rows leaves no segment long enough for the differentiator.
+  text = "time_ms,a,b,c,x,y,z\n";
+  for (int k = 0; k < 400; ++k) {
+    if (k % 10 != 9) text += std::to_string(k) + ",0.1,0.2,0.3,0,0,0\n";
+  }
+  test::write(dir, "holes.csv", text);
+  r = test::run("identify " + (dir / "holes.csv").string() + " --recording " + (dir / "map.json").string() + config, dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("0 usable sample(s) (39 gap(s) in the stamps cut the log into 40 segments"), std::string::npos) << r.err;
+  // The schema names what is wrong with a map.
+  test::write(dir, "typo.json", Json{{"time", {{"column", "time_ms"}, {"unit", "minutes"}}}, {"theta", {{"columns", {"a", "b", "c"}}}},
+                                     {"torque", {{"columns", {"x", "y", "z"}}}}}.dump());
+  r = test::run("identify " + (dir / "holes.csv").string() + " --recording " + (dir / "typo.json").string() + config, dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("typo.json: time.unit"), std::string::npos) << r.err;
 }
 
 }  // namespace

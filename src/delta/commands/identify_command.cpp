@@ -17,6 +17,7 @@
 #include "delta/io/output_files.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/json_reader.hpp"
+#include "delta/io/schemas.hpp"
 #include "delta/version.hpp"
 
 namespace delta {
@@ -236,8 +237,15 @@ RecordingMap read_recording_map(const std::filesystem::path& file) {
   const nlohmann::json document = read_json_file(file);
   RecordingMap map;
   map.source = file.string();
+  std::vector<std::string> problems = schema_problems(document, SchemaId::recording);
+  if (!problems.empty()) {
+    for (std::string& line : problems) line = map.source + ": " + line;
+    throw InputProblems(std::move(problems));
+  }
   nlohmann::json resolved;
   JsonReader root(document, "", map.source, resolved);
+  root.raw("$schema");
+  root.raw("description");
   {
     JsonReader time = root.object("time");
     if (time.has("column")) {
@@ -340,6 +348,42 @@ std::filesystem::path identify_config_file(const std::filesystem::path& given) {
                    "or a run's folder, config.json or summary.json)");
 }
 
+namespace {
+
+// Stamps that jitter by more than this share of the period, or gaps, are said in a note.
+constexpr double kNotableJitter = 1e-3;
+
+// What was done with a log's time stamps, in words.
+std::string sampling_handling(const IdentificationLog& log) {
+  const SamplingSurvey& s = log.sampling();
+  const double period = s.period_s;
+  std::string text = "samples on the grid of the period " + format_number(period, 6) + " s (" +
+                     format_number(1 / period, 6) + " Hz)";
+  if (s.jitter_max_s > kNotableJitter * period) {
+    text += "; the stamps jitter " + format_number(s.jitter_rms_s * 1e6, 3) + " us rms, " + format_number(s.jitter_max_s * 1e6, 3) +
+            " us at most (" + format_number(100 * s.jitter_max_s / period, 2) +
+            "% of the period), read as the logger's clock jitter: each sample is taken at its tick";
+  } else {
+    text += "; the stamps are evenly spaced";
+  }
+  if (s.gaps > 0) {
+    text += "; " + std::to_string(s.gaps) + " gap(s) (" + std::to_string(s.missing_samples) + " missing sample(s)) cut the " +
+            std::to_string(s.rows) + " rows into " + std::to_string(s.segments) +
+            " segments, differentiated apart (never across a gap), each losing its first and last " +
+            std::to_string(log.differentiator().half_width) + " rows";
+  }
+  return text;
+}
+
+// The same as a note, when the stamps needed handling (jitter or gaps); else empty.
+std::string sampling_note(const IdentificationLog& log) {
+  const SamplingSurvey& s = log.sampling();
+  if (!s.surveyed || (s.gaps == 0 && s.jitter_max_s <= kNotableJitter * s.period_s)) return {};
+  return log.source() + ": " + sampling_handling(log) + "; " + std::to_string(log.size()) + " samples used";
+}
+
+}  // namespace
+
 nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechanism& mechanism,
                                     const IdentificationLog& log, const std::string& source,
                                     const IdentifyOutcome& outcome) {
@@ -361,6 +405,11 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
     derivatives["window_s"] = (2 * log.differentiator().half_width + 1) * log.sample_period_s();
     derivatives["cutoff_hz"] = log.cutoff_hz();
     derivatives["torque_hold_s"] = log.torque_hold_s();
+    const SamplingSurvey& sampling = log.sampling();
+    derivatives["sampling"] = {{"period_s", sampling.period_s},       {"jitter_rms_s", sampling.jitter_rms_s},
+                               {"jitter_max_s", sampling.jitter_max_s}, {"gaps", sampling.gaps},
+                               {"missing_samples", sampling.missing_samples}, {"segments", sampling.segments},
+                               {"rows", sampling.rows},                 {"handling", sampling_handling(log)}};
   }
   derivatives["sample_period_s"] = log.sample_period_s();
   report["derivatives"] = derivatives;
@@ -628,6 +677,13 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
     outcome.result.statements.insert(outcome.result.statements.begin(),
                                      "--default-mechanism: the regressor and the split test assume the default mechanism of docs/model.md §1 "
                                      "(geometry, g = 9.81, masses m_m 0.10, m_lp 0.03, m_sp 0.01, m_d 0.15 kg)");
+  }
+  {
+    std::vector<const IdentificationLog*> read_logs{&log};
+    for (const IdentificationLog& other : others) read_logs.push_back(&other);
+    for (const IdentificationLog* each : read_logs) {
+      if (const std::string note = sampling_note(*each); !note.empty()) outcome.result.statements.push_back(note);
+    }
   }
   if (!log.logged_check().agree()) {
     const std::string warning = log.source() + ": " + derivative_disagreement(log.logged_check()) +

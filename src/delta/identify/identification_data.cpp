@@ -19,8 +19,14 @@ const std::vector<std::string> kDerivatives = {"dtheta1", "dtheta2", "dtheta3",
                                                "ddtheta1", "ddtheta2", "ddtheta3"};
 const std::vector<std::string> kDesired = {"theta1_d", "theta2_d", "theta3_d"};
 
-// Relative deviation from the mean spacing beyond which the differentiator refuses a log.
+// Relative deviation from the mean spacing beyond which logged derivatives are not checked
+// against the differentiator's (the check's filter assumes even spacing).
 constexpr double kSpacingTolerance = 1e-3;
+// Stamps are a clock's ticks with jitter: each spacing within this fraction of a period of a
+// whole number of periods (one: the next sample; more: a gap), else the log is refused.
+constexpr double kMaxJitterPeriods = 0.25;
+// Spacings whose median is the period a log's stamps are first measured against.
+constexpr std::size_t kPeriodSpacings = 64;
 
 bool in_window(double t, const LogReadOptions& options) {
   return (!options.from_s || t >= *options.from_s) && (!options.to_s || t <= *options.to_s);
@@ -65,6 +71,21 @@ class RowWindow {
   long keep_, capacity_;
   std::vector<double> buffer_;
   long base_ = 0, filled_ = 0, count_ = 0;
+};
+
+// The segment of row k, for k that do not decrease: [begin, end) between gaps.
+class SegmentCursor {
+ public:
+  SegmentCursor(const std::vector<long>& starts, long rows) : starts_(starts), rows_(rows) {}
+  std::pair<long, long> at(long k) {
+    while (next_ < starts_.size() && starts_[next_] <= k) ++next_;
+    return {starts_[next_ - 1], next_ < starts_.size() ? starts_[next_] : rows_};
+  }
+
+ private:
+  const std::vector<long>& starts_;
+  long rows_;
+  std::size_t next_ = 0;
 };
 
 // The start-up transient rule in two passes over the tracking errors (docs/identification.md):
@@ -223,6 +244,12 @@ IdentificationLog::IdentificationLog(const std::filesystem::path& file, const Lo
     const RecordingMap& map = *options.recording;
     CsvRowReader reader(file, recording_columns(map));
     const std::vector<std::string> names{"t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"};
+    // Messages name the recording's columns, with what each became.
+    const std::vector<std::string> columns = recording_columns(map);
+    std::size_t c = 0;
+    time_name_ = map.time_column.empty() ? "t (from time.rate_hz)" : columns[c++] + " (as t [s])";
+    shown_names_.push_back(time_name_);
+    for (std::size_t k = 1; k < names.size(); ++k) shown_names_.push_back(columns[c++] + " (as " + names[k] + ")");
     std::array<double, 7> row{};
     long rows = 0;
     read(reader.source(), names, [&](const double*& values, long& line) {
@@ -330,15 +357,19 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
   const double* values = nullptr;
   long line = 0, count = 0, window_first = -1, window_last = -1;
   double first_t = 0, previous_t = 0;
+  std::vector<double> first_spacings;
+  const std::vector<std::string>& shown = shown_names_.empty() ? names : shown_names_;
   while (next(values, line)) {
-    require_plausible(source_, line, names, values, bound_of);
+    require_plausible(source_, line, shown, values, bound_of);
     const double t = values[from_field[kTime]];
     if (count > 0 && !(t > previous_t)) {
       std::ostringstream message;
       message.precision(10);
-      message << source_ << ":" << line << ": column t = " << t << ": must be greater than the previous row's " << previous_t;
+      message << source_ << ":" << line << ": column " << time_name_ << " = " << t << ": must be greater than the previous row's "
+              << previous_t;
       throw InputError(message.str());
     }
+    if (count > 0 && first_spacings.size() < kPeriodSpacings) first_spacings.push_back(t - previous_t);
     if (count == 0) first_t = t;
     previous_t = t;
     if (in_window(t, options)) {
@@ -361,25 +392,41 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
     throw InputError(source_ + ": " + std::to_string(count) + " data row(s): expected at least " +
                      std::to_string(options.minimum_samples));
   }
-  sample_period_s_ = (previous_t - first_t) / static_cast<double>(count - 1);
+  if (window_first < 0) window_first = window_last = 0;
+  window_first_ = window_first;
+  window_last_ = window_last;
+  sampling_.rows = count;
+  if (logged) {
+    sample_period_s_ = (previous_t - first_t) / static_cast<double>(count - 1);
+  } else {
+    std::sort(first_spacings.begin(), first_spacings.end());
+    find_grid(first_spacings[first_spacings.size() / 2]);
+  }
   differentiator_ = resolved_half_width(differentiator_, sample_period_s_);
   if (options.torque_hold_s) require_torque_hold(source_, *options.torque_hold_s, sample_period_s_);
-  if (window_first < 0) window_first = window_last = 0;
-  if (logged) {
-    first_sample_ = window_first;
-    last_sample_ = window_last;
-  } else {
+  if (!logged) {
     const SavitzkyGolay filter(differentiator_);
-    const long m = filter.half_width();
+    half_width_ = filter.half_width();
+    const long m = half_width_;
     cutoff_hz_ = filter.cutoff_hz(sample_period_s_);
     if (count < 2 * m + 1 + options.minimum_samples) {
       throw InputError(source_ + ": " + std::to_string(count) + " data rows: the differentiator (" +
                        std::to_string(2 * m + 1) + "-sample window) needs at least " +
                        std::to_string(2 * m + 1 + options.minimum_samples));
     }
-    first_sample_ = std::max(window_first, m);
-    last_sample_ = std::max(first_sample_, std::min(window_last, count - m));
   }
+  // The usable rows: in the window, and M rows or more inside their segment.
+  first_sample_ = -1;
+  last_sample_ = 0;
+  for (std::size_t s = 0; s < segment_starts_.size(); ++s) {
+    const long begin = segment_starts_[s], end = s + 1 < segment_starts_.size() ? segment_starts_[s + 1] : count;
+    const long low = std::max(begin + half_width_, window_first_), high = std::min(end - half_width_, window_last_);
+    if (high <= low) continue;
+    if (first_sample_ < 0) first_sample_ = low;
+    last_sample_ = high;
+    samples_ += high - low;
+  }
+  if (first_sample_ < 0) first_sample_ = last_sample_ = 0;
   survey(options);
   if (logged && options.strict && !logged_check_.agree()) {
     throw InputError(source_ + ": " + derivative_disagreement(logged_check_) +
@@ -391,9 +438,80 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
       window = " in the window [" + (options.from_s ? format_number(*options.from_s) : "start") + ", " +
                (options.to_s ? format_number(*options.to_s) : "end") + "] s";
     }
-    throw InputError(source_ + ": " + std::to_string(size()) + " usable sample(s)" + window + ": expected at least " +
+    std::string segments;
+    if (sampling_.gaps > 0) {
+      segments = " (" + std::to_string(sampling_.gaps) + " gap(s) in the stamps cut the log into " +
+                 std::to_string(sampling_.segments) + " segments, each differentiated apart and losing its first and last " +
+                 std::to_string(half_width_) + " rows)";
+    }
+    throw InputError(source_ + ": " + std::to_string(size()) + " usable sample(s)" + window + segments + ": expected at least " +
                      std::to_string(options.minimum_samples));
   }
+}
+
+bool IdentificationLog::usable(long row, long segment_begin, long segment_end) const {
+  return row >= std::max(segment_begin + half_width_, window_first_) && row < std::min(segment_end - half_width_, window_last_);
+}
+
+// The stamps against a clock of one period: each spacing a whole number of periods within
+// kMaxJitterPeriods of the period first measured (a gap where more than one), the period then
+// the stamped span over its periods, and the jitter the stamps' distance from that grid.
+void IdentificationLog::find_grid(double first_period_s) {
+  const int width = rows_->width;
+  double first_t = 0, previous_t = 0;
+  long k = 0, periods = 0;
+  {
+    LineNumbers::Cursor lines(rows_->lines);
+    rows_->spool.read([&](const double* rows, long count) {
+      for (long r = 0; r < count; ++r, ++k) {
+        const double t = rows[r * width + kTime];
+        const long line = lines.next();
+        if (k == 0) {
+          first_t = previous_t = t;
+          continue;
+        }
+        const double spacing = (t - previous_t) / first_period_s;
+        const double whole = std::round(spacing);
+        if (whole < 1 || std::abs(spacing - whole) > kMaxJitterPeriods) {
+          std::ostringstream message;
+          message.precision(10);
+          message << source_ << ":" << line << ": column " << time_name_ << " = " << t << ": spacing " << t - previous_t
+                  << " s is no whole number of the log's sample period " << first_period_s
+                  << " s (the median of its first spacings) within " << kMaxJitterPeriods * 100
+                  << "%: identify reads the stamps as a clock's ticks with jitter, and longer spacings as gaps of whole "
+                     "periods (docs/identification.md); resample the log to one rate, or give the derivative columns";
+          throw InputError(message.str());
+        }
+        if (whole >= 2) {
+          segment_starts_.push_back(k);
+          ++sampling_.gaps;
+          sampling_.missing_samples += static_cast<long>(whole) - 1;
+        }
+        periods += static_cast<long>(whole);
+        previous_t = t;
+      }
+    });
+  }
+  sample_period_s_ = (previous_t - first_t) / static_cast<double>(periods);
+  sampling_.surveyed = true;
+  sampling_.period_s = sample_period_s_;
+  sampling_.segments = static_cast<long>(segment_starts_.size());
+  // The jitter: each stamp against the grid first_t + K·period, K counting the missing samples.
+  double squares = 0, largest = 0, previous = first_t;
+  long grid = 0;
+  k = 0;
+  rows_->spool.read([&](const double* rows, long count) {
+    for (long r = 0; r < count; ++r, ++k) {
+      const double t = rows[r * width + kTime];
+      if (k > 0) grid += std::lround((t - previous) / first_period_s);
+      previous = t;
+      const double off = t - (first_t + static_cast<double>(grid) * sample_period_s_);
+      squares += off * off;
+      largest = std::max(largest, std::abs(off));
+    }
+  });
+  sampling_.jitter_rms_s = std::sqrt(squares / static_cast<double>(k));
+  sampling_.jitter_max_s = largest;
 }
 
 // One pass over the rows: the spacing (the differentiator needs it even), the logged derivatives
@@ -434,30 +552,23 @@ void IdentificationLog::survey(const LogReadOptions& options) {
     }
     ++checked;
   };
-  LineNumbers::Cursor lines(rows_->lines);
-  long k = 0;  // the row
+  SegmentCursor segment(segment_starts_, sampling_.rows);
+  long k = 0, used = 0;  // the row, and the usable rows before it
   rows_->spool.read([&](const double* rows, long count) {
     for (long r = 0; r < count; ++r, ++k) {
       const double* row = rows + r * width;
-      const long line = lines.next();
       const double t = row[kTime];
-      if (k > 0) {
+      if (k > 0 && logged) {
         const double spacing = t - previous_t;
-        if (std::abs(spacing - sample_period_s_) > kSpacingTolerance * sample_period_s_) {
-          if (!logged) {
-            throw InputError(source_ + ":" + std::to_string(line) + ": column t = " +
-                             format_number(t) + ": spacing " + format_number(spacing) + " s differs from the log's mean " +
-                             format_number(sample_period_s_) +
-                             " s by more than 0.1%; estimating dtheta/ddtheta needs uniform sampling "
-                             "(or log the dtheta1..3 and ddtheta1..3 columns)");
-          }
-          uneven = true;
-        }
+        if (std::abs(spacing - sample_period_s_) > kSpacingTolerance * sample_period_s_) uneven = true;
       }
       previous_t = t;
       if (k == first_sample_) t_from_ = t;
       if (k == last_sample_ - 1) t_to_ = t;
-      if (error_ >= 0 && k >= first_sample_ && k < last_sample_) scan.first(k - first_sample_, row[error_]);
+      if (error_ >= 0) {
+        const auto [begin, end] = segment.at(k);
+        if (usable(k, begin, end)) scan.first(used++, row[error_]);
+      }
       if (!logged) continue;  // only the logged-derivative check needs the rows around each one
       std::copy(row, row + width, window.push());
       if (k >= 2 * m) check_centre(k - m);  // the row whose window ends here
@@ -505,9 +616,12 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
   RowWindow window(stride, 2 * m);
   std::vector<IdentificationSample> block(static_cast<std::size_t>(kBlock));
   long filled = 0;
+  SegmentCursor segment(segment_starts_, sampling_.rows);
+  std::size_t next_start = 0;  // the next segment's first row, in segment_starts_
   const auto emit = [&](long k) {
     const double* row = window.row(k);
-    if (k < first_sample_ || k >= last_sample_ || row[kTime] < from) return;
+    const auto [begin, end] = segment.at(k);
+    if (!usable(k, begin, end) || row[kTime] < from) return;
     IdentificationSample& s = block[static_cast<std::size_t>(filled++)];
     s.t = row[kTime];
     s.line = static_cast<long>(row[line_at]);
@@ -546,8 +660,11 @@ void IdentificationLog::for_each(const std::function<void(const IdentificationSa
       double* into = window.push();
       std::copy(row, row + width, into);
       into[line_at] = static_cast<double>(lines.next());
+      // A segment's first row has no row before it (across a gap is not before).
+      const bool starts = next_start < segment_starts_.size() && segment_starts_[next_start] == k;
+      if (starts) ++next_start;
       for (int j = 0; j < 3; ++j) {
-        const double before = previous ? previous_tau[static_cast<std::size_t>(j)] : row[kTau + j];
+        const double before = previous && !starts ? previous_tau[static_cast<std::size_t>(j)] : row[kTau + j];
         into[tau_at + j] = previous_weight * before + (1 - previous_weight) * row[kTau + j];
         previous_tau[static_cast<std::size_t>(j)] = row[kTau + j];
       }
@@ -564,12 +681,14 @@ std::optional<StartupTransient> IdentificationLog::startup_transient() const {
   scan.samples = size();
   scan.settled = settled_rad_;
   const int width = rows_->width;
-  long k = 0;
+  SegmentCursor segment(segment_starts_, sampling_.rows);
+  long k = 0, used = 0;
   rows_->spool.read([&](const double* rows, long count) {
     for (long r = 0; r < count; ++r, ++k) {
-      if (k < first_sample_ || k >= last_sample_) continue;
+      const auto [begin, end] = segment.at(k);
+      if (!usable(k, begin, end)) continue;
       const double* row = rows + r * width;
-      scan.second(k - first_sample_, row[error_], row[kTime]);
+      scan.second(used++, row[error_], row[kTime]);
     }
   });
   return scan.result();

@@ -37,6 +37,21 @@ struct DerivativeAgreement {
   bool agree() const { return !checked || (rms_difference.array() <= allowed.array()).all(); }
 };
 
+/// How a log's time stamps were read when its derivatives are estimated (docs/identification.md,
+/// "Time stamps: jitter and gaps"): the stamps are taken as the ticks of a clock of one period
+/// with jitter, and a spacing of two or more periods is a gap. The differentiator works on the
+/// period's grid, within each segment between gaps, never across one.
+struct SamplingSurvey {
+  bool surveyed = false;          // false: derivatives as logged (no differentiation)
+  double period_s = 0;            // the grid: stamped span over its periods, missing ones counted
+  double jitter_rms_s = 0;        // stamps minus the grid [s]
+  double jitter_max_s = 0;        // largest |stamp − grid| [s]
+  long gaps = 0;                  // spacings of two periods or more
+  long missing_samples = 0;       // the samples the gaps lack
+  long segments = 1;              // stretches between gaps, differentiated apart
+  long rows = 0;                  // rows read
+};
+
 /// One line: which logged derivative disagrees, by how much, and what is allowed.
 std::string derivative_disagreement(const DerivativeAgreement& check);
 
@@ -123,8 +138,9 @@ class IdentificationLog {
   /// How long each torque row was applied [s] (LogReadOptions::torque_hold_s, else the row spacing).
   double torque_hold_s() const { return options_.torque_hold_s.value_or(sample_period_s_); }
   const DerivativeAgreement& logged_check() const { return logged_check_; }
+  const SamplingSurvey& sampling() const { return sampling_; }
   bool has_tracking_error() const { return error_ >= 0; }
-  long size() const { return last_sample_ - first_sample_; }  // samples in the window
+  long size() const { return samples_; }  // samples in the window
   double t_from() const { return t_from_; }  // [s], first and last sample in the window
   double t_to() const { return t_to_; }
 
@@ -144,6 +160,8 @@ class IdentificationLog {
   void read(const std::string& source, const std::vector<std::string>& names,
             const std::function<bool(const double*& values, long& line)>& next, const LogReadOptions& options);
   void survey(const LogReadOptions& options);
+  void find_grid(double first_period_s);  // sampling_ and segment_starts_ from the stamps
+  bool usable(long row, long segment_begin, long segment_end) const;
   std::string source_;
   LogReadOptions options_;
   std::unique_ptr<Rows> rows_;  // the spool and where each column is in it
@@ -152,19 +170,26 @@ class IdentificationLog {
   double sample_period_s_ = 0, cutoff_hz_ = 0;
   DerivativeAgreement logged_check_;
   int error_ = -1;  // spool column of the tracking error, or -1
-  long first_sample_ = 0, last_sample_ = 0;  // rows [first, last) are the window's samples
+  long window_first_ = 0, window_last_ = 0;  // rows [first, last) are in the time window
+  long first_sample_ = 0, last_sample_ = 0;  // the first usable row, one past the last
+  long samples_ = 0;                          // usable rows: in the window, with a full filter window
+  long half_width_ = 0;                       // the filter's M (0: derivatives as logged)
+  std::vector<long> segment_starts_{0};       // first row of each segment between gaps
+  SamplingSurvey sampling_;
+  std::string time_name_ = "t";               // the time column as messages name it
+  std::vector<std::string> shown_names_;      // a recording's columns as messages name them
   double t_from_ = 0, t_to_ = 0;
   double settled_rad_ = 0;  // largest tracking error over the last half of the samples
 };
 
 /// Reads a log CSV: header-named columns in any order, extra columns ignored; needs t,
 /// theta1..3, tau1..3. When any of dtheta1..3 / ddtheta1..3 is missing (or
-/// estimate_derivatives), θ̇ and θ̈ come from the Savitzky–Golay differentiator, which needs
-/// uniform sampling, and the torque is put on the same footing: τ at t_k is taken as
+/// estimate_derivatives), θ̇ and θ̈ come from the Savitzky–Golay differentiator on the grid of
+/// the log's sample period (SamplingSurvey: jitter tolerated, gaps cut the log), and the torque is put on the same footing: τ at t_k is taken as
 /// (τ_{k-1} + τ_k)/2 (τ_k is held over [t_k, t_{k+1})) and smoothed by the same filter.
-/// The M samples at each end that have no centred window are dropped.
-/// Throws InputError naming file:line and column for NaN/inf, non-increasing or unevenly
-/// spaced time, missing columns, or too few samples in the window.
+/// The M samples at each end of each segment, which have no centred window, are dropped.
+/// Throws InputError naming file:line and column for NaN/inf, non-increasing time or a spacing
+/// that is no whole number of periods, missing columns, or too few samples in the window.
 IdentificationSamples read_identification_log(const std::filesystem::path& file,
                                               const LogReadOptions& options);
 

@@ -2,9 +2,9 @@
 // A recording in a lab's own format (identify --recording MAP.json): which columns hold the time,
 // the joint angles and the torques, in which units, behind which reduction and signs, and how
 // they become delta-sim's t [s], theta1..3 [rad] and tau1..3 [N·m] (docs/formats.md, "Recording
-// maps"). The map file is read by read_recording_map (commands/identify_command.hpp). Not yet:
-// time stamps with jitter and gaps (the differentiator needs uniform spacing), and a JSON Schema
-// of the map (the reader refuses unknown keys and names each bad value).
+// maps"; schemas/recording.schema.json). The map file is read by read_recording_map
+// (commands/identify_command.hpp); stamps with jitter and gaps are the log reader's
+// (SamplingSurvey in identification_data.hpp).
 #include <array>
 #include <filesystem>
 #include <optional>

@@ -34,6 +34,7 @@ const CompiledSchema& compiled(SchemaId id) {
     const char* text = id == SchemaId::config            ? generated::kConfigSchema
                        : id == SchemaId::summary         ? generated::kSummarySchema
                        : id == SchemaId::identify_report ? generated::kIdentifyReportSchema
+                       : id == SchemaId::recording       ? generated::kRecordingSchema
                                                          : generated::kSweepSchema;
     it = cache.try_emplace(id).first;
     it->second.document = Json::parse(text);

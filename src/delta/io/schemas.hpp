@@ -9,7 +9,7 @@
 
 namespace delta {
 
-enum class SchemaId { config, summary, identify_report, sweep };
+enum class SchemaId { config, summary, identify_report, sweep, recording };
 
 /// The schema document, as shipped in schemas/.
 const nlohmann::json& schema_document(SchemaId id);
