@@ -10,6 +10,7 @@
 
 #include "cli.hpp"
 #include "delta/commands/config.hpp"
+#include "delta/commands/identify_command.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/escape.hpp"
 #include "delta/io/input_files.hpp"
@@ -27,6 +28,13 @@ struct ValidateOptions {
 
 int validate_command(const ValidateOptions& options) {
   delta::install_stop_at_once_handlers("validate");  // it writes nothing: Ctrl-C stops it at once
+  if (options.config != "-" && options.overrides.empty() &&
+      delta::other_delta_sim_file(delta::read_json_file(options.config)).starts_with("a recording map")) {
+    delta::read_recording_map(options.config);  // InputError or InputProblems, as for identify
+    std::printf("%s: ok (a recording map for identify --recording: schema and values checked)\n",
+                delta::input_name(options.config).c_str());
+    return delta::kExitOk;
+  }
   // A long trajectory takes a while to check tick by tick: say how far it is, on a terminal.
   const bool terminal = isatty(STDERR_FILENO) != 0;
   const auto start = std::chrono::steady_clock::now();
@@ -55,7 +63,8 @@ Subcommand add_validate(CLI::App& app) {
   CLI::App* validate_app = app.add_subcommand(
       "validate",
       "Check a config and change nothing: print every problem (JSON path, value, rule), one line\n"
-      "each, then exit 2; or say ok. The same checks run before `run` starts.");
+      "each, then exit 2; or say ok. The same checks run before `run` starts. A recording map\n"
+      "(identify --recording MAP.json) is checked the same way.");
   validate_app->add_option("CONFIG", validate.config, "Config file (JSON); - reads it from standard input")->required();
   validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
   return {validate_app, [options] { return validate_command(*options); }};

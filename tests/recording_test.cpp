@@ -253,6 +253,44 @@ TEST(Recording, ASimulatedDeviceRecordedInCountsAndCurrentsWithJitterAndDropsGiv
   EXPECT_EQ(pooled["logs"][0]["joint"]["value"], recording["rod_split"]["joint"]["value"]);
 }
 
+// The example recording shipped in data/ (docs/identification.md, "Identifying your own device")
+// identifies as its simulated device: every split covers 0.6, and the gaps and jitter are seen.
+TEST(Recording, TheShippedExampleRecordingGivesItsSplit) {
+  const fs::path dir = test::scratch("recording-example");
+  const fs::path data = test::kSourceDir / "data";
+  const Json report = identify_report(dir, (data / "device-recording.csv").string() + " --recording " +
+                                               (data / "device-recording.map.json").string() + " --config " +
+                                               (data / "identify-lumped-0.60.json").string(), "example.json");
+  for (const char* split : {"joint", "inertial", "gravity"}) {
+    EXPECT_LE(report["rod_split"][split]["ci95"][0].get<double>(), 0.6) << split;
+    EXPECT_GE(report["rod_split"][split]["ci95"][1].get<double>(), 0.6) << split;
+  }
+  EXPECT_EQ(report["rod_split"]["verdict"], "rejected");
+  EXPECT_EQ(report["derivatives"]["sampling"]["gaps"], 3);
+  EXPECT_GT(report["derivatives"]["sampling"]["jitter_max_s"].get<double>(), 18e-6);
+}
+
+// Writes the example recording above (run by hand, with --gtest_also_run_disabled_tests): the
+// recording of the proof. Its map, data/device-recording.map.json, is written by hand for
+// reading; it says what this test's DeviceRecording does.
+TEST(Recording, DISABLED_WriteTheShippedExample) {
+  const fs::path dir = test::scratch("recording-write-example");
+  const fs::path run = simulated_device_log(dir);
+  DeviceRecording device;
+  device.write(run / "log.csv", test::kSourceDir / "data/device-recording.csv");
+  // The hand-written map is this recording's.
+  const Json shipped = Json::parse(test::slurp(test::kSourceDir / "data/device-recording.map.json"));
+  const Json map = device.map();
+  for (const char* part : {"theta", "torque"}) {
+    for (const char* key : {"counts_per_rev", "ratio", "sign", "zero_counts", "torque_constant"}) {
+      if (map[part].contains(key)) {
+        EXPECT_EQ(shipped[part][key], map[part][key]) << part << "." << key;
+      }
+    }
+  }
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(shipped["theta"]["zero_theta_deg"][i].get<double>(), map["theta"]["zero_theta_deg"][i].get<double>(), 1e-9);
+}
+
 TEST(Recording, StampsOffTheClockAndGapsTooLongToFitAreRefusedNamingTheLine) {
   const fs::path dir = test::scratch("recording-stamps");
   std::string text = "time_ms,a,b,c,x,y,z\n";

@@ -728,6 +728,9 @@ std::string other_delta_sim_file(const nlohmann::json& document) {
   if (document.contains("reachable_points") && document.contains("grid")) return "a workspace map's summary (workspace-summary.json)";
   if (document.contains("parameters") && document.contains("base")) return "a sweep file (delta-sim sweep SWEEP.json)";
   if (document.contains("tracking_error_m") && document.contains("config")) return "a run's summary.json";
+  if (document.contains("time") && document.contains("theta") && document.contains("torque") && !document.contains("geometry")) {
+    return "a recording map (delta-sim identify REC.csv --recording MAP.json)";
+  }
   return {};
 }
 
