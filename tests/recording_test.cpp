@@ -235,6 +235,16 @@ TEST(Recording, ASimulatedDeviceRecordedInCountsAndCurrentsWithJitterAndDropsGiv
                                     "late.json");
   expect_recovered(late, native, "samples late");
 
+  // A torque sign the map gets wrong is a doubt, said before any number.
+  Json wrong = device.map();
+  wrong["torque"]["sign"] = {1, 1, 1};
+  test::write(dir, "wrong-sign.json", wrong.dump());
+  const Json doubted = identify_report(dir, (dir / "rec.csv").string() + " --recording " + (dir / "wrong-sign.json").string() + config,
+                                       "wrong.json");
+  EXPECT_FALSE(doubted["rod_split"]["doubts"].empty());
+  EXPECT_EQ(doubted["rod_split"]["statement"].get<std::string>().rfind("Not a finding about the paper's rod split", 0), 0u)
+      << doubted["rod_split"]["statement"];
+
   // The same recording with --from/--to and as csv.gz, and as a validation log.
   const Json window = identify_report(dir, (dir / "rec.csv").string() + " --recording " + (dir / "map.json").string() + config +
                                                " --from 0.5 --to 3.5", "window.json");

@@ -25,7 +25,8 @@ using test::kSourceDir;
 std::vector<fs::path> data_configs() {
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(kSourceDir / "data")) {
-    if (entry.path().extension() == ".json") files.push_back(entry.path());
+    const std::string name = entry.path().filename().string();
+    if (entry.path().extension() == ".json" && !name.ends_with(".map.json")) files.push_back(entry.path());  // maps: below
   }
   std::sort(files.begin(), files.end());
   return files;
@@ -35,6 +36,24 @@ std::string joined(const std::vector<std::string>& lines) {
   std::string text;
   for (const std::string& line : lines) text += line + "\n";
   return text;
+}
+
+// The recording maps shipped in data/ (*.map.json) validate against schemas/recording.schema.json.
+TEST(RecordingSchema, EveryShippedMapValidates) {
+  int maps = 0;
+  for (const auto& entry : fs::directory_iterator(kSourceDir / "data")) {
+    if (!entry.path().filename().string().ends_with(".map.json")) continue;
+    std::ifstream in(entry.path());
+    const Json document = Json::parse(in);
+    EXPECT_TRUE(schema_problems(document, SchemaId::recording).empty()) << entry.path() << ":\n"
+                                                                         << joined(schema_problems(document, SchemaId::recording));
+    ++maps;
+  }
+  EXPECT_GE(maps, 1);
+  // The schema's oneOf for time: a column or a rate, and the units it knows.
+  const Json bad = Json::parse(R"({"time": {"unit": "ms"}, "theta": {"columns": ["a", "b", "c"], "unit": "grad"},
+                                   "torque": {"columns": ["x", "y", "z"], "sign": [1, 2, 1]}})");
+  EXPECT_GE(schema_problems(bad, SchemaId::recording).size(), 3u) << joined(schema_problems(bad, SchemaId::recording));
 }
 
 TEST(ConfigSchema, EveryShippedConfigValidates) {
