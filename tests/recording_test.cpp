@@ -278,6 +278,18 @@ TEST(Recording, TheShippedExampleRecordingGivesItsSplit) {
   EXPECT_EQ(report["rod_split"]["verdict"], "rejected");
   EXPECT_EQ(report["derivatives"]["sampling"]["gaps"], 3);
   EXPECT_GT(report["derivatives"]["sampling"]["jitter_max_s"].get<double>(), 18e-6);
+  // A bad value in a mapped column: the file's line and the recording's column, with what it became.
+  std::string text = test::slurp(data / "device-recording.csv");
+  std::size_t at = 0;
+  for (int line = 1; line < 21; ++line) at = text.find('\n', at) + 1;  // the start of line 21
+  text.replace(at, text.find(',', text.find(',', at) + 1) - at, "19.0,900000000000");  // time_ms, enc_a = 9e11 counts
+  test::write(dir, "corrupt.csv", text);
+  const test::Result r = test::run("identify " + (dir / "corrupt.csv").string() + " --recording " +
+                                       (data / "device-recording.map.json").string() + " --config " +
+                                       (data / "identify-lumped-0.60.json").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("corrupt.csv:21: column enc_a (as theta1) = "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("beyond any physical value"), std::string::npos) << r.err;
 }
 
 // Writes the example recording above (run by hand, with --gtest_also_run_disabled_tests): the
