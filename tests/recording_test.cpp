@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "delta/plot/plot.hpp"
 
 namespace delta {
 namespace {
@@ -278,6 +279,20 @@ TEST(Recording, TheShippedExampleRecordingGivesItsSplit) {
   EXPECT_EQ(report["rod_split"]["verdict"], "rejected");
   EXPECT_EQ(report["derivatives"]["sampling"]["gaps"], 3);
   EXPECT_GT(report["derivatives"]["sampling"]["jitter_max_s"].get<double>(), 18e-6);
+  // The report names its map, so plot reads the recording again through it; each curve breaks at
+  // the 3 gaps (a NaN row), where the segments were differentiated apart.
+  EXPECT_EQ(report["recording"], (data / "device-recording.map.json").string());
+  const std::vector<TorquePredictions> predictions = report_predictions(report, dir / "example.json");
+  ASSERT_EQ(predictions.size(), 1u);
+  EXPECT_EQ(static_cast<long>(predictions[0].t.size()), report["samples"].get<long>());
+  const std::vector<Figure> figures = identification_figures(report, "example.json", predictions);
+  ASSERT_FALSE(figures.empty());
+  const std::string& script = figures.front().commands;
+  int breaks = 0;
+  for (std::size_t at = 0; (at = script.find(" NaN NaN", at)) != std::string::npos; at = script.find('\n', at)) ++breaks;
+  EXPECT_EQ(breaks, 3) << figures.front().name;
+  EXPECT_EQ(test::run("plot " + (dir / "example.json").string(), dir).exit_code, 0);
+  EXPECT_TRUE(fs::exists(dir / "identify-torques.png"));
   // A bad value in a mapped column: the file's line and the recording's column, with what it became.
   std::string text = test::slurp(data / "device-recording.csv");
   std::size_t at = 0;

@@ -392,6 +392,8 @@ nlohmann::json make_identify_report(const IdentifyRequest& request, const Mechan
   nlohmann::json report;
   report["version"] = kVersion;
   report["log"] = source;
+  // The map a recording was read through (plot reads the log again through it).
+  report["recording"] = request.read.recording ? nlohmann::json(request.read.recording->source) : nlohmann::json(nullptr);
   report["samples"] = r.samples;
   report["window"] = {r.t_from, r.t_to};
   nlohmann::json derivatives;

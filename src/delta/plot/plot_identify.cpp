@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <memory>
 #include <system_error>
 
+#include "delta/commands/identify_command.hpp"
 #include "delta/errors.hpp"
 #include "delta/identify/identification_data.hpp"
 #include "delta/identify/identify.hpp"
@@ -70,8 +72,9 @@ LogReadOptions read_options_of(const Json& report, const std::string& source) {
   return options;
 }
 
-// The log a report names: as recorded (relative to the working folder), else beside the report.
-fs::path locate_log(const std::string& recorded, const fs::path& report_file) {
+// A file a report names (`what` it is, for the message): as recorded (relative to the working
+// folder), else beside the report.
+fs::path locate_file(const std::string& recorded, const fs::path& report_file, const std::string& what) {
   std::error_code error;
   const fs::path path(recorded);
   if (fs::is_regular_file(path, error)) return path;
@@ -83,8 +86,12 @@ fs::path locate_log(const std::string& recorded, const fs::path& report_file) {
   }
   std::string list;
   for (const fs::path& candidate : tried) list += (list.empty() ? "" : ", ") + candidate.string();
-  throw InputError(report_file.string() + ": the log it was fitted on, " + recorded + ", is not there (tried " + list +
-                   "); plot re-evaluates the models on it");
+  throw InputError(report_file.string() + ": " + what + ", " + recorded + ", is not there (tried " + list +
+                   "); plot re-evaluates the models on the log");
+}
+
+fs::path locate_log(const std::string& recorded, const fs::path& report_file) {
+  return locate_file(recorded, report_file, "the log it was fitted on");
 }
 
 ModelFit model_of(const Json& models, const std::string& name, const std::string& source) {
@@ -133,6 +140,25 @@ double rms(const std::vector<double>& a, const std::vector<double>& b) {
   return a.empty() ? 0.0 : std::sqrt(sum / static_cast<double>(a.size()));
 }
 
+// A row of NaN (a break in every curve) wherever the time column jumps by more than 1.5 times its
+// median step: the gaps of a recording, where identify differentiated the segments apart.
+void break_lines_at_gaps(PlotData& data) {
+  std::vector<double>& t = data.columns.front();
+  if (t.size() < 3) return;
+  std::vector<double> steps(t.size() - 1);
+  for (std::size_t k = 1; k < t.size(); ++k) steps[k - 1] = t[k] - t[k - 1];
+  std::nth_element(steps.begin(), steps.begin() + static_cast<std::ptrdiff_t>(steps.size() / 2), steps.end());
+  const double typical = steps[steps.size() / 2];
+  for (std::size_t k = t.size() - 1; k >= 1; --k) {
+    if (!(t[k] - t[k - 1] > 1.5 * typical)) continue;
+    const double middle = 0.5 * (t[k] + t[k - 1]);
+    for (std::size_t c = 0; c < data.columns.size(); ++c) {
+      auto& column = data.columns[c];
+      column.insert(column.begin() + static_cast<std::ptrdiff_t>(k), c == 0 ? middle : std::nan(""));
+    }
+  }
+}
+
 // Measured and predicted torques, and the residuals (prediction − measurement), of one log.
 std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string& prefix, const std::string& title) {
   const std::size_t models = p.models.size();
@@ -146,7 +172,8 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
       columns.push_back(std::move(residual));
     }
   }
-  const PlotData data = decimate_envelope(std::move(columns), kMaxPlotRows);
+  PlotData data = decimate_envelope(std::move(columns), kMaxPlotRows);
+  break_lines_at_gaps(data);
   std::string block_script;
   std::string block = prefix + "torques";  // a data block's name: letters, digits and underscores
   std::replace(block.begin(), block.end(), '-', '_');
@@ -242,7 +269,11 @@ Figure split_figure(const Json& report, const std::string& title) {
 std::vector<TorquePredictions> report_predictions(const Json& report, const fs::path& report_file) {
   const std::string source = report_file.string();
   const Mechanism mechanism = mechanism_of(report, source);
-  const LogReadOptions options = read_options_of(report, source);
+  LogReadOptions options = read_options_of(report, source);
+  if (report.contains("recording") && report["recording"].is_string()) {  // a recording: read through its map again
+    options.recording = std::make_shared<const RecordingMap>(
+        read_recording_map(locate_file(report["recording"].get<std::string>(), report_file, "the recording map it was read through")));
+  }
   const Json& models_json = member(report, "models", source);
   std::vector<ModelFit> models;
   for (const std::string& name : kModelOrder) {
