@@ -58,6 +58,7 @@ add_library(delta_sim STATIC
   delta/io/json_text.cpp
   delta/commands/plausibility.cpp
   delta/identify/recording.cpp
+  delta/sim/transmission.cpp
 )
 add_library(delta_sim::delta_sim ALIAS delta_sim)
 # No FMA contraction: the hot functions have an AVX2 clone beside the baseline one

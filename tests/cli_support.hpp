@@ -36,6 +36,25 @@ inline std::string slurp(const fs::path& file) {
   return buffer.str();
 }
 
+/// The named columns of each data row of a CSV with a header (a log), in the order named.
+inline std::vector<std::vector<double>> csv_columns(const fs::path& file, const std::vector<std::string>& names) {
+  std::ifstream in(file);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  for (std::stringstream s(line); std::getline(s, line, ',');) header.push_back(line);
+  std::vector<std::size_t> at;
+  for (const std::string& name : names) at.push_back(static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin()));
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::vector<double> v;
+    for (std::stringstream s(line); std::getline(s, line, ',');) v.push_back(std::stod(line));
+    std::vector<double>& row = rows.emplace_back();
+    for (std::size_t c : at) row.push_back(v.at(c));
+  }
+  return rows;
+}
+
 inline fs::path scratch(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("delta_sim_cli_test_" + name);
   fs::remove_all(dir);

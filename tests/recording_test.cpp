@@ -112,24 +112,10 @@ struct DeviceRecording {
 
   // Reads the log (t, theta1..3, tau1..3 by name) and writes the recording; returns the rows written.
   long write(const fs::path& log, const fs::path& recording) {
-    std::ifstream in(log);
-    std::string line;
-    std::getline(in, line);
-    std::vector<std::string> header;
-    for (std::stringstream s(line); std::getline(s, line, ',');) header.push_back(line);
-    const auto column = [&](const std::string& name) {
-      return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
-    };
     std::vector<std::array<double, 7>> rows;
-    while (std::getline(in, line)) {
-      std::vector<double> v;
-      for (std::stringstream s(line); std::getline(s, line, ',');) v.push_back(std::stod(line));
+    for (const std::vector<double>& v : test::csv_columns(log, {"t", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3"})) {
       std::array<double, 7> row{};
-      row[0] = v[column("t")];
-      for (int i = 0; i < 3; ++i) {
-        row[static_cast<std::size_t>(1 + i)] = v[column("theta" + std::to_string(i + 1))];
-        row[static_cast<std::size_t>(4 + i)] = v[column("tau" + std::to_string(i + 1))];
-      }
+      std::copy(v.begin(), v.end(), row.begin());
       rows.push_back(row);
     }
     for (int i = 0; i < 3; ++i) zero_theta[static_cast<std::size_t>(i)] = rows.front()[static_cast<std::size_t>(1 + i)];

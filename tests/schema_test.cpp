@@ -117,7 +117,7 @@ TEST(ConfigSchema, SchemaDefaultsAreTheLoadersDefaults) {
   expect_defaults(schema, schema["definitions"]["fourier"], fourier["trajectory"], "trajectory", checked);
   const Json p2p = read_config(Json::parse(R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1}, "duration": 1})"), "p2p", kSourceDir).resolved;
   expect_defaults(schema, schema["definitions"]["point_to_point"], p2p["trajectory"], "trajectory", checked);
-  EXPECT_EQ(checked, 62);  // every default in the schema (62 today: update when adding one)
+  EXPECT_EQ(checked, 63);  // every default in the schema (63 today: update when adding one)
 }
 
 // Schema ⊆ loader: a config that sets every key the schema lists loads without "unknown key".
@@ -143,6 +143,8 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
     (*model)["disk_inertia"] = 0.0016;
   }
   document["plant"]["actuator"]["torque_limit"] = 1.0;
+  document["plant"]["actuator"]["rotor_inertia"] = 2e-6;  // the transmission's rotor
+  document["plant"]["transmission"]["stiffness"] = 12500.0;
   document["controller"]["type"] = "virtual_wall";  // the wall is that controller's key
   document["controller"]["wall"]["point"] = {0.21, 0, 0};
   document["controller"]["wall"]["normal"] = {-1, 0, 0};

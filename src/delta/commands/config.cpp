@@ -118,6 +118,7 @@ ActuatorParameters read_actuator(JsonReader reader) {
   const Eigen::Vector3d ratio =
       reader.vector3("gear_ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
   a.rotor_inertia = rotor.cwiseProduct(ratio.cwiseAbs2());
+  a.gear_ratio = ratio;
   a.viscous_friction =
       reader.vector3("viscous_friction", Eigen::Vector3d::Zero(), Range::non_negative(), true);
   a.coulomb_friction =
@@ -493,6 +494,26 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
   scenario.plant.actuator = read_actuator(plant.object("actuator"));
   scenario.plant.integrator = read_integrator(plant.object("integrator"));
   const MujocoSettings mujoco = read_mujoco(plant.object("mujoco"));
+  if (plant.has("transmission")) {
+    JsonReader reader = plant.object("transmission");
+    Transmission& t = scenario.plant.transmission.emplace();
+    t.stiffness = reader.vector3("stiffness", Eigen::Vector3d::Zero(), Range::positive(), true);
+    t.damping = reader.vector3("damping", Eigen::Vector3d::Zero(), Range::non_negative(), true);
+    t.ratio = scenario.plant.actuator.gear_ratio;
+    reader.finish();
+    if (!(t.stiffness.array() > 0).all()) reader.fail("stiffness", "missing: the cable's torsional stiffness at the joint [N*m/rad]");
+    if (plant_type == "mujoco") {
+      plant.fail_value("model", plant_type, "has no cable transmission yet (plant.transmission needs rigid or lumped)");
+    }
+    if (!(scenario.plant.actuator.rotor_inertia.array() > 0).all()) {
+      throw InputError(source + ": plant.transmission: needs plant.actuator.rotor_inertia > 0 on every joint (the rotor "
+                                "is the body the cable joins to the arm)");
+    }
+    if (scenario.plant.integrator.method != IntegratorMethod::rk4) {
+      throw InputError(source + ": plant.transmission: needs plant.integrator.method rk4 (its substeps are chosen from "
+                                "the cable's fastest mode)");
+    }
+  }
   const bool hand_given = plant.has("hand");
   if (hand_given) {
     JsonReader hand = plant.object("hand");
@@ -609,6 +630,7 @@ SensorSettings read_sensors(JsonReader sensors) {
   s.velocity = sensors.text("velocity", "plant", {"plant", "difference"}) == "difference"
                    ? VelocitySource::difference
                    : VelocitySource::plant;
+  s.encoder_side = sensors.text("encoder_side", "joint", {"joint", "motor"}) == "motor" ? EncoderSide::motor : EncoderSide::joint;
   sensors.finish();
   return s;
 }

@@ -200,6 +200,13 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
   }
   summary["right_hand_side_evaluations"] = outcome.right_hand_side_evaluations;
   if (config.scenario.plant.mujoco) summary["constraint_violation_m"] = outcome.constraint_violation_m;
+  if (outcome.transmission) {
+    const auto& t = *outcome.transmission;
+    summary["transmission"] = {{"natural_frequency_hz", t.natural_frequencies_hz[0]},
+                               {"natural_frequencies_hz", {t.natural_frequencies_hz[0], t.natural_frequencies_hz[1], t.natural_frequencies_hz[2]}},
+                               {"substeps", t.substeps},
+                               {"max_twist_rad", t.max_twist_rad}};
+  }
   if (log) {
     summary["log"] = {{"file", log_file_name(config.output)}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};
   } else {

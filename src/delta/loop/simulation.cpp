@@ -9,6 +9,7 @@
 
 #include "delta/errors.hpp"
 #include "delta/loop/plant_stepper.hpp"
+#include "delta/sim/transmission.hpp"
 #include "delta/io/interrupt.hpp"
 
 namespace delta {
@@ -30,14 +31,18 @@ class Sensors {
       : settings_(settings), rng_(settings.seed),
         correlation_(settings.tau_noise_correlation_time_s > 0 ? std::exp(-row_period_s / settings.tau_noise_correlation_time_s) : 0.0) {}
 
-  Eigen::Vector3d angle(const Eigen::Vector3d& theta) {
+  // θ as the encoder reports it; `ratio` the turns of its shaft per turn of the joint (n for a
+  // motor-side encoder, 1 at the joint): a count is 2π / (counts · ratio) of the joint.
+  Eigen::Vector3d angle(const Eigen::Vector3d& theta, const Eigen::Vector3d& ratio = Eigen::Vector3d::Ones()) {
     Eigen::Vector3d sensed = theta;
     if (settings_.theta_noise_std > 0) {
       for (int i = 0; i < 3; ++i) sensed[i] += settings_.theta_noise_std * normal_(rng_);
     }
     if (settings_.encoder_counts_per_rev > 0) {
-      const double count = 2.0 * std::numbers::pi / static_cast<double>(settings_.encoder_counts_per_rev);
-      for (int i = 0; i < 3; ++i) sensed[i] = count * std::round(sensed[i] / count);
+      for (int i = 0; i < 3; ++i) {
+        const double count = 2.0 * std::numbers::pi / (static_cast<double>(settings_.encoder_counts_per_rev) * ratio[i]);
+        sensed[i] = count * std::round(sensed[i] / count);
+      }
     }
     return sensed;
   }
@@ -201,6 +206,10 @@ class ContactTracker {
 // fell towards 0 and rises again says the same.
 class SingularityWatch {
  public:
+  // `compliant`: a plant whose arms start moving behind a transmission (sim/transmission.hpp),
+  // so that over the first tick the platform's path is not the trapezoid rule's (it starts as t³
+  // or slower); there a first-tick crossing needs a pose already near singular.
+  explicit SingularityWatch(bool compliant = false) : compliant_(compliant) {}
   // Tick k's true chain: the last tick's |det A|/L³ if the platform crossed since it, else -1.
   double crossed(long k, const ChainState& truth, double period) {
     double crossing = -1;
@@ -210,8 +219,9 @@ class SingularityWatch {
       const double travelled = 0.5 * period * (previous_velocity_.norm() + truth.velocity.norm()) + 1e-9;
       const double extrapolated = 2 * previous_measure_ - measure_before_;  // linear, from the two last ticks
       const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure_;
-      const bool could_cross = k == 1 || previous_measure_ < kNearSingular ||
-                               previous_measure_ < kCrossingReach * std::abs(previous_measure_ - measure_before_);
+      const bool could_cross = k == 1 ? !compliant_ || previous_measure_ < kNearSingular
+                                      : previous_measure_ < kNearSingular ||
+                                            previous_measure_ < kCrossingReach * std::abs(previous_measure_ - measure_before_);
       if (could_cross && (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled))) {
         crossing = previous_measure_;
       }
@@ -233,6 +243,7 @@ class SingularityWatch {
   static constexpr double kNearSingular = 0.02;
   Eigen::Vector3d previous_position_ = Eigen::Vector3d::Zero(), previous_velocity_ = Eigen::Vector3d::Zero();  // W
   double previous_measure_ = 0, measure_before_ = 0;  // |det A|/L³ at the last two ticks
+  bool compliant_ = false;
 };
 
 bool finite(const PlantState& state) {
@@ -417,9 +428,18 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   }
   OdeintStepper native(plant);  // on the stack: a run of the native plant allocates nothing
   const std::unique_ptr<PlantStepper> mujoco = plant.mujoco ? make_plant_stepper(plant, state) : nullptr;
-  PlantStepper* const integrator = mujoco ? mujoco.get() : &native;
+  std::unique_ptr<CableStepper> cable;
+  if (plant.transmission) {
+    cable = std::make_unique<CableStepper>(plant, state, period);
+    outcome.transmission.emplace();
+    outcome.transmission->substeps = cable->substeps();
+    outcome.transmission->natural_frequencies_hz =
+        transmission_frequencies_hz(plant, evaluate_chain(geometry, scenario.initial.theta));
+  }
+  PlantStepper* const integrator = cable ? cable.get() : mujoco ? mujoco.get() : &native;
+  const bool motor_side = scenario.sensors.encoder_side == EncoderSide::motor;
   Eigen::Vector3d previous_sensed = scenario.initial.theta;
-  SingularityWatch singularity;
+  SingularityWatch singularity(plant.transmission.has_value());
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
   const bool contact_columns = logs_contact(scenario);
@@ -449,8 +469,10 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       // Sense.
       const ChainState* sensed_state = &truth;  // ideal sensors: the truth itself, no copy
       if (!scenario.sensors.ideal()) {
-        const Eigen::Vector3d sensed = sensors.angle(theta);
-        Eigen::Vector3d sensed_rate = dtheta;
+        // A motor-side encoder reads φ = θ_m / n (θ itself when the transmission is rigid).
+        const Eigen::Vector3d sensed = motor_side ? sensors.angle(cable ? cable->motor_angle() : theta, plant.actuator.gear_ratio)
+                                                  : sensors.angle(theta);
+        Eigen::Vector3d sensed_rate = motor_side && cable ? cable->motor_rate() : dtheta;
         if (scenario.sensors.velocity == VelocitySource::difference) {
           sensed_rate = first_tick ? scenario.initial.dtheta : Eigen::Vector3d((sensed - previous_sensed) / period);
         }
@@ -517,6 +539,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
   outcome.constraint_violation_m = integrator->constraint_violation_m();
+  if (cable) outcome.transmission->max_twist_rad = cable->max_twist_rad();
   finish_rms(outcome.metrics, sum_squares, settled_sum_squares);
   return outcome;
 }

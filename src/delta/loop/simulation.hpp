@@ -33,8 +33,10 @@ struct SensorSettings {
   long encoder_counts_per_rev = 0;  // 0: no quantization; else θ is rounded to 2π/counts
   std::uint64_t seed = 1;           // same seed, same log, bit for bit
   VelocitySource velocity = VelocitySource::plant;
+  EncoderSide encoder_side = EncoderSide::joint;
   bool ideal() const {
-    return theta_noise_std == 0 && encoder_counts_per_rev == 0 && velocity == VelocitySource::plant;
+    return theta_noise_std == 0 && encoder_counts_per_rev == 0 && velocity == VelocitySource::plant &&
+           encoder_side == EncoderSide::joint;
   }
 };
 
@@ -155,6 +157,14 @@ struct RunOutcome {
   ContactMetrics contact;
   long right_hand_side_evaluations = 0;
   double constraint_violation_m = 0;  // a constraint-based plant's (MuJoCo) largest loop-closure error
+  /// With plant.transmission: the cable's modes at the initial pose (sim/transmission.hpp), the
+  /// RK4 substeps they needed, and the largest twist |φ − θ| reached.
+  struct Transmission {
+    Eigen::Vector3d natural_frequencies_hz = Eigen::Vector3d::Zero();
+    int substeps = 0;
+    double max_twist_rad = 0;
+  };
+  std::optional<Transmission> transmission;
   /// "ok", "failed" or "interrupted" (summary.json's status).
   const char* status() const { return interrupted_by ? "interrupted" : ok ? "ok" : "failed"; }
 };

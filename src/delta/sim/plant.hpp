@@ -62,9 +62,23 @@ struct Hand {
 /// The force the hand applies to the handle [N], W, at the chain's state and time t [s].
 Eigen::Vector3d hand_force(const Hand& hand, const Geometry& geometry, const ChainState& chain, double t);
 
+/// A compliant transmission between each motor and its arm (config plant.transmission;
+/// sim/transmission.hpp has the equations). Per joint.
+struct Transmission {
+  Eigen::Vector3d stiffness = Eigen::Vector3d::Zero();  // k [N·m/rad], torsional, at the joint
+  Eigen::Vector3d damping = Eigen::Vector3d::Zero();    // c [N·m·s/rad], at the joint
+  Eigen::Vector3d ratio = Eigen::Vector3d::Ones();      // n = θ_m / θ (plant.actuator.gear_ratio)
+};
+
+enum class EncoderSide {
+  joint,  // the encoder reads the arm's angle θ
+  motor,  // it reads the motor's, θ_m = n φ: the arm's angle as the controller sees it is φ
+};
+
 struct Plant {
   DynamicModel model;  // the rigid-body model (for a MuJoCo plant: its geometry, and a reference)
   ActuatorParameters actuator;
+  std::optional<Transmission> transmission;  // unset: the motors drive the joints rigidly
   IntegratorSettings integrator;
   std::optional<MujocoMechanism> mujoco;  // set: MuJoCo integrates the plant, not Odeint
   std::optional<Hand> hand;               // set: a hand holds the handle (native plant only)

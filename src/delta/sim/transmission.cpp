@@ -1,0 +1,119 @@
+// A compliant cable transmission (transmission.hpp, docs/model.md §2d).
+#include "delta/sim/transmission.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include <Eigen/Eigenvalues>
+
+#include "delta/errors.hpp"
+#include "delta/model/kinematics.hpp"
+
+namespace delta {
+
+namespace {
+
+// ω_max h at most this (RK4 on an oscillator: phase error about (ωh)⁴/120 a step).
+constexpr double kStepPerRadian = 0.2;
+
+}  // namespace
+
+Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState& chain) {
+  if (!plant.transmission) throw InputError("transmission_frequencies_hz: the plant has no transmission");
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  Matrix6 mass = Matrix6::Zero(), stiffness = Matrix6::Zero();
+  Eigen::Matrix3d joint = mass_matrix(plant.model, chain);
+  if (plant.hand) joint += plant.hand->mass_kg * chain.jacobian.transpose() * chain.jacobian;
+  mass.topLeftCorner<3, 3>() = joint;
+  mass.bottomRightCorner<3, 3>() = plant.actuator.rotor_inertia.asDiagonal();
+  const Eigen::Matrix3d k = plant.transmission->stiffness.asDiagonal();
+  stiffness << k, -k, -k, k;
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6> modes(stiffness, mass, Eigen::EigenvaluesOnly);
+  Eigen::Vector3d hz;
+  for (int i = 0; i < 3; ++i) hz[i] = std::sqrt(std::max(0.0, modes.eigenvalues()[3 + i])) / (2 * std::numbers::pi);
+  return hz;
+}
+
+int transmission_substeps(const Plant& plant, const ChainState& chain, double period_s) {
+  const double fastest = 2 * std::numbers::pi * transmission_frequencies_hz(plant, chain)[2];  // [rad/s]
+  const double needed = std::ceil(fastest * period_s / kStepPerRadian);
+  if (!(needed < 1e7)) {
+    throw InputError("plant.transmission: its fastest mode (" + std::to_string(fastest / (2 * std::numbers::pi)) +
+                     " Hz) needs more than 10^7 RK4 substeps a control period; lower plant.transmission.stiffness");
+  }
+  return std::max(plant.integrator.substeps, static_cast<int>(needed));
+}
+
+CableStepper::CableStepper(const Plant& plant, const PlantState& initial, double period_s)
+    : joint_(plant), motor_(plant.actuator), transmission_(*plant.transmission) {
+  joint_.actuator = ActuatorParameters{};  // the rotor and its friction are the motor's
+  joint_.transmission.reset();
+  joint_.actuator.torque_limit = plant.actuator.torque_limit;
+  std::copy(initial.begin(), initial.end(), x_.begin());
+  for (int i = 0; i < 3; ++i) {
+    x_[static_cast<std::size_t>(6 + i)] = initial[static_cast<std::size_t>(i)];
+    x_[static_cast<std::size_t>(9 + i)] = initial[static_cast<std::size_t>(3 + i)];
+  }
+  const Eigen::Vector3d theta(initial[0], initial[1], initial[2]);
+  substeps_ = transmission_substeps(plant, evaluate_chain(plant.model.geometry, theta), period_s);
+}
+
+void CableStepper::set_motor(const Eigen::Vector3d& angle, const Eigen::Vector3d& rate) {
+  for (int i = 0; i < 3; ++i) {
+    x_[static_cast<std::size_t>(6 + i)] = angle[i];
+    x_[static_cast<std::size_t>(9 + i)] = rate[i];
+  }
+}
+
+Eigen::Vector3d CableStepper::cable_torque() const {
+  Eigen::Vector3d tau;
+  for (std::size_t i = 0; i < 3; ++i) {
+    tau[static_cast<int>(i)] = transmission_.stiffness[static_cast<int>(i)] * (x_[6 + i] - x_[i]) +
+                               transmission_.damping[static_cast<int>(i)] * (x_[9 + i] - x_[3 + i]);
+  }
+  return tau;
+}
+
+Eigen::Vector3d CableStepper::acceleration(const ChainState& chain, const Eigen::Vector3d& /*applied_torque*/, double t) {
+  return forward_dynamics(joint_, chain, cable_torque(), t);
+}
+
+void CableStepper::derivative(const State& x, const Eigen::Vector3d& torque, double t, State& dx) {
+  ++evaluations_;
+  const Eigen::Vector3d theta(x[0], x[1], x[2]), dtheta(x[3], x[4], x[5]);
+  const Eigen::Vector3d phi(x[6], x[7], x[8]), dphi(x[9], x[10], x[11]);
+  const Eigen::Vector3d cable =
+      transmission_.stiffness.cwiseProduct(phi - theta) + transmission_.damping.cwiseProduct(dphi - dtheta);
+  const ChainState chain = evaluate_chain(joint_.model.geometry, theta, dtheta);
+  const Eigen::Vector3d ddtheta = forward_dynamics(joint_, chain, cable, t);
+  const Eigen::Vector3d ddphi = (torque - cable - friction_torque(motor_, dphi)).cwiseQuotient(motor_.rotor_inertia);
+  for (std::size_t i = 0; i < 3; ++i) {
+    dx[i] = x[3 + i];
+    dx[3 + i] = ddtheta[static_cast<int>(i)];
+    dx[6 + i] = x[9 + i];
+    dx[9 + i] = ddphi[static_cast<int>(i)];
+  }
+}
+
+void CableStepper::advance(PlantState& state, const Eigen::Vector3d& applied_torque, double start_s, double period_s,
+                           const PeriodStart& /*known*/) {
+  std::copy(state.begin(), state.end(), x_.begin());
+  const double h = period_s / substeps_;
+  State k1, k2, k3, k4, stage;
+  for (int s = 0; s < substeps_; ++s) {
+    const double t = start_s + s * h;
+    derivative(x_, applied_torque, t, k1);
+    for (std::size_t i = 0; i < 12; ++i) stage[i] = x_[i] + 0.5 * h * k1[i];
+    derivative(stage, applied_torque, t + 0.5 * h, k2);
+    for (std::size_t i = 0; i < 12; ++i) stage[i] = x_[i] + 0.5 * h * k2[i];
+    derivative(stage, applied_torque, t + 0.5 * h, k3);
+    for (std::size_t i = 0; i < 12; ++i) stage[i] = x_[i] + h * k3[i];
+    derivative(stage, applied_torque, t + h, k4);
+    for (std::size_t i = 0; i < 12; ++i) x_[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
+    for (std::size_t i = 0; i < 3; ++i) max_twist_rad_ = std::max(max_twist_rad_, std::abs(x_[6 + i] - x_[i]));
+  }
+  std::copy(x_.begin(), x_.begin() + 6, state.begin());
+}
+
+}  // namespace delta

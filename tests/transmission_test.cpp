@@ -1,0 +1,169 @@
+// The compliant cable transmission (sim/transmission.hpp, docs/model.md §2d): its stiff limit is
+// today's plant with the rotor as armature, its free vibration is the two-mass oscillator's and
+// the linearised model's, and without damping or friction it conserves energy to RK4's order.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/sim/transmission.hpp"
+
+namespace delta {
+namespace {
+
+namespace fs = std::filesystem;
+using Json = nlohmann::json;
+
+// Reflected rotor n² J_m = 20² · 2e-6 = 8e-4 kg·m² on each joint, as in docs/model.md §2d.
+const std::vector<std::string> kRotor = {"plant.actuator.rotor_inertia=0.000002", "plant.actuator.gear_ratio=20"};
+
+Plant plant_with(std::vector<std::string> overrides) {
+  overrides.insert(overrides.end(), kRotor.begin(), kRotor.end());
+  return load_config(test::kSourceDir / "data/paper.json", overrides).scenario.plant;
+}
+
+// theta1..3 of each row of a run's log.
+std::vector<Eigen::Vector3d> logged_angles(const fs::path& log) {
+  std::vector<Eigen::Vector3d> angles;
+  for (const std::vector<double>& row : test::csv_columns(log, {"theta1", "theta2", "theta3"})) angles.emplace_back(row[0], row[1], row[2]);
+  return angles;
+}
+
+TEST(Transmission, AStiffCableIsTodaysPlantWithTheRotorAsArmature) {
+  const fs::path dir = test::scratch("transmission-stiff");
+  std::string common = " --set duration=0.05 -q";
+  for (const std::string& o : kRotor) common += " --set " + o;
+  test::Result r = test::run("run " + test::kPaper + common + " --out " + (dir / "gear").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run("run " + test::kPaper + common + " --set 'plant.transmission={\"stiffness\":1e9}' --out " + (dir / "cable").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto gear = logged_angles(dir / "gear/log.csv"), cable = logged_angles(dir / "cable/log.csv");
+  ASSERT_EQ(gear.size(), cable.size());
+  double largest = 0;
+  for (std::size_t k = 0; k < gear.size(); ++k) largest = std::max(largest, (gear[k] - cable[k]).cwiseAbs().maxCoeff());
+  EXPECT_LT(largest, 1e-6) << "rad";
+  const Json summary = Json::parse(test::slurp(dir / "cable/summary.json"));
+  // The twist is the torque over k: at most a few N·m / 1e9.
+  EXPECT_LT(summary["transmission"]["max_twist_rad"].get<double>(), 1e-8);
+  EXPECT_GT(summary["transmission"]["substeps"].get<int>(), 1000);
+}
+
+// Zero crossings of a sampled signal, linearly interpolated [s].
+std::vector<double> crossings(const std::vector<double>& t, const std::vector<double>& x) {
+  std::vector<double> at;
+  for (std::size_t k = 1; k < x.size(); ++k) {
+    if ((x[k - 1] < 0) != (x[k] < 0)) at.push_back(t[k - 1] + (t[k] - t[k - 1]) * x[k - 1] / (x[k - 1] - x[k]));
+  }
+  return at;
+}
+
+TEST(Transmission, FreeVibrationIsTheTwoMassOscillatorsAndTheLinearisedModels) {
+  // Gravity off, no torque, the symmetric pose; every motor turned 1e-5 rad ahead of its arm.
+  // By symmetry the arms and the rotors then move as one two-mass oscillator per joint: arm
+  // inertia m_s = 1ᵀ M 1 / 3 (M the mechanism's joint mass matrix), rotor J_r, cable k:
+  // ω² = k (1/m_s + 1/J_r).
+  const double k = 12500, rotor = 8e-4, period = 1e-5;
+  const Plant plant = plant_with({"gravity=0", "plant.transmission.stiffness=12500"});
+  const Eigen::Vector3d theta = Eigen::Vector3d::Constant(0.35);
+  const ChainState chain = evaluate_chain(plant.model.geometry, theta);
+  const Eigen::Matrix3d mass = mass_matrix(plant.model, chain);
+  const double arm = Eigen::Vector3d::Ones().dot(mass * Eigen::Vector3d::Ones()) / 3;
+  const double two_mass_hz = std::sqrt(k * (1 / arm + 1 / rotor)) / (2 * std::numbers::pi);
+  // One of the linearised model's three modes is that one (the other two: a degenerate pair).
+  const Eigen::Vector3d modes = transmission_frequencies_hz(plant, chain);
+  EXPECT_NEAR((modes.array() - two_mass_hz).abs().minCoeff() / two_mass_hz, 0, 1e-9) << modes.transpose() << " vs " << two_mass_hz;
+  PlantState state{};
+  for (int i = 0; i < 3; ++i) state[static_cast<std::size_t>(i)] = theta[i];
+  CableStepper stepper(plant, state, period);
+  stepper.set_motor(theta + Eigen::Vector3d::Constant(1e-5), Eigen::Vector3d::Zero());
+  std::vector<double> t, twist;
+  for (int n = 0; n < 4000; ++n) {
+    t.push_back(n * period);
+    twist.push_back(stepper.motor_angle()[0] - state[0]);
+    stepper.advance(state, Eigen::Vector3d::Zero(), n * period, period, {});
+  }
+  const std::vector<double> zero = crossings(t, twist);
+  ASSERT_GE(zero.size(), 20u);
+  const double simulated_hz = 0.5 * static_cast<double>(zero.size() - 1) / (zero.back() - zero.front());
+  EXPECT_NEAR(simulated_hz / two_mass_hz, 1, 0.01) << simulated_hz << " Hz simulated, " << two_mass_hz << " Hz two-mass";
+  // The arms moved alike (the symmetric mode alone).
+  EXPECT_NEAR(state[0], state[1], 1e-12);
+  EXPECT_NEAR(state[0], state[2], 1e-12);
+}
+
+// Kinetic and potential energy of the arms and rotors, and the cable's spring [J].
+double total_energy(const Plant& plant, const PlantState& state, const CableStepper& stepper) {
+  const Eigen::Vector3d theta(state[0], state[1], state[2]), dtheta(state[3], state[4], state[5]);
+  const ChainState chain = evaluate_chain(plant.model.geometry, theta, dtheta);
+  const Eigen::Vector3d twist = stepper.motor_angle() - theta, rate = stepper.motor_rate();
+  return kinetic_energy(plant.model, chain) + potential_energy(plant.model, chain) +
+         0.5 * plant.actuator.rotor_inertia.dot(rate.cwiseAbs2()) + 0.5 * plant.transmission->stiffness.dot(twist.cwiseAbs2());
+}
+
+TEST(Transmission, WithoutDampingOrFrictionEnergyIsConservedToRk4sOrder) {
+  const Plant plant = plant_with({"plant.transmission.stiffness=12500"});
+  const auto drift = [&](int substeps) {
+    Plant p = plant;
+    p.integrator.substeps = substeps;
+    PlantState state{0.3, 0.35, 0.4, 0, 0, 0};
+    CableStepper stepper(p, state, 1e-3);
+    stepper.set_motor(Eigen::Vector3d(0.31, 0.34, 0.4), Eigen::Vector3d::Zero());
+    const double start = total_energy(p, state, stepper);
+    double largest = 0;
+    for (int n = 0; n < 200; ++n) {  // gravity swings the arms for 0.2 s, the cable rings
+      stepper.advance(state, Eigen::Vector3d::Zero(), n * 1e-3, 1e-3, {});
+      largest = std::max(largest, std::abs(total_energy(p, state, stepper) - start));
+    }
+    return largest / std::abs(start);
+  };
+  // 40 substeps a millisecond put the fastest mode at ω h = 0.11: RK4 loses about (ω h)⁶/72 of
+  // the oscillation's energy a step.
+  const double coarse = drift(40), fine = drift(80), finest = drift(160);
+  EXPECT_LT(coarse, 1e-3);
+  EXPECT_LT(finest, 1e-6);
+  // RK4's order in an oscillator's energy: (ω h)⁶ a step, h⁵ over a fixed time, so half the step
+  // loses 1/32 as much (measured: 1.54e-4, 4.81e-6, 1.5e-7).
+  EXPECT_GT(coarse / fine, 24) << coarse << " " << fine;
+  EXPECT_LT(coarse / fine, 40) << coarse << " " << fine;
+  EXPECT_GT(fine / finest, 24) << fine << " " << finest;
+  EXPECT_LT(fine / finest, 40) << fine << " " << finest;
+}
+
+TEST(Transmission, TheConfigIsCheckedAndTheSummarySaysTheModes) {
+  const fs::path dir = test::scratch("transmission-config");
+  std::string rotor;
+  for (const std::string& o : kRotor) rotor += " --set " + o;
+  // No rotor: no body for the cable to join.
+  test::Result r = test::run("validate " + test::kPaper + " --set plant.transmission.stiffness=12500", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("plant.transmission: needs plant.actuator.rotor_inertia > 0"), std::string::npos) << r.err;
+  r = test::run("validate " + test::kPaper + rotor + " --set plant.transmission.stiffness=12500 --set plant.integrator.method=dopri5", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("needs plant.integrator.method rk4"), std::string::npos) << r.err;
+  r = test::run("validate " + test::kPaper + rotor + " --set plant.transmission.stiffness=-1", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("plant.transmission.stiffness"), std::string::npos) << r.err;
+  // A run: the modes at the initial pose, the substeps they need, the twist.
+  r = test::run("run " + test::kPaper + rotor + " --set plant.transmission.stiffness=12500 --set duration=0.2 -q --out " +
+                    (dir / "run").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json t = Json::parse(test::slurp(dir / "run/summary.json"))["transmission"];
+  const double fastest = t["natural_frequencies_hz"][2];
+  EXPECT_EQ(t["substeps"].get<int>(), static_cast<int>(std::ceil(2 * std::numbers::pi * fastest * 1e-3 / 0.2)));
+  EXPECT_GT(t["natural_frequency_hz"].get<double>(), 500);  // the cable's 12500 N·m/rad on 8e-4 kg·m² alone: 629 Hz
+  EXPECT_GT(t["max_twist_rad"].get<double>(), 1e-5);
+  // A motor-side encoder on a run: accepted, and the controller sees the motor's angle.
+  r = test::run("run " + test::kPaper + rotor + " --set plant.transmission.stiffness=12500 --set sensors.encoder_side=motor "
+                "--set sensors.encoder_counts_per_rev=4096 --set duration=0.2 -q --out " + (dir / "motor").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+}
+
+}  // namespace
+}  // namespace delta
