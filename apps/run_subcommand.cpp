@@ -92,6 +92,16 @@ void print_run_report(const delta::LoadedConfig& config, const delta::RunReport&
   std::printf("  peak |torque|: %.4g %.4g %.4g N*m\n", m.max_abs_torque[0], m.max_abs_torque[1],
               m.max_abs_torque[2]);
   if (config.scenario.controller.type == delta::ControllerType::virtual_wall) print_wall_report(config, outcome.contact);
+  if (const auto& t = outcome.transmission) {
+    std::printf("  cable: modes %.4g, %.4g, %.4g Hz at the start (%d RK4 substeps a tick), largest twist %.3g rad\n",
+                t->natural_frequencies_hz[0], t->natural_frequencies_hz[1], t->natural_frequencies_hz[2], t->substeps,
+                t->max_twist_rad);
+    if (t->slip_time_s > 0) {
+      std::printf("  warning: the cable slipped on the pinion from t = %.4g s, for %.4g s in all, by up to %.3g rad at the joint "
+                  "(grip %.4g N*m: raise plant.transmission.pretension or wraps)\n",
+                  t->first_slip_s, t->slip_time_s, t->max_slip_rad, t->grip_torque_Nm);
+    }
+  }
   std::printf("  wrote %s, summary.json and config.json beside it\n", report.log_file.string().c_str());
 }
 

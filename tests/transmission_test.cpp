@@ -136,6 +136,36 @@ TEST(Transmission, WithoutDampingOrFrictionEnergyIsConservedToRk4sOrder) {
   EXPECT_LT(fine / finest, 40) << fine << " " << finest;
 }
 
+TEST(Transmission, TheCableSlipsWhenAndOnlyWhenItsTorqueReachesTheCapstansGrip) {
+  // A constant torque from rest, gravity off: the cable's torque rings up to about twice the
+  // static share. With a grip below that, the first slip is at the first step where the same
+  // motion without a grip exceeds it (the two are the same motion, bit for bit, until then).
+  Plant free = plant_with({"gravity=0", "plant.transmission.stiffness=12500"});
+  Plant gripped = plant_with({"gravity=0", "plant.transmission={\"stiffness\":12500,\"pretension\":2,\"wraps\":2,\"friction_coefficient\":0.15}"});
+  const double grip = 2 * 0.12 * 2 * std::tanh(0.15 * std::numbers::pi * 2);
+  EXPECT_NEAR(gripped.transmission->grip_torque_Nm, grip, 1e-12);
+  const double step = 2e-5;  // one RK4 substep a call
+  const PlantState start{0.35, 0.35, 0.35, 0, 0, 0};
+  PlantState a = start, b = start;
+  CableStepper without(free, a, step), with(gripped, b, step);
+  ASSERT_EQ(without.substeps(), 1);
+  ASSERT_EQ(with.substeps(), 1);
+  const Eigen::Vector3d torque(0.6, 0.0, 0.0);  // joint 1 only
+  double exceeds = std::nan("");
+  for (int n = 0; n < 2000; ++n) {
+    without.advance(a, torque, n * step, step, {});
+    with.advance(b, torque, n * step, step, {});
+    if (std::isnan(exceeds) && std::abs(without.cable_torque()[0]) > grip) exceeds = (n + 1) * step;
+  }
+  ASSERT_FALSE(std::isnan(exceeds)) << "the free cable never reached the grip " << grip;
+  EXPECT_NEAR(with.first_slip_s(), exceeds, 1e-12);
+  EXPECT_GT(with.slip_time_s(), 0);
+  EXPECT_GT(with.max_slip_rad(), 0);
+  EXPECT_LE(with.cable_torque().cwiseAbs().maxCoeff(), grip * (1 + 1e-12));  // never more than the grip
+  EXPECT_TRUE(std::isnan(without.first_slip_s()));
+  EXPECT_EQ(without.slip_time_s(), 0);
+}
+
 TEST(Transmission, TheConfigIsCheckedAndTheSummarySaysTheModes) {
   const fs::path dir = test::scratch("transmission-config");
   std::string rotor;
@@ -159,6 +189,17 @@ TEST(Transmission, TheConfigIsCheckedAndTheSummarySaysTheModes) {
   EXPECT_EQ(t["substeps"].get<int>(), static_cast<int>(std::ceil(2 * std::numbers::pi * fastest * 1e-3 / 0.2)));
   EXPECT_GT(t["natural_frequency_hz"].get<double>(), 500);  // the cable's 12500 N·m/rad on 8e-4 kg·m² alone: 629 Hz
   EXPECT_GT(t["max_twist_rad"].get<double>(), 1e-5);
+  EXPECT_TRUE(t["first_slip_s"].is_null());
+  EXPECT_TRUE(t["grip_torque_Nm"].is_null());
+  // The paper's start asks for more than a weak capstan grips: slip, said in the summary and on the console.
+  r = test::run("run " + test::kPaper + rotor + " --set 'plant.transmission={\"stiffness\":12500,\"pretension\":20,\"wraps\":3,"
+                "\"friction_coefficient\":0.15}' --set duration=0.5 --out " + (dir / "slip").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("warning: the cable slipped on the pinion from t = "), std::string::npos) << r.out;
+  const Json slip = Json::parse(test::slurp(dir / "slip/summary.json"))["transmission"];
+  EXPECT_NEAR(slip["grip_torque_Nm"].get<double>(), 2 * 0.12 * 20 * std::tanh(0.15 * std::numbers::pi * 3), 1e-9);
+  EXPECT_GT(slip["slip_time_s"].get<double>(), 0);
+  EXPECT_LT(slip["first_slip_s"].get<double>(), 0.01);
   // A motor-side encoder on a run: accepted, and the controller sees the motor's angle.
   r = test::run("run " + test::kPaper + rotor + " --set plant.transmission.stiffness=12500 --set sensors.encoder_side=motor "
                 "--set sensors.encoder_counts_per_rev=4096 --set duration=0.2 -q --out " + (dir / "motor").string(), dir);

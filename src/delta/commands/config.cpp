@@ -500,6 +500,14 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
     t.stiffness = reader.vector3("stiffness", Eigen::Vector3d::Zero(), Range::positive(), true);
     t.damping = reader.vector3("damping", Eigen::Vector3d::Zero(), Range::non_negative(), true);
     t.ratio = scenario.plant.actuator.gear_ratio;
+    // The capstan's grip: all three keys, or none (a cable that never slips).
+    const bool grip = reader.has("pretension") || reader.has("wraps") || reader.has("friction_coefficient");
+    if (grip) {
+      const double pretension = reader.required_number("pretension", Range::positive());
+      const double wraps = reader.required_number("wraps", Range::positive());
+      const double mu = reader.required_number("friction_coefficient", Range::positive());
+      t.grip_torque_Nm = 2 * geometry.disk_radius * pretension * std::tanh(mu * std::numbers::pi * wraps);
+    }
     reader.finish();
     if (!(t.stiffness.array() > 0).all()) reader.fail("stiffness", "missing: the cable's torsional stiffness at the joint [N*m/rad]");
     if (plant_type == "mujoco") {

@@ -205,7 +205,11 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
     summary["transmission"] = {{"natural_frequency_hz", t.natural_frequencies_hz[0]},
                                {"natural_frequencies_hz", {t.natural_frequencies_hz[0], t.natural_frequencies_hz[1], t.natural_frequencies_hz[2]}},
                                {"substeps", t.substeps},
-                               {"max_twist_rad", t.max_twist_rad}};
+                               {"max_twist_rad", t.max_twist_rad},
+                               {"grip_torque_Nm", std::isfinite(t.grip_torque_Nm) ? nlohmann::json(t.grip_torque_Nm) : nlohmann::json(nullptr)},
+                               {"slip_time_s", t.slip_time_s},
+                               {"first_slip_s", std::isnan(t.first_slip_s) ? nlohmann::json(nullptr) : nlohmann::json(t.first_slip_s)},
+                               {"max_slip_rad", t.max_slip_rad}};
   }
   if (log) {
     summary["log"] = {{"file", log_file_name(config.output)}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};

@@ -539,7 +539,13 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
   outcome.constraint_violation_m = integrator->constraint_violation_m();
-  if (cable) outcome.transmission->max_twist_rad = cable->max_twist_rad();
+  if (cable) {
+    outcome.transmission->max_twist_rad = cable->max_twist_rad();
+    outcome.transmission->grip_torque_Nm = plant.transmission->grip_torque_Nm;
+    outcome.transmission->slip_time_s = cable->slip_time_s();
+    outcome.transmission->first_slip_s = cable->first_slip_s();
+    outcome.transmission->max_slip_rad = cable->max_slip_rad();
+  }
   finish_rms(outcome.metrics, sum_squares, settled_sum_squares);
   return outcome;
 }

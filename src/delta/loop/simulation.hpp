@@ -163,6 +163,8 @@ struct RunOutcome {
     Eigen::Vector3d natural_frequencies_hz = Eigen::Vector3d::Zero();
     int substeps = 0;
     double max_twist_rad = 0;
+    double grip_torque_Nm = 0;  // infinite: no pretension given
+    double slip_time_s = 0, first_slip_s = 0, max_slip_rad = 0;  // first_slip_s NaN: none
   };
   std::optional<Transmission> transmission;
   /// "ok", "failed" or "interrupted" (summary.json's status).

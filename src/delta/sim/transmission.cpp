@@ -66,14 +66,22 @@ void CableStepper::set_motor(const Eigen::Vector3d& angle, const Eigen::Vector3d
   }
 }
 
-Eigen::Vector3d CableStepper::cable_torque() const {
+namespace {
+
+// τ_c [N·m] of state x with the slip s: spring and damper, held within ±grip.
+Eigen::Vector3d transmitted(const Transmission& t, const double* x, const Eigen::Vector3d& slip) {
   Eigen::Vector3d tau;
-  for (std::size_t i = 0; i < 3; ++i) {
-    tau[static_cast<int>(i)] = transmission_.stiffness[static_cast<int>(i)] * (x_[6 + i] - x_[i]) +
-                               transmission_.damping[static_cast<int>(i)] * (x_[9 + i] - x_[3 + i]);
+  for (int i = 0; i < 3; ++i) {
+    const std::size_t j = static_cast<std::size_t>(i);
+    tau[i] = t.stiffness[i] * (x[6 + j] - x[j] - slip[i]) + t.damping[i] * (x[9 + j] - x[3 + j]);
+    tau[i] = std::clamp(tau[i], -t.grip_torque_Nm, t.grip_torque_Nm);
   }
   return tau;
 }
+
+}  // namespace
+
+Eigen::Vector3d CableStepper::cable_torque() const { return transmitted(transmission_, x_.data(), slip_); }
 
 Eigen::Vector3d CableStepper::acceleration(const ChainState& chain, const Eigen::Vector3d& /*applied_torque*/, double t) {
   return forward_dynamics(joint_, chain, cable_torque(), t);
@@ -82,9 +90,8 @@ Eigen::Vector3d CableStepper::acceleration(const ChainState& chain, const Eigen:
 void CableStepper::derivative(const State& x, const Eigen::Vector3d& torque, double t, State& dx) {
   ++evaluations_;
   const Eigen::Vector3d theta(x[0], x[1], x[2]), dtheta(x[3], x[4], x[5]);
-  const Eigen::Vector3d phi(x[6], x[7], x[8]), dphi(x[9], x[10], x[11]);
-  const Eigen::Vector3d cable =
-      transmission_.stiffness.cwiseProduct(phi - theta) + transmission_.damping.cwiseProduct(dphi - dtheta);
+  const Eigen::Vector3d dphi(x[9], x[10], x[11]);
+  const Eigen::Vector3d cable = transmitted(transmission_, x.data(), slip_);
   const ChainState chain = evaluate_chain(joint_.model.geometry, theta, dtheta);
   const Eigen::Vector3d ddtheta = forward_dynamics(joint_, chain, cable, t);
   const Eigen::Vector3d ddphi = (torque - cable - friction_torque(motor_, dphi)).cwiseQuotient(motor_.rotor_inertia);
@@ -111,7 +118,23 @@ void CableStepper::advance(PlantState& state, const Eigen::Vector3d& applied_tor
     for (std::size_t i = 0; i < 12; ++i) stage[i] = x_[i] + h * k3[i];
     derivative(stage, applied_torque, t + h, k4);
     for (std::size_t i = 0; i < 12; ++i) x_[i] += h / 6 * (k1[i] + 2 * k2[i] + 2 * k3[i] + k4[i]);
-    for (std::size_t i = 0; i < 3; ++i) max_twist_rad_ = std::max(max_twist_rad_, std::abs(x_[6 + i] - x_[i]));
+    bool slipped = false;
+    for (std::size_t i = 0; i < 3; ++i) {
+      const int j = static_cast<int>(i);
+      const double twist = x_[6 + i] - x_[i];
+      max_twist_rad_ = std::max(max_twist_rad_, std::abs(twist));
+      // The spring beyond the grip: the cable slips by the excess.
+      const double spring = transmission_.stiffness[j] * (twist - slip_[j]);
+      if (std::abs(spring) > transmission_.grip_torque_Nm) {
+        slip_[j] = twist - std::copysign(transmission_.grip_torque_Nm, spring) / transmission_.stiffness[j];
+        max_slip_rad_ = std::max(max_slip_rad_, std::abs(slip_[j]));
+        slipped = true;
+      }
+    }
+    if (slipped) {
+      slip_time_s_ += h;
+      if (std::isnan(first_slip_s_)) first_slip_s_ = t + h;
+    }
   }
   std::copy(x_.begin(), x_.begin() + 6, state.begin());
 }

@@ -7,8 +7,12 @@
 //   τ_c = k (φ − θ) + c (φ̇ − θ̇)   (the torque the cable transmits to the joint [N·m]),
 // τ the commanded joint torque (n times the motor's). Friction is the motor's, reflected; as k
 // grows, φ → θ and the plant becomes today's (M + J_r) θ̈ = τ − friction − C θ̇ − G.
-// Not modelled yet: the capstan's grip and slack (Euler–Eytelwein), and the MuJoCo plant's cable.
+// Slip: the spring's rest offset s (the cable's creep over the pinion) is a state; τ_c =
+// k (φ − θ − s) + c (φ̇ − θ̇), held within ±grip_torque_Nm, and where the spring would exceed
+// the grip after a substep, s takes up the excess (the cable slips). Not modelled: the MuJoCo
+// plant's cable (config refuses plant.transmission with plant.model mujoco).
 #include <array>
+#include <limits>
 
 #include <Eigen/Core>
 
@@ -45,6 +49,11 @@ class CableStepper final : public PlantStepper {
   Eigen::Vector3d cable_torque() const;
   int substeps() const { return substeps_; }
   double max_twist_rad() const { return max_twist_rad_; }  // largest |φ_i − θ_i| at a substep's end
+  /// Slip so far: the time any joint's cable slipped [s] (whole substeps), the first substep's
+  /// end at which one did [s] (NaN: never), and the largest |s_i| [rad, at the joint].
+  double slip_time_s() const { return slip_time_s_; }
+  double first_slip_s() const { return first_slip_s_; }
+  double max_slip_rad() const { return max_slip_rad_; }
 
  private:
   using State = std::array<double, 12>;  // θ, θ̇, φ, φ̇
@@ -56,6 +65,8 @@ class CableStepper final : public PlantStepper {
   int substeps_ = 1;
   long evaluations_ = 0;
   double max_twist_rad_ = 0;
+  Eigen::Vector3d slip_ = Eigen::Vector3d::Zero();  // s [rad]
+  double slip_time_s_ = 0, first_slip_s_ = std::numeric_limits<double>::quiet_NaN(), max_slip_rad_ = 0;
 };
 
 }  // namespace delta
