@@ -144,7 +144,11 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
   }
   document["plant"]["actuator"]["torque_limit"] = 1.0;
   document["plant"]["actuator"]["rotor_inertia"] = 2e-6;  // the transmission's rotor
-  document["plant"]["transmission"]["stiffness"] = 12500.0;
+  // The cable, not the stiffness (one or the other; the stiffness is every other test's), and its grip.
+  document["plant"]["transmission"]["cable"] = {{"EA", 1.73e4}, {"free_length", 0.04}};
+  document["plant"]["transmission"]["pretension"] = 100.0;
+  document["plant"]["transmission"]["wraps"] = 3.0;
+  document["plant"]["transmission"]["friction_coefficient"] = 0.15;
   document["controller"]["type"] = "virtual_wall";  // the wall is that controller's key
   document["controller"]["wall"]["point"] = {0.21, 0, 0};
   document["controller"]["wall"]["normal"] = {-1, 0, 0};

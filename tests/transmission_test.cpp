@@ -166,6 +166,20 @@ TEST(Transmission, TheCableSlipsWhenAndOnlyWhenItsTorqueReachesTheCapstansGrip) 
   EXPECT_EQ(without.slip_time_s(), 0);
 }
 
+// The shipped cable-driven example (data/cable.json, docs/model.md §2d): its stiffness comes from
+// the rope's EA, and its realistic cable tracks the paper's motion as the ideal gear does.
+TEST(Transmission, TheShippedCableDrivenDeviceTracksAsTheIdealGear) {
+  const fs::path dir = test::scratch("transmission-example");
+  const std::string config = (test::kSourceDir / "data/cable.json").string();
+  ASSERT_EQ(test::run("run " + config + " -q --out " + (dir / "cable").string(), dir).exit_code, 0);
+  ASSERT_EQ(test::run("run " + config + " --set plant.transmission=null -q --out " + (dir / "gear").string(), dir).exit_code, 0);
+  const Json cable = Json::parse(test::slurp(dir / "cable/summary.json")), gear = Json::parse(test::slurp(dir / "gear/summary.json"));
+  EXPECT_NEAR(cable["transmission"]["stiffness_Nm_per_rad"][0].get<double>(), 2 * 1.73e4 * 0.12 * 0.12 / 0.04, 1e-6);
+  EXPECT_EQ(cable["transmission"]["slip_time_s"], 0);
+  const double a = cable["tracking_error_m"]["settled_rms"], b = gear["tracking_error_m"]["settled_rms"];
+  EXPECT_NEAR(a / b, 1, 0.01) << a << " vs " << b;
+}
+
 TEST(Transmission, TheConfigIsCheckedAndTheSummarySaysTheModes) {
   const fs::path dir = test::scratch("transmission-config");
   std::string rotor;

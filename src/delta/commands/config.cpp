@@ -497,7 +497,18 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
   if (plant.has("transmission")) {
     JsonReader reader = plant.object("transmission");
     Transmission& t = scenario.plant.transmission.emplace();
-    t.stiffness = reader.vector3("stiffness", Eigen::Vector3d::Zero(), Range::positive(), true);
+    if (reader.has("cable") && reader.has("stiffness")) {
+      reader.fail("cable", "give the stiffness or the cable it comes from, not both");
+    }
+    if (reader.has("cable")) {  // k = 2 EA R² / L: the loop's two strands, each EA/L, at the sector's radius
+      JsonReader cable = reader.object("cable");
+      const double ea = cable.required_number("EA", Range::positive());
+      const double length = cable.required_number("free_length", Range::positive());
+      cable.finish();
+      t.stiffness.setConstant(2 * ea * geometry.disk_radius * geometry.disk_radius / length);
+    } else {
+      t.stiffness = reader.vector3("stiffness", Eigen::Vector3d::Zero(), Range::positive(), true);
+    }
     t.damping = reader.vector3("damping", Eigen::Vector3d::Zero(), Range::non_negative(), true);
     t.ratio = scenario.plant.actuator.gear_ratio;
     // The capstan's grip: all three keys, or none (a cable that never slips).

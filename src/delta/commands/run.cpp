@@ -205,6 +205,7 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
     summary["transmission"] = {{"natural_frequency_hz", t.natural_frequencies_hz[0]},
                                {"natural_frequencies_hz", {t.natural_frequencies_hz[0], t.natural_frequencies_hz[1], t.natural_frequencies_hz[2]}},
                                {"substeps", t.substeps},
+                               {"stiffness_Nm_per_rad", {t.stiffness[0], t.stiffness[1], t.stiffness[2]}},
                                {"max_twist_rad", t.max_twist_rad},
                                {"grip_torque_Nm", std::isfinite(t.grip_torque_Nm) ? nlohmann::json(t.grip_torque_Nm) : nlohmann::json(nullptr)},
                                {"slip_time_s", t.slip_time_s},

@@ -542,6 +542,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   if (cable) {
     outcome.transmission->max_twist_rad = cable->max_twist_rad();
     outcome.transmission->grip_torque_Nm = plant.transmission->grip_torque_Nm;
+    outcome.transmission->stiffness = plant.transmission->stiffness;
     outcome.transmission->slip_time_s = cable->slip_time_s();
     outcome.transmission->first_slip_s = cable->first_slip_s();
     outcome.transmission->max_slip_rad = cable->max_slip_rad();

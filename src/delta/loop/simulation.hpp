@@ -164,6 +164,7 @@ struct RunOutcome {
     int substeps = 0;
     double max_twist_rad = 0;
     double grip_torque_Nm = 0;  // infinite: no pretension given
+    Eigen::Vector3d stiffness = Eigen::Vector3d::Zero();  // k [N·m/rad], as given or from the cable
     double slip_time_s = 0, first_slip_s = 0, max_slip_rad = 0;  // first_slip_s NaN: none
   };
   std::optional<Transmission> transmission;
