@@ -52,6 +52,12 @@ int export_mjcf_command(const ExportOptions& options) {
                  "controllers saturate the torque before MuJoCo sees it); the model has no actuators\n",
                  joint_values(actuator.torque_limit).c_str());
   }
+  if (scenario.plant.transmission) {
+    std::fprintf(stderr,
+                 "delta-sim export-mjcf: note: the file leaves out plant.transmission (k = %s N*m/rad): the MuJoCo model "
+                 "has no cable yet, its rotors are armature on the joints (the ideal gear)\n",
+                 joint_values(scenario.plant.transmission->stiffness).c_str());
+  }
   if (options.out.empty() || options.out == "-") {
     std::fputs(xml.c_str(), stdout);
   } else {
