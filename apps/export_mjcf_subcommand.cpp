@@ -1,4 +1,5 @@
 // `delta-sim export-mjcf`: write the mechanism as a MuJoCo model.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -35,7 +36,7 @@ int export_mjcf_command(const ExportOptions& options) {
   const delta::Scenario& scenario = config.scenario;
   delta::MujocoMechanism mechanism = scenario.plant.mujoco.value_or(delta::MujocoMechanism{
       scenario.plant.model.geometry, scenario.plant.model.gravity, config.plant_masses, config.plant_disk,
-      scenario.plant.actuator, delta::MujocoSettings{}});
+      scenario.plant.actuator, delta::MujocoSettings{}, scenario.plant.transmission});
   const std::string xml = delta::make_mjcf(mechanism, scenario.initial.theta, scenario.initial.dtheta, config.source);
   // What the file leaves out: delta-sim applies these itself, around MuJoCo, so the exported model
   // is the one its mujoco plant steps; a viewer shows the device without them.
@@ -52,11 +53,12 @@ int export_mjcf_command(const ExportOptions& options) {
                  "controllers saturate the torque before MuJoCo sees it); the model has no actuators\n",
                  joint_values(actuator.torque_limit).c_str());
   }
-  if (scenario.plant.transmission) {
+  if (scenario.plant.transmission && std::isfinite(scenario.plant.transmission->grip_torque_Nm)) {
     std::fprintf(stderr,
-                 "delta-sim export-mjcf: note: the file leaves out plant.transmission (k = %s N*m/rad): the MuJoCo model "
-                 "has no cable yet, its rotors are armature on the joints (the ideal gear)\n",
-                 joint_values(scenario.plant.transmission->stiffness).c_str());
+                 "delta-sim export-mjcf: note: the file's cable (rotor bodies and fixed tendons, k = %s N*m/rad) leaves "
+                 "out the capstan's grip (%s N*m): a MuJoCo tendon does not slip\n",
+                 joint_values(scenario.plant.transmission->stiffness).c_str(),
+                 delta::format_number(scenario.plant.transmission->grip_torque_Nm, 4).c_str());
   }
   if (options.out.empty() || options.out == "-") {
     std::fputs(xml.c_str(), stdout);

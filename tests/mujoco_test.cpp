@@ -197,5 +197,38 @@ TEST(Mujoco, ImpossibleBodiesAreRefusedWithTheReason) {
   EXPECT_FALSE(fs::exists(dir / "o"));
 }
 
+// The cable in MuJoCo (docs/model.md §2d): the rotors as bodies on hinges, each joined to its arm by
+// a fixed tendon with the cable's stiffness and damping, held to the native plant's cable.
+TEST(Mujoco, TheCableAsTendonsAgreesWithTheNativePlantsCable) {
+  const fs::path dir = scratch("mujoco_cable");
+  const std::string cable = (kSourceDir / "data/cable.json").string();
+  const std::string no_grip = " --set plant.transmission.pretension=null --set plant.transmission.wraps=null "
+                              "--set plant.transmission.friction_coefficient=null -q";
+  Result r = run("run " + cable + no_grip + " --out " + (dir / "native").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  // The cable's 700 Hz mode wants MuJoCo steps of at most 0.5 / (2 pi 701 Hz) = 1.1e-4 s.
+  r = run("run " + cable + no_grip + " --set plant.model=mujoco --out " + (dir / "long").string(), dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("plant.mujoco.timestep = 0.0002 s is too long for the cable's"), std::string::npos) << r.err;
+  r = run("run " + cable + no_grip + " --set plant.model=mujoco --set plant.mujoco.timestep=0.0001 "
+          "--set plant.mujoco.solref=[0.0002,1] --out " + (dir / "mujoco").string(), dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto native = csv_columns(dir / "native/log.csv", {"theta1", "theta2", "theta3"});
+  const auto mujoco = csv_columns(dir / "mujoco/log.csv", {"theta1", "theta2", "theta3"});
+  ASSERT_EQ(native.size(), mujoco.size());
+  double largest = 0;
+  for (std::size_t k = 0; k < native.size(); ++k) {
+    for (std::size_t j = 0; j < 3; ++j) largest = std::max(largest, std::abs(native[k][j] - mujoco[k][j]));
+  }
+  EXPECT_LT(largest, 1e-4) << "rad";
+  const nlohmann::json a = nlohmann::json::parse(slurp(dir / "native/summary.json"))["transmission"];
+  const nlohmann::json b = nlohmann::json::parse(slurp(dir / "mujoco/summary.json"))["transmission"];
+  EXPECT_NEAR(b["max_twist_rad"].get<double>() / a["max_twist_rad"].get<double>(), 1, 0.01);  // measured: 0.06 %
+  // A grip is the native plant's: MuJoCo's tendon does not slip.
+  r = run("validate " + cable + " --set plant.model=mujoco", dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("the MuJoCo plant's cable does not slip"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace delta

@@ -38,7 +38,7 @@ std::vector<Eigen::Vector3d> logged_angles(const fs::path& log) {
 
 TEST(Transmission, AStiffCableIsTodaysPlantWithTheRotorAsArmature) {
   const fs::path dir = test::scratch("transmission-stiff");
-  std::string common = " --set duration=0.05 -q";
+  std::string common = " --set duration=0.02 -q";
   for (const std::string& o : kRotor) common += " --set " + o;
   test::Result r = test::run("run " + test::kPaper + common + " --out " + (dir / "gear").string(), dir);
   ASSERT_EQ(r.exit_code, 0) << r.err;

@@ -521,14 +521,16 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
     }
     reader.finish();
     if (!(t.stiffness.array() > 0).all()) reader.fail("stiffness", "missing: the cable's torsional stiffness at the joint [N*m/rad]");
-    if (plant_type == "mujoco") {
-      plant.fail_value("model", plant_type, "has no cable transmission yet (plant.transmission needs rigid or lumped)");
+    if (plant_type == "mujoco" && grip) {
+      reader.fail("pretension", "the MuJoCo plant's cable does not slip (its tendon has no grip): the capstan's grip is the "
+                                "rigid and lumped plants' (plant.model rigid or lumped), or leave out pretension, wraps and "
+                                "friction_coefficient");
     }
     if (!(scenario.plant.actuator.rotor_inertia.array() > 0).all()) {
       throw InputError(source + ": plant.transmission: needs plant.actuator.rotor_inertia > 0 on every joint (the rotor "
                                 "is the body the cable joins to the arm)");
     }
-    if (scenario.plant.integrator.method != IntegratorMethod::rk4) {
+    if (plant_type != "mujoco" && scenario.plant.integrator.method != IntegratorMethod::rk4) {
       throw InputError(source + ": plant.transmission: needs plant.integrator.method rk4 (its substeps are chosen from "
                                 "the cable's fastest mode)");
     }
@@ -545,7 +547,7 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
   plant.finish();
   if (plant_type == "mujoco") {
     scenario.plant.mujoco = MujocoMechanism{geometry, gravity, plant_model.masses, plant_model.disk,
-                                            scenario.plant.actuator, mujoco};
+                                            scenario.plant.actuator, mujoco, scenario.plant.transmission};
   }
   require_positive_definite(scenario.plant.model, "plant", source);
 

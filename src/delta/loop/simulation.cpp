@@ -204,6 +204,10 @@ class ContactTracker {
 // as its velocity says (trapezoid rule, error O(period³): a few 1e-4 of the distance in the runs we
 // know); forward kinematics that landed on the other assembly branch breaks that, and |det A| that
 // fell towards 0 and rises again says the same.
+// The largest ω h MuJoCo's step may make of the cable's fastest mode (its RK4's phase error
+// (ω h)⁴/120 a step, 5e-4 at 0.5).
+constexpr double kMujocoCableStep = 0.5;
+
 class SingularityWatch {
  public:
   // `compliant`: a plant whose arms start moving behind a transmission (sim/transmission.hpp),
@@ -428,13 +432,23 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   }
   OdeintStepper native(plant);  // on the stack: a run of the native plant allocates nothing
   const std::unique_ptr<PlantStepper> mujoco = plant.mujoco ? make_plant_stepper(plant, state) : nullptr;
-  std::unique_ptr<CableStepper> cable;
+  std::unique_ptr<CableStepper> cable;  // the native plant with its cable
   if (plant.transmission) {
-    cable = std::make_unique<CableStepper>(plant, state, period);
+    if (!plant.mujoco) cable = std::make_unique<CableStepper>(plant, state, period);
     outcome.transmission.emplace();
-    outcome.transmission->substeps = cable->substeps();
+    outcome.transmission->substeps = cable ? cable->substeps() : static_cast<int>(std::lround(period / plant.mujoco->settings.timestep_s));
     outcome.transmission->natural_frequencies_hz =
         transmission_frequencies_hz(plant, evaluate_chain(geometry, scenario.initial.theta));
+    // MuJoCo's step is the user's: refused when too long for the cable's fastest mode.
+    const double fastest = 2 * std::numbers::pi * outcome.transmission->natural_frequencies_hz[2];
+    if (plant.mujoco && fastest * plant.mujoco->settings.timestep_s > kMujocoCableStep) {
+      std::ostringstream message;
+      message.precision(3);
+      message << "plant.mujoco.timestep = " << plant.mujoco->settings.timestep_s << " s is too long for the cable's "
+              << fastest / (2 * std::numbers::pi) << " Hz mode: at most " << kMujocoCableStep / fastest
+              << " s (omega h <= " << kMujocoCableStep << "), a whole number of them per control period";
+      throw InputError(message.str());
+    }
   }
   PlantStepper* const integrator = cable ? cable.get() : mujoco ? mujoco.get() : &native;
   const bool motor_side = scenario.sensors.encoder_side == EncoderSide::motor;
@@ -470,9 +484,10 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
       const ChainState* sensed_state = &truth;  // ideal sensors: the truth itself, no copy
       if (!scenario.sensors.ideal()) {
         // A motor-side encoder reads φ = θ_m / n (θ itself when the transmission is rigid).
-        const Eigen::Vector3d sensed = motor_side ? sensors.angle(cable ? cable->motor_angle() : theta, plant.actuator.gear_ratio)
-                                                  : sensors.angle(theta);
-        Eigen::Vector3d sensed_rate = motor_side && cable ? cable->motor_rate() : dtheta;
+        Eigen::Vector3d motor_angle = theta, motor_rate = dtheta;
+        if (motor_side) integrator->motor_state(motor_angle, motor_rate);  // θ itself when the transmission is rigid
+        const Eigen::Vector3d sensed = motor_side ? sensors.angle(motor_angle, plant.actuator.gear_ratio) : sensors.angle(theta);
+        Eigen::Vector3d sensed_rate = motor_side ? motor_rate : dtheta;
         if (scenario.sensors.velocity == VelocitySource::difference) {
           sensed_rate = first_tick ? scenario.initial.dtheta : Eigen::Vector3d((sensed - previous_sensed) / period);
         }
@@ -539,13 +554,16 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.simulated_s = static_cast<double>(outcome.steps) * period;
   outcome.right_hand_side_evaluations = integrator->right_hand_side_evaluations();
   outcome.constraint_violation_m = integrator->constraint_violation_m();
-  if (cable) {
-    outcome.transmission->max_twist_rad = cable->max_twist_rad();
+  if (outcome.transmission) {
+    outcome.transmission->max_twist_rad = integrator->max_twist_rad();
     outcome.transmission->grip_torque_Nm = plant.transmission->grip_torque_Nm;
     outcome.transmission->stiffness = plant.transmission->stiffness;
-    outcome.transmission->slip_time_s = cable->slip_time_s();
-    outcome.transmission->first_slip_s = cable->first_slip_s();
-    outcome.transmission->max_slip_rad = cable->max_slip_rad();
+    outcome.transmission->first_slip_s = std::numeric_limits<double>::quiet_NaN();
+    if (cable) {
+      outcome.transmission->slip_time_s = cable->slip_time_s();
+      outcome.transmission->first_slip_s = cable->first_slip_s();
+      outcome.transmission->max_slip_rad = cable->max_slip_rad();
+    }
   }
   finish_rms(outcome.metrics, sum_squares, settled_sum_squares);
   return outcome;

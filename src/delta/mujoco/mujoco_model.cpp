@@ -114,8 +114,11 @@ std::string make_mjcf(const MujocoMechanism& m, const Eigen::Vector3d& initial_t
     const double lever2 = (offset - offset.dot(g.axis[i]) * g.axis[i]).squaredNorm();
     const double about_com = disk_inertia + mass.short_rod * R * R - body_mass * lever2;
     x << "    <body name=\"disk" << n << "\" pos=\"" << vec(A) << "\">\n";
+    // With a cable the rotor and its friction are a body of their own (below), not the joint's.
+    const bool rotor_here = !m.transmission;
     x << "      <joint name=\"theta" << n << "\" type=\"hinge\" axis=\"" << vec(g.axis[i]) << "\" armature=\""
-      << number(m.actuator.rotor_inertia[i]) << "\" damping=\"" << number(m.actuator.viscous_friction[i]) << "\"/>\n";
+      << number(rotor_here ? m.actuator.rotor_inertia[i] : 0.0) << "\" damping=\""
+      << number(rotor_here ? m.actuator.viscous_friction[i] : 0.0) << "\"/>\n";
     x << "      <inertial pos=\"" << vec(offset) << "\" mass=\"" << number(body_mass) << "\" diaginertia=\""
       << number(about_com) << " " << number(about_com) << " " << number(about_com) << "\"/>\n";
     x << "      <geom type=\"capsule\" size=\"0.004\" fromto=\"0 0 0 " << vec(B - A) << "\"/>\n";
@@ -147,7 +150,32 @@ std::string make_mjcf(const MujocoMechanism& m, const Eigen::Vector3d& initial_t
   for (int i = 0; i < 3; ++i) {
     x << "      <site name=\"platform" << i + 1 << "\" pos=\"" << vec(g.platform_radius * g.radial[i]) << "\"/>\n";
   }
-  x << "    </body>\n  </worldbody>\n  <equality>\n";
+  x << "    </body>\n";
+  if (m.transmission) {
+    // The rotors, reflected to the joints: hinges on the arms' axes at the pivots, their inertia
+    // the armature n² J_m (the body's own a token, MuJoCo needs one), their friction the damping.
+    for (int i = 0; i < 3; ++i) {
+      const std::string n = std::to_string(i + 1);
+      x << "    <body name=\"rotor" << n << "\" pos=\"" << vec(g.base_radius * g.radial[i]) << "\">\n";
+      x << "      <joint name=\"motor" << n << "\" type=\"hinge\" axis=\"" << vec(g.axis[i]) << "\" armature=\""
+        << number(m.actuator.rotor_inertia[i]) << "\" damping=\"" << number(m.actuator.viscous_friction[i]) << "\"/>\n";
+      x << "      <inertial pos=\"0 0 0\" mass=\"1e-6\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n    </body>\n";
+    }
+  }
+  x << "  </worldbody>\n";
+  if (m.transmission) {
+    // The cable: a fixed tendon of length φ − θ; its spring and damper give the arm
+    // k (φ − θ) + c (φ̇ − θ̇) and the rotor the opposite.
+    x << "  <tendon>\n";
+    for (int i = 0; i < 3; ++i) {
+      const std::string n = std::to_string(i + 1);
+      x << "    <fixed name=\"cable" << n << "\" stiffness=\"" << number(m.transmission->stiffness[i]) << "\" damping=\""
+        << number(m.transmission->damping[i]) << "\" springlength=\"0\">\n      <joint joint=\"motor" << n
+        << "\" coef=\"1\"/>\n      <joint joint=\"theta" << n << "\" coef=\"-1\"/>\n    </fixed>\n";
+    }
+    x << "  </tendon>\n";
+  }
+  x << "  <equality>\n";
   for (int i = 0; i < 3; ++i) {
     const Eigen::Vector3d rod = home.rod_rows.row(i).transpose();
     x << "    <connect name=\"loop" << i + 1 << "\" body1=\"rod" << i + 1 << "\" body2=\"platform\" anchor=\""
@@ -157,8 +185,14 @@ std::string make_mjcf(const MujocoMechanism& m, const Eigen::Vector3d& initial_t
   const MujocoPose pose = mujoco_pose(g, initial_theta, initial_dtheta);
   x << "  <keyframe>\n    <key name=\"initial\" qpos=\"";
   for (int k = 0; k < pose.qpos.size(); ++k) x << (k ? " " : "") << number(pose.qpos[k]);
+  if (m.transmission) {
+    for (int i = 0; i < 3; ++i) x << " " << number(initial_theta[i]);  // the rotors where the arms are: no twist
+  }
   x << "\" qvel=\"";
   for (int k = 0; k < pose.qvel.size(); ++k) x << (k ? " " : "") << number(pose.qvel[k]);
+  if (m.transmission) {
+    for (int i = 0; i < 3; ++i) x << " " << number(initial_dtheta[i]);
+  }
   x << "\"/>\n  </keyframe>\n</mujoco>\n";
   return x.str();
 }

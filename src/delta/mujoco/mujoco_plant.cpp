@@ -58,6 +58,9 @@ MujocoStepper::MujocoStepper(const MujocoMechanism& mechanism, const PlantState&
     hinge_qpos_[i] = model_->jnt_qposadr[joint];
     hinge_dof_[i] = model_->jnt_dofadr[joint];
     rod_end_site_[i] = id_of(model_, mjOBJ_SITE, "rod" + n + "_end");
+    const int motor = mechanism.transmission ? id_of(model_, mjOBJ_JOINT, "motor" + n) : joint;
+    motor_qpos_[i] = model_->jnt_qposadr[motor];
+    motor_dof_[i] = model_->jnt_dofadr[motor];
     platform_site_[i] = id_of(model_, mjOBJ_SITE, "platform" + n);
   }
   platform_body_ = id_of(model_, mjOBJ_BODY, "platform");
@@ -74,13 +77,14 @@ MujocoStepper::~MujocoStepper() {
 void MujocoStepper::apply(const Eigen::Vector3d& applied_torque) {
   // Smoothed Coulomb friction is not MuJoCo's frictionloss: applied here, at each step's velocity.
   // (Viscous friction is the joints' damping, rotor inertia their armature.)
+  // With a cable the torque and the friction are the rotor's (motor_dof_ is the arm's without one).
   const ActuatorParameters& actuator = mechanism_.actuator;
   for (int i = 0; i < 3; ++i) {
     double torque = applied_torque[i];
     if (actuator.coulomb_friction[i] != 0.0) {
-      torque -= actuator.coulomb_friction[i] * std::tanh(data_->qvel[hinge_dof_[i]] / actuator.coulomb_velocity);
+      torque -= actuator.coulomb_friction[i] * std::tanh(data_->qvel[motor_dof_[i]] / actuator.coulomb_velocity);
     }
-    data_->qfrc_applied[hinge_dof_[i]] = torque;
+    data_->qfrc_applied[motor_dof_[i]] = torque;
   }
 }
 
@@ -97,6 +101,11 @@ void MujocoStepper::advance(PlantState& state, const Eigen::Vector3d& applied_to
   for (long k = 0; k < steps; ++k) {
     apply(applied_torque);
     mj_step(model_, data_);
+    if (mechanism_.transmission) {  // the twist at every step, as the native plant's at every substep
+      for (int i = 0; i < 3; ++i) {
+        max_twist_rad_ = std::max(max_twist_rad_, std::abs(data_->qpos[motor_qpos_[i]] - data_->qpos[hinge_qpos_[i]]));
+      }
+    }
   }
   steps_ += steps;
   if (data_->warning[mjWARN_BADQACC].number > 0 || data_->warning[mjWARN_BADQPOS].number > 0 ||
@@ -108,6 +117,15 @@ void MujocoStepper::advance(PlantState& state, const Eigen::Vector3d& applied_to
     state[i] = data_->qpos[hinge_qpos_[i]];
     state[i + 3] = data_->qvel[hinge_dof_[i]];
   }
+}
+
+bool MujocoStepper::motor_state(Eigen::Vector3d& angle, Eigen::Vector3d& rate) const {
+  if (!mechanism_.transmission) return false;
+  for (int i = 0; i < 3; ++i) {
+    angle[i] = data_->qpos[motor_qpos_[i]];
+    rate[i] = data_->qvel[motor_dof_[i]];
+  }
+  return true;
 }
 
 double MujocoStepper::loop_closure_error() const {

@@ -26,6 +26,8 @@ class MujocoStepper final : public PlantStepper {
                const PeriodStart& known) override;
   long right_hand_side_evaluations() const override { return steps_; }
   double constraint_violation_m() const override { return max_violation_; }
+  bool motor_state(Eigen::Vector3d& angle, Eigen::Vector3d& rate) const override;
+  double max_twist_rad() const override { return max_twist_rad_; }
 
   /// The current loop-closure error: max_i |rod i's far end - C_i| [m].
   double loop_closure_error() const;
@@ -38,7 +40,9 @@ class MujocoStepper final : public PlantStepper {
   mjModel_* model_ = nullptr;
   mjData_* data_ = nullptr;
   int hinge_qpos_[3]{}, hinge_dof_[3]{}, rod_end_site_[3]{}, platform_site_[3]{}, platform_body_ = 0;
+  int motor_qpos_[3]{}, motor_dof_[3]{};  // the rotors' hinges, with a cable; else the arms'
   long steps_ = 0;
+  double max_twist_rad_ = 0;
   double max_violation_ = 0;
 };
 

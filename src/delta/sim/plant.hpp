@@ -38,30 +38,6 @@ struct MujocoSettings {
   std::string integrator = "RK4";     // "RK4" or "Euler" (MuJoCo's semi-implicit Euler)
 };
 
-/// What the MuJoCo model is built from: the components, not the lumped base parameters.
-struct MujocoMechanism {
-  Geometry geometry;
-  double gravity = 9.81;  // g [m/s²]
-  MassProperties masses;
-  DiskOverrides disk;
-  ActuatorParameters actuator;
-  MujocoSettings settings;
-};
-
-/// A hand holding the handle (docs/haptics.md "The hand"): a mass m_h moving with the handle, and a
-/// spring k_h and damper b_h from the handle to where the person means the hand to be, X_h(t).
-/// It pushes on the handle with F_h = k_h (X_h - P) + b_h (Ẋ_h - Ṗ) and adds m_h to the
-/// handle's inertia (not to its weight: the arm carries the hand's own weight).
-struct Hand {
-  double mass_kg = 0.1;
-  double stiffness_N_per_m = 200.0;
-  double damping_Ns_per_m = 2.0;
-  std::shared_ptr<const Trajectory> reference;  // X_h(t): the scenario's trajectory
-};
-
-/// The force the hand applies to the handle [N], W, at the chain's state and time t [s].
-Eigen::Vector3d hand_force(const Hand& hand, const Geometry& geometry, const ChainState& chain, double t);
-
 /// A compliant transmission between each motor and its arm (config plant.transmission;
 /// sim/transmission.hpp has the equations). Per joint.
 struct Transmission {
@@ -78,6 +54,33 @@ enum class EncoderSide {
   joint,  // the encoder reads the arm's angle θ
   motor,  // it reads the motor's, θ_m = n φ: the arm's angle as the controller sees it is φ
 };
+
+/// What the MuJoCo model is built from: the components, not the lumped base parameters.
+struct MujocoMechanism {
+  Geometry geometry;
+  double gravity = 9.81;  // g [m/s²]
+  MassProperties masses;
+  DiskOverrides disk;
+  ActuatorParameters actuator;
+  MujocoSettings settings;
+  /// The cable (no grip: MuJoCo's cable does not slip): the rotors become bodies on hinges, each
+  /// joined to its arm by a fixed tendon with the cable's stiffness and damping.
+  std::optional<Transmission> transmission;
+};
+
+/// A hand holding the handle (docs/haptics.md "The hand"): a mass m_h moving with the handle, and a
+/// spring k_h and damper b_h from the handle to where the person means the hand to be, X_h(t).
+/// It pushes on the handle with F_h = k_h (X_h - P) + b_h (Ẋ_h - Ṗ) and adds m_h to the
+/// handle's inertia (not to its weight: the arm carries the hand's own weight).
+struct Hand {
+  double mass_kg = 0.1;
+  double stiffness_N_per_m = 200.0;
+  double damping_Ns_per_m = 2.0;
+  std::shared_ptr<const Trajectory> reference;  // X_h(t): the scenario's trajectory
+};
+
+/// The force the hand applies to the handle [N], W, at the chain's state and time t [s].
+Eigen::Vector3d hand_force(const Hand& hand, const Geometry& geometry, const ChainState& chain, double t);
 
 struct Plant {
   DynamicModel model;  // the rigid-body model (for a MuJoCo plant: its geometry, and a reference)
@@ -142,6 +145,10 @@ class PlantStepper {
   virtual long right_hand_side_evaluations() const = 0;
   /// The largest loop-closure error so far [m] (a constraint-based plant); 0 for the native one.
   virtual double constraint_violation_m() const { return 0; }
+  /// With a compliant transmission: φ = θ_m / n and φ̇ [rad, rad/s], and the largest twist |φ − θ|
+  /// so far [rad]; without one, false and θ.
+  virtual bool motor_state(Eigen::Vector3d& /*angle*/, Eigen::Vector3d& /*rate*/) const { return false; }
+  virtual double max_twist_rad() const { return 0; }
 };
 
 /// The native plant: forward_dynamics integrated by PlantIntegrator.

@@ -48,7 +48,12 @@ class CableStepper final : public PlantStepper {
   /// The torque the cable transmits at the current state [N·m].
   Eigen::Vector3d cable_torque() const;
   int substeps() const { return substeps_; }
-  double max_twist_rad() const { return max_twist_rad_; }  // largest |φ_i − θ_i| at a substep's end
+  double max_twist_rad() const override { return max_twist_rad_; }  // largest |φ_i − θ_i| at a substep's end
+  bool motor_state(Eigen::Vector3d& angle, Eigen::Vector3d& rate) const override {
+    angle = motor_angle();
+    rate = motor_rate();
+    return true;
+  }
   /// Slip so far: the time any joint's cable slipped [s] (whole substeps), the first substep's
   /// end at which one did [s] (NaN: never), and the largest |s_i| [rad, at the joint].
   double slip_time_s() const { return slip_time_s_; }
