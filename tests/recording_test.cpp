@@ -339,6 +339,14 @@ TEST(Recording, StampsOffTheClockAndGapsTooLongToFitAreRefusedNamingTheLine) {
   r = test::run("identify " + (dir / "holes.csv").string() + " --recording " + (dir / "map.json").string() + config, dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("0 usable sample(s) (39 gap(s) in the stamps cut the log into 40 segments"), std::string::npos) << r.err;
+  // A hostile column name (an escape sequence, in the header and the map) is shown escaped.
+  test::write(dir, "hostile.csv", "time_ms,a,b,c\x1b[31mX,x,y,z\n0,0,0,1e9,0,0,0\n1,0,0,0,0,0,0\n");
+  test::write(dir, "hostile.json", Json{{"time", {{"column", "time_ms"}, {"unit", "ms"}}}, {"theta", {{"columns", {"a", "b", "c\x1b[31mX"}}}},
+                                        {"torque", {{"columns", {"x", "y", "z"}}}}}.dump());
+  r = test::run("identify " + (dir / "hostile.csv").string() + " --recording " + (dir / "hostile.json").string() + config, dir);
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("hostile.csv:2: column c\\x1b[31mX (as theta3) = "), std::string::npos) << r.err;
+  EXPECT_EQ(r.err.find('\x1b'), std::string::npos);
   // The schema names what is wrong with a map.
   test::write(dir, "typo.json", Json{{"time", {{"column", "time_ms"}, {"unit", "minutes"}}}, {"theta", {{"columns", {"a", "b", "c"}}}},
                                      {"torque", {{"columns", {"x", "y", "z"}}}}}.dump());

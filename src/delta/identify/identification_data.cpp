@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "delta/io/csv.hpp"
+#include "delta/io/escape.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/json_reader.hpp"
 #include "delta/identify/row_spool.hpp"
@@ -247,9 +248,10 @@ IdentificationLog::IdentificationLog(const std::filesystem::path& file, const Lo
     // Messages name the recording's columns, with what each became.
     const std::vector<std::string> columns = recording_columns(map);
     std::size_t c = 0;
-    time_name_ = map.time_column.empty() ? "t (from time.rate_hz)" : columns[c++] + " (as t [s])";
+    // (A header is someone else's text: shown escaped, as every name in a message.)
+    time_name_ = map.time_column.empty() ? "t (from time.rate_hz)" : visible_text(columns[c++]) + " (as t [s])";
     shown_names_.push_back(time_name_);
-    for (std::size_t k = 1; k < names.size(); ++k) shown_names_.push_back(columns[c++] + " (as " + names[k] + ")");
+    for (std::size_t k = 1; k < names.size(); ++k) shown_names_.push_back(visible_text(columns[c++]) + " (as " + names[k] + ")");
     std::array<double, 7> row{};
     long rows = 0;
     read(reader.source(), names, [&](const double*& values, long& line) {
