@@ -510,7 +510,6 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
       t.stiffness = reader.vector3("stiffness", Eigen::Vector3d::Zero(), Range::positive(), true);
     }
     t.damping = reader.vector3("damping", Eigen::Vector3d::Zero(), Range::non_negative(), true);
-    t.ratio = scenario.plant.actuator.gear_ratio;
     // The capstan's grip: all three keys, or none (a cable that never slips).
     const bool grip = reader.has("pretension") || reader.has("wraps") || reader.has("friction_coefficient");
     if (grip) {

@@ -43,7 +43,6 @@ struct MujocoSettings {
 struct Transmission {
   Eigen::Vector3d stiffness = Eigen::Vector3d::Zero();  // k [N·m/rad], torsional, at the joint
   Eigen::Vector3d damping = Eigen::Vector3d::Zero();    // c [N·m·s/rad], at the joint
-  Eigen::Vector3d ratio = Eigen::Vector3d::Ones();      // n = θ_m / θ (plant.actuator.gear_ratio)
   /// The capstan's grip (Euler–Eytelwein): the largest torque the cable transmits without
   /// slipping on the pinion or going slack, 2 R T₀ tanh(μ π wraps) [N·m] with R the sector's
   /// radius (geometry.disk_radius) and T₀ the pretension; infinite when no pretension is given.
