@@ -333,5 +333,113 @@ TEST(HoldJudge, OneHoldThatKeepsRingingMakesTheRunNotStable) {
   EXPECT_NEAR(judge.verdict().hold_start_s, 1.6, 1e-9);  // the second hold, the worst
 }
 
+// The wall on the cable-driven device (docs/haptics.md "With the cable"): data/wall-cable.json.
+const std::filesystem::path kWallCable = kSourceDir / "data" / "wall-cable.json";
+
+std::vector<std::string> with_cable(double cable_stiffness, const std::string& encoder_side,
+                                    std::vector<std::string> overrides = {}) {
+  overrides.push_back("plant.transmission.stiffness=" + std::to_string(cable_stiffness));
+  overrides.push_back("sensors.encoder_side=\"" + encoder_side + "\"");
+  return overrides;
+}
+
+// The wall's linearised contact on the plant of `config`.
+SampledContact cable_contact(const LoadedConfig& config) {
+  const VirtualWall& wall = config.scenario.controller.wall;
+  return sampled_contact(config.scenario.plant, wall.point, wall.normal, config.scenario.controller.period_s, true,
+                         config.scenario.sensors.encoder_side);
+}
+
+TEST(CableContact, AStiffCableIsTheIdealGearsContact) {
+  // k = 10⁹ N·m/rad (a 190 kHz mode): the two-mass loop's limit and decay are the one-mass loop's
+  // with the rotor as armature, for either encoder; the limit is the shipped wall's 6565 N/m
+  // within 0.1 % (near 2 (b + b_h) / T, which the rotor's inertia does not change).
+  const LoadedConfig gear = load_config(kWallCable, {"plant.transmission=null"});
+  const SampledContact ideal = cable_contact(gear);
+  ASSERT_FALSE(ideal.cable.has_value());
+  const double limit = contact_stiffness_limit(ideal, 0.0);
+  EXPECT_NEAR(limit, 6565, 6.5);
+  for (const std::string side : {"joint", "motor"}) {
+    const SampledContact stiff = cable_contact(load_config(kWallCable, with_cable(1e9, side)));
+    ASSERT_TRUE(stiff.cable.has_value());
+    EXPECT_NEAR(contact_stiffness_limit(stiff, 0.0) / limit, 1.0, 1e-3) << side;
+    EXPECT_NEAR(contact_decay_rate(stiff, 4000, 0.5), contact_decay_rate(ideal, 4000, 0.5), 1e-3) << side;
+  }
+}
+
+TEST(CableContact, ASoftCableLowersTheLimitReadOnTheArmAndRaisesItReadOnTheMotor) {
+  // The shipped wall (K = 1000, B = 0, 1 ms): with the encoder across the cable from the motor
+  // (on the arm) the loop loses stiffness it can render as the cable softens; with it on the
+  // motor the wall acts on the rotor, which the cable's damping holds and the soft cable
+  // decouples from the arm and the hand.
+  auto limit = [](double k, const std::string& side) {
+    return contact_stiffness_limit(cable_contact(load_config(kWallCable, with_cable(k, side))), 0.0);
+  };
+  const double joint_12500 = limit(12500, "joint"), joint_300 = limit(300, "joint"), joint_100 = limit(100, "joint");
+  EXPECT_GT(joint_12500, joint_300);
+  EXPECT_GT(joint_300, joint_100);
+  EXPECT_NEAR(joint_100, 4914.5, 1.0);
+  const double motor_12500 = limit(12500, "motor"), motor_300 = limit(300, "motor");
+  EXPECT_LT(motor_12500, motor_300);
+  EXPECT_NEAR(motor_300, 9820.7, 1.0);
+}
+
+TEST(CableContact, TheSimulatedRestingContactTurnsUnstableWhereTheTwoMassAnalysisSays) {
+  // The nonlinear plant (3-D, the cable's 12 states by RK4, gravity and its compensation, a
+  // unilateral wall) against the linearised two-mass loop with the zero-order hold. The handle
+  // starts 0.2 mm inside the wall, the hand 15 mm in and still, so the contact rings about its
+  // rest without an impact and without leaving the wall: the run's verdict is then the sign of
+  // the ringing's decay, judged over 3 s. At 5 % below the predicted limit it is stable and
+  // decays as predicted (within 5 % measured); 5 % above, it grows (measured: the verdict turns
+  // within 2 % of the limit).
+  const std::vector<std::string> resting{
+      R"(trajectory={"type": "point_to_point", "points": [[0.225, 0, 0], [0.225, 0, 0]], "durations": [6], "start_time": 0})",
+      "initial.position=[0.2102, 0, 0]", "duration=6", "metrics.settle_time=5.9"};
+  struct Case {
+    double cable_stiffness;
+    std::string side;
+  };
+  for (const Case& c : {Case{100, "joint"}, Case{300, "motor"}}) {
+    const LoadedConfig config = load_config(kWallCable, with_cable(c.cable_stiffness, c.side, resting));
+    const double limit = contact_stiffness_limit(cable_contact(config), 0.0);
+    for (const double factor : {0.95, 1.05}) {
+      std::vector<std::string> overrides = with_cable(c.cable_stiffness, c.side, resting);
+      overrides.push_back("controller.wall.stiffness=" + std::to_string(factor * limit));
+      const RunOutcome outcome = simulate(load_config(kWallCable, overrides).scenario, nullptr);
+      ASSERT_TRUE(outcome.ok) << outcome.error;
+      const ContactMetrics& contact = outcome.contact;
+      const std::string where = c.side + " encoder, k = " + std::to_string(c.cable_stiffness) + ", K = " +
+                                std::to_string(factor) + " x " + std::to_string(limit);
+      ASSERT_TRUE(contact.stable().has_value()) << where;
+      EXPECT_EQ(*contact.stable(), factor < 1) << where << ": decay " << contact.oscillation.decay_per_s;
+      // Below the limit it rings about its rest as the linear loop does; above it, it grows
+      // until it leaves the wall, which the linear loop does not know.
+      if (factor < 1) {
+        EXPECT_NEAR(contact.oscillation.decay_per_s, contact.predicted_decay_per_s, 0.1 * contact.predicted_decay_per_s) << where;
+      }
+    }
+  }
+}
+
+TEST(CableContact, ItsDecayRateIsThePushedContactsWithTheCable) {
+  // The shipped push (impact, 2 s hold) well inside the limit: the fitted decay of the hold's
+  // ringing against the two-mass prediction (measured within 0.6 %).
+  struct Case {
+    double cable_stiffness;
+    std::string side;
+    double wall_stiffness;
+  };
+  for (const Case& c : {Case{12500, "joint", 4000}, Case{100, "joint", 3000}, Case{300, "motor", 6000}}) {
+    std::vector<std::string> overrides = with_cable(c.cable_stiffness, c.side);
+    overrides.push_back("controller.wall.stiffness=" + std::to_string(c.wall_stiffness));
+    const RunOutcome outcome = simulate(load_config(kWallCable, overrides).scenario, nullptr);
+    ASSERT_TRUE(outcome.ok) << outcome.error;
+    ASSERT_EQ(outcome.contact.stable(), true);
+    EXPECT_NEAR(outcome.contact.oscillation.decay_per_s, outcome.contact.predicted_decay_per_s,
+                0.02 * outcome.contact.predicted_decay_per_s)
+        << c.side << " encoder, k = " << c.cable_stiffness << ", K = " << c.wall_stiffness;
+  }
+}
+
 }  // namespace
 }  // namespace delta

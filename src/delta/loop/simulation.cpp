@@ -184,7 +184,8 @@ class ContactTracker {
       metrics.colgate_stiffness_limit_N_per_m = colgate_stiffness_limit(b, wall.damping_Ns_per_m, period);
       metrics.passive = colgate_passive(b, wall.stiffness_N_per_m, wall.damping_Ns_per_m, period);
       const SampledContact linear = sampled_contact(plant, wall.point, wall.normal, period,
-                                                    scenario_.sensors.velocity == VelocitySource::difference);
+                                                    scenario_.sensors.velocity == VelocitySource::difference,
+                                                    scenario_.sensors.encoder_side);
       metrics.stability_limit_N_per_m = contact_stiffness_limit(linear, wall.damping_Ns_per_m);
       metrics.predicted_decay_per_s = contact_decay_rate(linear, wall.stiffness_N_per_m, wall.damping_Ns_per_m);
     } catch (const KinematicError&) {

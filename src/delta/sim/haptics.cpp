@@ -6,6 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 
 #include "delta/model/dynamics.hpp"
 #include "delta/model/kinematics.hpp"
@@ -39,7 +40,7 @@ bool colgate_passive(double device_damping, double wall_stiffness, double wall_d
 }
 
 SampledContact sampled_contact(const Plant& plant, const Eigen::Vector3d& position, const Eigen::Vector3d& normal,
-                               double period_s, bool difference_velocity) {
+                               double period_s, bool difference_velocity, EncoderSide encoder_side) {
   const Geometry& geometry = plant.model.geometry;
   const ChainState chain = evaluate_chain(geometry, inverse_kinematics(geometry, position));
   const Eigen::Matrix3d j_inverse = chain.jacobian.inverse();
@@ -59,6 +60,22 @@ SampledContact sampled_contact(const Plant& plant, const Eigen::Vector3d& positi
   contact.normal = normal.normalized();
   contact.period_s = period_s;
   contact.difference_velocity = difference_velocity;
+  if (plant.transmission) {
+    SampledContact::Cable cable;
+    cable.arm_mass = mass_matrix(plant.model, chain);
+    cable.jacobian = chain.jacobian;
+    if (plant.hand) {
+      cable.arm_mass += plant.hand->mass_kg * chain.jacobian.transpose() * chain.jacobian;
+      cable.hand_damping_Ns_per_m = plant.hand->damping_Ns_per_m;
+    }
+    cable.arm_mass = 0.5 * (cable.arm_mass + cable.arm_mass.transpose());
+    cable.rotor_inertia = plant.actuator.rotor_inertia;
+    cable.rotor_damping = plant.actuator.viscous_friction;
+    cable.stiffness = plant.transmission->stiffness;
+    cable.damping = plant.transmission->damping;
+    cable.motor_encoder = encoder_side == EncoderSide::motor;
+    contact.cable = cable;
+  }
   return contact;
 }
 
@@ -80,34 +97,88 @@ Eigen::MatrixXd matrix_exponential(const Eigen::MatrixXd& a) {
   return sum;
 }
 
-// The sampled loop's one-period map. State: the handle's position (all three coordinates when a
-// hand spring holds it; else only its depth coordinate nᵀP, the one the wall sees), its velocity
-// Ṗ, and with a difference velocity the last tick's nᵀP. The wall's force over [t_k, t_k+1) is
-// u_k = -K nᵀP_k - B v_k, v_k = nᵀṖ_k or (nᵀP_k - nᵀP_{k-1}) / T.
-Eigen::MatrixXd closed_loop(const SampledContact& contact, double stiffness, double damping) {
-  const bool spring = contact.hand_stiffness_N_per_m != 0;
-  const int positions = spring ? 3 : 1;
-  const int n = positions + 3;
-  const Eigen::Matrix3d mass_inverse = contact.mass.inverse();
-  Eigen::MatrixXd position_of(positions, 3);  // q = S P
-  if (spring) {
-    position_of.setIdentity();
-  } else {
-    position_of = contact.normal.transpose();
+// The loop as a linear second-order system in generalised coordinates z about the pose:
+// mass z̈ = -damping ż - stiffness z + input f, the wall's depth coordinate depth z (the wall's
+// force is f = -K depth z - B v + const, d = const - depth z).
+struct SecondOrder {
+  Eigen::MatrixXd mass, damping, stiffness;
+  Eigen::VectorXd input;
+  Eigen::RowVectorXd depth;
+};
+
+SecondOrder second_order(const SampledContact& contact) {
+  SecondOrder s;
+  if (!contact.cable) {  // z = P, world frame
+    s.mass = contact.mass;
+    s.damping = contact.damping;
+    s.stiffness = contact.hand_stiffness_N_per_m * Eigen::Matrix3d::Identity();
+    s.input = contact.normal;
+    s.depth = contact.normal.transpose();
+    return s;
   }
-  // ẋ = A x + g u, x = (q, Ṗ); augmented with u for the exact zero-order hold.
+  const SampledContact::Cable& c = *contact.cable;  // z = (θ, φ)
+  const Eigen::Matrix3d jtj = c.jacobian.transpose() * c.jacobian;
+  const Eigen::Matrix3d k = c.stiffness.asDiagonal(), d = c.damping.asDiagonal();
+  s.mass = Eigen::MatrixXd::Zero(6, 6);
+  s.mass.topLeftCorner(3, 3) = c.arm_mass;
+  s.mass.bottomRightCorner(3, 3) = c.rotor_inertia.asDiagonal();
+  s.damping.resize(6, 6);
+  s.damping << c.hand_damping_Ns_per_m * jtj + d, -d, -d, d + Eigen::Matrix3d(c.rotor_damping.asDiagonal());
+  s.stiffness.resize(6, 6);
+  s.stiffness << contact.hand_stiffness_N_per_m * jtj + k, -k, -k, k;
+  const Eigen::RowVector3d lever = contact.normal.transpose() * c.jacobian;  // nᵀJ [m/rad]
+  s.input = Eigen::VectorXd::Zero(6);
+  s.input.tail(3) = lever.transpose();  // the motors apply Jᵀ n f
+  s.depth = Eigen::RowVectorXd::Zero(6);
+  (c.motor_encoder ? s.depth.tail(3) : s.depth.head(3)) = lever;
+  return s;
+}
+
+// An orthonormal basis (rows) of the coordinates the loop's forces depend on: the row space of
+// [stiffness; depth]. The others (a free sliding along the wall) integrate their velocity and
+// feed nothing back, so they are left out of the state (they would be eigenvalues 1).
+Eigen::MatrixXd positions_that_matter(const SecondOrder& s, const SampledContact& contact) {
+  if (!contact.cable) {  // the wall's coordinate nᵀP, or all three with a hand spring
+    if (contact.hand_stiffness_N_per_m != 0) return Eigen::Matrix3d::Identity();
+    return contact.normal.transpose();
+  }
+  Eigen::MatrixXd rows(s.stiffness.rows() + 1, s.stiffness.cols());
+  rows << s.stiffness, s.depth;
+  for (Eigen::Index i = 0; i < rows.rows(); ++i) {
+    const double norm = rows.row(i).norm();
+    if (norm > 0) rows.row(i) /= norm;  // the row space does not depend on the rows' units
+  }
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(rows, Eigen::ComputeFullV);
+  Eigen::Index rank = 0;
+  while (rank < svd.singularValues().size() && svd.singularValues()[rank] > 1e-9 * svd.singularValues()[0]) ++rank;
+  return svd.matrixV().leftCols(rank).transpose();
+}
+
+// The sampled loop's one-period map. State: the positions that matter, q = S z, the velocity ż,
+// and with a difference velocity the last tick's depth coordinate. The wall's force over
+// [t_k, t_k+1) is u_k = -K w z_k - B v_k, v_k = w ż_k or (w z_k - w z_{k-1}) / T.
+Eigen::MatrixXd closed_loop(const SampledContact& contact, double stiffness, double damping) {
+  const SecondOrder s = second_order(contact);
+  const Eigen::MatrixXd select = positions_that_matter(s, contact);  // S, orthonormal rows
+  const Eigen::Index positions = select.rows(), coordinates = select.cols();
+  const Eigen::Index n = positions + coordinates;
+  const Eigen::MatrixXd mass_inverse = s.mass.inverse();
+  // ẋ = A x + g u, x = (q, ż), z = Sᵀ q in the forces; augmented with u for the exact
+  // zero-order hold.
   Eigen::MatrixXd augmented = Eigen::MatrixXd::Zero(n + 1, n + 1);
-  augmented.block(0, positions, positions, 3) = position_of;
-  if (spring) augmented.block(positions, 0, 3, 3) = -contact.hand_stiffness_N_per_m * mass_inverse;
-  augmented.block(positions, positions, 3, 3) = -mass_inverse * contact.damping;
-  augmented.block(positions, n, 3, 1) = mass_inverse * contact.normal;
+  augmented.block(0, positions, positions, coordinates) = select;
+  if (!s.stiffness.isZero(0)) {
+    augmented.block(positions, 0, coordinates, positions) = -mass_inverse * s.stiffness * select.transpose();
+  }
+  augmented.block(positions, positions, coordinates, coordinates) = -mass_inverse * s.damping;
+  augmented.block(positions, n, coordinates, 1) = mass_inverse * s.input;
   const Eigen::MatrixXd map = matrix_exponential(augmented * contact.period_s);
   const Eigen::MatrixXd phi = map.topLeftCorner(n, n);
   const Eigen::VectorXd gamma = map.block(0, n, n, 1);
-  Eigen::RowVectorXd depth_coordinate = Eigen::RowVectorXd::Zero(n);  // nᵀP from x
-  depth_coordinate.head(positions) = spring ? Eigen::RowVectorXd(contact.normal.transpose()) : Eigen::RowVectorXd::Ones(1);
-  Eigen::RowVectorXd velocity_coordinate = Eigen::RowVectorXd::Zero(n);  // nᵀṖ from x
-  velocity_coordinate.tail(3) = contact.normal.transpose();
+  Eigen::RowVectorXd depth_coordinate = Eigen::RowVectorXd::Zero(n);  // w z from x
+  depth_coordinate.head(positions) = s.depth * select.transpose();
+  Eigen::RowVectorXd velocity_coordinate = Eigen::RowVectorXd::Zero(n);  // w ż from x
+  velocity_coordinate.tail(coordinates) = s.depth;
   if (!contact.difference_velocity) {
     return phi - gamma * (stiffness * depth_coordinate + damping * velocity_coordinate);
   }

@@ -3,6 +3,7 @@
 // handle, the stiffness the sampled-data passivity condition allows, the linearised sampled contact
 // and its stability, and the judge that tells from a run whether its contact kept oscillating.
 #include <limits>
+#include <optional>
 #include <utility>
 #include <vector>
 
@@ -31,7 +32,9 @@ bool colgate_passive(double device_damping, double wall_stiffness, double wall_d
 
 /// The handle, and the hand holding it, linearised at a pose (docs/haptics.md "Stable"): in
 /// world coordinates about the pose, mass · P̈ = -damping · Ṗ - hand_stiffness · P + f n, where
-/// f is the wall's force, computed at each tick and held for one period.
+/// f is the wall's force, computed at each tick and held for one period. With a cable
+/// transmission (`cable`), the loop is the two-mass one in joint coordinates instead (below);
+/// `mass` and `damping` are then the ideal gear's, for reference.
 struct SampledContact {
   Eigen::Matrix3d mass = Eigen::Matrix3d::Identity();     // Λ + m_h I, Λ = J⁻ᵀ M J⁻¹ [kg]
   Eigen::Matrix3d damping = Eigen::Matrix3d::Zero();      // J⁻ᵀ diag(b_j) J⁻¹ + b_h I [N·s/m]
@@ -39,14 +42,34 @@ struct SampledContact {
   Eigen::Vector3d normal = -Eigen::Vector3d::UnitX();     // n, unit, out of the wall
   double period_s = 1e-3;                                 // T
   bool difference_velocity = false;  // the wall's damper sees (d_k - d_{k-1}) / T, else the velocity at the tick
+
+  /// The cable (docs/haptics.md "With the cable"), linearised about the pose with no twist, in
+  /// deviations of the arms' angles θ and the motors' φ = θ_m / n [rad]:
+  ///   (M + m_h JᵀJ) θ̈ = -b_h JᵀJ θ̇ - k_h JᵀJ θ + k (φ − θ) + c (φ̇ − θ̇),
+  ///   J_r φ̈ = -b φ̇ - k (φ − θ) - c (φ̇ − θ̇) + Jᵀ n f,
+  /// the wall's depth (and the velocity its damper sees) taken from θ or, with a motor-side
+  /// encoder, from φ: d = −nᵀ J θ (or −nᵀ J φ) about the pose.
+  struct Cable {
+    Eigen::Matrix3d arm_mass = Eigen::Matrix3d::Identity();  // M(θ) + m_h JᵀJ, no rotor [kg·m²]
+    Eigen::Matrix3d jacobian = Eigen::Matrix3d::Identity();  // J = ∂P/∂θ [m/rad]
+    Eigen::Vector3d rotor_inertia = Eigen::Vector3d::Ones();  // J_r [kg·m²]
+    Eigen::Vector3d rotor_damping = Eigen::Vector3d::Zero();  // b, the actuator's viscous friction [N·m·s/rad]
+    Eigen::Vector3d stiffness = Eigen::Vector3d::Zero();      // k [N·m/rad]
+    Eigen::Vector3d damping = Eigen::Vector3d::Zero();        // c [N·m·s/rad]
+    double hand_damping_Ns_per_m = 0;                         // b_h
+    bool motor_encoder = false;  // the wall reads φ, else θ
+  };
+  std::optional<Cable> cable;
 };
 
 /// The plant (its rigid-body or lumped mass matrix with the rotors, the joints' viscous friction,
-/// the hand if it has one) at `position` [m, W], for a wall along `normal` sampled with
-/// `period_s`. Gravity, Coulomb friction, the torque limit and sensor noise are left out. Throws
-/// KinematicError when the position is out of reach.
+/// the hand if it has one, the cable if it has one, read on `encoder_side`) at `position` [m, W],
+/// for a wall along `normal` sampled with `period_s`. Gravity, Coulomb friction, the torque limit,
+/// the cable's grip and sensor noise are left out. Throws KinematicError when the position is out
+/// of reach.
 SampledContact sampled_contact(const Plant& plant, const Eigen::Vector3d& position, const Eigen::Vector3d& normal,
-                               double period_s, bool difference_velocity);
+                               double period_s, bool difference_velocity,
+                               EncoderSide encoder_side = EncoderSide::joint);
 
 /// The largest |eigenvalue| of the sampled loop (exact zero-order hold) with a wall of stiffness
 /// K [N/m] and damping B [N·s/m] that stays in contact: < 1, every motion decays.
