@@ -96,6 +96,13 @@ void print_run_report(const delta::LoadedConfig& config, const delta::RunReport&
     std::printf("  cable: modes %.4g, %.4g, %.4g Hz at the start (%d RK4 substeps a tick), largest twist %.3g rad\n",
                 t->natural_frequencies_hz[0], t->natural_frequencies_hz[1], t->natural_frequencies_hz[2], t->substeps,
                 t->max_twist_rad);
+    const delta::ContactMetrics& c = outcome.contact;
+    if (std::isfinite(c.cable_stiffness_N_per_m)) {
+      const bool motor = config.scenario.sensors.encoder_side == delta::EncoderSide::motor;
+      std::printf("  cable at the wall: %.4g N/m along its normal; the hand feels K = %.4g N/m as %.4g N/m (%s)\n",
+                  c.cable_stiffness_N_per_m, config.scenario.controller.wall.stiffness_N_per_m, c.felt_stiffness_N_per_m,
+                  motor ? "read on the motor: the cable in series with the wall" : "read on the arm: the wall itself");
+    }
     if (t->slip_time_s > 0) {
       std::printf("  warning: the cable slipped on the pinion from t = %.4g s, for %.4g s in all, by up to %.3g rad at the joint "
                   "(grip %.4g N*m: raise plant.transmission.pretension or wraps)\n",

@@ -10,6 +10,12 @@
 # (stability_limit_N_per_m, per B or T from results.csv). Prints, per period, the largest K that
 # generated no net energy and the largest stable K against the two lines, and draws
 # docs/figures/wall-contact.png: K = 1000 (passive), 5000 (settles) and 8000 N/m (keeps bouncing).
+# With the cable (docs/haptics.md, "With the cable"): examples/wall-cable-zwidth.json sweeps the
+# cable's stiffness k for an encoder on the arm and on the motor (data/wall-cable.json), each
+# run's stability_limit_N_per_m the two-mass linearised contact's; at eight k of each, the
+# largest stable K is found again from runs alone, by bisection on resting-contact runs (the
+# handle starts in the wall, so it rings about its rest without an impact), and the two are
+# printed side by side and drawn in docs/figures/zwidth-cable.png.
 #   bash scripts/zwidth_study.sh [PATH/TO/delta-sim]      (after a release build; needs jq, gnuplot)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -85,3 +91,82 @@ plot "$out/rate.dat" using (\$3 == 0 && \$4 == 1 ? \$1 * 1000 : 1/0):2 with poin
 unset multiplot
 GNUPLOT
 echo "wrote docs/figures/zwidth.png"
+
+# --- With the cable ---------------------------------------------------------------------------
+"$exe" sweep examples/wall-cable-zwidth.json --out "$out/cable" --quiet
+awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } $2 == "ok" {
+  print $c["sensors.encoder_side"], $c["plant.transmission.stiffness"], $c["stability_limit_N_per_m"] }' \
+  "$out/cable/results.csv" > "$out/cable-limit.dat"
+# The ideal gear (no cable, the rotor as armature) and the cable's stiffness at the wall per
+# N*m/rad of k (it is linear in k at a pose).
+"$exe" run data/wall-cable.json --set plant.transmission=null --out "$out/gear" --quiet
+gear=$(jq '.contact.stability_limit_N_per_m' "$out/gear/summary.json")
+colgate=$(jq '.contact.colgate_stiffness_limit_N_per_m' "$out/gear/summary.json")
+per_k=$(jq '.contact.cable_stiffness_N_per_m / 12500' "$out/cable/run-0021/summary.json")
+
+# Stable or not, from a run alone: the hand 15 mm into the wall and still, the handle starting
+# 0.2 mm in, 6 s; the verdict is judged on the last 3 s.
+resting=(--set 'trajectory={"type": "point_to_point", "points": [[0.225, 0, 0], [0.225, 0, 0]], "durations": [6], "start_time": 0}'
+         --set 'initial.position=[0.2102, 0, 0]' --set duration=6 --set metrics.settle_time=5.9)
+stable_at() {  # SIDE k K -> prints true / false / null
+  "$exe" run data/wall-cable.json --set "sensors.encoder_side=\"$1\"" --set "plant.transmission.stiffness=$2" \
+    --set "controller.wall.stiffness=$3" "${resting[@]}" --out "$out/rest" --quiet
+  jq '.contact.stable' "$out/rest/summary.json"
+}
+: > "$out/cable-runs.dat"
+echo
+echo "with the cable (data/wall-cable.json, B = 0, T = 1 ms): the largest stable K [N/m]"
+printf "ideal gear: linearised %.1f; Colgate's passivity line %.1f; the cable at the wall: %.2f N/m per N*m/rad of k\n" \
+  "$gear" "$colgate" "$per_k"
+echo "encoder  k[N*m/rad]  linearised_K  runs_stable_up_to  runs_unstable_from  ratio"
+for side in joint motor; do
+  for k in 10 30 100 200 300 1000 12500 100000; do
+    limit=$(awk -v s="$side" -v k="$k" '$1 == s && $2 == k { print $3 }' "$out/cable-limit.dat")
+    low=$(awk -v l="$limit" 'BEGIN { print 0.8 * l }') high=$(awk -v l="$limit" 'BEGIN { print 1.25 * l }')
+    if [[ $(stable_at "$side" "$k" "$low") != true || $(stable_at "$side" "$k" "$high") != false ]]; then
+      echo "$side $k: the runs do not bracket the linearised limit $limit between 0.8 and 1.25 of it" >&2
+      exit 1
+    fi
+    for _ in 1 2 3 4 5 6 7; do  # to 0.5 % of K
+      middle=$(awk -v a="$low" -v b="$high" 'BEGIN { printf "%.6g", sqrt(a * b) }')
+      if [[ $(stable_at "$side" "$k" "$middle") == true ]]; then low=$middle; else high=$middle; fi
+    done
+    echo "$side $k $limit $low $high" >> "$out/cable-runs.dat"
+    printf "%-8s %-11g %-13.1f %-18.1f %-19.1f %.3f\n" "$side" "$k" "$limit" "$low" "$high" \
+      "$(awk -v a="$low" -v b="$high" -v l="$limit" 'BEGIN { print sqrt(a * b) / l }')"
+  done
+done
+
+gnuplot <<GNUPLOT
+set terminal pngcairo size 1300,600 font "DejaVu Sans,11"
+set output "docs/figures/zwidth-cable.png"
+set multiplot layout 1,2 title "Virtual wall on the cable-driven device (data/wall-cable.json: rotor 8e-4 kg·m² at the joint, cable damping 0.1 N·m·s/rad, B = 0, T = 1 ms)"
+set grid
+set logscale x
+set xrange [8:1.3e6]
+set format x "10^{%T}"
+set xlabel "cable stiffness k [N·m/rad, at the joint]"
+set key at graph 0.98, graph 0.98 right top spacing 1.1 box opaque
+set title "Largest stable wall stiffness"
+set ylabel "wall stiffness K [N/m]"
+set yrange [0:52000]
+plot "$out/cable-limit.dat" using (stringcolumn(1) eq "joint" ? \$2 : 1/0):3 with lines lw 2.5 lc rgb "#1f77b4" title "encoder on the arm: two-mass linearised contact", \
+     "$out/cable-runs.dat" using (stringcolumn(1) eq "joint" ? \$2 : 1/0):(sqrt(\$4 * \$5)) with points pt 7 ps 1.2 lc rgb "#1f77b4" title "encoder on the arm: runs (bisection, 0.5 %)", \
+     "$out/cable-limit.dat" using (stringcolumn(1) eq "motor" ? \$2 : 1/0):3 with lines lw 2.5 lc rgb "#d62728" title "encoder on the motor: two-mass linearised contact", \
+     "$out/cable-runs.dat" using (stringcolumn(1) eq "motor" ? \$2 : 1/0):(sqrt(\$4 * \$5)) with points pt 5 ps 1.1 lc rgb "#d62728" title "encoder on the motor: runs (bisection, 0.5 %)", \
+     $gear with lines lw 1.5 dt 2 lc "black" title "ideal gear (no cable): linearised", \
+     $colgate with lines lw 1.5 dt 3 lc rgb "#7f7f7f" title "ideal gear: passive below (Colgate–Schenkel)"
+set title "What the hand feels of that wall (static)"
+set ylabel "felt stiffness [N/m]"
+set logscale y
+set yrange [500:6e5]
+set format y "%g"
+set key at graph 0.98, graph 0.98 right top box opaque
+felt(K, k) = 1 / (1 / K + 1 / ($per_k * k))
+plot "$out/cable-limit.dat" using (stringcolumn(1) eq "joint" ? \$2 : 1/0):3 with lines lw 2.5 lc rgb "#1f77b4" title "arm encoder: K itself", \
+     "$out/cable-limit.dat" using (stringcolumn(1) eq "motor" ? \$2 : 1/0):(felt(\$3, \$2)) with lines lw 2.5 lc rgb "#d62728" title "motor encoder: K in series with the cable", \
+     $per_k * x with lines lw 1.5 dt 2 lc rgb "#d62728" title "the cable at the wall (its ceiling)", \
+     $gear with lines lw 1.5 dt 2 lc "black" title "ideal gear"
+unset multiplot
+GNUPLOT
+echo "wrote docs/figures/zwidth-cable.png"

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/LU>
@@ -384,12 +385,35 @@ TEST(CableContact, ASoftCableLowersTheLimitReadOnTheArmAndRaisesItReadOnTheMotor
   EXPECT_NEAR(motor_300, 9820.7, 1.0);
 }
 
+TEST(CableContact, ReadOnTheMotorASoftCableGoesUnstableInTheRotorsModeNotTheContacts) {
+  // What turns unstable at the limit: the contact's mode (the handle and the hand on the wall's
+  // spring, √(K/m) / 2π ≈ 16 Hz at 6565 N/m) for the ideal gear, for every cable read on the arm,
+  // and for stiff cables read on the motor; below k ≈ 250 N·m/rad read on the motor, the rotor's
+  // own mode on the wall's spring (about 100 Hz), at a K several times higher.
+  auto critical = [](double k, const std::string& side) {
+    const SampledContact contact = cable_contact(load_config(kWallCable, with_cable(k, side)));
+    const double limit = contact_stiffness_limit(contact, 0.0);
+    return std::pair{limit, contact_slowest_frequency_hz(contact, 1.001 * limit, 0.0)};
+  };
+  for (const double k : {100.0, 300.0, 12500.0}) {
+    const auto [limit, hz] = critical(k, "joint");
+    EXPECT_GT(hz, 13.0) << "joint, k = " << k << ": " << limit << " N/m";
+    EXPECT_LT(hz, 17.0) << "joint, k = " << k << ": " << limit << " N/m";
+  }
+  const auto [stiff_limit, stiff_hz] = critical(300, "motor");
+  EXPECT_NEAR(stiff_hz, 17.5, 0.5);
+  const auto [soft_limit, soft_hz] = critical(100, "motor");
+  EXPECT_NEAR(soft_hz, 103.2, 0.5);
+  EXPECT_GT(soft_limit, 3 * stiff_limit);
+}
+
 TEST(CableContact, TheSimulatedRestingContactTurnsUnstableWhereTheTwoMassAnalysisSays) {
   // The nonlinear plant (3-D, the cable's 12 states by RK4, gravity and its compensation, a
   // unilateral wall) against the linearised two-mass loop with the zero-order hold. The handle
   // starts 0.2 mm inside the wall, the hand 15 mm in and still, so the contact rings about its
   // rest without an impact and without leaving the wall: the run's verdict is then the sign of
-  // the ringing's decay, judged over 3 s. At 5 % below the predicted limit it is stable and
+  // the ringing's decay, judged over 3 s (k = 100 read on the motor: the rotor's mode turns
+  // unstable, the others: the contact's). At 5 % below the predicted limit it is stable and
   // decays as predicted (within 5 % measured); 5 % above, it grows (measured: the verdict turns
   // within 2 % of the limit).
   const std::vector<std::string> resting{
@@ -399,7 +423,7 @@ TEST(CableContact, TheSimulatedRestingContactTurnsUnstableWhereTheTwoMassAnalysi
     double cable_stiffness;
     std::string side;
   };
-  for (const Case& c : {Case{100, "joint"}, Case{300, "motor"}}) {
+  for (const Case& c : {Case{100, "joint"}, Case{300, "motor"}, Case{100, "motor"}}) {
     const LoadedConfig config = load_config(kWallCable, with_cable(c.cable_stiffness, c.side, resting));
     const double limit = contact_stiffness_limit(cable_contact(config), 0.0);
     for (const double factor : {0.95, 1.05}) {
@@ -414,7 +438,8 @@ TEST(CableContact, TheSimulatedRestingContactTurnsUnstableWhereTheTwoMassAnalysi
       EXPECT_EQ(*contact.stable(), factor < 1) << where << ": decay " << contact.oscillation.decay_per_s;
       // Below the limit it rings about its rest as the linear loop does; above it, it grows
       // until it leaves the wall, which the linear loop does not know.
-      if (factor < 1) {
+      // (Below the rotor's limit the ringing dies out before the judged half: no decay to fit.)
+      if (factor < 1 && !std::isnan(contact.oscillation.decay_per_s)) {
         EXPECT_NEAR(contact.oscillation.decay_per_s, contact.predicted_decay_per_s, 0.1 * contact.predicted_decay_per_s) << where;
       }
     }
@@ -439,6 +464,35 @@ TEST(CableContact, ItsDecayRateIsThePushedContactsWithTheCable) {
                 0.02 * outcome.contact.predicted_decay_per_s)
         << c.side << " encoder, k = " << c.cable_stiffness << ", K = " << c.wall_stiffness;
   }
+}
+
+TEST(CableContact, ReadOnTheMotorTheHandFeelsTheWallInSeriesWithTheCable) {
+  // A soft cable (k = 10 N·m/rad) and a motor-side encoder, the handle at rest in the wall after
+  // a 3 s hold, without gravity (its compensation, computed at the motors' angles, would twist
+  // the soft cable): the wall's force is K times the depth the motors see, the hand's force (from the
+  // true state) balances it, and the true depth, X_h − F_h/k_h against the wall, is the force over
+  // the felt stiffness, 1 / (1/K + 1/k_c) with k_c the cable at the handle from the Jacobian.
+  const LoadedConfig config = load_config(
+      kWallCable, with_cable(10, "motor", {"gravity=0", "trajectory.durations=[0.6, 3, 0.6]", "duration=4.5"}));
+  RecordingSink sink;
+  const RunOutcome outcome = simulate(config.scenario, &sink);
+  ASSERT_TRUE(outcome.ok) << outcome.error;
+  const ContactMetrics& contact = outcome.contact;
+  const VirtualWall& wall = config.scenario.controller.wall;
+  const double cable = handle_cable_stiffness(config.scenario.plant.model.geometry, *config.scenario.plant.transmission,
+                                              wall.point, wall.normal);
+  EXPECT_NEAR(contact.cable_stiffness_N_per_m, cable, 1e-9 * cable);
+  EXPECT_NEAR(contact.felt_stiffness_N_per_m, 1.0 / (1.0 / wall.stiffness_N_per_m + 1.0 / cable), 1e-9 * cable);
+  EXPECT_LT(contact.felt_stiffness_N_per_m, 0.8 * wall.stiffness_N_per_m);  // a soft cable shows
+  const LogRow& row = sink.rows.at(3500);  // 2.8 s into the hold at 25 mm
+  const double force = row.contact.wall_force;
+  EXPECT_NEAR(force, wall.stiffness_N_per_m * row.contact.penetration, 1e-6 * force);
+  // Jᵀ at the motors' angles maps the force to torques the twisted arm turns a little aside.
+  EXPECT_LT((row.contact.hand_force + force * wall.normal).norm(), 1e-2 * force);
+  const Hand& hand = *config.scenario.plant.hand;
+  const Eigen::Vector3d handle = row.position_d - row.contact.hand_force / hand.stiffness_N_per_m;  // X_h − F_h/k_h
+  const double true_depth = (wall.point - handle).dot(wall.normal);
+  EXPECT_NEAR(force / true_depth, contact.felt_stiffness_N_per_m, 0.01 * contact.felt_stiffness_N_per_m);
 }
 
 }  // namespace

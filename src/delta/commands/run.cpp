@@ -163,6 +163,8 @@ nlohmann::json contact_json(const ContactMetrics& c) {
           {"passive", optional_json(c.passive)},
           {"stability_limit_N_per_m", number_or_null(c.stability_limit_N_per_m)},
           {"predicted_decay_per_s", number_or_null(c.predicted_decay_per_s)},
+          {"cable_stiffness_N_per_m", number_or_null(c.cable_stiffness_N_per_m)},
+          {"felt_stiffness_N_per_m", number_or_null(c.felt_stiffness_N_per_m)},
           {"stable", optional_json(c.stable())},
           {"oscillation_decay_per_s", hold.judged ? number_or_null(hold.decay_per_s) : nlohmann::json()},
           {"hold_s", hold.judged ? nlohmann::json({hold.hold_start_s, hold.hold_end_s}) : nlohmann::json()},

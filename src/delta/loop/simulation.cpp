@@ -188,6 +188,14 @@ class ContactTracker {
                                                     scenario_.sensors.encoder_side);
       metrics.stability_limit_N_per_m = contact_stiffness_limit(linear, wall.damping_Ns_per_m);
       metrics.predicted_decay_per_s = contact_decay_rate(linear, wall.stiffness_N_per_m, wall.damping_Ns_per_m);
+      metrics.felt_stiffness_N_per_m = wall.stiffness_N_per_m;
+      if (plant.transmission) {
+        const double cable = handle_cable_stiffness(plant.model.geometry, *plant.transmission, wall.point, wall.normal);
+        metrics.cable_stiffness_N_per_m = cable;
+        if (scenario_.sensors.encoder_side == EncoderSide::motor) {
+          metrics.felt_stiffness_N_per_m = 1.0 / (1.0 / wall.stiffness_N_per_m + 1.0 / cable);
+        }
+      }
     } catch (const KinematicError&) {
     }
   }

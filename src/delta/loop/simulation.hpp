@@ -138,6 +138,12 @@ struct ContactMetrics {
   /// kLargestStiffnessSearched), and its slowest motion's decay rate at this K [1/s].
   double stability_limit_N_per_m = std::numeric_limits<double>::quiet_NaN();
   double predicted_decay_per_s = std::numeric_limits<double>::quiet_NaN();
+  /// With plant.transmission: the cable's stiffness at the handle along the normal
+  /// (handle_cable_stiffness) [N/m], and the static stiffness the hand feels of this wall: K when
+  /// the wall reads the arm (or there is no cable), K in series with the cable when it reads the
+  /// motor [N/m].
+  double cable_stiffness_N_per_m = std::numeric_limits<double>::quiet_NaN();
+  double felt_stiffness_N_per_m = std::numeric_limits<double>::quiet_NaN();
 
   /// The run's own verdict on its oscillation, from the holds of the push (HoldJudge).
   HoldJudge::Verdict oscillation;

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
+#include <numbers>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -13,22 +15,38 @@
 
 namespace delta {
 
-double handle_damping(const Geometry& geometry, const ActuatorParameters& actuator, const Eigen::Vector3d& position,
-                      const Eigen::Vector3d& direction) {
-  // The handle's damping matrix is B = J⁻ᵀ diag(b_j) J⁻¹ (F = -B Ṗ). A wall pushes along n only and
-  // leaves the handle free in the other directions, so the velocity a force f n causes is
-  // -f B⁻¹ n and the damping felt along n is 1 / (nᵀ B⁻¹ n), with B⁻¹ = J diag(1/b_j) Jᵀ:
-  // 1 / Σ_j (Jᵀ n)_j² / b_j. (nᵀ B n, the damping when the handle is held to move along n only,
-  // is never smaller, and agrees only where n is an eigenvector of B, e.g. on the symmetry axis.)
+namespace {
+
+// A per-joint coefficient c_j (a damping or a stiffness, joint side) as the handle feels it along
+// n: the handle's matrix is C = J⁻ᵀ diag(c_j) J⁻¹, and a force f n on a handle free in the other
+// directions moves it by f C⁻¹ n, so the coefficient along n is 1 / (nᵀ C⁻¹ n) with
+// C⁻¹ = J diag(1/c_j) Jᵀ: 1 / Σ_j (Jᵀ n)_j² / c_j. (nᵀ C n, the coefficient when the handle is
+// held to move along n only, is never smaller, and agrees only where n is an eigenvector of C,
+// e.g. on the symmetry axis.) 0 if a joint that moves along n has c_j = 0.
+double along_direction(const Geometry& geometry, const Eigen::Vector3d& per_joint, const Eigen::Vector3d& position,
+                       const Eigen::Vector3d& direction) {
   const Eigen::Matrix3d j = jacobian(geometry, inverse_kinematics(geometry, position));
   const Eigen::Vector3d lever = j.transpose() * direction.normalized();  // [m/rad]
-  double compliance = 0;  // nᵀ B⁻¹ n [m/(N·s)]
+  double compliance = 0;  // nᵀ C⁻¹ n
   for (int k = 0; k < 3; ++k) {
     if (lever[k] == 0) continue;
-    if (!(actuator.viscous_friction[k] > 0)) return 0.0;  // a joint without friction lets the handle move freely along n
-    compliance += lever[k] * lever[k] / actuator.viscous_friction[k];
+    if (!(per_joint[k] > 0)) return 0.0;
+    compliance += lever[k] * lever[k] / per_joint[k];
   }
   return compliance > 0 ? 1.0 / compliance : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+double handle_damping(const Geometry& geometry, const ActuatorParameters& actuator, const Eigen::Vector3d& position,
+                      const Eigen::Vector3d& direction) {
+  // The damping matrix B = J⁻ᵀ diag(b_j) J⁻¹ (F = -B Ṗ); a wall pushes along n only.
+  return along_direction(geometry, actuator.viscous_friction, position, direction);
+}
+
+double handle_cable_stiffness(const Geometry& geometry, const Transmission& transmission, const Eigen::Vector3d& position,
+                              const Eigen::Vector3d& direction) {
+  return along_direction(geometry, transmission.stiffness, position, direction);
 }
 
 double colgate_stiffness_limit(double device_damping, double wall_damping, double period_s) {
@@ -195,6 +213,14 @@ Eigen::MatrixXd closed_loop(const SampledContact& contact, double stiffness, dou
 double contact_spectral_radius(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m) {
   const Eigen::MatrixXd loop = closed_loop(contact, stiffness_N_per_m, damping_Ns_per_m);
   return Eigen::EigenSolver<Eigen::MatrixXd>(loop, false).eigenvalues().cwiseAbs().maxCoeff();
+}
+
+double contact_slowest_frequency_hz(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m) {
+  const Eigen::MatrixXd loop = closed_loop(contact, stiffness_N_per_m, damping_Ns_per_m);
+  const Eigen::VectorXcd eigenvalues = Eigen::EigenSolver<Eigen::MatrixXd>(loop, false).eigenvalues();
+  Eigen::Index largest = 0;
+  eigenvalues.cwiseAbs().maxCoeff(&largest);
+  return std::abs(std::arg(eigenvalues[largest])) / (2 * std::numbers::pi * contact.period_s);
 }
 
 double contact_decay_rate(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m) {

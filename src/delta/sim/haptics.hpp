@@ -22,6 +22,13 @@ namespace delta {
 double handle_damping(const Geometry& geometry, const ActuatorParameters& actuator, const Eigen::Vector3d& position,
                       const Eigen::Vector3d& direction);
 
+/// The cable's torsional stiffness k_j [N·m/rad] as the handle feels it along `direction` at
+/// `position` with the motors held and the handle free in the other directions, the same series
+/// sum: 1 / Σ_j (Jᵀn)_j² / k_j [N/m]. A wall rendered from motor-side angles is this spring in
+/// series with the wall's. Throws KinematicError when the position is out of reach.
+double handle_cable_stiffness(const Geometry& geometry, const Transmission& transmission, const Eigen::Vector3d& position,
+                              const Eigen::Vector3d& direction);
+
 /// Colgate and Schenkel (1997): a wall of stiffness K [N/m] and damping B [N·s/m] rendered with
 /// period T [s], zero-order hold and a backward-difference velocity, on a device with physical
 /// damping b [N·s/m], is passive when b > K T / 2 + |B|. The largest such K: 2 (b - |B|) / T,
@@ -78,6 +85,10 @@ double contact_spectral_radius(const SampledContact& contact, double stiffness_N
 /// -ln(spectral radius) / T [1/s]: the rate at which the slowest motion's amplitude decays
 /// (negative: it grows).
 double contact_decay_rate(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m);
+
+/// The frequency of that slowest motion [Hz] as the ticks see it: |arg λ| / (2π T) of the
+/// largest |eigenvalue| λ, between 0 and the Nyquist frequency 1/(2T) (a faster mode aliases).
+double contact_slowest_frequency_hz(const SampledContact& contact, double stiffness_N_per_m, double damping_Ns_per_m);
 
 /// The largest K [N/m] below which the sampled loop with damping B is stable: the first K >= 0
 /// at which the spectral radius reaches 1 (to 1e-6 relative), 0 if it is unstable at K = 0,
