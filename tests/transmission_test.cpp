@@ -168,6 +168,41 @@ TEST(Transmission, TheCableSlipsWhenAndOnlyWhenItsTorqueReachesTheCapstansGrip) 
 
 // The shipped cable-driven example (data/cable.json, docs/model.md §2d): its stiffness comes from
 // the rope's EA, and its realistic cable tracks the paper's motion as the ideal gear does.
+TEST(Transmission, ThePaperScenarioSlipsAtTheTickItsCableFirstExceedsTheGrip) {
+  // The paper's scenario on data/cable.json with an undamped cable (τ_c = k (φ − θ), so the
+  // largest twist says the largest cable torque) and no grip: its cable torque peaks at 9.035 N·m
+  // in the start's first tick and at 9.112 N·m later. A grip between the two (T₀ = 42.6 N,
+  // 3 wraps, μ = 0.15: 9.083 N·m) must let the start through and slip first within the tick in
+  // which the run without a grip first exceeds it, found here by bisection on the duration.
+  const fs::path config = test::kSourceDir / "data/cable.json";
+  const std::vector<std::string> free{"plant.transmission=null", R"(plant.transmission={"stiffness": 12500})"};
+  auto peak_torque = [&](long ticks) {  // the largest |τ_c| over the first `ticks` [N·m]
+    std::vector<std::string> overrides = free;
+    overrides.push_back("duration=" + std::to_string(ticks * 1e-3));
+    const RunOutcome outcome = simulate(load_config(config, overrides).scenario, nullptr);
+    EXPECT_TRUE(outcome.ok) << outcome.error;
+    return 12500 * outcome.transmission->max_twist_rad;
+  };
+  const double grip = 2 * 0.12 * 42.6 * std::tanh(0.15 * std::numbers::pi * 3);
+  ASSERT_LT(peak_torque(20), grip);
+  long below = 20, above = 1000;  // ticks: not yet exceeded, exceeded
+  ASSERT_GT(peak_torque(above), grip);
+  while (above - below > 1) {
+    const long middle = (below + above) / 2;
+    (peak_torque(middle) > grip ? above : below) = middle;
+  }
+  std::vector<std::string> gripped = free;
+  gripped.push_back(R"(plant.transmission={"pretension": 42.6, "wraps": 3, "friction_coefficient": 0.15})");
+  gripped.push_back("duration=1");
+  const RunOutcome outcome = simulate(load_config(config, gripped).scenario, nullptr);
+  ASSERT_TRUE(outcome.ok) << outcome.error;
+  ASSERT_TRUE(outcome.transmission.has_value());
+  EXPECT_NEAR(outcome.transmission->grip_torque_Nm, grip, 1e-12);
+  EXPECT_GT(outcome.transmission->slip_time_s, 0);
+  EXPECT_GT(outcome.transmission->first_slip_s, below * 1e-3);
+  EXPECT_LE(outcome.transmission->first_slip_s, above * 1e-3 + 1e-12);
+}
+
 TEST(Transmission, TheShippedCableDrivenDeviceTracksAsTheIdealGear) {
   const fs::path dir = test::scratch("transmission-example");
   const std::string config = (test::kSourceDir / "data/cable.json").string();

@@ -4,7 +4,9 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <string>
 #include <tuple>
+#include <vector>
 
 #include <valijson/adapters/nlohmann_json_adapter.hpp>
 #include <valijson/schema.hpp>
@@ -207,10 +209,37 @@ std::string describe_rule(const Json& root, const Json* node, bool plural = fals
   return "a valid value";
 }
 
+// The keys of a oneOf whose alternatives each only require keys ({"required": [...]}: give
+// exactly one of them), or empty.
+std::vector<std::string> exclusive_keys(const Json& node) {
+  std::vector<std::string> keys;
+  if (!node.contains("oneOf")) return keys;
+  for (const Json& alternative : node["oneOf"]) {
+    if (!alternative.is_object() || alternative.size() != 1 || !alternative.contains("required") ||
+        alternative["required"].size() != 1) {
+      return {};
+    }
+    keys.push_back(alternative["required"][0].get<std::string>());
+  }
+  return keys;
+}
+
 // Where the value breaks its rule: the most specific sentence we can make.
 std::string violation(const Json& root, const Json* node, const Json& value) {
   node = resolve(root, node);
   if (!node) return "invalid";
+  if (const std::vector<std::string> keys = exclusive_keys(*node); !keys.empty() && value.is_object()) {
+    std::string text = "expected exactly one of ", given;
+    int count = 0;
+    for (std::size_t i = 0; i < keys.size(); ++i) {
+      text += (i == 0 ? "" : i + 1 == keys.size() ? " or " : ", ") + ("`" + keys[i] + "`");
+      if (value.contains(keys[i])) {
+        given += (count++ ? " and `" : "`") + keys[i] + "`";
+      }
+    }
+    if (count == 0) return text + ", got neither";
+    return text + ", got " + given + " (set the one you do not mean to null)";
+  }
   if (node->contains("enum")) {
     std::string text = "expected " + describe_rule(root, node);
     if (value.is_string()) {
@@ -403,6 +432,12 @@ std::vector<std::string> schema_problems(const Json& input, SchemaId id) {
     if (d.rfind("Missing required property '", 0) == 0) {
       const std::string key = d.substr(27, d.find('\'', 27) - 27);
       const std::vector<const Json*> schemas = object_schemas(c.document, at.schema, *at.value);
+      // One of a "give exactly one of" set: the set's own line says it (violation).
+      const bool one_of_a_set = std::any_of(schemas.begin(), schemas.end(), [&](const Json* schema) {
+        const std::vector<std::string> keys = exclusive_keys(*schema);
+        return std::find(keys.begin(), keys.end(), key) != keys.end();
+      });
+      if (one_of_a_set) continue;
       const Json* child = property_schema(c.document, schemas, key);
       line = join_path(at.path, key) + ": missing (expected " + describe_rule(c.document, child) + ")";
     } else if (d.rfind("Target should not validate against schema specified in 'not'", 0) == 0 &&
@@ -416,7 +451,8 @@ std::vector<std::string> schema_problems(const Json& input, SchemaId id) {
     }
     std::string path = at.path;
     if (d.rfind("Missing required property '", 0) == 0) path = line.substr(0, line.find(':'));
-    const bool alternatives = at.schema && (at.schema->contains("oneOf") || at.schema->contains("anyOf"));
+    const bool alternatives = at.schema && (at.schema->contains("oneOf") || at.schema->contains("anyOf")) &&
+                              exclusive_keys(*at.schema).empty();
     found.push_back({path, line, alternatives});
   }
   std::sort(found.begin(), found.end());
