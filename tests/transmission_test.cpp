@@ -203,6 +203,39 @@ TEST(Transmission, ThePaperScenarioSlipsAtTheTickItsCableFirstExceedsTheGrip) {
   EXPECT_LE(outcome.transmission->first_slip_s, above * 1e-3 + 1e-12);
 }
 
+TEST(Transmission, ASoftCableBreaksTheArmEncodersLoopAndSlowsTheMotorEncoders) {
+  // docs/model.md §2d "What it changes" (scripts/cable_study.sh): read on the arm, the cable does
+  // not show down to k = 10 N·m/rad and then the loop breaks (lost at k = 3); read on the motor,
+  // the error grows steadily as the cable softens, and the loop holds.
+  const fs::path config = test::kSourceDir / "data/cable.json";
+  auto settled_rms = [&](double k, const std::string& side, bool& ok) {
+    const RunOutcome outcome = simulate(load_config(config, {"plant.transmission.cable=null",
+                                                             "plant.transmission.stiffness=" + std::to_string(k),
+                                                             "sensors.encoder_side=\"" + side + "\""}).scenario,
+                                        nullptr);
+    ok = outcome.ok;
+    return outcome.metrics.settled_rms;
+  };
+  bool ok = false;
+  const RunOutcome gear = simulate(load_config(config, {"plant.transmission=null"}).scenario, nullptr);
+  ASSERT_TRUE(gear.ok);
+  const double ideal = gear.metrics.settled_rms;  // 0.4255 mm
+  EXPECT_NEAR(settled_rms(10, "joint", ok) / ideal, 1.0, 0.01);
+  EXPECT_TRUE(ok);
+  EXPECT_GT(settled_rms(5, "joint", ok) / ideal, 3.0);
+  EXPECT_TRUE(ok);
+  settled_rms(3, "joint", ok);
+  EXPECT_FALSE(ok);  // a serial singularity at t = 2.18 s: the platform is lost
+  double previous = ideal;
+  for (const double k : {12500.0, 1000.0, 100.0, 10.0, 3.0}) {
+    const double error = settled_rms(k, "motor", ok);
+    EXPECT_TRUE(ok) << "k = " << k;
+    EXPECT_GT(error, previous) << "k = " << k;
+    previous = error;
+  }
+  EXPECT_GT(previous / ideal, 20.0);  // 13.2 mm at k = 3
+}
+
 TEST(Transmission, TheShippedCableDrivenDeviceTracksAsTheIdealGear) {
   const fs::path dir = test::scratch("transmission-example");
   const std::string config = (test::kSourceDir / "data/cable.json").string();
