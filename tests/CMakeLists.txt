@@ -15,6 +15,7 @@ add_executable(delta_sim_tests
   identify_doubt_test.cpp
   recording_test.cpp
   transmission_test.cpp
+  impedance_test.cpp
   dynamics_test.cpp
   excite_test.cpp
   kinematics_test.cpp

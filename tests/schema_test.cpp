@@ -159,8 +159,20 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
   document["trajectory"]["type"] = "sinusoid";
   document.erase("initial");
   document["initial"] = {{"theta_deg", {0, 0, 0}}, {"dtheta", {0, 0, 0}}};
+  // The impedance controller's keys are its alone: a second document has them instead of the wall.
+  Json impedance = document;
+  document["controller"].erase("environment");
+  document["controller"].erase("compensation");
   EXPECT_TRUE(schema_problems(document, SchemaId::config).empty()) << joined(schema_problems(document, SchemaId::config));
   EXPECT_NO_THROW(read_config(document, "everything", kSourceDir)) << document.dump(1);
+  impedance["controller"]["type"] = "impedance";
+  impedance["controller"]["environment"]["spring"] = {{"point", {0.2, 0, 0}}, {"stiffness", {100, 200, 300}}, {"damping", 1.0}};
+  impedance["controller"]["environment"]["walls"] = Json::array({impedance["controller"]["wall"]});
+  impedance["controller"].erase("wall");
+  impedance["controller"]["compensation"]["friction"] = {
+      {"viscous_friction", 0.01}, {"coulomb_friction", {0.001, 0.002, 0.003}}, {"coulomb_velocity", 0.02}};
+  EXPECT_TRUE(schema_problems(impedance, SchemaId::config).empty()) << joined(schema_problems(impedance, SchemaId::config));
+  EXPECT_NO_THROW(read_config(impedance, "everything", kSourceDir)) << impedance.dump(1);
 }
 
 TEST(ConfigSchema, ProblemsNameThePathTheValueAndTheRule) {

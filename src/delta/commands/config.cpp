@@ -562,7 +562,7 @@ std::optional<std::string> read_controller(JsonReader& controller, const Geometr
   ControllerSettings& c = scenario.controller;
   const std::string type_name = controller.text(
       "type", "computed_torque",
-      {"computed_torque", "pd", "pd_gravity", "feedforward", "none", "open_loop", "virtual_wall"});
+      {"computed_torque", "pd", "pd_gravity", "feedforward", "none", "open_loop", "virtual_wall", "impedance"});
   parse_controller_type(type_name, c.type);
   c.kp = controller.vector3("kp", c.kp, Range::non_negative(), true);
   c.kd = controller.vector3("kd", c.kd, Range::non_negative(), true);
@@ -590,7 +590,54 @@ std::optional<std::string> read_controller(JsonReader& controller, const Geometr
   return torque_file;
 }
 
-// What the controller renders or replays: the open-loop torque file, the virtual wall.
+// A wall {point, normal, stiffness, damping} (controller.wall, controller.environment.walls[i]).
+VirtualWall read_wall(JsonReader wall) {
+  VirtualWall w;
+  w.point = wall.required_vector3("point");
+  const Eigen::Vector3d normal = wall.required_vector3("normal");
+  if (!(normal.norm() > 1e-9)) wall.fail_value("normal", vector_json(normal), "expected a non-zero vector (the side of free space)");
+  w.normal = normal.normalized();
+  w.stiffness_N_per_m = wall.number("stiffness", w.stiffness_N_per_m, Range::non_negative());
+  w.damping_Ns_per_m = wall.number("damping", w.damping_Ns_per_m, Range::any());
+  wall.finish();
+  return w;
+}
+
+// The impedance controller's environment and compensation (docs/haptics.md "Impedance
+// rendering"); friction compensation cancels the plant's own friction unless given.
+void read_impedance(JsonReader& controller, LoadedConfig& config) {
+  ControllerSettings& c = config.scenario.controller;
+  JsonReader environment = controller.object("environment");
+  if (environment.has("spring")) {
+    JsonReader spring = environment.object("spring");
+    c.environment.has_spring = true;
+    c.environment.spring.point = spring.required_vector3("point");
+    c.environment.spring.stiffness = spring.vector3("stiffness", Eigen::Vector3d::Zero(), Range::non_negative(), true);
+    c.environment.spring.damping = spring.vector3("damping", Eigen::Vector3d::Zero(), Range::any(), true);
+    spring.finish();
+  }
+  for (JsonReader& wall : environment.objects("walls")) c.environment.walls.push_back(read_wall(wall));
+  environment.finish();
+  JsonReader compensation = controller.object("compensation");
+  c.compensation.gravity = compensation.boolean("gravity", true);
+  const ActuatorParameters& plant = config.scenario.plant.actuator;
+  c.compensation.friction_model = plant;
+  if (const nlohmann::json* friction = compensation.raw("friction"); friction && friction->is_object()) {
+    JsonReader given = compensation.object("friction");
+    ActuatorParameters& f = c.compensation.friction_model;
+    f.viscous_friction = given.vector3("viscous_friction", plant.viscous_friction, Range::non_negative(), true);
+    f.coulomb_friction = given.vector3("coulomb_friction", plant.coulomb_friction, Range::non_negative(), true);
+    f.coulomb_velocity = given.number("coulomb_velocity", plant.coulomb_velocity, Range::positive());
+    given.finish();
+    c.compensation.friction = true;
+  } else {
+    c.compensation.friction = compensation.boolean("friction", false);
+  }
+  compensation.finish();
+}
+
+// What the controller renders or replays: the open-loop torque file, the virtual wall, the
+// impedance controller's environment.
 void read_controller_inputs(JsonReader& controller, const std::optional<std::string>& torque_file,
                             const std::filesystem::path& base_directory, LoadedConfig& config) {
   Scenario& scenario = config.scenario;
@@ -605,16 +652,16 @@ void read_controller_inputs(JsonReader& controller, const std::optional<std::str
   }
   if (c.type == ControllerType::virtual_wall) {
     if (!controller.has("wall")) controller.fail("wall", "missing (virtual_wall renders the wall {point, normal, stiffness, damping})");
-    JsonReader wall = controller.object("wall");
-    c.wall.point = wall.required_vector3("point");
-    const Eigen::Vector3d normal = wall.required_vector3("normal");
-    if (!(normal.norm() > 1e-9)) wall.fail_value("normal", vector_json(normal), "expected a non-zero vector (the side of free space)");
-    c.wall.normal = normal.normalized();
-    c.wall.stiffness_N_per_m = wall.number("stiffness", c.wall.stiffness_N_per_m, Range::non_negative());
-    c.wall.damping_Ns_per_m = wall.number("damping", c.wall.damping_Ns_per_m, Range::any());
-    wall.finish();
+    c.wall = read_wall(controller.object("wall"));
   } else if (controller.has("wall")) {
-    controller.fail("wall", "only the virtual_wall controller renders a wall");
+    controller.fail("wall", "only the virtual_wall controller renders a wall (impedance: environment.walls)");
+  }
+  if (c.type == ControllerType::impedance) {
+    read_impedance(controller, config);
+  } else {
+    for (const char* key : {"environment", "compensation"}) {
+      if (controller.has(key)) controller.fail(key, "only the impedance controller takes it");
+    }
   }
 
 }

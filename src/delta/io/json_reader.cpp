@@ -327,6 +327,24 @@ JsonReader JsonReader::object(const std::string& key) {
   return JsonReader(value ? *value : kEmpty, key_path(key), source_, resolved_[key]);
 }
 
+std::vector<JsonReader> JsonReader::objects(const std::string& key) {
+  std::vector<JsonReader> readers;
+  const nlohmann::json* value = find(key);
+  if (!value) return readers;
+  if (!value->is_array()) fail_value(key, *value, std::string("expected a list of objects, got ") + type_name(*value));
+  nlohmann::json& resolved = resolved_[key];
+  resolved = nlohmann::json::array();
+  for (std::size_t i = 0; i < value->size(); ++i) resolved.push_back(nlohmann::json::object());  // no growth after this
+  for (std::size_t i = 0; i < value->size(); ++i) {
+    const std::string element = key + "[" + std::to_string(i) + "]";
+    if (!(*value)[i].is_object()) {
+      fail_value(element, (*value)[i], std::string("expected an object, got ") + type_name((*value)[i]));
+    }
+    readers.emplace_back((*value)[i], key_path(element), source_, resolved[i]);
+  }
+  return readers;
+}
+
 const nlohmann::json* JsonReader::raw(const std::string& key) {
   const nlohmann::json* value = find(key);
   if (value) resolved_[key] = *value;

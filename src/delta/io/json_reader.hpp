@@ -78,6 +78,8 @@ class JsonReader {
 
   /// A sub-object; a missing key reads as an empty object (all defaults).
   JsonReader object(const std::string& key);
+  /// A list of objects, a reader each (paths key[0], key[1], ...); a missing key: none.
+  std::vector<JsonReader> objects(const std::string& key);
   /// The raw value, marked as known (nullptr when absent); recorded as given.
   const nlohmann::json* raw(const std::string& key);
 

@@ -4,10 +4,12 @@
 #include <array>
 #include <utility>
 
+#include "delta/sim/plant.hpp"
+
 namespace delta {
 
 namespace {
-constexpr std::array<std::pair<ControllerType, const char*>, 7> kControllerNames{{
+constexpr std::array<std::pair<ControllerType, const char*>, 8> kControllerNames{{
     {ControllerType::computed_torque, "computed_torque"},
     {ControllerType::pd, "pd"},
     {ControllerType::pd_gravity, "pd_gravity"},
@@ -15,6 +17,7 @@ constexpr std::array<std::pair<ControllerType, const char*>, 7> kControllerNames
     {ControllerType::none, "none"},
     {ControllerType::open_loop, "open_loop"},
     {ControllerType::virtual_wall, "virtual_wall"},
+    {ControllerType::impedance, "impedance"},
 }};
 }  // namespace
 
@@ -52,6 +55,17 @@ WallContact wall_contact(const VirtualWall& wall, const Eigen::Vector3d& positio
   return contact;
 }
 
+Eigen::Vector3d environment_force(const Environment& environment, const Eigen::Vector3d& position,
+                                  const Eigen::Vector3d& velocity) {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();
+  if (environment.has_spring) {
+    const VirtualSpring& s = environment.spring;
+    force += s.stiffness.cwiseProduct(s.point - position) - s.damping.cwiseProduct(velocity);
+  }
+  for (const VirtualWall& wall : environment.walls) force += wall_contact(wall, position, velocity).force_N * wall.normal;
+  return force;
+}
+
 Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
                                const ChainState& measured, const DesiredMotion& desired) {
   const Eigen::Vector3d error = desired.joint.theta - measured.theta;         // e [rad]
@@ -79,6 +93,14 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
       const WallContact contact = wall_contact(controller.wall, measured.position, measured.velocity);
       return measured.jacobian.transpose() * (contact.force_N * controller.wall.normal) +
              gravity_torque(controller.model, measured);
+    }
+    case ControllerType::impedance: {
+      const Compensation& compensation = controller.compensation;
+      Eigen::Vector3d torque =
+          measured.jacobian.transpose() * environment_force(controller.environment, measured.position, measured.velocity);
+      if (compensation.gravity) torque += gravity_torque(controller.model, measured);
+      if (compensation.friction) torque += friction_torque(compensation.friction_model, measured.dtheta);
+      return torque;
     }
   }
   return Eigen::Vector3d::Zero();

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 
+#include "delta/model/actuator.hpp"
 #include "delta/model/dynamics.hpp"
 #include "delta/sim/trajectory.hpp"
 
@@ -19,6 +20,7 @@ enum class ControllerType {
   none,             // τ = 0
   open_loop,        // τ replayed from a table (t, tau1..3), zero-order hold
   virtual_wall,     // τ = Jᵀ n f_wall + Ĝ(θ): a wall rendered at the handle (docs/haptics.md)
+  impedance,        // τ = Jᵀ F_env(P, Ṗ) + compensation: an environment rendered at the handle (docs/haptics.md)
 };
 
 /// Parses "computed_torque", "pd", ...; returns false for an unknown name.
@@ -52,6 +54,34 @@ struct WallContact {
 /// The wall at the handle's position P [m] and velocity Ṗ [m/s] (W).
 WallContact wall_contact(const VirtualWall& wall, const Eigen::Vector3d& position, const Eigen::Vector3d& velocity);
 
+/// A spring and damper from the handle to a point, per world axis: F = K (point − P) − B Ṗ [N].
+struct VirtualSpring {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();      // [m], W
+  Eigen::Vector3d stiffness = Eigen::Vector3d::Zero();  // K [N/m]
+  Eigen::Vector3d damping = Eigen::Vector3d::Zero();    // B [N·s/m]
+};
+
+/// What the impedance controller renders at the handle: free space (neither), a spring to a
+/// point, walls, or a spring and walls together (their forces add).
+struct Environment {
+  bool has_spring = false;
+  VirtualSpring spring;
+  std::vector<VirtualWall> walls;
+};
+
+/// The environment's force on the handle at P [m], Ṗ [m/s] (W) [N].
+Eigen::Vector3d environment_force(const Environment& environment, const Eigen::Vector3d& position,
+                                  const Eigen::Vector3d& velocity);
+
+/// What of the device's own dynamics the impedance controller cancels: gravity from
+/// controller.model, and the joints' friction with `friction` (viscous and smoothed Coulomb, the
+/// plant's own law, sim/plant.hpp friction_torque) at the sensed rates.
+struct Compensation {
+  bool gravity = true;
+  bool friction = false;
+  ActuatorParameters friction_model;  // its viscous_friction, coulomb_friction, coulomb_velocity
+};
+
 struct ControllerSettings {
   ControllerType type = ControllerType::computed_torque;
   /// Gains, diagonal. computed_torque: K_p [1/s²], K_d [1/s] (paper: 1900, 10). The other
@@ -62,6 +92,8 @@ struct ControllerSettings {
   DynamicModel model;      // the controller's model (M̂, Ĉ, Ĝ)
   TorqueTable open_loop;   // open_loop only
   VirtualWall wall;        // virtual_wall only
+  Environment environment;    // impedance only
+  Compensation compensation;  // impedance only
 };
 
 /// Torque command [N·m] at time t from the measured state (a chain at θ, θ̇ as sensed) and the

@@ -1,0 +1,115 @@
+// The impedance controller (docs/haptics.md "Impedance rendering"): one wall rendered by it is the
+// virtual wall's rendering, a rendered spring holds the hand where the two springs balance, and
+// friction compensation takes the joints' friction out of what the hand must push.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <string>
+#include <vector>
+
+#include "delta/commands/config.hpp"
+#include "delta/errors.hpp"
+#include "delta/loop/simulation.hpp"
+#include "test_support.hpp"
+
+namespace delta {
+namespace {
+
+using namespace delta::test;
+
+const std::filesystem::path kImpedanceBase = kSourceDir / "data" / "wall.json";
+
+// data/wall.json's device and hand under the impedance controller, with `overrides` after.
+LoadedConfig impedance(std::vector<std::string> overrides) {
+  overrides.insert(overrides.begin(), {"controller.type=\"impedance\"", "controller.wall=null"});
+  return load_config(kImpedanceBase, overrides);
+}
+
+TEST(Impedance, OneWallIsTheVirtualWallsRendering) {
+  // The same wall through environment.walls, with gravity compensation from the same model: the
+  // same torques and angles, bit for bit, at every tick.
+  RecordingSink wall_sink, impedance_sink;
+  const LoadedConfig wall = load_config(kImpedanceBase);
+  ASSERT_TRUE(simulate(wall.scenario, &wall_sink).ok);
+  const LoadedConfig rendered = impedance(
+      {R"(controller.environment={"walls": [{"point": [0.21, 0, 0], "normal": [-1, 0, 0], "stiffness": 1000}]})"});
+  ASSERT_TRUE(simulate(rendered.scenario, &impedance_sink).ok);
+  ASSERT_EQ(wall_sink.rows.size(), impedance_sink.rows.size());
+  for (std::size_t k = 0; k < wall_sink.rows.size(); ++k) {
+    ASSERT_EQ(wall_sink.rows[k].tau, impedance_sink.rows[k].tau) << "row " << k;
+    ASSERT_EQ(wall_sink.rows[k].theta, impedance_sink.rows[k].theta) << "row " << k;
+  }
+}
+
+TEST(Impedance, ARenderedSpringHoldsTheHandWhereTheTwoSpringsBalance) {
+  // A spring K = 300 N/m (B = 3 N·s/m) to X₀ = (0.2, 0, 0) m; the hand (k_h = 200 N/m) holds
+  // its reference at 0.225 m. At rest the two springs balance: P = (K X₀ + k_h X_h) / (K + k_h)
+  // = 0.21 m along x, with gravity compensated exactly (the rigid model, as the plant).
+  const LoadedConfig config =
+      impedance({R"(controller.environment={"spring": {"point": [0.2, 0, 0], "stiffness": 300, "damping": 3}})",
+                 R"(controller.model={"type": "rigid"})", "trajectory.durations=[0.6, 3, 0.6]", "duration=4.5"});
+  RecordingSink sink;
+  ASSERT_TRUE(simulate(config.scenario, &sink).ok);
+  const LogRow& row = sink.rows.at(3500);  // 2.8 s into the hold
+  const double expected = (300 * 0.2 + 200 * 0.225) / (300 + 200);
+  EXPECT_NEAR(row.position.x(), expected, 1e-6);
+  EXPECT_NEAR(row.position.y(), 0.0, 1e-6);
+  EXPECT_NEAR(row.position.z(), 0.0, 1e-6);
+  EXPECT_NEAR(row.contact.hand_force.x(), 300 * (expected - 0.2), 1e-3);  // the hand pushes the spring
+}
+
+// The work the hand does on the handle over a run [J]: Σ F_h · ΔP over the logged ticks.
+double hand_work(const LoadedConfig& config) {
+  RecordingSink sink;
+  const RunOutcome outcome = simulate(config.scenario, &sink);
+  EXPECT_TRUE(outcome.ok) << outcome.error;
+  double work = 0;
+  for (std::size_t k = 1; k < sink.rows.size(); ++k) {
+    const LogRow &a = sink.rows[k - 1], &b = sink.rows[k];
+    work += 0.5 * (a.contact.hand_force + b.contact.hand_force).dot(b.position - a.position);
+  }
+  return work;
+}
+
+TEST(Impedance, FrictionCompensationTakesTheJointsFrictionOutOfWhatTheHandPushes) {
+  // Free space: the hand moves the handle 25 mm and back (rest to rest), against the joints'
+  // viscous 0.01 N·m·s/rad and Coulomb 0.005 N·m friction. Without compensation the hand's work
+  // is what the friction took; with the plant's own friction compensated at the sensed
+  // (backward-difference) rates, what is left is under 5 % of it.
+  const std::vector<std::string> friction{"plant.actuator.coulomb_friction=0.005"};
+  std::vector<std::string> plain = friction, compensated = friction;
+  compensated.push_back(R"(controller.compensation={"friction": true})");
+  const double without = hand_work(impedance(plain)), with = hand_work(impedance(compensated));
+  EXPECT_GT(without, 1e-4);
+  EXPECT_LT(std::abs(with), 0.05 * without) << "with " << with << " J, without " << without << " J";
+  // Compensating friction the device does not have (a model 3 times too high) pushes the
+  // handle along: the hand then does negative work.
+  std::vector<std::string> wrong = friction;
+  wrong.push_back(R"(controller.compensation={"friction": {"viscous_friction": 0.03, "coulomb_friction": 0.015}})");
+  EXPECT_LT(hand_work(impedance(wrong)), -0.5 * without);
+}
+
+TEST(Impedance, ItsKeysAreCheckedAndBelongToItAlone) {
+  auto message = [](const std::vector<std::string>& overrides, bool as_impedance = true) {
+    try {
+      if (as_impedance) {
+        impedance(overrides);
+      } else {
+        load_config(kImpedanceBase, overrides);
+      }
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(message({R"(controller.environment={"walls": [{"point": [0.21, 0, 0], "normal": [0, 0, 0]}]})"})
+                .find("controller.environment.walls[0].normal"),
+            std::string::npos);
+  EXPECT_NE(message({R"(controller.compensation={"friction": {"viscous": 1}})"}).find("viscous"), std::string::npos);
+  EXPECT_NE(message({R"(controller.compensation={"gravity": false})"}, false).find("only the impedance controller"),
+            std::string::npos);
+  EXPECT_EQ(message({}), "no error");  // free space with gravity compensation: the defaults
+}
+
+}  // namespace
+}  // namespace delta
