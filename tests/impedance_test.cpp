@@ -1,12 +1,17 @@
 // The impedance controller (docs/haptics.md "Impedance rendering"): one wall rendered by it is the
 // virtual wall's rendering, a rendered spring holds the hand where the two springs balance, and
-// friction compensation takes the joints' friction out of what the hand must push.
+// friction compensation takes the joints' friction out of what the hand must push, and an identify
+// report of the device is a compensation model.
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
 #include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/loop/simulation.hpp"
@@ -109,6 +114,61 @@ TEST(Impedance, ItsKeysAreCheckedAndBelongToItAlone) {
   EXPECT_NE(message({R"(controller.compensation={"gravity": false})"}, false).find("only the impedance controller"),
             std::string::npos);
   EXPECT_EQ(message({}), "no error");  // free space with gravity compensation: the defaults
+}
+
+TEST(Impedance, AnIdentifyReportOfTheDeviceIsItsCompensationModel) {
+  // The loop a lab closes: an excitation of the device (the rigid plant with data/wall.json's
+  // masses, 0.01 N·m·s/rad and 0.005 N·m friction), identify --friction on its log, and the
+  // report as the impedance controller's compensation model.
+  const std::filesystem::path dir = scratch("impedance-report");
+  const std::string friction = " --set plant.actuator.viscous_friction=0.01 --set plant.actuator.coulomb_friction=0.005";
+  ASSERT_EQ(run("run " + (kSourceDir / "data/identify-rigid.json").string() + friction + " -q --out " + (dir / "id").string(), dir)
+                .exit_code, 0);
+  const std::string report = (dir / "report.json").string();
+  ASSERT_EQ(run("identify " + (dir / "id/log.csv").string() + " --friction -q --out " + report, dir).exit_code, 0);
+  // Gravity: the spring's balance (as above) with the report's gravity sags 2.5 µm; with the
+  // paper's lumped model (α = 2/3 where the rigid rods' gravity is α = 1/2) 0.51 mm.
+  const std::vector<std::string> spring{
+      R"(controller.environment={"spring": {"point": [0.2, 0, 0], "stiffness": 300, "damping": 3}})",
+      "trajectory.durations=[0.6, 3, 0.6]", "duration=4.5"};
+  auto rest = [&](std::vector<std::string> overrides) {
+    overrides.insert(overrides.end(), spring.begin(), spring.end());
+    RecordingSink sink;
+    EXPECT_TRUE(simulate(impedance(overrides).scenario, &sink).ok);
+    return sink.rows.at(3500).position;
+  };
+  const Eigen::Vector3d balance(0.21, 0, 0);
+  const std::string from_report = R"(controller.compensation={"model": ")" + report + R"("})";
+  EXPECT_LT((rest({from_report}) - balance).norm(), 1e-5);
+  EXPECT_GT((rest({}) - balance).norm(), 3e-4);
+  // Friction: the report's fitted friction, compensated, leaves under 10 % of the hand's work.
+  const std::vector<std::string> device{"plant.actuator.coulomb_friction=0.005"};
+  std::vector<std::string> compensated = device;
+  compensated.push_back(R"(controller.compensation={"model": ")" + report + R"(", "friction": true})");
+  const double without = hand_work(impedance(device)), with = hand_work(impedance(compensated));
+  EXPECT_LT(std::abs(with), 0.1 * without) << "with " << with << " J, without " << without << " J";
+  // What is not a report of this device is refused, naming the file and what differs.
+  auto refusal = [&](const std::string& model, const std::string& more = "") {
+    try {
+      impedance({R"(controller.compensation={"model": ")" + model + "\"" + more + "}"});
+    } catch (const InputError& error) {
+      return std::string(error.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(refusal((kSourceDir / "data/wall.json").string()).find("expected an identify report"), std::string::npos);
+  const std::string other = (dir / "other.json").string();
+  {
+    nlohmann::json document = nlohmann::json::parse(slurp(report));
+    document["mechanism"]["geometry"]["disk_radius"] = 0.13;
+    std::ofstream(other) << document.dump();
+  }
+  EXPECT_NE(refusal(other).find("mechanism.geometry.disk_radius = 0.13: the report identified another mechanism"),
+            std::string::npos)
+      << refusal(other);
+  ASSERT_EQ(run("identify " + (dir / "id/log.csv").string() + " -q --out " + (dir / "plain.json").string(), dir).exit_code, 0);
+  EXPECT_NE(refusal((dir / "plain.json").string(), R"(, "friction": true)").find("fitted none (identify --friction"),
+            std::string::npos);
 }
 
 }  // namespace

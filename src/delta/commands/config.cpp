@@ -603,9 +603,87 @@ VirtualWall read_wall(JsonReader wall) {
   return w;
 }
 
+// An identify report as the compensation's model (docs/haptics.md "Impedance rendering"): its
+// identified lumped base parameters, on this config's mechanism, and its friction if it fitted
+// one. A report is someone else's file: it is checked against the report schema first, and its
+// mechanism must be this config's.
+struct ReportModel {
+  DynamicModel model;
+  bool has_friction = false;
+  ActuatorParameters friction;
+};
+
+ReportModel read_report_model(const std::filesystem::path& file, const DynamicModel& config_model) {
+  const std::string source = input_name(file);
+  const nlohmann::json report = read_json_file(file);
+  std::vector<std::string> problems = schema_problems(report, SchemaId::identify_report);
+  if (!problems.empty()) {
+    for (std::string& line : problems) line = source + ": " + line + " (expected an identify report)";
+    throw InputProblems(std::move(problems));
+  }
+  const nlohmann::json& mechanism = report["mechanism"];
+  const Geometry& g = config_model.geometry;
+  auto differs = [](double a, double b) { return !(std::abs(a - b) <= 1e-9 * std::max(1.0, std::abs(b))); };
+  auto refuse = [&](const std::string& what, double reported, double here) {
+    throw InputError(source + ": mechanism." + what + " = " + format_number(reported) +
+                     ": the report identified another mechanism than this config's (" + format_number(here) + ")");
+  };
+  if (differs(mechanism["gravity"].get<double>(), config_model.gravity)) {
+    refuse("gravity", mechanism["gravity"].get<double>(), config_model.gravity);
+  }
+  if (mechanism.contains("geometry")) {
+    const nlohmann::json& r = mechanism["geometry"];
+    const std::pair<const char*, double> lengths[] = {{"base_radius", g.base_radius},
+                                                      {"platform_radius", g.platform_radius},
+                                                      {"disk_radius", g.disk_radius},
+                                                      {"rod_length", g.rod_length}};
+    for (const auto& [key, here] : lengths) {
+      if (differs(r[key].get<double>(), here)) refuse(std::string("geometry.") + key, r[key].get<double>(), here);
+    }
+    for (std::size_t i = 0; i < 3; ++i) {
+      const double angle = r["arm_angles_deg"][i].get<double>() * kDegree;
+      const Eigen::Vector3d radial(0, std::sin(angle), std::cos(angle));
+      if ((radial - g.radial[i]).norm() > 1e-9) {
+        refuse("geometry.arm_angles_deg[" + std::to_string(i) + "]", r["arm_angles_deg"][i].get<double>(),
+               std::atan2(g.radial[i].y(), g.radial[i].z()) / kDegree);
+      }
+    }
+  }
+  const nlohmann::json& p = report["parameters"];
+  auto value = [&](const char* key) {
+    const nlohmann::json& entry = p[key];
+    if (!entry.contains("value") || !entry["value"].is_number() || !std::isfinite(entry["value"].get<double>())) {
+      throw InputError(source + ": parameters." + key + ": expected an identified value (a finite number)");
+    }
+    if (entry.contains("identifiable") && entry["identifiable"] == false) {
+      throw InputError(source + ": parameters." + key + ": not identifiable from that log: the report cannot say it");
+    }
+    return entry["value"].get<double>();
+  };
+  ReportModel out;
+  out.model.geometry = g;
+  out.model.gravity = config_model.gravity;
+  out.model.parameters.end_effector_mass = value("m_e");
+  out.model.parameters.end_effector_mass_gravity = value("m_e_grav");
+  out.model.parameters.arm_inertia = value("I_arm");
+  out.model.parameters.arm_gravity_moment = value("g_arm");
+  out.model.parameters.disk_gravity_moment = value("g_disk");
+  out.has_friction = report.value("friction", false);
+  if (out.has_friction) {
+    for (int j = 0; j < 3; ++j) {
+      out.friction.viscous_friction[j] = value(("b" + std::to_string(j + 1)).c_str());
+      out.friction.coulomb_friction[j] = value(("f_c" + std::to_string(j + 1)).c_str());
+    }
+    if (mechanism.contains("coulomb_velocity") && mechanism["coulomb_velocity"].is_number()) {
+      out.friction.coulomb_velocity = mechanism["coulomb_velocity"].get<double>();
+    }
+  }
+  return out;
+}
+
 // The impedance controller's environment and compensation (docs/haptics.md "Impedance
-// rendering"); friction compensation cancels the plant's own friction unless given.
-void read_impedance(JsonReader& controller, LoadedConfig& config) {
+// rendering"); friction compensation cancels the plant's own friction (or the report's) unless given.
+void read_impedance(JsonReader& controller, const std::filesystem::path& base_directory, LoadedConfig& config) {
   ControllerSettings& c = config.scenario.controller;
   JsonReader environment = controller.object("environment");
   if (environment.has("spring")) {
@@ -620,7 +698,32 @@ void read_impedance(JsonReader& controller, LoadedConfig& config) {
   environment.finish();
   JsonReader compensation = controller.object("compensation");
   c.compensation.gravity = compensation.boolean("gravity", true);
-  const ActuatorParameters& plant = config.scenario.plant.actuator;
+  ActuatorParameters plant = config.scenario.plant.actuator;  // what friction: true cancels
+  std::optional<ReportModel> report;
+  if (const std::optional<std::string> name = compensation.optional_text("model")) {
+    const std::filesystem::path file = resolve_file(base_directory, *name);
+    try {
+      report = read_report_model(file, c.model);
+    } catch (const InputProblems& problems) {
+      std::vector<std::string> lines = problems.problems();
+      for (std::string& line : lines) line = config.source + ": controller.compensation.model: " + line;
+      throw InputProblems(std::move(lines));
+    } catch (const InputError& error) {
+      throw InputError(config.source + ": controller.compensation.model: " + error.what());
+    }
+    c.compensation.model = report->model;
+    c.compensation.model_source = file.string();
+    config.input_files.push_back(file);
+  }
+  if (report) {
+    const bool asked = compensation.has("friction") && compensation.raw("friction")->is_boolean() &&
+                       compensation.raw("friction")->get<bool>();
+    if (asked && !report->has_friction) {
+      compensation.fail("friction", "true asks for the report's friction, and " + c.compensation.model_source +
+                                        " fitted none (identify --friction fits it)");
+    }
+    if (report->has_friction) plant = report->friction;
+  }
   c.compensation.friction_model = plant;
   if (const nlohmann::json* friction = compensation.raw("friction"); friction && friction->is_object()) {
     JsonReader given = compensation.object("friction");
@@ -657,7 +760,7 @@ void read_controller_inputs(JsonReader& controller, const std::optional<std::str
     controller.fail("wall", "only the virtual_wall controller renders a wall (impedance: environment.walls)");
   }
   if (c.type == ControllerType::impedance) {
-    read_impedance(controller, config);
+    read_impedance(controller, base_directory, config);
   } else {
     for (const char* key : {"environment", "compensation"}) {
       if (controller.has(key)) controller.fail(key, "only the impedance controller takes it");

@@ -98,7 +98,7 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
       const Compensation& compensation = controller.compensation;
       Eigen::Vector3d torque =
           measured.jacobian.transpose() * environment_force(controller.environment, measured.position, measured.velocity);
-      if (compensation.gravity) torque += gravity_torque(controller.model, measured);
+      if (compensation.gravity) torque += gravity_torque(compensation.model ? *compensation.model : controller.model, measured);
       if (compensation.friction) torque += friction_torque(compensation.friction_model, measured.dtheta);
       return torque;
     }

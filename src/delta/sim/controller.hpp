@@ -1,6 +1,7 @@
 #pragma once
 // Joint-space controllers (docs/model.md §3), sampled at a fixed period with zero-order hold.
 // Hatted terms (M̂, Ĉ, Ĝ) come from the controller's own model, which may differ from the plant.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -80,6 +81,10 @@ struct Compensation {
   bool gravity = true;
   bool friction = false;
   ActuatorParameters friction_model;  // its viscous_friction, coulomb_friction, coulomb_velocity
+  /// The model gravity is compensated from when it is not controller.model: an identify
+  /// report's identified base parameters (compensation.model).
+  std::optional<DynamicModel> model;
+  std::string model_source;  // that report's file name
 };
 
 struct ControllerSettings {
