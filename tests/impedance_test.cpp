@@ -171,5 +171,60 @@ TEST(Impedance, AnIdentifyReportOfTheDeviceIsItsCompensationModel) {
             std::string::npos);
 }
 
+// The mass [kg] the hand's force F_h·x accelerates when the hand's reference moves the handle by
+// ±10 mm at 2 Hz along x in free space: the least-squares fit of F_h·x = m a + b v + c over
+// t ∈ [1, 2.9] s, a and v by central differences of the logged x. Includes the hand's own mass.
+double felt_mass(std::vector<std::string> overrides, bool* ok = nullptr) {  // NaN: the run failed
+  overrides.insert(overrides.begin(),
+                   {R"(trajectory={"type": "sinusoid", "center": [0.2, 0, 0], "amplitude": [0.01, 0, 0], "frequency_hz": [2, 0, 0], "phase_deg": [0, 0, 0]})",
+                    "initial.position=[0.2, 0, 0]", "duration=3", "metrics.settle_time=1"});
+  RecordingSink sink;
+  const RunOutcome outcome = simulate(impedance(overrides).scenario, &sink);
+  if (ok) *ok = outcome.ok;
+  if (!outcome.ok) return std::nan("");
+  Eigen::Matrix3d normal = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d right = Eigen::Vector3d::Zero();
+  const double dt = sink.rows[1].t - sink.rows[0].t;
+  for (std::size_t k = 1; k + 1 < sink.rows.size(); ++k) {
+    if (sink.rows[k].t < 1.0 || sink.rows[k].t > 2.9) continue;
+    const double before = sink.rows[k - 1].position.x(), here = sink.rows[k].position.x(), after = sink.rows[k + 1].position.x();
+    const Eigen::Vector3d row((after - 2 * here + before) / (dt * dt), (after - before) / (2 * dt), 1.0);
+    normal += row * row.transpose();
+    right += row * sink.rows[k].contact.hand_force.x();
+  }
+  return normal.ldlt().solve(right)[0];
+}
+
+TEST(Impedance, InertiaCompensationLowersTheFeltMass) {
+  // data/wall.json's device in free space, the hand's reference moving ±10 mm at 2 Hz along x.
+  // The fitted mass includes the hand's 0.1 kg; the device's part without compensation is
+  // 0.514 kg (the linearised apparent mass on the axis is 0.494 kg: the fit over ±10 mm sees 4 %
+  // more). Inertia compensation from the exact model (rigid, the plant's masses) takes at least
+  // half of it away (docs/haptics.md), with friction compensation too, and with every mass
+  // 10 % too high or too low at least 40 %. A 15 Hz estimate lags too much: the handle is lost.
+  const double hand = 0.1;
+  const double none = felt_mass({R"(controller.model={"type": "rigid"})"}) - hand;
+  EXPECT_NEAR(none, 0.514, 0.01);
+  struct Case {
+    const char* model;
+    const char* compensation;
+    double most;  // the largest device mass left, as a fraction of `none`
+  };
+  const char* exact = R"({"type": "rigid"})";
+  const char* heavy = R"({"type": "rigid", "masses": {"platform": 0.11, "long_rod": 0.033, "short_rod": 0.011, "half_disk": 0.165}})";
+  const char* light = R"({"type": "rigid", "masses": {"platform": 0.09, "long_rod": 0.027, "short_rod": 0.009, "half_disk": 0.135}})";
+  for (const Case& c : {Case{exact, R"({"inertia": true})", 0.5}, Case{exact, R"({"inertia": true, "friction": true})", 0.5},
+                        Case{heavy, R"({"inertia": true})", 0.6}, Case{light, R"({"inertia": true})", 0.6}}) {
+    bool ok = false;
+    const double left = felt_mass({std::string("controller.model=") + c.model, std::string("controller.compensation=") + c.compensation}, &ok) - hand;
+    ASSERT_TRUE(ok) << c.model << " " << c.compensation;
+    EXPECT_LT(left, c.most * none) << c.model << " " << c.compensation << ": " << left << " kg left of " << none;
+    EXPECT_GT(left, -0.2 * none) << c.model << " " << c.compensation << ": over-compensated to " << left << " kg";
+  }
+  bool ok = true;
+  felt_mass({std::string("controller.model=") + exact, R"(controller.compensation={"inertia": true, "acceleration_cutoff_hz": 15})"}, &ok);
+  EXPECT_FALSE(ok);
+}
+
 }  // namespace
 }  // namespace delta

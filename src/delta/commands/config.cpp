@@ -736,6 +736,9 @@ void read_impedance(JsonReader& controller, const std::filesystem::path& base_di
   } else {
     c.compensation.friction = compensation.boolean("friction", false);
   }
+  c.compensation.inertia = compensation.boolean("inertia", false);
+  c.compensation.acceleration_cutoff_hz = compensation.number("acceleration_cutoff_hz", c.compensation.acceleration_cutoff_hz,
+                                                              Range{0.0, 0.5 / c.period_s, true, false});
   compensation.finish();
 }
 

@@ -468,6 +468,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   const bool contact_columns = logs_contact(scenario);
   outcome.contact.present = contact_columns;
   ContactTracker contact(scenario, outcome.contact);
+  ControllerState controller_state;
   LogRow row;
   TruthChain truth_chain;
   ChainState noisy_chain;  // what imperfect sensors report
@@ -515,7 +516,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
           throw InputError("trajectory: " + at_time(t) + error.what());
         }
       }();
-      const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired);
+      const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired, controller_state);
       if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
       const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
       const Eigen::Vector3d ddtheta = integrator->acceleration(truth, tau, t);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <numbers>
 #include <utility>
 
 #include "delta/sim/plant.hpp"
@@ -66,8 +68,8 @@ Eigen::Vector3d environment_force(const Environment& environment, const Eigen::V
   return force;
 }
 
-Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
-                               const ChainState& measured, const DesiredMotion& desired) {
+Eigen::Vector3d control_torque(const ControllerSettings& controller, double t, const ChainState& measured,
+                               const DesiredMotion& desired, ControllerState& state) {
   const Eigen::Vector3d error = desired.joint.theta - measured.theta;         // e [rad]
   const Eigen::Vector3d error_rate = desired.joint.dtheta - measured.dtheta;  // ė [rad/s]
   const Eigen::Vector3d feedback =
@@ -96,10 +98,22 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
     }
     case ControllerType::impedance: {
       const Compensation& compensation = controller.compensation;
+      const DynamicModel& model = compensation.model ? *compensation.model : controller.model;
       Eigen::Vector3d torque =
           measured.jacobian.transpose() * environment_force(controller.environment, measured.position, measured.velocity);
-      if (compensation.gravity) torque += gravity_torque(compensation.model ? *compensation.model : controller.model, measured);
+      const Eigen::Vector3d gravity = gravity_torque(model, measured);
+      if (compensation.gravity) torque += gravity;
       if (compensation.friction) torque += friction_torque(compensation.friction_model, measured.dtheta);
+      if (compensation.inertia) {
+        if (state.started) {
+          const Eigen::Vector3d raw = (measured.dtheta - state.previous_rate) / controller.period_s;
+          const double blend = -std::expm1(-2 * std::numbers::pi * compensation.acceleration_cutoff_hz * controller.period_s);
+          state.acceleration += blend * (raw - state.acceleration);
+        }
+        torque += mass_matrix(model, measured) * state.acceleration + (bias_torque(model, measured) - gravity);
+      }
+      state.previous_rate = measured.dtheta;
+      state.started = true;
       return torque;
     }
   }

@@ -80,6 +80,10 @@ Eigen::Vector3d environment_force(const Environment& environment, const Eigen::V
 struct Compensation {
   bool gravity = true;
   bool friction = false;
+  /// The device's own inertia, M̂(θ) θ̈̂ + Ĉ(θ, θ̇) θ̇, with θ̈̂ the backward difference of the
+  /// sensed rates through a first-order low-pass of `acceleration_cutoff_hz` (ControllerState).
+  bool inertia = false;
+  double acceleration_cutoff_hz = 100.0;
   ActuatorParameters friction_model;  // its viscous_friction, coulomb_friction, coulomb_velocity
   /// The model gravity is compensated from when it is not controller.model: an identify
   /// report's identified base parameters (compensation.model).
@@ -101,9 +105,17 @@ struct ControllerSettings {
   Compensation compensation;  // impedance only
 };
 
+/// What a controller carries from tick to tick: the impedance controller's acceleration
+/// estimate. A run starts with a default one.
+struct ControllerState {
+  bool started = false;
+  Eigen::Vector3d previous_rate = Eigen::Vector3d::Zero();  // the last tick's sensed θ̇ [rad/s]
+  Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();   // θ̈̂ [rad/s²], filtered
+};
+
 /// Torque command [N·m] at time t from the measured state (a chain at θ, θ̇ as sensed) and the
-/// desired motion. Allocation-free.
-Eigen::Vector3d control_torque(const ControllerSettings& controller, double t,
-                               const ChainState& measured, const DesiredMotion& desired);
+/// desired motion, called once a control tick, in order. Allocation-free.
+Eigen::Vector3d control_torque(const ControllerSettings& controller, double t, const ChainState& measured,
+                               const DesiredMotion& desired, ControllerState& state);
 
 }  // namespace delta
