@@ -102,7 +102,9 @@ awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next } $2 == "ok" {
 "$exe" run data/wall-cable.json --set plant.transmission=null --out "$out/gear" --quiet
 gear=$(jq '.contact.stability_limit_N_per_m' "$out/gear/summary.json")
 colgate=$(jq '.contact.colgate_stiffness_limit_N_per_m' "$out/gear/summary.json")
-per_k=$(jq '.contact.cable_stiffness_N_per_m / 12500' "$out/cable/run-0021/summary.json")
+shipped=$(awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; next }
+  $c["plant.transmission.stiffness"] == 12500 { print $1; exit }' "$out/cable/results.csv")
+per_k=$(jq '.contact.cable_stiffness_N_per_m / 12500' "$out/cable/$shipped/summary.json")
 
 # Stable or not, from a run alone: the hand 15 mm into the wall and still, the handle starting
 # 0.2 mm in, 6 s; the verdict is judged on the last 3 s.

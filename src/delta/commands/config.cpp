@@ -712,14 +712,13 @@ void read_impedance(JsonReader& controller, const std::filesystem::path& base_di
       throw InputError(config.source + ": controller.compensation.model: " + error.what());
     }
     c.compensation.model = report->model;
-    c.compensation.model_source = file.string();
     config.input_files.push_back(file);
   }
   if (report) {
     const bool asked = compensation.has("friction") && compensation.raw("friction")->is_boolean() &&
                        compensation.raw("friction")->get<bool>();
     if (asked && !report->has_friction) {
-      compensation.fail("friction", "true asks for the report's friction, and " + c.compensation.model_source +
+      compensation.fail("friction", "true asks for the report's friction, and " + input_name(config.input_files.back()) +
                                         " fitted none (identify --friction fits it)");
     }
     if (report->has_friction) plant = report->friction;

@@ -101,7 +101,8 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t, c
       const DynamicModel& model = compensation.model ? *compensation.model : controller.model;
       Eigen::Vector3d torque =
           measured.jacobian.transpose() * environment_force(controller.environment, measured.position, measured.velocity);
-      const Eigen::Vector3d gravity = gravity_torque(model, measured);
+      const Eigen::Vector3d gravity =
+          compensation.gravity || compensation.inertia ? gravity_torque(model, measured) : Eigen::Vector3d::Zero();
       if (compensation.gravity) torque += gravity;
       if (compensation.friction) torque += friction_torque(compensation.friction_model, measured.dtheta);
       if (compensation.inertia) {

@@ -88,7 +88,6 @@ struct Compensation {
   /// The model gravity is compensated from when it is not controller.model: an identify
   /// report's identified base parameters (compensation.model).
   std::optional<DynamicModel> model;
-  std::string model_source;  // that report's file name
 };
 
 struct ControllerSettings {
