@@ -8,6 +8,7 @@ add_executable(delta-sim
   plot_subcommand.cpp
   run_subcommand.cpp
   sweep_subcommand.cpp
+  transparency_subcommand.cpp
   validate_subcommand.cpp
   workspace_subcommand.cpp)
 target_link_libraries(delta-sim PRIVATE delta_sim CLI11::CLI11 delta_warnings)

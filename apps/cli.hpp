@@ -48,6 +48,7 @@ Subcommand add_validate(CLI::App& app);
 Subcommand add_export_mjcf(CLI::App& app);
 Subcommand add_excite(CLI::App& app);
 Subcommand add_workspace(CLI::App& app);
+Subcommand add_transparency(CLI::App& app);
 Subcommand add_sweep(CLI::App& app);
 Subcommand add_plot(CLI::App& app);
 

@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   const std::vector<cli::Subcommand> subcommands{cli::add_run(app),       cli::add_identify(app),  cli::add_validate(app),
                                                  cli::add_export_mjcf(app), cli::add_excite(app), cli::add_workspace(app),
-                                                 cli::add_sweep(app),     cli::add_plot(app)};
+                                                 cli::add_sweep(app),     cli::add_plot(app),     cli::add_transparency(app)};
   if (const std::optional<int> answered = cli::answer_help_or_unknown_subcommand(app, argc, argv)) return *answered;
   try {
     app.parse(argc, argv);

@@ -41,6 +41,7 @@ add_library(delta_sim STATIC
   delta/plot/plot_run.cpp
   delta/plot/plot_sweep.cpp
   delta/plot/plot_workspace.cpp
+  delta/plot/plot_transparency.cpp
   delta/model/regressor.cpp
   delta/identify/row_spool.cpp
   delta/identify/robust_covariance.cpp
@@ -54,6 +55,7 @@ add_library(delta_sim STATIC
   delta/commands/sweep_command.cpp
   delta/sim/trajectory.cpp
   delta/design/workspace.cpp
+  delta/design/transparency.cpp
   delta/sim/haptics.cpp
   delta/io/json_text.cpp
   delta/commands/plausibility.cpp

@@ -170,7 +170,7 @@ std::filesystem::path resolve_file(const std::filesystem::path& base, const std:
 std::shared_ptr<const Trajectory> read_trajectory(JsonReader reader, const std::filesystem::path& base,
                                                   std::vector<std::filesystem::path>& input_files) {
   const std::string type =
-      reader.text("type", "sinusoid", {"sinusoid", "point_to_point", "fourier", "csv"});
+      reader.text("type", "sinusoid", {"sinusoid", "chirp", "point_to_point", "fourier", "csv"});
   std::shared_ptr<const Trajectory> trajectory;
   if (type == "sinusoid") {
     const Eigen::Vector3d center = reader.vector3("center", Eigen::Vector3d(0.2, 0.0, 0.0));
@@ -179,6 +179,15 @@ std::shared_ptr<const Trajectory> read_trajectory(JsonReader reader, const std::
         reader.vector3("frequency_hz", Eigen::Vector3d(0.0, 0.5, 1.0), Range::non_negative());
     const Eigen::Vector3d phase = reader.vector3("phase_deg", Eigen::Vector3d(0.0, 90.0, 0.0));
     trajectory = std::make_shared<SinusoidTrajectory>(center, amplitude, frequency, phase);
+  } else if (type == "chirp") {
+    const Eigen::Vector3d center = reader.vector3("center", Eigen::Vector3d(0.2, 0.0, 0.0));
+    const Eigen::Vector3d amplitude = reader.vector3("amplitude", Eigen::Vector3d(0.003, 0.0, 0.0));
+    const double start = reader.number("start_hz", 0.1, Range::positive());
+    const double end = reader.number("end_hz", 30.0, Range::positive());
+    const double sweep_time = reader.number("sweep_time", 20.0, Range::non_negative());
+    const double ramp = reader.number("ramp_time", 1.0, Range::non_negative());
+    const bool logarithmic = reader.text("sweep", "log", {"log", "linear"}) == "log";
+    trajectory = std::make_shared<ChirpTrajectory>(center, amplitude, start, end, sweep_time, ramp, logarithmic);
   } else if (type == "point_to_point") {
     std::vector<Eigen::Vector3d> points = reader.vector3_list("points", 2);
     std::vector<double> durations;

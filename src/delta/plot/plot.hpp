@@ -91,4 +91,13 @@ std::vector<Figure> sweep_figures(const CsvRecords& results, const SweepPlotOpti
 /// column or a cell that is neither a number nor nan.
 std::vector<Figure> workspace_figures(const CsvRecords& map);
 
+/// A transparency measurement (delta-sim transparency's transparency.csv): for each direction, the
+/// felt impedance's magnitude and phase against frequency, as configured and without compensation,
+/// beside the rendered environment's. InputError for a missing column or a cell that is not a number.
+std::vector<Figure> transparency_figures(const CsvRecords& table);
+
+/// A cell of a delta-sim CSV as a number; an empty cell (or `nan`, which earlier versions wrote)
+/// is NaN. InputError naming file:line and the column for anything else.
+double csv_number(const CsvRecords& records, std::size_t row, int column);
+
 }  // namespace delta

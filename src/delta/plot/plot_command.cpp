@@ -22,6 +22,7 @@ const char* kind_name(PlotInputKind kind) {
     case PlotInputKind::identification_report: return "an identification report";
     case PlotInputKind::sweep_results: return "a sweep's results.csv";
     case PlotInputKind::workspace_map: return "a workspace map";
+    case PlotInputKind::transparency: return "a transparency measurement";
   }
   return "";
 }
@@ -41,6 +42,7 @@ fs::path data_file(const fs::path& input, PlotInputKind kind) {
   if (fs::is_directory(input, error)) {
     if (kind == PlotInputKind::sweep_results) return input / "results.csv";
     if (kind == PlotInputKind::workspace_map) return input / "workspace.csv";
+    if (kind == PlotInputKind::transparency) return input / "transparency.csv";
     return run_log_in(input);
   }
   if (kind == PlotInputKind::run_log && input.extension() == ".json") return run_log_in(input.parent_path());
@@ -68,8 +70,9 @@ PlotInputKind plot_input_kind(const fs::path& input) {
     if (fs::exists(run_log_in(input), error)) return PlotInputKind::run_log;
     if (fs::exists(input / "results.csv", error)) return PlotInputKind::sweep_results;
     if (fs::exists(input / "workspace.csv", error)) return PlotInputKind::workspace_map;
-    throw InputError(input.string() + ": a folder with no log.csv or log.csv.gz (a run), results.csv (a sweep) or "
-                     "workspace.csv (a workspace map)");
+    if (fs::exists(input / "transparency.csv", error)) return PlotInputKind::transparency;
+    throw InputError(input.string() + ": a folder with no log.csv or log.csv.gz (a run), results.csv (a sweep), "
+                     "workspace.csv (a workspace map) or transparency.csv (a transparency measurement)");
   }
   if (!fs::exists(input, error)) throw InputError(input.string() + ": no such file or folder");
   if (!fs::is_regular_file(input, error)) throw InputError(input.string() + ": not a regular file");
@@ -84,6 +87,7 @@ PlotInputKind plot_input_kind(const fs::path& input) {
   const std::string header = first_line(input);
   if (header.rfind("run,status", 0) == 0) return PlotInputKind::sweep_results;
   if (header.rfind("x,y,z,reachable", 0) == 0) return PlotInputKind::workspace_map;
+  if (header.rfind("direction_x,direction_y,direction_z,compensated", 0) == 0) return PlotInputKind::transparency;
   return PlotInputKind::run_log;
 }
 
@@ -127,6 +131,10 @@ PlotOutcome run_plot(const PlotRequest& request) {
     }
     case PlotInputKind::workspace_map: {
       figures = workspace_figures(read_csv_records(data_file(request.inputs.front(), outcome.kind)));
+      break;
+    }
+    case PlotInputKind::transparency: {
+      figures = transparency_figures(read_csv_records(data_file(request.inputs.front(), outcome.kind)));
       break;
     }
   }

@@ -11,7 +11,7 @@
 
 namespace delta {
 
-enum class PlotInputKind { run_log, identification_report, sweep_results, workspace_map };
+enum class PlotInputKind { run_log, identification_report, sweep_results, workspace_map, transparency };
 
 struct PlotRequest {
   std::vector<std::filesystem::path> inputs;

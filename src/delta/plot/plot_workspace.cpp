@@ -12,20 +12,6 @@ namespace delta {
 
 namespace {
 
-// A cell of workspace.csv as a number; an empty cell (an unreachable point; `nan` in maps an
-// earlier delta-sim wrote) as NaN.
-double workspace_number(const CsvRecords& map, std::size_t row, int column) {
-  const std::string& text = map.rows[row][static_cast<std::size_t>(column)];
-  if (text.empty() || text == "nan") return std::nan("");
-  double value = 0;
-  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
-  if (text.empty() || error != std::errc() || end != text.data() + text.size()) {
-    throw InputError(map.source + ":" + std::to_string(map.lines[row]) + ": " + map.header[static_cast<std::size_t>(column)] +
-                     " = \"" + text + "\": expected a number, or an empty cell");
-  }
-  return value;
-}
-
 // The value in `values` below which a fraction q of them lie (q in [0, 1]); values not empty.
 double quantile(std::vector<double> values, double q) {
   const auto k = static_cast<std::size_t>(q * static_cast<double>(values.size() - 1));
@@ -49,6 +35,18 @@ constexpr Quantity kQuantities[] = {
 
 }  // namespace
 
+double csv_number(const CsvRecords& records, std::size_t row, int column) {
+  const std::string& text = records.rows[row][static_cast<std::size_t>(column)];
+  if (text.empty() || text == "nan") return std::nan("");
+  double value = 0;
+  const auto [end, error] = std::from_chars(text.data(), text.data() + text.size(), value);
+  if (error != std::errc() || end != text.data() + text.size()) {
+    throw InputError(records.source + ":" + std::to_string(records.lines[row]) + ": " + records.header[static_cast<std::size_t>(column)] +
+                     " = \"" + text + "\": expected a number, or an empty cell");
+  }
+  return value;
+}
+
 std::vector<Figure> workspace_figures(const CsvRecords& map) {
   const char* axes[] = {"x", "y", "z"};
   int axis_column[3];
@@ -60,7 +58,7 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
   // The plane: the axis the map holds constant (a --slice), else x at its middle grid value.
   std::vector<std::vector<double>> levels(3);
   for (int a = 0; a < 3; ++a) {
-    for (std::size_t r = 0; r < map.rows.size(); ++r) levels[a].push_back(workspace_number(map, r, axis_column[a]));
+    for (std::size_t r = 0; r < map.rows.size(); ++r) levels[a].push_back(csv_number(map, r, axis_column[a]));
     std::sort(levels[a].begin(), levels[a].end());
     levels[a].erase(std::unique(levels[a].begin(), levels[a].end()), levels[a].end());
   }
@@ -72,7 +70,7 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
   const int u = normal == 0 ? 1 : 0, v = normal == 2 ? 1 : 2;  // the plane's axes, in order
   std::vector<std::size_t> rows;
   for (std::size_t r = 0; r < map.rows.size(); ++r) {
-    if (workspace_number(map, r, axis_column[normal]) == plane) rows.push_back(r);
+    if (csv_number(map, r, axis_column[normal]) == plane) rows.push_back(r);
   }
   const bool held = levels[normal].size() == 1;
   const std::string where = std::string(axes[normal]) + " = " + gnuplot_number(plane * 1e3, "%.4g") + " mm" +
@@ -94,10 +92,10 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
     std::string data = "$w" + std::to_string(block) + " << EOD\n";
     std::vector<double> finite;
     for (std::size_t r : rows) {
-      const double value = workspace_number(map, r, column) * q.scale;
+      const double value = csv_number(map, r, column) * q.scale;
       if (std::isfinite(value)) finite.push_back(value);
-      data += gnuplot_number(workspace_number(map, r, axis_column[u]) * 1e3, "%.10g") + " " +
-              gnuplot_number(workspace_number(map, r, axis_column[v]) * 1e3, "%.10g") + " " +
+      data += gnuplot_number(csv_number(map, r, axis_column[u]) * 1e3, "%.10g") + " " +
+              gnuplot_number(csv_number(map, r, axis_column[v]) * 1e3, "%.10g") + " " +
               (std::isfinite(value) ? gnuplot_number(value, "%.10g") : "NaN") + "\n";
     }
     s += data + "EOD\n";

@@ -46,6 +46,56 @@ CartesianSample SinusoidTrajectory::cartesian(double t) const {
   return sample;
 }
 
+ChirpTrajectory::ChirpTrajectory(const Eigen::Vector3d& center_m, const Eigen::Vector3d& amplitude_m, double start_hz,
+                                 double end_hz, double sweep_time_s, double ramp_time_s, bool logarithmic)
+    : center_(center_m),
+      amplitude_(amplitude_m),
+      start_hz_(start_hz),
+      end_hz_(end_hz),
+      sweep_time_s_(sweep_time_s),
+      ramp_time_s_(ramp_time_s),
+      logarithmic_(logarithmic && start_hz != end_hz) {}
+
+double ChirpTrajectory::frequency_hz(double t) const {
+  if (t <= 0 || sweep_time_s_ <= 0) return t <= 0 ? start_hz_ : end_hz_;
+  const double s = std::min(t / sweep_time_s_, 1.0);
+  return logarithmic_ ? start_hz_ * std::pow(end_hz_ / start_hz_, s) : start_hz_ + (end_hz_ - start_hz_) * s;
+}
+
+CartesianSample ChirpTrajectory::cartesian(double t) const {
+  // The phase φ(t) = 2π ∫₀ᵗ f, its rate 2π f and its acceleration 2π ḟ, in closed form.
+  const double two_pi = 2.0 * std::numbers::pi;
+  const double swept = std::clamp(t, 0.0, sweep_time_s_);
+  double phase = 0, rate_of_frequency = 0;
+  if (sweep_time_s_ <= 0 || start_hz_ == end_hz_) {
+    phase = two_pi * start_hz_ * std::max(t, 0.0);
+  } else if (logarithmic_) {
+    const double growth = std::log(end_hz_ / start_hz_) / sweep_time_s_;  // f = f₀ e^{growth t}
+    phase = two_pi * start_hz_ * std::expm1(growth * swept) / growth;
+    if (t > 0 && t < sweep_time_s_) rate_of_frequency = growth * frequency_hz(t);
+  } else {
+    const double slope = (end_hz_ - start_hz_) / sweep_time_s_;
+    phase = two_pi * (start_hz_ * swept + 0.5 * slope * swept * swept);
+    if (t > 0 && t < sweep_time_s_) rate_of_frequency = slope;
+  }
+  if (t > sweep_time_s_ && sweep_time_s_ > 0) phase += two_pi * end_hz_ * (t - sweep_time_s_);
+  const double omega = two_pi * frequency_hz(t), omega_dot = two_pi * rate_of_frequency;
+  double w = 1, w_dot = 0, w_ddot = 0;
+  if (t < ramp_time_s_) {
+    const double a = std::numbers::pi / ramp_time_s_;
+    const double u = std::max(t, 0.0);
+    w = 0.5 * (1 - std::cos(a * u));
+    w_dot = t > 0 ? 0.5 * a * std::sin(a * u) : 0.0;
+    w_ddot = t > 0 ? 0.5 * a * a * std::cos(a * u) : 0.0;
+  }
+  const double s = std::sin(phase), c = std::cos(phase);
+  CartesianSample sample;
+  sample.position = center_ + amplitude_ * (w * s);
+  sample.velocity = amplitude_ * (w_dot * s + w * omega * c);
+  sample.acceleration = amplitude_ * (w_ddot * s + 2 * w_dot * omega * c + w * (omega_dot * c - omega * omega * s));
+  return sample;
+}
+
 PointToPointTrajectory::PointToPointTrajectory(std::vector<Eigen::Vector3d> points,
                                                std::vector<double> durations_s,
                                                double start_time_s)

@@ -65,6 +65,25 @@ class SinusoidTrajectory final : public CartesianTrajectory {
   Eigen::Vector3d center_, amplitude_, angular_frequency_, phase_rad_;
 };
 
+/// A swept sine along one vector, for what the hand does in a transparency test (docs/haptics.md):
+///   X(t) = center + amplitude · w(t) sin φ(t),  φ̇(t) = 2π f(t),
+/// f(t) going from start_hz to end_hz over sweep_time_s (logarithmically, or linearly) and then
+/// staying at end_hz; w(t) = ½ (1 − cos(π t / ramp_time_s)) for t < ramp_time_s, else 1, so that the
+/// motion starts from rest without a jump in velocity. start_hz = end_hz is a steady sine.
+class ChirpTrajectory final : public CartesianTrajectory {
+ public:
+  ChirpTrajectory(const Eigen::Vector3d& center_m, const Eigen::Vector3d& amplitude_m, double start_hz, double end_hz,
+                  double sweep_time_s, double ramp_time_s, bool logarithmic);
+  CartesianSample cartesian(double t) const override;
+  /// The instantaneous frequency f(t) [Hz].
+  double frequency_hz(double t) const;
+
+ private:
+  Eigen::Vector3d center_, amplitude_;
+  double start_hz_, end_hz_, sweep_time_s_, ramp_time_s_;
+  bool logarithmic_;
+};
+
 /// Minimum-jerk (quintic, rest to rest) moves through points; segment k lasts durations[k] [s]
 /// and starts at `start_time` + the sum of the earlier ones. Holds the first point before the
 /// start and the last one after the end.

@@ -1,0 +1,473 @@
+#include "delta/design/transparency.hpp"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <functional>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <mutex>
+#include <numbers>
+#include <thread>
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+
+#include "delta/errors.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/io/interrupt.hpp"
+#include "delta/io/json_reader.hpp"
+#include "delta/io/output_files.hpp"
+#include "delta/io/threads.hpp"
+#include "delta/model/dynamics.hpp"
+#include "delta/model/kinematics.hpp"
+
+namespace delta {
+
+namespace {
+
+constexpr double kTwoPi = 2.0 * std::numbers::pi;
+
+// What a measurement reads of each tick: the sensed handle and the hand's force on it.
+struct Sample {
+  double t = 0;
+  Eigen::Vector3d position, hand_force;
+};
+
+class SampleSink final : public LogSink {
+ public:
+  void write(const LogRow& row) override { rows.push_back({row.t, row.position, row.contact.hand_force}); }
+  std::vector<Sample> rows;
+};
+
+enum class ProbeKind { slow, fast, sine };
+
+// One run: a steady sine of the hand's reference along a direction.
+struct Probe {
+  int axis = 0;
+  bool compensated = true;
+  ProbeKind kind = ProbeKind::sine;
+  double frequency_hz = 1;
+  double amplitude_m = 0.001;
+  int point = 0;  // the stepped sine's index (kind sine)
+};
+
+// A probe's timing: the reference's amplitude ramps up, the response settles, then whole
+// periods are measured (at least two, and at least a second).
+struct Timing {
+  double ramp_s, settle_s, measure_s;
+  int periods;
+};
+
+Timing probe_timing(double frequency_hz) {
+  Timing timing;
+  const double period = 1.0 / frequency_hz;
+  timing.ramp_s = std::max(1.0, 2 * period);
+  timing.settle_s = std::max(2.0, period);
+  timing.periods = std::max(2, static_cast<int>(std::ceil(frequency_hz)));
+  timing.measure_s = timing.periods * period;
+  return timing;
+}
+
+struct ProbeResult {
+  bool ok = false;
+  std::string error;
+  bool saturated = false;
+  std::vector<Sample> window;  // the measured periods, with one tick more at each end
+};
+
+// The samples with t in [start, start + length), one more on each side for central differences.
+std::vector<Sample> window_of(const std::vector<Sample>& rows, double start_s, double length_s, double tick_s) {
+  const auto first = static_cast<std::size_t>(std::llround(start_s / tick_s));
+  const auto count = static_cast<std::size_t>(std::llround(length_s / tick_s));
+  if (first == 0 || first + count + 1 > rows.size()) return {};
+  return {rows.begin() + static_cast<std::ptrdiff_t>(first - 1), rows.begin() + static_cast<std::ptrdiff_t>(first + count + 1)};
+}
+
+ProbeResult run_probe(const LoadedConfig& config, const Eigen::Vector3d& pose, const Eigen::Vector3d& direction,
+                      const Probe& probe) {
+  Scenario scenario = config.scenario;
+  const Timing timing = probe_timing(probe.frequency_hz);
+  const auto trajectory = std::make_shared<ChirpTrajectory>(pose, probe.amplitude_m * direction, probe.frequency_hz,
+                                                            probe.frequency_hz, 0.0, timing.ramp_s, false);
+  scenario.trajectory = trajectory;
+  scenario.plant.hand->reference = trajectory;
+  const double tick = scenario.controller.period_s;
+  const double needed = timing.ramp_s + timing.settle_s + timing.measure_s + 2 * tick;
+  scenario.duration_s = std::ceil(needed / tick - 1e-9) * tick;
+  scenario.settle_time_s = timing.ramp_s;
+  scenario.decimation = 1;
+  Environment& environment = scenario.controller.environment;
+  environment.walls.clear();  // not linear: the frequency test measures the spring
+  if (probe.kind != ProbeKind::sine) environment = Environment{};
+  if (!probe.compensated) {
+    scenario.controller.compensation.friction = false;
+    scenario.controller.compensation.inertia = false;
+  }
+  SampleSink sink;
+  ProbeResult result;
+  const RunOutcome outcome = simulate(scenario, &sink, {}, &interrupt_flag());
+  result.ok = outcome.ok;
+  result.error = outcome.error;
+  const Eigen::Vector3d& limit = scenario.plant.actuator.torque_limit;
+  for (int i = 0; i < 3; ++i) {
+    if (std::isfinite(limit[i]) && outcome.metrics.max_abs_torque[i] >= limit[i] * (1 - 1e-12)) result.saturated = true;
+  }
+  if (outcome.ok) {
+    result.window = window_of(sink.rows, timing.ramp_s + timing.settle_s, timing.measure_s, tick);
+    if (result.window.empty()) {
+      result.ok = false;
+      result.error = "the run's log is shorter than its measurement";
+    }
+  }
+  return result;
+}
+
+// The fundamental's Fourier coefficient of values[k] at ω over the window (its inner samples).
+std::complex<double> fundamental(const std::vector<Sample>& window, double omega,
+                                 const std::function<double(const Sample&)>& value) {
+  std::complex<double> sum = 0;
+  const std::size_t n = window.size() - 2;
+  for (std::size_t k = 1; k + 1 < window.size(); ++k) sum += value(window[k]) * std::polar(1.0, -omega * window[k].t);
+  return sum * (2.0 / static_cast<double>(n));
+}
+
+ImpedancePoint impedance_point(const ProbeResult& result, const Probe& probe, const Eigen::Vector3d& pose,
+                               const Eigen::Vector3d& direction, double hand_mass, const Environment& environment) {
+  ImpedancePoint point;
+  point.frequency_hz = probe.frequency_hz;
+  point.rendered = rendered_impedance(environment, direction, probe.frequency_hz);
+  if (!result.ok) {
+    point.felt = {kNaN, kNaN};
+    point.handle_amplitude_m = point.force_amplitude_N = kNaN;
+    return point;
+  }
+  const double omega = kTwoPi * probe.frequency_hz;
+  const std::complex<double> x =
+      fundamental(result.window, omega, [&](const Sample& s) { return direction.dot(s.position - pose); });
+  const std::complex<double> hand =
+      fundamental(result.window, omega, [&](const Sample& s) { return direction.dot(s.hand_force); });
+  // What the handle gets from the hand: F_h − m_h P̈, and P̈'s fundamental is −ω² X̂.
+  const std::complex<double> felt = hand + hand_mass * omega * omega * x;
+  point.felt = felt / (std::complex<double>(0, omega) * x);
+  point.handle_amplitude_m = std::abs(x);
+  point.force_amplitude_N = std::abs(felt);
+  return point;
+}
+
+// Least squares of F = m a + b v + f sign(v) + k x + c over the free-space runs' windows.
+FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const Eigen::Vector3d& pose,
+                            const Eigen::Vector3d& direction, double hand_mass, double tick) {
+  FeltDynamics felt;
+  using Row = Eigen::Matrix<double, 5, 1>;
+  Eigen::Matrix<double, 5, 5> normal = Eigen::Matrix<double, 5, 5>::Zero();
+  Row right = Row::Zero();
+  double squares = 0;
+  for (const ProbeResult* run : runs) {
+    if (!run->ok) {
+      felt.mass_kg = felt.friction_N = felt.damping_Ns_per_m = felt.stiffness_N_per_m = felt.offset_N = felt.residual_rms_N = kNaN;
+      return felt;
+    }
+  }
+  auto each = [&](const std::function<void(const Row&, double)>& use) {
+    for (const ProbeResult* run : runs) {
+      const std::vector<Sample>& w = run->window;
+      for (std::size_t k = 1; k + 1 < w.size(); ++k) {
+        const double before = direction.dot(w[k - 1].position - pose), here = direction.dot(w[k].position - pose),
+                     after = direction.dot(w[k + 1].position - pose);
+        const double v = (after - before) / (2 * tick), a = (after - 2 * here + before) / (tick * tick);
+        Row row;
+        row << a, v, (v > 0) - (v < 0), here, 1.0;
+        use(row, direction.dot(w[k].hand_force) - hand_mass * a);
+      }
+    }
+  };
+  each([&](const Row& row, double force) {
+    normal += row * row.transpose();
+    right += row * force;
+    ++felt.samples;
+  });
+  const Row solution = normal.ldlt().solve(right);
+  each([&](const Row& row, double force) { squares += std::pow(force - row.dot(solution), 2); });
+  felt.mass_kg = solution[0];
+  felt.damping_Ns_per_m = solution[1];
+  felt.friction_N = solution[2];
+  felt.stiffness_N_per_m = solution[3];
+  felt.offset_N = solution[4];
+  felt.residual_rms_N = std::sqrt(squares / static_cast<double>(std::max<long>(felt.samples, 1)));
+  return felt;
+}
+
+std::string axis_name(const Eigen::Vector3d& direction) {
+  if (direction == Eigen::Vector3d::UnitX()) return "x";
+  if (direction == Eigen::Vector3d::UnitY()) return "y";
+  if (direction == Eigen::Vector3d::UnitZ()) return "z";
+  return "[" + format_number(direction[0], 6) + ", " + format_number(direction[1], 6) + ", " + format_number(direction[2], 6) + "]";
+}
+
+double apparent_mass(const Plant& plant, const Eigen::Vector3d& theta, const Eigen::Vector3d& direction) {
+  const ChainState chain = evaluate_chain(plant.model.geometry, theta);
+  const Eigen::Matrix3d m = mass_matrix(plant.model, chain) + plant.actuator.rotor_inertia.asDiagonal().toDenseMatrix();
+  const Eigen::Vector3d lever = chain.jacobian.transpose() * direction;
+  return 1.0 / lever.dot(m.ldlt().solve(lever));
+}
+
+void check_request(const TransparencyRequest& request) {
+  auto positive = [](double value, const char* what) {
+    if (!(value > 0) || !std::isfinite(value)) throw InputError(std::string("transparency: ") + what + " = " + format_number(value) + ": expected a positive number");
+  };
+  positive(request.amplitude_m, "--amplitude");
+  positive(request.free_space_amplitude_m, "--free-amplitude");
+  positive(request.low_hz, "the band's low end");
+  positive(request.high_hz, "the band's high end");
+  positive(request.slow_hz, "the slow motion's frequency");
+  positive(request.fast_hz, "the fast motion's frequency");
+  if (request.high_hz < request.low_hz) {
+    throw InputError("transparency: --band " + format_number(request.low_hz) + "," + format_number(request.high_hz) +
+                     ": expected LOW,HIGH with LOW <= HIGH [Hz]");
+  }
+  if (request.frequencies < 1 || request.frequencies > 1000) {
+    throw InputError("transparency: --frequencies " + std::to_string(request.frequencies) + ": expected 1 to 1000 stepped sines");
+  }
+  if (request.slow_hz == request.fast_hz) {
+    throw InputError("transparency: the slow and fast motions are both at " + format_number(request.slow_hz) +
+                     " Hz: the fit needs two frequencies to tell mass from stiffness");
+  }
+  for (const Eigen::Vector3d& d : request.directions) {
+    if (!(std::abs(d.norm() - 1) < 1e-9)) throw InputError("transparency: a direction is not a unit vector (norm " + format_number(d.norm()) + ")");
+  }
+}
+
+}  // namespace
+
+double ImpedancePoint::error_db() const {
+  if (rendered == 0.0) return kNaN;
+  return 20 * std::log10(std::abs(felt / rendered));
+}
+
+double ImpedancePoint::error_deg() const {
+  if (rendered == 0.0) return kNaN;
+  return std::arg(felt / rendered) * 180 / std::numbers::pi;
+}
+
+std::complex<double> rendered_impedance(const Environment& environment, const Eigen::Vector3d& direction, double frequency_hz) {
+  if (!environment.has_spring) return 0.0;
+  const VirtualSpring& s = environment.spring;
+  const Eigen::Vector3d squared = direction.cwiseProduct(direction);
+  const double stiffness = squared.dot(s.stiffness), damping = squared.dot(s.damping);
+  return {damping, -stiffness / (kTwoPi * frequency_hz)};
+}
+
+std::vector<double> transparency_frequencies(const TransparencyRequest& request) {
+  std::vector<double> frequencies;
+  const int n = request.frequencies;
+  for (int i = 0; i < n; ++i) {
+    const double s = n == 1 ? 0.0 : static_cast<double>(i) / (n - 1);
+    frequencies.push_back(request.low_hz * std::pow(request.high_hz / request.low_hz, s));
+  }
+  return frequencies;
+}
+
+TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
+                                         const std::function<void(double)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  check_request(request);
+  const Scenario& base = config.scenario;
+  if (base.controller.type != ControllerType::impedance) {
+    throw InputError(config.source + ": controller.type = \"" + controller_type_name(base.controller.type) +
+                     "\": transparency measures the impedance controller (controller.type \"impedance\")");
+  }
+  if (!base.plant.hand) {
+    throw InputError(config.source + ": plant.hand: missing; transparency moves the handle by a hand (plant.hand {mass, stiffness, damping})");
+  }
+  TransparencyOutcome outcome;
+  const Geometry& geometry = base.plant.model.geometry;
+  outcome.pose = forward_kinematics(geometry, base.initial.theta);
+  const std::vector<Eigen::Vector3d> directions =
+      request.directions.empty() ? std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}
+                                 : request.directions;
+  const std::vector<double> frequencies = transparency_frequencies(request);
+
+  std::vector<Probe> probes;
+  for (int compensated = 1; compensated >= (request.compare ? 0 : 1); --compensated) {
+    for (std::size_t a = 0; a < directions.size(); ++a) {
+      const int axis = static_cast<int>(a);
+      probes.push_back({axis, compensated == 1, ProbeKind::slow, request.slow_hz, request.free_space_amplitude_m, 0});
+      probes.push_back({axis, compensated == 1, ProbeKind::fast, request.fast_hz, request.free_space_amplitude_m, 0});
+      for (std::size_t f = 0; f < frequencies.size(); ++f) {
+        probes.push_back({axis, compensated == 1, ProbeKind::sine, frequencies[f], request.amplitude_m, static_cast<int>(f)});
+      }
+    }
+  }
+  // Longest first, so that the threads finish together.
+  std::vector<std::size_t> order(probes.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return probes[a].frequency_hz < probes[b].frequency_hz;
+  });
+  double total_s = 0;
+  for (const Probe& p : probes) {
+    const Timing t = probe_timing(p.frequency_hz);
+    total_s += t.ramp_s + t.settle_s + t.measure_s;
+  }
+  std::vector<ProbeResult> results(probes.size());
+  std::atomic<std::size_t> next{0};
+  std::mutex progress_mutex;
+  double done_s = 0;
+  auto work = [&] {
+    for (std::size_t i = next++; i < order.size() && interrupt_flag().load() == 0; i = next++) {
+      const Probe& probe = probes[order[i]];
+      results[order[i]] = run_probe(config, outcome.pose, directions[static_cast<std::size_t>(probe.axis)], probe);
+      if (progress) {
+        const Timing t = probe_timing(probe.frequency_hz);
+        const std::lock_guard<std::mutex> lock(progress_mutex);
+        done_s += t.ramp_s + t.settle_s + t.measure_s;
+        progress(done_s / total_s);
+      }
+    }
+  };
+  const int jobs = worker_count(request.jobs, probes.size());
+  std::vector<std::thread> threads;
+  start_threads(threads, jobs - 1, [&](int) { work(); });
+  work();
+  for (std::thread& thread : threads) thread.join();
+  throw_if_interrupted("transparency");
+
+  const double hand_mass = base.plant.hand->mass_kg;
+  const double tick = base.controller.period_s;
+  for (int compensated = 1; compensated >= (request.compare ? 0 : 1); --compensated) {
+    std::vector<AxisTransparency>& axes = compensated ? outcome.compensated : outcome.uncompensated;
+    for (std::size_t a = 0; a < directions.size(); ++a) {
+      AxisTransparency axis;
+      axis.direction = directions[a];
+      std::vector<const ProbeResult*> free_runs;
+      axis.max_error_db_to_10hz = axis.max_error_deg_to_10hz = kNaN;
+      for (std::size_t i = 0; i < probes.size(); ++i) {
+        const Probe& p = probes[i];
+        if (p.axis != static_cast<int>(a) || p.compensated != (compensated == 1)) continue;
+        const ProbeResult& r = results[i];
+        ++outcome.runs;
+        axis.saturated = axis.saturated || r.saturated;
+        if (!r.ok) {
+          ++outcome.failed_runs;
+          axis.failures.push_back(std::string(p.kind == ProbeKind::sine ? "the sine at " : "the free-space motion at ") +
+                                  format_number(p.frequency_hz, 4) + " Hz: " + r.error);
+        }
+        if (p.kind != ProbeKind::sine) {
+          free_runs.push_back(&r);
+          continue;
+        }
+        axis.points.push_back(impedance_point(r, p, outcome.pose, axis.direction, hand_mass, base.controller.environment));
+        const ImpedancePoint& point = axis.points.back();
+        if (point.frequency_hz <= 10 * (1 + 1e-12) && std::isfinite(point.error_db())) {
+          axis.max_error_db_to_10hz = std::isnan(axis.max_error_db_to_10hz) ? std::abs(point.error_db())
+                                                                            : std::max(axis.max_error_db_to_10hz, std::abs(point.error_db()));
+          axis.max_error_deg_to_10hz = std::isnan(axis.max_error_deg_to_10hz) ? std::abs(point.error_deg())
+                                                                              : std::max(axis.max_error_deg_to_10hz, std::abs(point.error_deg()));
+        }
+      }
+      axis.free_space = fit_free_space(free_runs, outcome.pose, axis.direction, hand_mass, tick);
+      axes.push_back(std::move(axis));
+    }
+  }
+  for (const Eigen::Vector3d& d : directions) outcome.apparent_mass_kg.push_back(apparent_mass(base.plant, base.initial.theta, d));
+
+  // The summary.
+  nlohmann::json& s = outcome.summary;
+  auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
+  auto per_axis = [&](const std::vector<AxisTransparency>& axes) {
+    nlohmann::json j;
+    for (const char* key : {"felt_mass_kg", "felt_friction_N", "felt_damping_Ns_per_m", "felt_stiffness_N_per_m",
+                            "max_error_db_to_10hz", "max_error_deg_to_10hz"}) {
+      j[key] = nlohmann::json::array();
+    }
+    j["saturated"] = false;
+    for (const AxisTransparency& axis : axes) {
+      j["felt_mass_kg"].push_back(number(axis.free_space.mass_kg));
+      j["felt_friction_N"].push_back(number(axis.free_space.friction_N));
+      j["felt_damping_Ns_per_m"].push_back(number(axis.free_space.damping_Ns_per_m));
+      j["felt_stiffness_N_per_m"].push_back(number(axis.free_space.stiffness_N_per_m));
+      j["max_error_db_to_10hz"].push_back(number(axis.max_error_db_to_10hz));
+      j["max_error_deg_to_10hz"].push_back(number(axis.max_error_deg_to_10hz));
+      j["saturated"] = j["saturated"].get<bool>() || axis.saturated;
+    }
+    return j;
+  };
+  s["config_file"] = config.source;
+  s["status"] = outcome.ok() ? "ok" : "failed";
+  s["pose_m"] = vector_json(outcome.pose);
+  s["axes"] = nlohmann::json::array();
+  s["directions"] = nlohmann::json::array();
+  for (const Eigen::Vector3d& d : directions) {
+    s["axes"].push_back(axis_name(d));
+    s["directions"].push_back(vector_json(d));
+  }
+  const nlohmann::json& controller = config.resolved.contains("controller") ? config.resolved["controller"] : nlohmann::json::object();
+  s["compensation"] = controller.contains("compensation") ? controller["compensation"] : nlohmann::json::object();
+  s["environment"] = controller.contains("environment") ? controller["environment"] : nlohmann::json::object();
+  s["hand"] = {{"mass_kg", base.plant.hand->mass_kg},
+               {"stiffness_N_per_m", base.plant.hand->stiffness_N_per_m},
+               {"damping_Ns_per_m", base.plant.hand->damping_Ns_per_m}};
+  s["request"] = {{"amplitude_m", request.amplitude_m},
+                  {"band_hz", {request.low_hz, request.high_hz}},
+                  {"frequencies", request.frequencies},
+                  {"free_space_amplitude_m", request.free_space_amplitude_m},
+                  {"free_space_hz", {request.slow_hz, request.fast_hz}}};
+  s["apparent_mass_kg"] = nlohmann::json::array();
+  for (double m : outcome.apparent_mass_kg) s["apparent_mass_kg"].push_back(number(m));
+  s.update(per_axis(outcome.compensated));
+  if (request.compare) s["uncompensated"] = per_axis(outcome.uncompensated);
+  s["runs"] = outcome.runs;
+  s["failed_runs"] = outcome.failed_runs;
+  s["failures"] = nlohmann::json::array();
+  for (const auto* axes : {&outcome.compensated, &outcome.uncompensated}) {
+    for (const AxisTransparency& axis : *axes) {
+      for (const std::string& failure : axis.failures) {
+        s["failures"].push_back((axes == &outcome.compensated ? "" : "without compensation, ") + axis_name(axis.direction) + ", " + failure);
+      }
+    }
+  }
+  outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  s["threads"] = jobs;
+  s["wall_time_s"] = outcome.wall_time_s;
+  return outcome;
+}
+
+const std::vector<std::string>& transparency_columns() {
+  static const std::vector<std::string> columns{
+      "direction_x", "direction_y",  "direction_z",      "compensated",       "frequency_hz",
+      "felt_db",     "felt_deg",     "rendered_db",      "rendered_deg",      "error_db",
+      "error_deg",   "handle_amplitude_m", "force_amplitude_N"};
+  return columns;
+}
+
+TransparencyOutcome write_transparency(const LoadedConfig& config, const TransparencyRequest& request,
+                                       const std::filesystem::path& out, const std::function<void(double)>& progress) {
+  // The folder before the work: one that cannot be written fails now, not after the runs.
+  StagedFolder folder(out, LockWait::fail, {"transparency.csv", "transparency-summary.json"});
+  TransparencyOutcome outcome = measure_transparency(config, request, progress);
+  outcome.csv_file = folder.folder() / "transparency.csv";
+  outcome.summary_file = folder.folder() / "transparency-summary.json";
+  CsvWriter writer(folder.staging() / "transparency.csv", transparency_columns(), outcome.csv_file.string(), CsvFormat{8, false});
+  auto db = [](std::complex<double> z) { return z == 0.0 ? kNaN : 20 * std::log10(std::abs(z)); };
+  auto deg = [](std::complex<double> z) { return z == 0.0 ? kNaN : std::arg(z) * 180 / std::numbers::pi; };
+  for (const auto* axes : {&outcome.compensated, &outcome.uncompensated}) {
+    for (const AxisTransparency& axis : *axes) {
+      for (const ImpedancePoint& p : axis.points) {
+        const double row[] = {axis.direction[0], axis.direction[1], axis.direction[2], axes == &outcome.compensated ? 1.0 : 0.0,
+                              p.frequency_hz,    db(p.felt),        deg(p.felt),       db(p.rendered),
+                              deg(p.rendered),   p.error_db(),      p.error_deg(),     p.handle_amplitude_m,
+                              p.force_amplitude_N};
+        writer.write_row(row, std::size(row));
+      }
+    }
+  }
+  writer.close();
+  write_file_atomically(folder.staging() / "transparency-summary.json", outcome.summary.dump(2) + "\n");
+  throw_if_interrupted("transparency");
+  folder.commit();
+  return outcome;
+}
+
+}  // namespace delta
