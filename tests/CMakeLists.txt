@@ -16,6 +16,7 @@ add_executable(delta_sim_tests
   recording_test.cpp
   transmission_test.cpp
   impedance_test.cpp
+  transparency_test.cpp
   dynamics_test.cpp
   excite_test.cpp
   kinematics_test.cpp

@@ -1,0 +1,192 @@
+// `delta-sim transparency` (docs/haptics.md "Transparency") against answers known without it: a
+// device of no mass and no friction makes the hand feel the rendered spring through the
+// controller's sample-and-hold, exactly; a device's Coulomb friction is felt as the force its
+// power balance gives; without compensation the felt mass is the linearised apparent mass; and
+// inertia compensation renders a 200 N/m spring to 10 Hz within ±1 dB and ±10° at 10 kHz (not
+// at 1 kHz: the estimate's delay). Also the chirp trajectory's derivatives, the files, the Bode
+// figure's data and the refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <complex>
+#include <fstream>
+#include <numbers>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_support.hpp"
+#include "delta/commands/config.hpp"
+#include "delta/design/transparency.hpp"
+#include "delta/errors.hpp"
+#include "delta/io/csv.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/plot/plot.hpp"
+#include "delta/sim/trajectory.hpp"
+#include "test_support.hpp"
+
+namespace delta {
+namespace {
+
+using namespace delta::test;
+
+const std::filesystem::path kImpedanceConfig = kSourceDir / "data" / "impedance.json";
+
+LoadedConfig device(const std::vector<std::string>& overrides = {}) { return load_config(kImpedanceConfig, overrides); }
+
+TEST(Chirp, ItsVelocityAndAccelerationAreThePositionsDerivatives) {
+  // Logarithmic and linear, through the ramp and the sweep and after it: central differences of
+  // the position against the closed-form velocity and acceleration.
+  for (const bool logarithmic : {true, false}) {
+    const ChirpTrajectory chirp(Eigen::Vector3d(0.2, 0, 0), Eigen::Vector3d(0.003, 0.001, 0), 0.5, 20, 4.0, 1.0, logarithmic);
+    const double h = 1e-5;
+    for (const double t : {0.3, 0.9, 1.7, 3.2, 3.99, 5.5}) {
+      const CartesianSample before = chirp.cartesian(t - h), here = chirp.cartesian(t), after = chirp.cartesian(t + h);
+      const Eigen::Vector3d velocity = (after.position - before.position) / (2 * h);
+      const Eigen::Vector3d acceleration = (after.position - 2 * here.position + before.position) / (h * h);
+      EXPECT_LT((velocity - here.velocity).norm(), 1e-6 * (1 + here.velocity.norm())) << "t = " << t;
+      EXPECT_LT((acceleration - here.acceleration).norm(), 2e-3 * (1 + here.acceleration.norm())) << "t = " << t;
+    }
+    EXPECT_DOUBLE_EQ(chirp.frequency_hz(10.0), 20.0);
+    EXPECT_DOUBLE_EQ(chirp.frequency_hz(0.0), 0.5);
+    EXPECT_NEAR(chirp.frequency_hz(2.0), logarithmic ? std::sqrt(0.5 * 20) : 10.25, 1e-9);
+    // From rest: no jump in position or velocity at t = 0.
+    EXPECT_EQ(chirp.cartesian(0).position, Eigen::Vector3d(0.2, 0, 0));
+    EXPECT_EQ(chirp.cartesian(0).velocity, Eigen::Vector3d::Zero());
+  }
+}
+
+TEST(Transparency, AMasslessFrictionlessDeviceIsFeltAsTheSampledSpring) {
+  // No device mass (1 mg parts: the model needs some), friction or gravity: the controller's force is all there is between the hand
+  // and the spring, so the hand feels the rendered K/(jω) through the zero-order hold of the
+  // sampled position: Z = K/(jω) · e^{−jωT/2} sin(ωT/2)/(ωT/2). Within 0.5 % in magnitude and
+  // 0.05° at every frequency, and felt mass, friction and damping of free space 0.
+  const LoadedConfig config = device({R"(plant.masses={"platform": 1e-6, "long_rod": 1e-6, "short_rod": 1e-6, "half_disk": 1e-6})",
+                                         R"(plant.actuator={"viscous_friction": 0, "coulomb_friction": 0})", "gravity=0",
+                                         R"(controller.compensation={"gravity": false, "friction": false})"});
+  TransparencyRequest request;
+  request.compare = false;
+  request.frequencies = 7;
+  const TransparencyOutcome outcome = measure_transparency(config, request);
+  ASSERT_TRUE(outcome.ok()) << outcome.summary.dump();
+  const double tick = config.scenario.controller.period_s, stiffness = 200;
+  for (const AxisTransparency& axis : outcome.compensated) {
+    ASSERT_EQ(axis.points.size(), 7u);
+    for (const ImpedancePoint& p : axis.points) {
+      const double omega = 2 * std::numbers::pi * p.frequency_hz, half = omega * tick / 2;
+      const std::complex<double> expected = stiffness / std::complex<double>(0, omega) * std::polar(std::sin(half) / half, -half);
+      EXPECT_NEAR(std::abs(p.felt) / std::abs(expected), 1.0, 5e-3) << axis.direction.transpose() << " at " << p.frequency_hz << " Hz";
+      EXPECT_NEAR(std::arg(p.felt / expected) * 180 / std::numbers::pi, 0.0, 0.05) << axis.direction.transpose() << " at " << p.frequency_hz << " Hz";
+    }
+    EXPECT_NEAR(axis.free_space.mass_kg, 0.0, 1e-4);
+    EXPECT_NEAR(axis.free_space.friction_N, 0.0, 1e-4);
+    EXPECT_NEAR(axis.free_space.damping_Ns_per_m, 0.0, 1e-3);
+  }
+}
+
+TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
+  // Joint friction f_c sign(θ̇) against a handle moving along n at speed v takes the power
+  // f_c Σ|θ̇_j| = f_c ‖J⁻¹ n‖₁ v: the hand feels f = f_c ‖J⁻¹ n‖₁ if the handle keeps to n.
+  // Without compensation, within 2 %, with a stiff grip (10⁵ N/m) that keeps it there and a
+  // sharp friction law (tanh over 0.001 rad/s). The shipped hand (200 N/m) lets the friction push
+  // the handle off n, onto a path with 5-20 % less friction (docs/haptics.md "Transparency").
+  const LoadedConfig config = device({R"(controller.compensation={"friction": false})", "plant.hand.stiffness=1e5",
+                                      "plant.hand.damping=40", "plant.actuator.coulomb_velocity=0.001"});
+  TransparencyRequest request;
+  request.frequencies = 1;
+  request.compare = false;
+  const TransparencyOutcome outcome = measure_transparency(config, request);
+  ASSERT_TRUE(outcome.ok());
+  const double coulomb = config.scenario.plant.actuator.coulomb_friction[0];
+  ASSERT_GT(coulomb, 0);
+  const Eigen::Matrix3d j = jacobian(config.scenario.plant.model.geometry, config.scenario.initial.theta);
+  for (const AxisTransparency& axis : outcome.compensated) {
+    const double expected = coulomb * j.inverse().operator*(axis.direction).lpNorm<1>();
+    EXPECT_NEAR(axis.free_space.friction_N / expected, 1.0, 0.02) << axis.direction.transpose() << ": " << axis.free_space.friction_N << " N";
+  }
+}
+
+TEST(Transparency, FrictionAndInertiaCompensationTakeTheDeviceAway) {
+  // data/impedance.json's device. Without compensation: the felt mass is the linearised apparent
+  // mass 1/(nᵀ J M⁻¹ Jᵀ n) within 3 % (the fit spans ±10 mm of a curved map), and the friction at least 0.25 N. With the exact model's
+  // friction and inertia at 10 kHz: felt mass and friction under 2 % of that, and the spring
+  // within ±1 dB and ±10° to 10 Hz. The same inertia compensation at 1 kHz misses by more than
+  // 6 dB: the acceleration estimate's delay is negative damping m ω² τ (docs/haptics.md).
+  // x and z (y is z's mirror image).
+  TransparencyRequest request;
+  request.frequencies = 5;
+  request.high_hz = 10;
+  request.directions = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()};
+  const TransparencyOutcome fast =
+      measure_transparency(device({"controller.period=0.0001", "controller.compensation.inertia=true",
+                                      "controller.compensation.acceleration_cutoff_hz=3000"}),
+                           request);
+  ASSERT_TRUE(fast.ok()) << fast.summary.dump();
+  for (std::size_t a = 0; a < 2; ++a) {
+    const AxisTransparency &with = fast.compensated[a], &without = fast.uncompensated[a];
+    EXPECT_NEAR(without.free_space.mass_kg / fast.apparent_mass_kg[a], 1.0, 0.03) << a;
+    EXPECT_GT(without.free_space.friction_N, 0.25) << a;
+    EXPECT_LT(std::abs(with.free_space.mass_kg), 0.02 * without.free_space.mass_kg) << a;
+    EXPECT_LT(std::abs(with.free_space.friction_N), 0.02 * without.free_space.friction_N) << a;
+    EXPECT_LT(with.max_error_db_to_10hz, 1.0) << a;
+    EXPECT_LT(with.max_error_deg_to_10hz, 10.0) << a;
+    EXPECT_GT(without.max_error_db_to_10hz, 6.0) << a;
+  }
+  request.compare = false;
+  request.directions = {Eigen::Vector3d::UnitX()};
+  const TransparencyOutcome slow = measure_transparency(device({"controller.compensation.inertia=true"}), request);
+  EXPECT_GT(slow.compensated[0].max_error_db_to_10hz, 6.0);
+}
+
+TEST(Transparency, TheCommandWritesItsFilesAndTheBodeFigureDrawsThem) {
+  const std::filesystem::path dir = scratch("transparency");
+  const Result result = run("transparency " + kImpedanceConfig.string() + " --axis x --axis 0,3,4 --frequencies 4 --out " + (dir / "t").string(), dir);
+  ASSERT_EQ(result.exit_code, 0) << result.err;
+  EXPECT_NE(result.out.find("felt mass [kg]"), std::string::npos) << result.out;
+  const nlohmann::json summary = read_json_file(dir / "t" / "transparency-summary.json");
+  EXPECT_EQ(summary["status"], "ok");
+  EXPECT_EQ(summary["axes"][0], "x");
+  EXPECT_NEAR(summary["directions"][1][2].get<double>(), 0.8, 1e-12);  // 0,3,4 normalised
+  EXPECT_EQ(summary["felt_mass_kg"].size(), 2u);
+  EXPECT_EQ(summary["uncompensated"]["felt_friction_N"].size(), 2u);
+  EXPECT_EQ(summary["compensation"]["friction"], true);
+  // 2 directions × (as configured, without) × 4 frequencies.
+  const CsvRecords table = read_csv_records(dir / "t" / "transparency.csv");
+  EXPECT_EQ(table.header, transparency_columns());
+  ASSERT_EQ(table.rows.size(), 16u);
+  const std::vector<Figure> figures = transparency_figures(table);
+  ASSERT_EQ(figures.size(), 1u);
+  // Per direction: felt, felt without, rendered: 6 data blocks of 4 rows each.
+  const std::string& script = figures[0].commands;
+  EXPECT_NE(script.find("$t5 << EOD"), std::string::npos);
+  EXPECT_EQ(script.find("$t6 << EOD"), std::string::npos);
+  EXPECT_NE(script.find("'along x'"), std::string::npos);
+  EXPECT_NE(script.find("'along (0, 0.6, 0.8)'"), std::string::npos);
+  const std::size_t first = script.find("$t0 << EOD\n") + 11;
+  EXPECT_EQ(std::count(script.begin() + static_cast<std::ptrdiff_t>(first),
+                       script.begin() + static_cast<std::ptrdiff_t>(script.find("EOD\n", first)), '\n'),
+            4);
+}
+
+TEST(Transparency, WhatItCannotMeasureIsRefusedInOneLine) {
+  const std::filesystem::path dir = scratch("transparency-refusals");
+  struct Case {
+    std::string arguments, expected;
+  };
+  const std::string wall = (kSourceDir / "data" / "wall.json").string(), config = kImpedanceConfig.string();
+  for (const Case& c : {Case{wall, "transparency measures the impedance controller"},
+                        Case{config + " --set plant.hand=null", "plant.hand: missing"},
+                        Case{config + " --axis w", "--axis w: expected x, y, z or a direction X,Y,Z"},
+                        Case{config + " --axis 0,0,0", "--axis 0,0,0: expected"},
+                        Case{config + " --band 10,1", "expected LOW,HIGH with LOW <= HIGH"}}) {
+    const Result result = run("transparency " + c.arguments + " --out " + (dir / "t").string(), dir);
+    EXPECT_EQ(result.exit_code, 2) << c.arguments;
+    EXPECT_NE(result.err.find(c.expected), std::string::npos) << c.arguments << ": " << result.err;
+    EXPECT_EQ(std::count(result.err.begin(), result.err.end(), '\n'), 1) << result.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "t" / "transparency.csv")) << c.arguments;
+  }
+}
+
+}  // namespace
+}  // namespace delta
