@@ -15,6 +15,7 @@ _delta_sim_options() {
     excite)      echo "--help -h --set --harmonics --period --criterion --seed --starts --evaluations --out --quiet -q" ;;
     sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
     plot)        echo "--help -h --out --format --size --metric --x --y --log --quiet -q" ;;
+    transparency) echo "--help -h --set --axis --amplitude --band --frequencies --free-amplitude --no-compare --jobs -j --out --quiet -q" ;;
   esac
 }
 
@@ -36,15 +37,15 @@ _delta_sim() {
   local command="" i
   for ((i = 1; i < COMP_CWORD; i++)); do
     case ${COMP_WORDS[i]} in
-      run | identify | validate | export-mjcf | excite | workspace | sweep | plot | help) command=${COMP_WORDS[i]}; break ;;
+      run | identify | validate | export-mjcf | excite | workspace | sweep | plot | transparency | help) command=${COMP_WORDS[i]}; break ;;
     esac
   done
   if [ -z "$command" ]; then
-    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot help --help -h --version" -- "$cur"))
+    COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot transparency help --help -h --version" -- "$cur"))
     return
   fi
   if [ "$command" = help ]; then
-    [ "$prev" = help ] && COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot keys" -- "$cur"))
+    [ "$prev" = help ] && COMPREPLY=($(compgen -W "run identify validate export-mjcf excite workspace sweep plot transparency keys" -- "$cur"))
     return
   fi
 
@@ -55,6 +56,7 @@ _delta_sim() {
     plot:--metric)  COMPREPLY=($(compgen -W "rms_m max_m settled_rms_m settled_max_m max_abs_torque_Nm1 max_abs_torque_Nm2
                                             max_abs_torque_Nm3 wall_time_s" -- "$cur")); return ;;
     identify:--loss) COMPREPLY=($(compgen -W "none huber: cauchy:" -- "$cur")); compopt -o nospace 2>/dev/null; return ;;
+    transparency:--axis) COMPREPLY=($(compgen -W "x y z" -- "$cur")); return ;;
     excite:--criterion) COMPREPLY=($(compgen -W "cond logdet split" -- "$cur")); return ;;
     excite:--out)   _delta_sim_files "$cur" json; return ;;
     identify:--config | identify:--recording) _delta_sim_files "$cur" json; return ;;
@@ -70,7 +72,8 @@ _delta_sim() {
                     return ;;
     *:--from | *:--to | *:--split-tolerance | *:--sg-half-width | *:--sg-order | *:--torque-hold | *:--coulomb-velocity | \
     *:--jobs | *:-j | *:--shard | *:--size | *:--x | *:--y | *:--harmonics | *:--period | *:--seed | *:--starts | \
-    *:--evaluations | *:--grid | *:--step | *:--low | *:--high | *:--joint-range | *:--slice | *:--force)
+    *:--evaluations | *:--grid | *:--step | *:--low | *:--high | *:--joint-range | *:--slice | *:--force | \
+    *:--amplitude | *:--band | *:--frequencies | *:--free-amplitude)
                     return ;;  # a value the user types
   esac
 
@@ -80,7 +83,7 @@ _delta_sim() {
   fi
   # The positional arguments.
   case $command in
-    run | validate | export-mjcf | excite | workspace | sweep) _delta_sim_files "$cur" json ;;
+    run | validate | export-mjcf | excite | workspace | sweep | transparency) _delta_sim_files "$cur" json ;;
     identify) _delta_sim_files "$cur" csv gz ;;
     plot)     _delta_sim_files "$cur" csv gz json ;;
   esac

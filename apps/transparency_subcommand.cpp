@@ -85,7 +85,7 @@ int transparency_command(TransparencyCliOptions& cli) {
                 delta::format_number(outcome.wall_time_s, 3).c_str());
     std::printf("  the hand's own mass (%s kg) is not counted; \"without\": no friction or inertia compensation\n",
                 cell(config.scenario.plant.hand->mass_kg).c_str());
-    std::printf("  %-10s %-22s %-22s %-12s %s\n", "axis", "felt mass [kg]", "felt friction [N]", "device [kg]",
+    std::printf("  %-10s %-22s %-22s %-13s %s\n", "axis", "felt mass [kg]", "felt friction [N]", "apparent [kg]",
                 "error to 10 Hz, compensated (without)");
     for (std::size_t a = 0; a < outcome.compensated.size(); ++a) {
       const delta::AxisTransparency& c = outcome.compensated[a];
@@ -99,7 +99,7 @@ int transparency_command(TransparencyCliOptions& cli) {
       if (u && std::isfinite(u->max_error_db_to_10hz)) {
         error += " (" + cell(u->max_error_db_to_10hz, 3) + " dB, " + cell(u->max_error_deg_to_10hz, 3) + " deg)";
       }
-      std::printf("  %-10s %-22s %-22s %-12s %s\n", s["axes"][a].get<std::string>().c_str(),
+      std::printf("  %-10s %-22s %-22s %-13s %s\n", s["axes"][a].get<std::string>().c_str(),
                   pair(c.free_space.mass_kg, u ? u->free_space.mass_kg : 0).c_str(),
                   pair(c.free_space.friction_N, u ? u->free_space.friction_N : 0).c_str(),
                   cell(outcome.apparent_mass_kg[a]).c_str(), error.c_str());
