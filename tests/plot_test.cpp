@@ -343,7 +343,7 @@ TEST(PlotCommand, InputsThatAreNoneOfTheKindsAreRefused) {
   write(dir, "other.json", "{\"a\": 1}");
   const Result folder = run("plot " + (dir / "empty").string(), dir);
   EXPECT_EQ(folder.exit_code, 2);
-  EXPECT_NE(folder.err.find("a folder with no log.csv or log.csv.gz (a run), results.csv (a sweep) or workspace.csv (a workspace map)"), std::string::npos) << folder.err;
+  EXPECT_NE(folder.err.find("a folder with no log.csv or log.csv.gz (a run), results.csv (a sweep), workspace.csv (a workspace map) or transparency.csv (a transparency measurement)"), std::string::npos) << folder.err;
   const Result json = run("plot " + (dir / "other.json").string(), dir);
   EXPECT_EQ(json.exit_code, 2);
   EXPECT_NE(json.err.find("expected an identification report (identify --out) or a run's summary.json"), std::string::npos) << json.err;

@@ -117,7 +117,9 @@ TEST(ConfigSchema, SchemaDefaultsAreTheLoadersDefaults) {
   expect_defaults(schema, schema["definitions"]["fourier"], fourier["trajectory"], "trajectory", checked);
   const Json p2p = read_config(Json::parse(R"({"trajectory": {"type": "point_to_point", "points": [[0.2,0,0],[0.2,0.02,0]], "durations": 1}, "duration": 1})"), "p2p", kSourceDir).resolved;
   expect_defaults(schema, schema["definitions"]["point_to_point"], p2p["trajectory"], "trajectory", checked);
-  EXPECT_EQ(checked, 63);  // every default in the schema (63 today: update when adding one)
+  const Json chirp = read_config(Json::parse(R"({"trajectory": {"type": "chirp"}})"), "chirp", kSourceDir).resolved;
+  expect_defaults(schema, schema["definitions"]["chirp"], chirp["trajectory"], "trajectory", checked);
+  EXPECT_EQ(checked, 70);  // every default in the schema (70 today: update when adding one)
 }
 
 // Schema ⊆ loader: a config that sets every key the schema lists loads without "unknown key".
@@ -171,6 +173,8 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
   impedance["controller"].erase("wall");
   impedance["controller"]["compensation"]["friction"] = {
       {"viscous_friction", 0.01}, {"coulomb_friction", {0.001, 0.002, 0.003}}, {"coulomb_velocity", 0.02}};
+  impedance["trajectory"] = fill(schema["definitions"]["chirp"]);  // the hand's motion in a transparency test
+  impedance["trajectory"]["type"] = "chirp";
   EXPECT_TRUE(schema_problems(impedance, SchemaId::config).empty()) << joined(schema_problems(impedance, SchemaId::config));
   EXPECT_NO_THROW(read_config(impedance, "everything", kSourceDir)) << impedance.dump(1);
 }

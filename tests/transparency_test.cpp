@@ -169,6 +169,23 @@ TEST(Transparency, TheCommandWritesItsFilesAndTheBodeFigureDrawsThem) {
             4);
 }
 
+TEST(Transparency, RunsThatLoseTheHandleAreNamedAndTheRestIsWritten) {
+  // A 10 Hz acceleration estimate loses the handle (a singularity): those runs' numbers are null,
+  // each failure has a line saying which run and why, the rest is written, exit 1.
+  const std::filesystem::path dir = scratch("transparency-failed");
+  const Result result = run("transparency " + kImpedanceConfig.string() +
+                                " --axis x --frequencies 3 --set controller.compensation.inertia=true"
+                                " --set controller.compensation.acceleration_cutoff_hz=10 --out " + (dir / "t").string(), dir);
+  EXPECT_EQ(result.exit_code, 1) << result.err;
+  EXPECT_NE(result.err.find("x, the free-space motion at 0.5 Hz: t = "), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("runs failed (their numbers are null; the rest is written)"), std::string::npos) << result.err;
+  const nlohmann::json summary = read_json_file(dir / "t" / "transparency-summary.json");
+  EXPECT_EQ(summary["status"], "failed");
+  EXPECT_TRUE(summary["felt_mass_kg"][0].is_null());
+  EXPECT_GT(summary["uncompensated"]["felt_mass_kg"][0].get<double>(), 0.4);  // measured without the compensation
+  EXPECT_EQ(summary["failures"].size(), summary["failed_runs"].get<std::size_t>());
+}
+
 TEST(Transparency, WhatItCannotMeasureIsRefusedInOneLine) {
   const std::filesystem::path dir = scratch("transparency-refusals");
   struct Case {
