@@ -17,6 +17,7 @@ add_executable(delta_sim_tests
   transmission_test.cpp
   impedance_test.cpp
   transparency_test.cpp
+  passivity_test.cpp
   dynamics_test.cpp
   excite_test.cpp
   kinematics_test.cpp

@@ -173,6 +173,10 @@ TEST(ConfigSchema, TheLoaderAcceptsEveryKeyTheSchemaLists) {
   impedance["controller"].erase("wall");
   impedance["controller"]["compensation"]["friction"] = {
       {"viscous_friction", 0.01}, {"coulomb_friction", {0.001, 0.002, 0.003}}, {"coulomb_velocity", 0.02}};
+  impedance["controller"]["compensation"]["force_feedback"] = 2.0;  // from the handle's force sensor, which needs the hand
+  impedance["sensors"]["handle_force"] = {{"noise_std", 0.01}, {"bandwidth_hz", 300}};
+  impedance["plant"]["hand"] = fill(schema["properties"]["plant"]["properties"]["hand"]);
+  impedance["controller"]["passivity"] = {{"control", true}, {"max_damping", 100}};
   impedance["trajectory"] = fill(schema["definitions"]["chirp"]);  // the hand's motion in a transparency test
   impedance["trajectory"]["type"] = "chirp";
   EXPECT_TRUE(schema_problems(impedance, SchemaId::config).empty()) << joined(schema_problems(impedance, SchemaId::config));

@@ -745,6 +745,7 @@ void read_impedance(JsonReader& controller, const std::filesystem::path& base_di
     c.compensation.friction = compensation.boolean("friction", false);
   }
   c.compensation.inertia = compensation.boolean("inertia", false);
+  c.compensation.force_feedback = compensation.number("force_feedback", 0.0, Range::non_negative());
   c.compensation.acceleration_cutoff_hz = compensation.number("acceleration_cutoff_hz", c.compensation.acceleration_cutoff_hz,
                                                               Range{0.0, 0.5 / c.period_s, true, false});
   compensation.finish();
@@ -769,6 +770,16 @@ void read_controller_inputs(JsonReader& controller, const std::optional<std::str
     c.wall = read_wall(controller.object("wall"));
   } else if (controller.has("wall")) {
     controller.fail("wall", "only the virtual_wall controller renders a wall (impedance: environment.walls)");
+  }
+  if (controller.has("passivity")) {
+    if (c.type != ControllerType::virtual_wall && c.type != ControllerType::impedance) {
+      controller.fail("passivity", "only the virtual_wall and impedance controllers render a force to keep passive");
+    }
+    JsonReader passivity = controller.object("passivity");
+    Passivity& p = c.passivity.emplace();
+    p.control = passivity.boolean("control", true);
+    if (passivity.has("max_damping")) p.max_damping_Ns_per_m = passivity.number("max_damping", 0.0, Range::positive());
+    passivity.finish();
   }
   if (c.type == ControllerType::impedance) {
     read_impedance(controller, base_directory, config);
@@ -812,6 +823,13 @@ SensorSettings read_sensors(JsonReader sensors) {
                    ? VelocitySource::difference
                    : VelocitySource::plant;
   s.encoder_side = sensors.text("encoder_side", "joint", {"joint", "motor"}) == "motor" ? EncoderSide::motor : EncoderSide::joint;
+  if (sensors.has("handle_force")) {
+    JsonReader force = sensors.object("handle_force");
+    HandleForceSensor& h = s.handle_force.emplace();
+    h.noise_std_N = force.number("noise_std", 0.0, Range::non_negative());
+    h.bandwidth_hz = force.number("bandwidth_hz", 0.0, Range::non_negative());
+    force.finish();
+  }
   sensors.finish();
   return s;
 }
@@ -887,6 +905,13 @@ LoadedConfig read_config_sections(const nlohmann::json& document, const std::str
 
   // Sensors, output, metrics.
   scenario.sensors = read_sensors(root.object("sensors"));
+  if (scenario.sensors.handle_force && !hand_given) {
+    throw InputError(source + ": sensors.handle_force: the sensor reads the hand's push on the handle, and there is no plant.hand");
+  }
+  if (scenario.controller.compensation.force_feedback > 0 && !scenario.sensors.handle_force) {
+    throw InputError(source + ": controller.compensation.force_feedback = " + format_number(scenario.controller.compensation.force_feedback) +
+                     ": needs sensors.handle_force (the sensor whose force it feeds back)");
+  }
   read_output(root.object("output"), config);
   config.excitation = read_excitation(root.object("excitation"));
   {

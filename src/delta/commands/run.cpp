@@ -33,7 +33,7 @@ class CsvLogSink final : public LogSink {
  public:
   CsvLogSink(const std::filesystem::path& file, const std::string& shown_as, const LoadedConfig& config)
       : writer_(file, chosen_columns(config), shown_as, CsvFormat{config.output.precision, config.output.gzip}),
-        contact_(logs_contact(config.scenario)) {
+        contact_(logs_contact(config.scenario)), passivity_(config.scenario.controller.passivity.has_value()) {
     const std::vector<std::string> all = log_columns(config.scenario);
     for (const std::string& name : config.output.columns) {
       picked_.push_back(static_cast<int>(std::find(all.begin(), all.end(), name) - all.begin()));
@@ -41,7 +41,7 @@ class CsvLogSink final : public LogSink {
   }
   void write(const LogRow& row) override {
     double values[kMaxLogValues];
-    const int count = flatten(row, values, contact_);
+    const int count = flatten(row, values, contact_, passivity_);
     if (picked_.empty()) {
       writer_.write_row(values, static_cast<std::size_t>(count));
       return;
@@ -58,7 +58,7 @@ class CsvLogSink final : public LogSink {
     return config.output.columns.empty() ? log_columns(config.scenario) : config.output.columns;
   }
   CsvWriter writer_;
-  bool contact_;
+  bool contact_, passivity_;
   std::vector<int> picked_;  // positions in the full row of output.columns, empty: all
 };
 
@@ -213,6 +213,13 @@ nlohmann::json make_summary(const LoadedConfig& config, const RunOutcome& outcom
                                {"slip_time_s", t.slip_time_s},
                                {"first_slip_s", std::isnan(t.first_slip_s) ? nlohmann::json(nullptr) : nlohmann::json(t.first_slip_s)},
                                {"max_slip_rad", t.max_slip_rad}};
+  }
+  if (outcome.passivity) {
+    const auto& p = *outcome.passivity;
+    summary["passivity"] = {{"min_energy_J", p.min_energy_J},
+                            {"final_energy_J", p.final_energy_J},
+                            {"active_ticks", p.active_ticks},
+                            {"max_damping_Ns_per_m", p.max_damping_Ns_per_m}};
   }
   if (log) {
     summary["log"] = {{"file", log_file_name(config.output)}, {"rows", log_rows}, {"bytes", log->bytes}, {"crc32", crc32_text(log->crc32)}};

@@ -104,6 +104,7 @@ ProbeResult run_probe(const LoadedConfig& config, const Eigen::Vector3d& pose, c
   if (!probe.compensated) {
     scenario.controller.compensation.friction = false;
     scenario.controller.compensation.inertia = false;
+    scenario.controller.compensation.force_feedback = 0;
   }
   SampleSink sink;
   ProbeResult result;

@@ -28,7 +28,7 @@ class Sensors {
  public:
   // row_period_s: the time between two logged rows (the torque noise's AR(1) step).
   Sensors(const SensorSettings& settings, double row_period_s)
-      : settings_(settings), rng_(settings.seed),
+      : settings_(settings), rng_(settings.seed), force_rng_(settings.seed ^ 0x9e3779b97f4a7c15ULL),
         correlation_(settings.tau_noise_correlation_time_s > 0 ? std::exp(-row_period_s / settings.tau_noise_correlation_time_s) : 0.0) {}
 
   // θ as the encoder reports it; `ratio` the turns of its shaft per turn of the joint (n for a
@@ -45,6 +45,24 @@ class Sensors {
       }
     }
     return sensed;
+  }
+
+  // What the handle's force sensor reads of the true force [N] (noise, then its low-pass over
+  // `period_s`, starting at its first reading). Its own random stream: adding the sensor changes
+  // no other sensor's noise.
+  Eigen::Vector3d handle_force(const Eigen::Vector3d& force, double period_s) {
+    const HandleForceSensor& sensor = *settings_.handle_force;
+    Eigen::Vector3d read = force;
+    if (sensor.noise_std_N > 0) {
+      for (int i = 0; i < 3; ++i) read[i] += sensor.noise_std_N * normal_(force_rng_);
+    }
+    if (sensor.bandwidth_hz > 0 && force_started_) {
+      const double blend = -std::expm1(-2 * std::numbers::pi * sensor.bandwidth_hz * period_s);
+      read = filtered_force_ + blend * (read - filtered_force_);
+    }
+    force_started_ = true;
+    filtered_force_ = read;
+    return read;
   }
 
   Eigen::Vector3d logged_torque(const Eigen::Vector3d& tau) {
@@ -67,7 +85,9 @@ class Sensors {
 
  private:
   const SensorSettings& settings_;
-  std::mt19937_64 rng_;
+  std::mt19937_64 rng_, force_rng_;
+  Eigen::Vector3d filtered_force_ = Eigen::Vector3d::Zero();
+  bool force_started_ = false;
   double correlation_;  // ρ between consecutive logged rows' torque noise
   Eigen::Vector3d torque_noise_ = Eigen::Vector3d::Zero();  // [N·m]
   bool first_row_ = true;
@@ -337,10 +357,11 @@ std::vector<std::string> log_columns(const Scenario& scenario) {
       columns.emplace_back(name);
     }
   }
+  if (scenario.controller.passivity) columns.emplace_back("passivity_energy");
   return columns;
 }
 
-int flatten(const LogRow& row, double* values, bool contact) {
+int flatten(const LogRow& row, double* values, bool contact, bool passivity) {
   values[0] = row.t;
   const Eigen::Vector3d* groups[] = {&row.theta, &row.dtheta,   &row.ddtheta,   &row.tau,
                                      &row.theta_d, &row.position, &row.position_d};
@@ -348,11 +369,13 @@ int flatten(const LogRow& row, double* values, bool contact) {
   for (const Eigen::Vector3d* group : groups) {
     for (int i = 0; i < 3; ++i) values[k++] = (*group)[i];
   }
-  if (!contact) return k;
-  values[k++] = row.contact.penetration;
-  values[k++] = row.contact.wall_force;
-  values[k++] = row.contact.wall_work;
-  for (int i = 0; i < 3; ++i) values[k++] = row.contact.hand_force[i];
+  if (contact) {
+    values[k++] = row.contact.penetration;
+    values[k++] = row.contact.wall_force;
+    values[k++] = row.contact.wall_work;
+    for (int i = 0; i < 3; ++i) values[k++] = row.contact.hand_force[i];
+  }
+  if (passivity) values[k++] = row.contact.passivity_energy;
   return k;
 }
 
@@ -469,6 +492,9 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.contact.present = contact_columns;
   ContactTracker contact(scenario, outcome.contact);
   ControllerState controller_state;
+  if (scenario.controller.passivity) outcome.passivity.emplace();
+  const bool force_sensor = scenario.sensors.handle_force && plant.hand;
+  Eigen::Vector3d previous_tau = Eigen::Vector3d::Zero();  // the torque held over the last period (0 before the first)
   LogRow row;
   TruthChain truth_chain;
   ChainState noisy_chain;  // what imperfect sensors report
@@ -516,9 +542,25 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
           throw InputError("trajectory: " + at_time(t) + error.what());
         }
       }();
+      if (force_sensor) {
+        // The hand's push on the handle, F_h − m_h P̈, with P̈ what the last tick's torque gives now.
+        const Eigen::Vector3d before = integrator->acceleration(truth, previous_tau, t);
+        const Eigen::Vector3d push = hand_force(*plant.hand, geometry, truth, t) -
+                                     plant.hand->mass_kg * (truth.jacobian * before + truth.jacobian_dot_dtheta);
+        controller_state.handle_force = sensors.handle_force(push, period);
+      }
       const Eigen::Vector3d command = control_torque(scenario.controller, t, sensed_chain, desired, controller_state);
+      if (outcome.passivity) {
+        RunOutcome::Passivity& p = *outcome.passivity;
+        p.min_energy_J = std::min(p.min_energy_J, controller_state.observed_energy);
+        p.final_energy_J = controller_state.observed_energy;
+        if (controller_state.passivity_damping > 0) ++p.active_ticks;
+        p.max_damping_Ns_per_m = std::max(p.max_damping_Ns_per_m, controller_state.passivity_damping);
+        row.contact.passivity_energy = controller_state.observed_energy;
+      }
       if (!command.allFinite()) throw RunError("controller produced a non-finite torque");
       const Eigen::Vector3d tau = saturate_torque(plant.actuator, command);
+      previous_tau = tau;
       const Eigen::Vector3d ddtheta = integrator->acceleration(truth, tau, t);
       if (contact_columns) {
         contact.tick(t, sensed_chain, truth, tau, desired.cartesian.position, row.contact, outcome.contact);

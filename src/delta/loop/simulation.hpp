@@ -25,6 +25,14 @@ enum class VelocitySource {
   difference,  // backward difference of the sensed angle over one period
 };
 
+/// A force sensor between the hand and the handle (sensors.handle_force, docs/haptics.md): it
+/// reads F_h − m_h P̈ at each tick (the acceleration the last tick's torque gave), plus Gaussian
+/// noise per world axis, through a first-order low-pass of `bandwidth_hz` (0: none).
+struct HandleForceSensor {
+  double noise_std_N = 0;
+  double bandwidth_hz = 0;
+};
+
 /// Sensing (docs/model.md §2b); default ideal.
 struct SensorSettings {
   double theta_noise_std = 0;       // [rad], Gaussian, added to the sensed angle
@@ -34,6 +42,8 @@ struct SensorSettings {
   std::uint64_t seed = 1;           // same seed, same log, bit for bit
   VelocitySource velocity = VelocitySource::plant;
   EncoderSide encoder_side = EncoderSide::joint;
+  std::optional<HandleForceSensor> handle_force;  // set: the handle has a force sensor
+  /// The angle and rate sensors are exact (the handle's force sensor aside).
   bool ideal() const {
     return theta_noise_std == 0 && encoder_counts_per_rev == 0 && velocity == VelocitySource::plant &&
            encoder_side == EncoderSide::joint;
@@ -63,6 +73,7 @@ struct ContactRow {
   double wall_force = 0;   // [N], along the wall's normal
   double wall_work = 0;    // ∫ τ_wall·θ̇ dt = ∫ F_wall·Ṗ dt so far [J]: > 0, the wall gave energy
   Eigen::Vector3d hand_force = Eigen::Vector3d::Zero();  // F_h on the handle [N], W
+  double passivity_energy = 0;  // the passivity observer's E [J] (controller.passivity)
 };
 
 /// One row of the log (docs/model.md §4 columns).
@@ -83,12 +94,14 @@ const std::vector<std::string>& log_columns();
 /// True when the scenario renders a wall or has a hand: its log has the contact columns too.
 bool logs_contact(const Scenario& scenario);
 /// The columns of the scenario's log: log_columns(), then with a wall or a hand wall_penetration,
-/// wall_force, wall_work, hand_force_x, hand_force_y, hand_force_z.
+/// wall_force, wall_work, hand_force_x, hand_force_y, hand_force_z; with controller.passivity,
+/// passivity_energy last.
 std::vector<std::string> log_columns(const Scenario& scenario);
 /// Most values a row has (with the contact columns).
-inline constexpr int kMaxLogValues = 28;
-/// Flattens a row into log_columns() order (22 values, or 28 with `contact`); returns the count.
-int flatten(const LogRow& row, double* values, bool contact = false);
+inline constexpr int kMaxLogValues = 29;
+/// Flattens a row into log_columns() order (22 values, 28 with `contact`, one more with
+/// `passivity`: passivity_energy last); returns the count.
+int flatten(const LogRow& row, double* values, bool contact = false, bool passivity = false);
 
 class LogSink {
  public:
@@ -174,6 +187,13 @@ struct RunOutcome {
     double slip_time_s = 0, first_slip_s = 0, max_slip_rad = 0;  // first_slip_s NaN: none
   };
   std::optional<Transmission> transmission;
+  /// With controller.passivity: the observer's energy over the run [J] (its least value, and at
+  /// the end), the ticks at which the controller added damping, and the most it added [N·s/m].
+  struct Passivity {
+    double min_energy_J = 0, final_energy_J = 0, max_damping_Ns_per_m = 0;
+    long active_ticks = 0;
+  };
+  std::optional<Passivity> passivity;
   /// "ok", "failed" or "interrupted" (summary.json's status).
   const char* status() const { return interrupted_by ? "interrupted" : ok ? "ok" : "failed"; }
 };

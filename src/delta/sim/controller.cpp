@@ -6,6 +6,8 @@
 #include <numbers>
 #include <utility>
 
+#include <Eigen/Cholesky>
+
 #include "delta/sim/plant.hpp"
 
 namespace delta {
@@ -68,6 +70,35 @@ Eigen::Vector3d environment_force(const Environment& environment, const Eigen::V
   return force;
 }
 
+namespace {
+
+// The passivity observer and controller on the rendered force F [N] at the handle (Passivity):
+// updates the observer with the last period's energy, returns F with the controller's damping.
+Eigen::Vector3d passive_force(const ControllerSettings& controller, const ChainState& measured, Eigen::Vector3d force,
+                              ControllerState& state) {
+  const Passivity& passivity = *controller.passivity;
+  if (state.started) state.observed_energy -= state.previous_rendered_torque.dot(measured.theta - state.previous_theta);
+  state.passivity_damping = 0;
+  const Eigen::Vector3d& v = measured.velocity;
+  const double speed_squared = v.squaredNorm(), power = force.dot(v), period = controller.period_s;
+  if (passivity.control && speed_squared > 0) {
+    const double excess = power * period - state.observed_energy;  // [J] the next period would leave E below 0
+    if (excess > 0) {
+      // At most what stops the handle's own mass along Ṗ in one period (m_v / T, m_v from the
+      // controller's model): more would reverse the motion within the tick and overshoot.
+      const Eigen::Vector3d lever = measured.jacobian.transpose() * v;
+      const double mass = speed_squared / lever.dot(mass_matrix(controller.model, measured).ldlt().solve(lever));
+      state.passivity_damping = std::min({excess / (speed_squared * period), passivity.max_damping_Ns_per_m, mass / period});
+      force -= state.passivity_damping * v;
+    }
+  }
+  state.previous_rendered_torque = measured.jacobian.transpose() * force;
+  state.previous_theta = measured.theta;
+  return force;
+}
+
+}  // namespace
+
 Eigen::Vector3d control_torque(const ControllerSettings& controller, double t, const ChainState& measured,
                                const DesiredMotion& desired, ControllerState& state) {
   const Eigen::Vector3d error = desired.joint.theta - measured.theta;         // e [rad]
@@ -93,14 +124,21 @@ Eigen::Vector3d control_torque(const ControllerSettings& controller, double t, c
       return controller.open_loop.at(t);
     case ControllerType::virtual_wall: {
       const WallContact contact = wall_contact(controller.wall, measured.position, measured.velocity);
-      return measured.jacobian.transpose() * (contact.force_N * controller.wall.normal) +
-             gravity_torque(controller.model, measured);
+      Eigen::Vector3d force = contact.force_N * controller.wall.normal;
+      if (controller.passivity) {
+        force = passive_force(controller, measured, force, state);
+        state.started = true;
+      }
+      return measured.jacobian.transpose() * force + gravity_torque(controller.model, measured);
     }
     case ControllerType::impedance: {
       const Compensation& compensation = controller.compensation;
       const DynamicModel& model = compensation.model ? *compensation.model : controller.model;
-      Eigen::Vector3d torque =
-          measured.jacobian.transpose() * environment_force(controller.environment, measured.position, measured.velocity);
+      Eigen::Vector3d rendered = environment_force(controller.environment, measured.position, measured.velocity);
+      if (controller.passivity) rendered = passive_force(controller, measured, rendered, state);
+      Eigen::Vector3d torque = measured.jacobian.transpose() *
+                               (compensation.force_feedback > 0 ? Eigen::Vector3d(rendered + compensation.force_feedback * (rendered + state.handle_force))
+                                                                : rendered);
       const Eigen::Vector3d gravity =
           compensation.gravity || compensation.inertia ? gravity_torque(model, measured) : Eigen::Vector3d::Zero();
       if (compensation.gravity) torque += gravity;

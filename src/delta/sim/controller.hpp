@@ -1,6 +1,7 @@
 #pragma once
 // Joint-space controllers (docs/model.md §3), sampled at a fixed period with zero-order hold.
 // Hatted terms (M̂, Ĉ, Ĝ) come from the controller's own model, which may differ from the plant.
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -84,10 +85,26 @@ struct Compensation {
   /// sensed rates through a first-order low-pass of `acceleration_cutoff_hz` (ControllerState).
   bool inertia = false;
   double acceleration_cutoff_hz = 100.0;
+  /// Force feedback K_f >= 0: τ += Jᵀ K_f (F_env + F_s), with F_s the handle's force sensor
+  /// (ControllerState::handle_force). The device's remaining dynamics are felt divided by 1 + K_f.
+  double force_feedback = 0;
   ActuatorParameters friction_model;  // its viscous_friction, coulomb_friction, coulomb_velocity
   /// The model gravity is compensated from when it is not controller.model: an identify
   /// report's identified base parameters (compensation.model).
   std::optional<DynamicModel> model;
+};
+
+/// Time-domain passivity (Hannaford and Ryu; docs/haptics.md "Time-domain passivity") on the
+/// force the controller renders (the wall, or the impedance controller's environment). The
+/// observer sums the energy that went into the rendered environment through the held torque,
+///   E(n) = −Σ_{k=1..n} τ_r(k−1) · (θ(k) − θ(k−1))   [J]  (sensed θ; ≥ 0: it took more than it gave),
+/// exact for a zero-order hold. The controller (`control`) adds a damping −α Ṗ to the rendered
+/// force when the power it would give the handle over the next period, F·Ṗ T, is more than E:
+/// α = (F·Ṗ T − E) / (|Ṗ|² T), at most m_v / T (m_v the handle's apparent mass along Ṗ from
+/// controller.model: more would stop and reverse it within one period) and at most `max_damping`.
+struct Passivity {
+  bool control = true;  // false: observe only
+  double max_damping_Ns_per_m = std::numeric_limits<double>::infinity();
 };
 
 struct ControllerSettings {
@@ -102,6 +119,7 @@ struct ControllerSettings {
   VirtualWall wall;        // virtual_wall only
   Environment environment;    // impedance only
   Compensation compensation;  // impedance only
+  std::optional<Passivity> passivity;  // virtual_wall and impedance
 };
 
 /// What a controller carries from tick to tick: the impedance controller's acceleration
@@ -110,6 +128,15 @@ struct ControllerState {
   bool started = false;
   Eigen::Vector3d previous_rate = Eigen::Vector3d::Zero();  // the last tick's sensed θ̇ [rad/s]
   Eigen::Vector3d acceleration = Eigen::Vector3d::Zero();   // θ̈̂ [rad/s²], filtered
+  /// What the handle's force sensor reads this tick, the hand's push on the handle [N], W: set by
+  /// the loop before the controller is called (0 without a sensor).
+  Eigen::Vector3d handle_force = Eigen::Vector3d::Zero();
+  /// The passivity observer (Passivity): its energy E [J], the damping α it added this tick
+  /// [N·s/m], and what it needs of the last tick.
+  double observed_energy = 0;
+  double passivity_damping = 0;
+  Eigen::Vector3d previous_theta = Eigen::Vector3d::Zero();
+  Eigen::Vector3d previous_rendered_torque = Eigen::Vector3d::Zero();  // τ_r held over the last period [N·m]
 };
 
 /// Torque command [N·m] at time t from the measured state (a chain at θ, θ̇ as sensed) and the
