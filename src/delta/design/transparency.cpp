@@ -29,7 +29,8 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 
-// What a measurement reads of each tick: the sensed handle and the hand's force on it.
+// What a measurement reads of each tick: the true handle (not the sensors': an encoder's counts
+// are the controller's problem, not the measurement's) and the hand's force on it.
 struct Sample {
   double t = 0;
   Eigen::Vector3d position, hand_force;
@@ -37,7 +38,7 @@ struct Sample {
 
 class SampleSink final : public LogSink {
  public:
-  void write(const LogRow& row) override { rows.push_back({row.t, row.position, row.contact.hand_force}); }
+  void write(const LogRow& row) override { rows.push_back({row.t, row.contact.true_position, row.contact.hand_force}); }
   std::vector<Sample> rows;
 };
 
@@ -157,40 +158,55 @@ ImpedancePoint impedance_point(const ProbeResult& result, const Probe& probe, co
   return point;
 }
 
-// Least squares of F = m a + b v + f sign(v) + k x + c over the free-space runs' windows.
+// Least squares of F = m a + b v + f sign(v) + k x + c over the free-space runs' windows. Every
+// column and F first go through the same centred moving average of kSmoothing_s: the model is
+// linear in its parameters, so the filtered columns obey it too, while what the hand cannot feel
+// (a compensation's sensor noise shaking the handle at hundreds of hertz, which F_h − m_h a shows
+// as the hand's own mass) is averaged out.
+constexpr double kSmoothing_s = 0.01;
+
 FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const Eigen::Vector3d& pose,
                             const Eigen::Vector3d& direction, double hand_mass, double tick) {
   FeltDynamics felt;
-  using Row = Eigen::Matrix<double, 5, 1>;
-  Eigen::Matrix<double, 5, 5> normal = Eigen::Matrix<double, 5, 5>::Zero();
-  Row right = Row::Zero();
-  double squares = 0;
+  using Row = Eigen::Matrix<double, 6, 1>;  // a, v, sign v, x, 1, F
   for (const ProbeResult* run : runs) {
     if (!run->ok) {
       felt.mass_kg = felt.friction_N = felt.damping_Ns_per_m = felt.stiffness_N_per_m = felt.offset_N = felt.residual_rms_N = kNaN;
       return felt;
     }
   }
-  auto each = [&](const std::function<void(const Row&, double)>& use) {
-    for (const ProbeResult* run : runs) {
-      const std::vector<Sample>& w = run->window;
-      for (std::size_t k = 1; k + 1 < w.size(); ++k) {
-        const double before = direction.dot(w[k - 1].position - pose), here = direction.dot(w[k].position - pose),
-                     after = direction.dot(w[k + 1].position - pose);
-        const double v = (after - before) / (2 * tick), a = (after - 2 * here + before) / (tick * tick);
-        Row row;
-        row << a, v, (v > 0) - (v < 0), here, 1.0;
-        use(row, direction.dot(w[k].hand_force) - hand_mass * a);
-      }
+  std::vector<Row> rows;
+  const auto half = static_cast<std::size_t>(std::lround(0.5 * kSmoothing_s / tick));
+  for (const ProbeResult* run : runs) {
+    const std::vector<Sample>& w = run->window;
+    std::vector<Row> raw;
+    for (std::size_t k = 1; k + 1 < w.size(); ++k) {
+      const double before = direction.dot(w[k - 1].position - pose), here = direction.dot(w[k].position - pose),
+                   after = direction.dot(w[k + 1].position - pose);
+      const double v = (after - before) / (2 * tick), a = (after - 2 * here + before) / (tick * tick);
+      Row row;
+      row << a, v, (v > 0) - (v < 0), here, 1.0, direction.dot(w[k].hand_force) - hand_mass * a;
+      raw.push_back(row);
     }
-  };
-  each([&](const Row& row, double force) {
-    normal += row * row.transpose();
-    right += row * force;
-    ++felt.samples;
-  });
-  const Row solution = normal.ldlt().solve(right);
-  each([&](const Row& row, double force) { squares += std::pow(force - row.dot(solution), 2); });
+    if (raw.size() <= 2 * half) continue;
+    Row sum = Row::Zero();
+    for (std::size_t k = 0; k < 2 * half + 1; ++k) sum += raw[k];
+    for (std::size_t k = half;; ++k) {
+      rows.push_back(sum / static_cast<double>(2 * half + 1));
+      if (k + half + 1 >= raw.size()) break;
+      sum += raw[k + half + 1] - raw[k - half];
+    }
+  }
+  Eigen::Matrix<double, 5, 5> normal = Eigen::Matrix<double, 5, 5>::Zero();
+  Eigen::Matrix<double, 5, 1> right = Eigen::Matrix<double, 5, 1>::Zero();
+  for (const Row& row : rows) {
+    normal += row.head<5>() * row.head<5>().transpose();
+    right += row.head<5>() * row[5];
+  }
+  felt.samples = static_cast<long>(rows.size());
+  const Eigen::Matrix<double, 5, 1> solution = normal.ldlt().solve(right);
+  double squares = 0;
+  for (const Row& row : rows) squares += std::pow(row[5] - row.head<5>().dot(solution), 2);
   felt.mass_kg = solution[0];
   felt.damping_Ns_per_m = solution[1];
   felt.friction_N = solution[2];
@@ -448,8 +464,8 @@ TransparencyOutcome write_transparency(const LoadedConfig& config, const Transpa
   // The folder before the work: one that cannot be written fails now, not after the runs.
   StagedFolder folder(out, LockWait::fail, {"transparency.csv", "transparency-summary.json"});
   TransparencyOutcome outcome = measure_transparency(config, request, progress);
-  outcome.csv_file = folder.folder() / "transparency.csv";
-  outcome.summary_file = folder.folder() / "transparency-summary.json";
+  outcome.csv_file = out / "transparency.csv";  // as the user named the folder
+  outcome.summary_file = out / "transparency-summary.json";
   CsvWriter writer(folder.staging() / "transparency.csv", transparency_columns(), outcome.csv_file.string(), CsvFormat{8, false});
   auto db = [](std::complex<double> z) { return z == 0.0 ? kNaN : 20 * std::log10(std::abs(z)); };
   auto deg = [](std::complex<double> z) { return z == 0.0 ? kNaN : std::arg(z) * 180 / std::numbers::pi; };

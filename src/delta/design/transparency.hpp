@@ -3,7 +3,8 @@
 // "Transparency"). At the config's pose, along each direction asked for, the hand's reference
 // (plant.hand) moves in a sine and the force between hand and handle is measured:
 // - free space (the environment taken away): a slow and a fast motion, and the least-squares fit
-//   F = m a + b v + f sign(v) + k (x − x₀) + c of the felt force along the direction;
+//   F = m a + b v + f sign(v) + k (x − x₀) + c of the felt force along the direction (x, v, a of
+//   the true handle, whatever the controller's sensors read);
 // - the rendered environment (its spring; walls are taken away): stepped sines from low_hz to
 //   high_hz, and the felt impedance Z(jω) = F̂ / (jω X̂) from the fundamental's Fourier
 //   coefficients over whole periods, beside the spring's own Z_r(jω) = B + K / (jω).

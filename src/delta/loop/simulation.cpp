@@ -185,6 +185,7 @@ class ContactTracker {
     row.wall_force = contact.force_N;
     row.wall_work = metrics.wall_work_J;
     row.hand_force = hand;
+    row.true_position = truth.position;
     started_ = true;
     previous_inside_ = inside;
     previous_theta_ = truth.theta;

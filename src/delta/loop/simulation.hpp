@@ -74,6 +74,7 @@ struct ContactRow {
   double wall_work = 0;    // ∫ τ_wall·θ̇ dt = ∫ F_wall·Ṗ dt so far [J]: > 0, the wall gave energy
   Eigen::Vector3d hand_force = Eigen::Vector3d::Zero();  // F_h on the handle [N], W
   double passivity_energy = 0;  // the passivity observer's E [J] (controller.passivity)
+  Eigen::Vector3d true_position = Eigen::Vector3d::Zero();  // the handle's true P [m], W (not a log column)
 };
 
 /// One row of the log (docs/model.md §4 columns).
