@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include "cli.hpp"
+#include "delta/design/transparency.hpp"
 #include "delta/commands/sweep_command.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/interrupt.hpp"
@@ -59,6 +60,11 @@ int sweep_command(const SweepCliOptions& cli) {
                                  : std::filesystem::path("out") / std::filesystem::path(cli.inputs.front()).stem();
   options.quiet = cli.quiet;
   options.wait = wait;
+  // A sweep of transparency measurements measures each point as `delta-sim transparency` would.
+  options.measure = [](const delta::LoadedConfig& config, const nlohmann::json& request, const std::filesystem::path& folder,
+                       const std::string& hash) {
+    return delta::write_transparency(config, delta::transparency_request(request), folder, {}, {{"config_hash", hash}}).summary;
+  };
   const delta::SweepOutcome outcome = delta::run_sweep(sweep, options);
   if (!cli.quiet) std::fputs(delta::sweep_summary_text(outcome).c_str(), stdout);
   if (outcome.interrupted_by) {

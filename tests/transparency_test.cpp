@@ -205,5 +205,62 @@ TEST(Transparency, WhatItCannotMeasureIsRefusedInOneLine) {
   }
 }
 
+TEST(TransparencySweep, EachPointIsMeasuredResumedAndMergedByItsRequest) {
+  // A sweep with `transparency`: each point's folder holds its measurement, results.csv its
+  // numbers per axis; a second invocation measures nothing again, another request measures
+  // again, two shards merge into the same rows, and a base that is no impedance controller
+  // is refused before anything runs.
+  const std::filesystem::path dir = scratch("transparency-sweep");
+  const std::string sweep = R"({"base": ")" + kImpedanceConfig.string() +
+                            R"(", "parameters": {"controller.compensation.friction": [false, true]}, "transparency": {"axes": ["x"], "frequencies": 2, "compare": false}})";
+  write(dir, "sweep.json", sweep);
+  auto in = [&](const std::string& name) { return (dir / name).string(); };
+  const Result first = run("sweep " + in("sweep.json") + " --out " + in("all"), dir);
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const CsvRecords results = read_csv_records(dir / "all" / "results.csv");
+  const std::vector<std::string> header{"run", "status", "controller.compensation.friction", "felt_mass_kg_x", "felt_friction_N_x",
+                                        "max_error_db_to_10hz_x", "max_error_deg_to_10hz_x", "wall_time_s", "error"};
+  EXPECT_EQ(results.header, header);
+  ASSERT_EQ(results.rows.size(), 2u);
+  const double without = std::stod(results.rows[0][4]), with = std::stod(results.rows[1][4]);
+  EXPECT_GT(without, 0.25);  // the device's Coulomb friction, felt
+  EXPECT_LT(with, 0.05 * without);
+  const nlohmann::json measured = read_json_file(dir / "all" / "run-0000" / "transparency-summary.json");
+  EXPECT_NEAR(measured["felt_friction_N"][0].get<double>(), without, 1e-12 * without);
+  EXPECT_TRUE(measured.contains("config_hash"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "all" / "run-0001" / "transparency.csv"));
+  const Result again = run("sweep " + in("sweep.json") + " --out " + in("all"), dir);
+  EXPECT_NE(again.err.find("2 of 2 runs already complete"), std::string::npos) << again.err;
+  std::string other = sweep;
+  other.replace(other.find(R"("frequencies": 2)"), 16, R"("frequencies": 3)");
+  write(dir, "other.json", other);
+  const Result remeasured = run("sweep " + in("other.json") + " --out " + in("all"), dir);
+  EXPECT_EQ(remeasured.err.find("already complete"), std::string::npos) << remeasured.err;
+  ASSERT_EQ(run("sweep " + in("sweep.json") + " --shard 0/2 --out " + in("a"), dir).exit_code, 0);
+  ASSERT_EQ(run("sweep " + in("sweep.json") + " --shard 1/2 --out " + in("b"), dir).exit_code, 0);
+  const Result merged = run("sweep --merge " + in("a") + " " + in("b") + " --out " + in("merged"), dir);
+  ASSERT_EQ(merged.exit_code, 0) << merged.err;
+  const CsvRecords joined = read_csv_records(dir / "merged" / "results.csv");
+  ASSERT_EQ(joined.rows.size(), 2u);
+  for (std::size_t r = 0; r < 2; ++r) {
+    for (std::size_t c = 0; c < 7; ++c) EXPECT_EQ(joined.rows[r][c], results.rows[r][c]) << r << " " << c;
+  }
+  std::string wall = sweep;
+  wall.replace(wall.find(kImpedanceConfig.string()), kImpedanceConfig.string().size(), (kSourceDir / "data/wall.json").string());
+  wall.replace(wall.find("controller.compensation.friction"), 32, "controller.wall.stiffness");
+  wall.replace(wall.find("[false, true]"), 13, "[500, 1000]");
+  write(dir, "wall.json", wall);
+  const Result refused = run("sweep " + in("wall.json") + " --out " + in("refused"), dir);
+  EXPECT_EQ(refused.exit_code, 2);
+  EXPECT_NE(refused.err.find("transparency measures the impedance controller with a hand"), std::string::npos) << refused.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "refused" / "results.csv"));
+  // Its results draw as any sweep's, by the metric's name.
+  SweepPlotOptions plot;
+  plot.metric = "felt_friction_N_x";
+  plot.x = "controller.compensation.friction";
+  const std::vector<Figure> figures = sweep_figures(results, plot);
+  EXPECT_EQ(figures.size(), 1u);
+}
+
 }  // namespace
 }  // namespace delta

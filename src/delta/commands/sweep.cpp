@@ -64,6 +64,7 @@ SweepDefinition definition_from(const Json& resolved, const std::string& source)
   sweep.seed = resolved["seed"].get<std::uint64_t>();
   sweep.latin_hypercube = resolved["latin_hypercube"].get<bool>();
   sweep.keep_logs = resolved["keep_logs"].get<bool>();
+  sweep.transparency = resolved.value("transparency", Json());
   for (const Json& entry : resolved["parameters"]) {
     SweepParameter parameter;
     parameter.path = entry[0].get<std::string>();
@@ -185,6 +186,18 @@ SweepDefinition read_sweep(const fs::path& file) {
   resolved["seed"] = document.value("seed", std::uint64_t{1});
   resolved["latin_hypercube"] = document.value("latin_hypercube", false);
   resolved["keep_logs"] = document.value("keep_logs", false);
+  if (document.contains("transparency")) {
+    Json request = document["transparency"];
+    const Json defaults = {{"axes", {"x", "y", "z"}}, {"amplitude", 0.002}, {"band", {0.1, 30}}, {"frequencies", 13},
+                           {"free_amplitude", 0.01}, {"compare", true}};
+    for (const auto& [key, value] : defaults.items()) {
+      if (!request.contains(key)) request[key] = value;
+    }
+    if (request["band"][0].get<double>() > request["band"][1].get<double>()) {
+      throw InputError(source + ": transparency.band = " + request["band"].dump() + ": expected [LOW, HIGH] with LOW <= HIGH [Hz]");
+    }
+    resolved["transparency"] = request;
+  }
   if (mode == "random" && !document.contains("samples")) {
     throw InputError(source + ": samples: missing (random mode draws `samples` points)");
   }
@@ -232,6 +245,7 @@ SweepDefinition sweep_from_resolved(const Json& resolved, const std::string& sou
                    {"parameters", Json::parse(parameters.dump())}};
   const bool random = resolved["mode"] == "random";
   if (random || resolved["samples"] != 0) document["samples"] = resolved["samples"];
+  if (resolved.contains("transparency") && !resolved["transparency"].is_null()) document["transparency"] = resolved["transparency"];
   std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
   if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), where + ": "));
   if (random && !document.contains("samples")) fail(".samples: missing (random mode draws `samples` points)");

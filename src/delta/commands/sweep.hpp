@@ -31,6 +31,9 @@ struct SweepDefinition {
   std::uint64_t seed = 1;
   bool latin_hypercube = false;
   bool keep_logs = false;
+  /// The sweep file's `transparency` request (null: each point is run): each point is measured
+  /// by SweepOptions::measure instead (docs/studies.md).
+  nlohmann::json transparency;
   /// The sweep with its base inlined and its parameters in order: what a sweep's folder records
   /// (sweep-manifest.json) so that `--merge` can rebuild the points; its hash names the sweep.
   nlohmann::json resolved;

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "delta/errors.hpp"
+#include "delta/io/hash.hpp"
 #include "delta/io/interrupt.hpp"
 #include "delta/io/json_reader.hpp"
 #include "delta/commands/run.hpp"
@@ -58,15 +59,65 @@ bool sweep_has_contact(const SweepDefinition& sweep) {
   return wall || hand;
 }
 
+// What a row holds beyond the swept values: a run's metrics (with the contact's), or a
+// transparency measurement's numbers per axis.
+struct RowShape {
+  bool contact = false;
+  const Json* transparency = nullptr;  // the sweep's request, when it measures transparency
+};
+
+RowShape row_shape(const SweepDefinition& sweep) {
+  return {sweep_has_contact(sweep), sweep.transparency.is_null() ? nullptr : &sweep.transparency};
+}
+
+// The per-axis keys of transparency-summary.json a row takes (with `uncompensated_` before them
+// from its `uncompensated` block when the request compares).
+constexpr const char* kTransparencyMetrics[] = {"felt_mass_kg", "felt_friction_N", "max_error_db_to_10hz", "max_error_deg_to_10hz"};
+
+std::vector<std::string> transparency_columns(const Json& request) {
+  std::vector<std::string> columns;
+  for (const char* prefix : {"", "uncompensated_"}) {
+    if (*prefix && !request["compare"].get<bool>()) break;
+    for (const char* key : kTransparencyMetrics) {
+      for (const Json& axis : request["axes"]) columns.push_back(prefix + std::string(key) + "_" + axis.get<std::string>());
+    }
+  }
+  return columns;
+}
+
+// The summary file a point's folder holds.
+const char* point_summary_name(const SweepDefinition& sweep) {
+  return sweep.transparency.is_null() ? "summary.json" : "transparency-summary.json";
+}
+
 // One row: run, status, the swept values as given, the metrics (empty when undefined), error.
 std::string results_line(const std::string& run, const std::string& status, const std::vector<Json>& values,
-                         const Json* summary, const std::string& error, bool contact) {
+                         const Json* summary, const std::string& error, const RowShape& shape) {
   std::vector<Json> cells{run, status};
   cells.insert(cells.end(), values.begin(), values.end());
   const Json null;
   auto at = [&](const Json& object, const char* key) -> const Json& {
     return object.is_object() && object.contains(key) ? object[key] : null;
   };
+  if (shape.transparency) {
+    const Json& request = *shape.transparency;
+    for (const char* block : {"", "uncompensated"}) {
+      if (*block && !request["compare"].get<bool>()) break;
+      const Json& numbers = summary ? (*block ? at(*summary, block) : *summary) : null;
+      for (const char* key : kTransparencyMetrics) {
+        const Json& per_axis = at(numbers, key);
+        for (std::size_t a = 0; a < request["axes"].size(); ++a) cells.push_back(per_axis.is_array() && a < per_axis.size() ? per_axis[a] : null);
+      }
+    }
+    cells.push_back(summary ? at(*summary, "wall_time_s") : null);
+    cells.push_back(error.empty() && summary && at(*summary, "failures").is_array() && !at(*summary, "failures").empty()
+                        ? at(*summary, "failures")[0]
+                        : Json(error));
+    std::string line;
+    for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + csv_cell(cells[i]);
+    return line;
+  }
+  const bool contact = shape.contact;
   const Json& tracking = summary ? at(*summary, "tracking_error_m") : null;
   for (const char* key : {"rms", "max", "settled_rms", "settled_max"}) cells.push_back(at(tracking, key));  // the *_m columns
   const Json& torque = summary ? at(*summary, "max_abs_torque_Nm") : null;
@@ -95,15 +146,16 @@ std::string results_text(const std::vector<std::string>& columns, const std::vec
 
 // A run folder's summary if that run is complete (ok or failed, same config hash, its log intact
 // when logs are kept); else nothing, and the point is run (again).
-std::optional<Json> complete_summary(const fs::path& folder, const std::string& hash, bool keep_logs) {
+std::optional<Json> complete_summary(const fs::path& folder, const std::string& hash, bool keep_logs,
+                                     const char* summary_name = "summary.json") {
   std::error_code error;
-  if (!fs::is_regular_file(folder / "summary.json", error)) return std::nullopt;
+  if (!fs::is_regular_file(folder / summary_name, error)) return std::nullopt;
   try {
-    Json summary = read_json_file(folder / "summary.json");
+    Json summary = read_json_file(folder / summary_name);
     const std::string status = summary.value("status", "");
     if (status != "ok" && status != "failed") return std::nullopt;
     if (summary.value("config_hash", "") != hash) return std::nullopt;
-    if (keep_logs && !log_mismatch(folder, summary).empty()) return std::nullopt;
+    if (keep_logs && summary.contains("log") && !log_mismatch(folder, summary).empty()) return std::nullopt;
     return summary;
   } catch (const std::exception&) {  // unreadable or malformed: run it again
     return std::nullopt;
@@ -209,7 +261,18 @@ std::vector<std::string> hashes_of(const SweepDefinition& sweep, const std::vect
   parallel_for(indices.size(), jobs, [&](std::size_t k) {
     const std::size_t i = indices[k];
     try {
-      hashes[k] = config_hash(load_point(sweep, i, points.size(), points[i], check_scenario));
+      const LoadedConfig config = load_point(sweep, i, points.size(), points[i], check_scenario);
+      if (sweep.transparency.is_null()) {
+        hashes[k] = config_hash(config);
+      } else {
+        // A measurement's hash: the config's and the request's, so that a new request measures again.
+        hashes[k] = Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
+        const Scenario& scenario = config.scenario;
+        if (scenario.controller.type != ControllerType::impedance || !scenario.plant.hand) {
+          throw InputError(config.source + ": transparency measures the impedance controller with a hand "
+                                           "(controller.type \"impedance\" and plant.hand)");
+        }
+      }
     } catch (const InputProblems& error) {
       problems[k] = error.problems();
     } catch (const Interrupted&) {
@@ -283,7 +346,8 @@ std::vector<std::string> point_hashes(const SweepDefinition& sweep, const std::v
 // A run folder's summary for the merge: nothing if there is none (or it is unfinished, half-written,
 // foreign), and `refused` says why a folder that is there does not count: a symlink (not followed),
 // or a config_hash other than its point's (the folder of another sweep, or another point).
-std::optional<Json> merged_summary(const fs::path& run_folder, const std::string& hash, std::string& refused) {
+std::optional<Json> merged_summary(const fs::path& run_folder, const std::string& hash, std::string& refused,
+                                   const std::string& summary_name) {
   std::error_code error;
   const fs::file_status folder_status = fs::symlink_status(run_folder, error);
   if (!fs::exists(folder_status)) return std::nullopt;
@@ -292,10 +356,10 @@ std::optional<Json> merged_summary(const fs::path& run_folder, const std::string
     return std::nullopt;
   }
   if (!fs::is_directory(folder_status)) return std::nullopt;
-  const fs::path file = run_folder / "summary.json";
+  const fs::path file = run_folder / summary_name;
   const fs::file_status file_status = fs::symlink_status(file, error);
   if (fs::is_symlink(file_status)) {
-    refused = "summary.json is a symbolic link; links are not followed";
+    refused = summary_name + " is a symbolic link; links are not followed";
     return std::nullopt;
   }
   if (!fs::is_regular_file(file_status)) return std::nullopt;
@@ -350,16 +414,16 @@ Json manifest(const SweepDefinition& sweep, std::size_t points, const Shard& sha
 class SweepRun {
  public:
   SweepRun(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points, const CheckedPoints& checked,
-           const fs::path& folder, bool quiet)
-      : sweep_(sweep), points_(points), checked_(checked), folder_(folder), quiet_(quiet),
-        columns_(results_columns(sweep)), contact_(sweep_has_contact(sweep)), lines_(checked.indices.size()) {}
+           const fs::path& folder, bool quiet, const PointMeasurement& measure)
+      : sweep_(sweep), points_(points), checked_(checked), folder_(folder), quiet_(quiet), measure_(measure),
+        columns_(results_columns(sweep)), contact_(row_shape(sweep)), lines_(checked.indices.size()) {}
 
   /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
   void resume() {
     for (std::size_t k = 0; k < checked_.indices.size(); ++k) {
       if (k % 4096 == 0) throw_if_interrupted("sweep");
       const std::size_t i = checked_.indices[k];
-      if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs)) {
+      if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs, point_summary_name(sweep_))) {
         const std::string status = summary->value("status", "");
         lines_[k] = results_line(name(i), status, points_[i], &*summary, "", contact_);
         tally_.count(status);
@@ -452,6 +516,13 @@ class SweepRun {
   std::string run_point(std::size_t i, std::string& status) {
     try {
       const LoadedConfig config = load_point(sweep_, i, points_.size(), points_[i], false);  // checked first
+      if (!sweep_.transparency.is_null()) {
+        if (!measure_) throw std::logic_error("sweep: a transparency sweep needs SweepOptions::measure");
+        const auto k = static_cast<std::size_t>(std::lower_bound(checked_.indices.begin(), checked_.indices.end(), i) - checked_.indices.begin());
+        const Json summary = measure_(config, sweep_.transparency, folder_ / name(i), checked_.hashes[k]);
+        status = summary.value("status", "failed");
+        return results_line(name(i), status, points_[i], &summary, "", contact_);
+      }
       RunOutputOptions run_options;
       run_options.scenario_checked = true;
       run_options.keep_log = sweep_.keep_logs;
@@ -466,6 +537,10 @@ class SweepRun {
       if (io_failure_.empty()) io_failure_ = error.what();
       stop_ = kStopRequested;
       return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
+    } catch (const Interrupted& error) {  // a measurement stopped by SIGINT/SIGTERM: nothing of it written
+      status = "interrupted";
+      if (stop_.load() == 0) stop_ = interrupt_flag().load();
+      return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
     } catch (const std::exception& error) {  // e.g. its folder held by another process
       status = "failed";
       return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
@@ -477,8 +552,9 @@ class SweepRun {
   const CheckedPoints& checked_;
   const fs::path folder_;
   const bool quiet_;
+  const PointMeasurement& measure_;
   const std::vector<std::string> columns_;
-  const bool contact_;
+  const RowShape contact_;
   std::vector<std::string> lines_;  // results.csv's rows, one per point of the shard
   std::vector<std::size_t> queue_;  // positions in checked_ still to run
   std::size_t skipped_ = 0;
@@ -498,6 +574,12 @@ class SweepRun {
 std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   std::vector<std::string> columns{"run", "status"};
   for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);
+  if (!sweep.transparency.is_null()) {
+    for (std::string& column : transparency_columns(sweep.transparency)) columns.push_back(std::move(column));
+    columns.emplace_back("wall_time_s");
+    columns.emplace_back("error");
+    return columns;
+  }
   for (const char* metric : {"rms_m", "max_m", "settled_rms_m", "settled_max_m", "max_abs_torque_Nm1", "max_abs_torque_Nm2",
                              "max_abs_torque_Nm3"}) {
     columns.emplace_back(metric);
@@ -519,7 +601,7 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
   const FolderLock lock(options.out, options.wait);
   refuse_links_in(lock.folder(), checked.indices, points.size());
   write_file_atomically(lock.folder() / kManifestName, manifest(sweep, points.size(), options.shard).dump(2) + "\n", Links::replace);
-  SweepRun run(sweep, points, checked, lock.folder(), options.quiet);
+  SweepRun run(sweep, points, checked, lock.folder(), options.quiet, options.measure);
   run.resume();
   run.run(jobs, start);
   return run.outcome(std::chrono::duration<double>(Clock::now() - start).count());
@@ -550,7 +632,7 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
   }
   const std::vector<std::vector<Json>> points = sweep_points(*sweep);
   const std::vector<std::string> hashes = point_hashes(*sweep, points);
-  const bool contact = sweep_has_contact(*sweep);
+  const RowShape contact = row_shape(*sweep);
   MergeOutcome outcome;
   outcome.points = points.size();
   std::vector<std::string> lines;
@@ -560,7 +642,7 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
     std::optional<Json> found;
     for (const fs::path& folder : folders) {  // the first folder with a finished run of this point
       std::string refused;
-      std::optional<Json> summary = merged_summary(folder / name, hashes[i], refused);
+      std::optional<Json> summary = merged_summary(folder / name, hashes[i], refused, point_summary_name(*sweep));
       if (!refused.empty()) {
         if (outcome.refused.size() < 20) outcome.refused.push_back((folder / name).string() + ": " + refused);
         ++outcome.refused_count;

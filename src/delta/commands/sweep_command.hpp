@@ -3,16 +3,26 @@
 // its summary.json, and log.csv when keep_logs), and keeps results.csv (one row per point) valid
 // at every moment; resumes by config hash; `--shard K/N` and `--merge` split it over machines.
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "delta/io/output_files.hpp"
+#include "delta/commands/config.hpp"
 #include "delta/commands/sweep.hpp"
 #include "delta/io/threads.hpp"
 
 namespace delta {
 
+/// How a sweep with a `transparency` request measures one point: into `folder`, writing its
+/// transparency.csv and transparency-summary.json (stating `hash` as its config_hash), returning
+/// that summary. The command line supplies it (design/transparency.hpp: the measurement stands
+/// above the commands).
+using PointMeasurement = std::function<nlohmann::json(const LoadedConfig& config, const nlohmann::json& request,
+                                                      const std::filesystem::path& folder, const std::string& hash)>;
+
 struct SweepOptions {
+  PointMeasurement measure;  // needed by a sweep with `transparency`
   int jobs = 0;  // worker threads; 0: one per core
   Shard shard;
   std::filesystem::path out;  // the sweep's folder

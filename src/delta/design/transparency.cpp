@@ -459,11 +459,29 @@ const std::vector<std::string>& transparency_columns() {
   return columns;
 }
 
+TransparencyRequest transparency_request(const nlohmann::json& request) {
+  TransparencyRequest r;
+  for (const nlohmann::json& axis : request["axes"]) {
+    const std::string name = axis.get<std::string>();
+    r.directions.push_back(name == "x" ? Eigen::Vector3d::UnitX() : name == "y" ? Eigen::Vector3d::UnitY() : Eigen::Vector3d::UnitZ());
+  }
+  r.amplitude_m = request["amplitude"].get<double>();
+  r.low_hz = request["band"][0].get<double>();
+  r.high_hz = request["band"][1].get<double>();
+  r.frequencies = request["frequencies"].get<int>();
+  r.free_space_amplitude_m = request["free_amplitude"].get<double>();
+  r.compare = request["compare"].get<bool>();
+  r.jobs = 1;  // a sweep runs its points in parallel
+  return r;
+}
+
 TransparencyOutcome write_transparency(const LoadedConfig& config, const TransparencyRequest& request,
-                                       const std::filesystem::path& out, const std::function<void(double)>& progress) {
+                                       const std::filesystem::path& out, const std::function<void(double)>& progress,
+                                       const nlohmann::json& extra) {
   // The folder before the work: one that cannot be written fails now, not after the runs.
   StagedFolder folder(out, LockWait::fail, {"transparency.csv", "transparency-summary.json"});
   TransparencyOutcome outcome = measure_transparency(config, request, progress);
+  outcome.summary.update(extra);
   outcome.csv_file = out / "transparency.csv";  // as the user named the folder
   outcome.summary_file = out / "transparency-summary.json";
   CsvWriter writer(folder.staging() / "transparency.csv", transparency_columns(), outcome.csv_file.string(), CsvFormat{8, false});

@@ -87,9 +87,14 @@ TransparencyOutcome measure_transparency(const LoadedConfig& config, const Trans
                                          const std::function<void(double)>& progress = {});
 
 /// Measures and writes `out`/transparency.csv (one row per direction, compensation and frequency)
-/// and `out`/transparency-summary.json, swapped in together.
+/// and `out`/transparency-summary.json, swapped in together. `extra` keys go into the summary
+/// (a sweep's config_hash).
 TransparencyOutcome write_transparency(const LoadedConfig& config, const TransparencyRequest& request,
-                                       const std::filesystem::path& out, const std::function<void(double)>& progress = {});
+                                       const std::filesystem::path& out, const std::function<void(double)>& progress = {},
+                                       const nlohmann::json& extra = nlohmann::json::object());
+
+/// A sweep file's `transparency` object (schemas/sweep.schema.json, defaults filled in) as a request.
+TransparencyRequest transparency_request(const nlohmann::json& request);
 
 /// transparency.csv's columns, in order.
 const std::vector<std::string>& transparency_columns();

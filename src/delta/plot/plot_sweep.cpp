@@ -107,7 +107,12 @@ SweepTable sweep_table(const CsvRecords& results, const std::string& metric, dou
   if (results.header.size() < 3 || results.header[0] != "run" || results.header[1] != "status") {
     throw InputError(results.source + ":1: expected a sweep's results.csv (columns run, status, the swept parameters, the metrics)");
   }
-  const int first_metric = results.find("rms_m") >= 2 ? results.find("rms_m") : results.find("rms");
+  // The metrics start at a run's rms_m (rms in an earlier build's), or a transparency
+  // measurement's first felt_mass_kg_ column.
+  int first_metric = results.find("rms_m") >= 2 ? results.find("rms_m") : results.find("rms");
+  for (std::size_t c = 2; first_metric < 2 && c < results.header.size(); ++c) {
+    if (results.header[c].rfind("felt_mass_kg_", 0) == 0) first_metric = static_cast<int>(c);
+  }
   if (first_metric < 2) throw InputError(results.source + ":1: missing column rms_m (expected a sweep's results.csv)");
   SweepTable table;
   table.parameters.assign(results.header.begin() + 2, results.header.begin() + first_metric);
