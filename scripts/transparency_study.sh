@@ -9,6 +9,7 @@
 # 3. a 200 N/m spring to 10 Hz: at 1 kHz with gravity and friction compensation, at 1 kHz with
 #    inertia compensation too, at 10 kHz with inertia compensation (a 3 kHz acceleration estimate);
 #    draws docs/figures/transparency-bode.png from the last.
+# 4. the model's masses 10 % off at 10 kHz, as a sweep (examples/transparency-sweep.json).
 # About 20 s in all.
 #   bash scripts/transparency_study.sh [PATH/TO/delta-sim]      (after a release build; needs jq, gnuplot)
 set -euo pipefail
@@ -64,6 +65,13 @@ for name in spring-1khz spring-1khz-inertia spring-10khz-inertia; do
   row $name "$name deg" max_error_deg_to_10hz
 done
 jq -r '["without comp. dB"] + (.uncompensated.max_error_db_to_10hz | map(. * 100 | round / 100 | tostring)) | @tsv' "$out/spring-1khz/transparency-summary.json"
+
+echo
+echo "4. Model error at 10 kHz (examples/transparency-sweep.json): the model's masses 10 % low, exact, 10 % high, along x"
+"$exe" sweep examples/transparency-sweep.json --quiet --out "$out/model-error"
+awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) c[$i] = i; print "half_disk [kg]\tfelt mass [kg]\terror to 10 Hz [dB]\t[deg]"; next }
+  { printf "%s\t%.4f\t%.2f\t%.1f\n", $c["controller.model.masses.half_disk"], $c["felt_mass_kg_x"], $c["max_error_db_to_10hz_x"], $c["max_error_deg_to_10hz_x"] }' \
+  "$out/model-error/results.csv"
 
 "$exe" plot "$out/spring-10khz-inertia" --quiet --out "$out/plot"
 cp "$out/plot/transparency-bode.png" docs/figures/transparency-bode.png

@@ -18,6 +18,7 @@
 
 #include "cli_support.hpp"
 #include "delta/commands/config.hpp"
+#include "delta/commands/sweep.hpp"
 #include "delta/design/transparency.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/csv.hpp"
@@ -260,6 +261,10 @@ TEST(TransparencySweep, EachPointIsMeasuredResumedAndMergedByItsRequest) {
   plot.x = "controller.compensation.friction";
   const std::vector<Figure> figures = sweep_figures(results, plot);
   EXPECT_EQ(figures.size(), 1u);
+  // The shipped example reads: three points of model error, measured along x.
+  const SweepDefinition example = read_sweep(kSourceDir / "examples/transparency-sweep.json");
+  EXPECT_EQ(sweep_points(example).size(), 3u);
+  EXPECT_EQ(example.transparency["axes"], nlohmann::json::array({"x"}));
 }
 
 }  // namespace
