@@ -286,10 +286,9 @@ std::vector<double> transparency_frequencies(const TransparencyRequest& request)
   return frequencies;
 }
 
-TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
-                                         const std::function<void(double)>& progress) {
-  const auto start = std::chrono::steady_clock::now();
-  check_request(request);
+namespace {
+
+void require_measurable(const LoadedConfig& config) {
   const Scenario& base = config.scenario;
   if (base.controller.type != ControllerType::impedance) {
     throw InputError(config.source + ": controller.type = \"" + controller_type_name(base.controller.type) +
@@ -298,17 +297,15 @@ TransparencyOutcome measure_transparency(const LoadedConfig& config, const Trans
   if (!base.plant.hand) {
     throw InputError(config.source + ": plant.hand: missing; transparency moves the handle by a hand (plant.hand {mass, stiffness, damping})");
   }
-  TransparencyOutcome outcome;
-  const Geometry& geometry = base.plant.model.geometry;
-  outcome.pose = forward_kinematics(geometry, base.initial.theta);
-  const std::vector<Eigen::Vector3d> directions =
-      request.directions.empty() ? std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}
-                                 : request.directions;
-  const std::vector<double> frequencies = transparency_frequencies(request);
+}
 
+// Every run the request asks for: per compensation (as configured, then without) and direction,
+// the two free-space motions and the stepped sines.
+std::vector<Probe> transparency_probes(const TransparencyRequest& request, std::size_t directions) {
+  const std::vector<double> frequencies = transparency_frequencies(request);
   std::vector<Probe> probes;
   for (int compensated = 1; compensated >= (request.compare ? 0 : 1); --compensated) {
-    for (std::size_t a = 0; a < directions.size(); ++a) {
+    for (std::size_t a = 0; a < directions; ++a) {
       const int axis = static_cast<int>(a);
       probes.push_back({axis, compensated == 1, ProbeKind::slow, request.slow_hz, request.free_space_amplitude_m, 0});
       probes.push_back({axis, compensated == 1, ProbeKind::fast, request.fast_hz, request.free_space_amplitude_m, 0});
@@ -317,81 +314,88 @@ TransparencyOutcome measure_transparency(const LoadedConfig& config, const Trans
       }
     }
   }
-  // Longest first, so that the threads finish together.
+  return probes;
+}
+
+double simulated_s(const Probe& probe) {
+  const Timing t = probe_timing(probe.frequency_hz);
+  return t.ramp_s + t.settle_s + t.measure_s;
+}
+
+// The probes' runs on `jobs` threads, longest first so that the threads finish together;
+// `progress` gets the fraction of the simulated time done.
+std::vector<ProbeResult> run_probes(const LoadedConfig& config, const Eigen::Vector3d& pose,
+                                    const std::vector<Eigen::Vector3d>& directions, const std::vector<Probe>& probes, int jobs,
+                                    const std::function<void(double)>& progress) {
   std::vector<std::size_t> order(probes.size());
   for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return probes[a].frequency_hz < probes[b].frequency_hz;
-  });
-  double total_s = 0;
-  for (const Probe& p : probes) {
-    const Timing t = probe_timing(p.frequency_hz);
-    total_s += t.ramp_s + t.settle_s + t.measure_s;
-  }
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return probes[a].frequency_hz < probes[b].frequency_hz; });
+  double total_s = 0, done_s = 0;
+  for (const Probe& p : probes) total_s += simulated_s(p);
   std::vector<ProbeResult> results(probes.size());
   std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
-  double done_s = 0;
   auto work = [&] {
     for (std::size_t i = next++; i < order.size() && interrupt_flag().load() == 0; i = next++) {
       const Probe& probe = probes[order[i]];
-      results[order[i]] = run_probe(config, outcome.pose, directions[static_cast<std::size_t>(probe.axis)], probe);
+      results[order[i]] = run_probe(config, pose, directions[static_cast<std::size_t>(probe.axis)], probe);
       if (progress) {
-        const Timing t = probe_timing(probe.frequency_hz);
         const std::lock_guard<std::mutex> lock(progress_mutex);
-        done_s += t.ramp_s + t.settle_s + t.measure_s;
+        done_s += simulated_s(probe);
         progress(done_s / total_s);
       }
     }
   };
-  const int jobs = worker_count(request.jobs, probes.size());
   std::vector<std::thread> threads;
   start_threads(threads, jobs - 1, [&](int) { work(); });
   work();
   for (std::thread& thread : threads) thread.join();
   throw_if_interrupted("transparency");
+  return results;
+}
 
-  const double hand_mass = base.plant.hand->mass_kg;
-  const double tick = base.controller.period_s;
-  for (int compensated = 1; compensated >= (request.compare ? 0 : 1); --compensated) {
-    std::vector<AxisTransparency>& axes = compensated ? outcome.compensated : outcome.uncompensated;
-    for (std::size_t a = 0; a < directions.size(); ++a) {
-      AxisTransparency axis;
-      axis.direction = directions[a];
-      std::vector<const ProbeResult*> free_runs;
-      axis.max_error_db_to_10hz = axis.max_error_deg_to_10hz = kNaN;
-      for (std::size_t i = 0; i < probes.size(); ++i) {
-        const Probe& p = probes[i];
-        if (p.axis != static_cast<int>(a) || p.compensated != (compensated == 1)) continue;
-        const ProbeResult& r = results[i];
-        ++outcome.runs;
-        axis.saturated = axis.saturated || r.saturated;
-        if (!r.ok) {
-          ++outcome.failed_runs;
-          axis.failures.push_back(std::string(p.kind == ProbeKind::sine ? "the sine at " : "the free-space motion at ") +
-                                  format_number(p.frequency_hz, 4) + " Hz: " + r.error);
-        }
-        if (p.kind != ProbeKind::sine) {
-          free_runs.push_back(&r);
-          continue;
-        }
-        axis.points.push_back(impedance_point(r, p, outcome.pose, axis.direction, hand_mass, base.controller.environment));
-        const ImpedancePoint& point = axis.points.back();
-        if (point.frequency_hz <= 10 * (1 + 1e-12) && std::isfinite(point.error_db())) {
-          axis.max_error_db_to_10hz = std::isnan(axis.max_error_db_to_10hz) ? std::abs(point.error_db())
-                                                                            : std::max(axis.max_error_db_to_10hz, std::abs(point.error_db()));
-          axis.max_error_deg_to_10hz = std::isnan(axis.max_error_deg_to_10hz) ? std::abs(point.error_deg())
-                                                                              : std::max(axis.max_error_deg_to_10hz, std::abs(point.error_deg()));
-        }
-      }
-      axis.free_space = fit_free_space(free_runs, outcome.pose, axis.direction, hand_mass, tick);
-      axes.push_back(std::move(axis));
+// One direction's numbers, as configured or without compensation, from its probes' results.
+AxisTransparency axis_transparency(const LoadedConfig& config, const Eigen::Vector3d& pose, const Eigen::Vector3d& direction,
+                                   int axis_index, bool compensated, const std::vector<Probe>& probes,
+                                   const std::vector<ProbeResult>& results, long& runs, long& failed) {
+  const Scenario& base = config.scenario;
+  AxisTransparency axis;
+  axis.direction = direction;
+  axis.max_error_db_to_10hz = axis.max_error_deg_to_10hz = kNaN;
+  std::vector<const ProbeResult*> free_runs;
+  for (std::size_t i = 0; i < probes.size(); ++i) {
+    const Probe& p = probes[i];
+    if (p.axis != axis_index || p.compensated != compensated) continue;
+    const ProbeResult& r = results[i];
+    ++runs;
+    axis.saturated = axis.saturated || r.saturated;
+    if (!r.ok) {
+      ++failed;
+      axis.failures.push_back(std::string(p.kind == ProbeKind::sine ? "the sine at " : "the free-space motion at ") +
+                              format_number(p.frequency_hz, 4) + " Hz: " + r.error);
+    }
+    if (p.kind != ProbeKind::sine) {
+      free_runs.push_back(&r);
+      continue;
+    }
+    axis.points.push_back(impedance_point(r, p, pose, direction, base.plant.hand->mass_kg, base.controller.environment));
+    const ImpedancePoint& point = axis.points.back();
+    if (point.frequency_hz <= 10 * (1 + 1e-12) && std::isfinite(point.error_db())) {
+      axis.max_error_db_to_10hz = std::isnan(axis.max_error_db_to_10hz) ? std::abs(point.error_db())
+                                                                        : std::max(axis.max_error_db_to_10hz, std::abs(point.error_db()));
+      axis.max_error_deg_to_10hz = std::isnan(axis.max_error_deg_to_10hz) ? std::abs(point.error_deg())
+                                                                          : std::max(axis.max_error_deg_to_10hz, std::abs(point.error_deg()));
     }
   }
-  for (const Eigen::Vector3d& d : directions) outcome.apparent_mass_kg.push_back(apparent_mass(base.plant, base.initial.theta, d));
+  axis.free_space = fit_free_space(free_runs, pose, direction, base.plant.hand->mass_kg, base.controller.period_s);
+  return axis;
+}
 
-  // The summary.
-  nlohmann::json& s = outcome.summary;
+// transparency-summary.json (docs/formats.md), but for threads and wall time.
+nlohmann::json transparency_summary(const LoadedConfig& config, const TransparencyRequest& request, const TransparencyOutcome& outcome,
+                                    const std::vector<Eigen::Vector3d>& directions) {
+  const Scenario& base = config.scenario;
+  nlohmann::json s;
   auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
   auto per_axis = [&](const std::vector<AxisTransparency>& axes) {
     nlohmann::json j;
@@ -445,9 +449,37 @@ TransparencyOutcome measure_transparency(const LoadedConfig& config, const Trans
       }
     }
   }
+  return s;
+}
+
+}  // namespace
+
+TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
+                                         const std::function<void(double)>& progress) {
+  const auto start = std::chrono::steady_clock::now();
+  check_request(request);
+  require_measurable(config);
+  const Scenario& base = config.scenario;
+  TransparencyOutcome outcome;
+  outcome.pose = forward_kinematics(base.plant.model.geometry, base.initial.theta);
+  const std::vector<Eigen::Vector3d> directions =
+      request.directions.empty() ? std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}
+                                 : request.directions;
+  const std::vector<Probe> probes = transparency_probes(request, directions.size());
+  const int jobs = worker_count(request.jobs, probes.size());
+  const std::vector<ProbeResult> results = run_probes(config, outcome.pose, directions, probes, jobs, progress);
+  for (int compensated = 1; compensated >= (request.compare ? 0 : 1); --compensated) {
+    std::vector<AxisTransparency>& axes = compensated ? outcome.compensated : outcome.uncompensated;
+    for (std::size_t a = 0; a < directions.size(); ++a) {
+      axes.push_back(axis_transparency(config, outcome.pose, directions[a], static_cast<int>(a), compensated == 1, probes, results,
+                                       outcome.runs, outcome.failed_runs));
+    }
+  }
+  for (const Eigen::Vector3d& d : directions) outcome.apparent_mass_kg.push_back(apparent_mass(base.plant, base.initial.theta, d));
+  outcome.summary = transparency_summary(config, request, outcome, directions);
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  s["threads"] = jobs;
-  s["wall_time_s"] = outcome.wall_time_s;
+  outcome.summary["threads"] = jobs;
+  outcome.summary["wall_time_s"] = outcome.wall_time_s;
   return outcome;
 }
 
