@@ -1,7 +1,7 @@
 // Time-domain passivity (docs/haptics.md "Time-domain passivity") and force feedback from the
 // handle's force sensor (docs/haptics.md "Force feedback"), against answers known without them:
 // the observer's energy is the energy stored in a conservative rendered spring when the hold is
-// fine; the passivity controller keeps a wall 4 times stiffer than the linearised limit stable;
+// fine (20 kHz); the passivity controller keeps a wall 4 times stiffer than the linearised limit stable;
 // force feedback K_f divides the felt mass by 1 + K_f.
 #include <gtest/gtest.h>
 
@@ -25,11 +25,11 @@ using namespace delta::test;
 const std::filesystem::path kWall = kSourceDir / "data" / "wall.json";
 
 TEST(Passivity, TheObserversEnergyIsWhatAConservativeSpringHolds) {
-  // data/wall.json's wall observed only, at 100 kHz: the sampled spring is nearly the continuous
+  // data/wall.json's wall observed only, at 20 kHz: the sampled spring is nearly the continuous
   // one, which stores ½ K d² and gives it all back. At every tick the observer's energy is the
   // energy in the spring within 1 % of the most it holds, and after the contact it is back near 0.
   RecordingSink sink;
-  const LoadedConfig config = load_config(kWall, {"controller.period=0.00001", R"(controller.passivity={"control": false})"});
+  const LoadedConfig config = load_config(kWall, {"controller.period=0.00005", R"(controller.passivity={"control": false})"});
   const RunOutcome outcome = simulate(config.scenario, &sink);
   ASSERT_TRUE(outcome.ok) << outcome.error;
   ASSERT_TRUE(outcome.passivity.has_value());
@@ -114,6 +114,7 @@ TEST(ForceFeedback, ItDividesTheFeltMassByOnePlusItsGain) {
   // filtered sensor (0.05 N, 200 Hz) at K_f = 1 stays within 5 %.
   TransparencyRequest request;
   request.frequencies = 1;
+  request.low_hz = request.high_hz = 10;  // the free-space fit is what is tested
   request.directions = {Eigen::Vector3d::UnitX()};
   request.compare = false;
   const double alone = measure_transparency(load_config(kSourceDir / "data/impedance.json"), request).compensated[0].free_space.mass_kg;

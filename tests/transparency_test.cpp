@@ -62,18 +62,20 @@ TEST(Transparency, AMasslessFrictionlessDeviceIsFeltAsTheSampledSpring) {
   // No device mass (1 mg parts: the model needs some), friction or gravity: the controller's force is all there is between the hand
   // and the spring, so the hand feels the rendered K/(jω) through the zero-order hold of the
   // sampled position: Z = K/(jω) · e^{−jωT/2} sin(ωT/2)/(ωT/2). Within 0.5 % in magnitude and
-  // 0.05° at every frequency, and felt mass, friction and damping of free space 0.
+  // 0.05° at every frequency from 0.1 to 30 Hz, along x and a direction off the axes, and felt
+  // mass, friction and damping of free space 0.
   const LoadedConfig config = device({R"(plant.masses={"platform": 1e-6, "long_rod": 1e-6, "short_rod": 1e-6, "half_disk": 1e-6})",
                                          R"(plant.actuator={"viscous_friction": 0, "coulomb_friction": 0})", "gravity=0",
                                          R"(controller.compensation={"gravity": false, "friction": false})"});
   TransparencyRequest request;
   request.compare = false;
-  request.frequencies = 7;
+  request.frequencies = 5;
+  request.directions = {Eigen::Vector3d::UnitX(), Eigen::Vector3d(0, 0.6, 0.8)};
   const TransparencyOutcome outcome = measure_transparency(config, request);
   ASSERT_TRUE(outcome.ok()) << outcome.summary.dump();
   const double tick = config.scenario.controller.period_s, stiffness = 200;
   for (const AxisTransparency& axis : outcome.compensated) {
-    ASSERT_EQ(axis.points.size(), 7u);
+    ASSERT_EQ(axis.points.size(), 5u);
     for (const ImpedancePoint& p : axis.points) {
       const double omega = 2 * std::numbers::pi * p.frequency_hz, half = omega * tick / 2;
       const std::complex<double> expected = stiffness / std::complex<double>(0, omega) * std::polar(std::sin(half) / half, -half);
@@ -96,6 +98,7 @@ TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
                                       "plant.hand.damping=40", "plant.actuator.coulomb_velocity=0.001"});
   TransparencyRequest request;
   request.frequencies = 1;
+  request.low_hz = request.high_hz = 10;  // the free-space fit is what is tested
   request.compare = false;
   const TransparencyOutcome outcome = measure_transparency(config, request);
   ASSERT_TRUE(outcome.ok());
@@ -114,35 +117,37 @@ TEST(Transparency, FrictionAndInertiaCompensationTakeTheDeviceAway) {
   // friction and inertia at 10 kHz: felt mass and friction under 2 % of that, and the spring
   // within ±1 dB and ±10° to 10 Hz. The same inertia compensation at 1 kHz misses by more than
   // 6 dB: the acceleration estimate's delay is negative damping m ω² τ (docs/haptics.md).
-  // x and z (y is z's mirror image).
+  // x and z (y is z's mirror image), 1 to 10 Hz (the low frequencies are the massless test's).
+  // The device without compensation is measured beside the 1 kHz run (the same device).
   TransparencyRequest request;
-  request.frequencies = 5;
+  request.frequencies = 4;
+  request.low_hz = 1;
   request.high_hz = 10;
   request.directions = {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitZ()};
+  const TransparencyOutcome slow = measure_transparency(device({"controller.compensation.inertia=true"}), request);
+  request.compare = false;
   const TransparencyOutcome fast =
       measure_transparency(device({"controller.period=0.0001", "controller.compensation.inertia=true",
-                                      "controller.compensation.acceleration_cutoff_hz=3000"}),
+                                   "controller.compensation.acceleration_cutoff_hz=3000"}),
                            request);
   ASSERT_TRUE(fast.ok()) << fast.summary.dump();
+  ASSERT_EQ(slow.uncompensated.size(), 2u);
   for (std::size_t a = 0; a < 2; ++a) {
-    const AxisTransparency &with = fast.compensated[a], &without = fast.uncompensated[a];
-    EXPECT_NEAR(without.free_space.mass_kg / fast.apparent_mass_kg[a], 1.0, 0.03) << a;
+    const AxisTransparency &with = fast.compensated[a], &without = slow.uncompensated[a];
+    EXPECT_NEAR(without.free_space.mass_kg / slow.apparent_mass_kg[a], 1.0, 0.03) << a;
     EXPECT_GT(without.free_space.friction_N, 0.25) << a;
     EXPECT_LT(std::abs(with.free_space.mass_kg), 0.02 * without.free_space.mass_kg) << a;
     EXPECT_LT(std::abs(with.free_space.friction_N), 0.02 * without.free_space.friction_N) << a;
     EXPECT_LT(with.max_error_db_to_10hz, 1.0) << a;
     EXPECT_LT(with.max_error_deg_to_10hz, 10.0) << a;
     EXPECT_GT(without.max_error_db_to_10hz, 6.0) << a;
+    EXPECT_GT(slow.compensated[a].max_error_db_to_10hz, 6.0) << a;  // 1 kHz inertia compensation
   }
-  request.compare = false;
-  request.directions = {Eigen::Vector3d::UnitX()};
-  const TransparencyOutcome slow = measure_transparency(device({"controller.compensation.inertia=true"}), request);
-  EXPECT_GT(slow.compensated[0].max_error_db_to_10hz, 6.0);
 }
 
 TEST(Transparency, TheCommandWritesItsFilesAndTheBodeFigureDrawsThem) {
   const std::filesystem::path dir = scratch("transparency");
-  const Result result = run("transparency " + kImpedanceConfig.string() + " --axis x --axis 0,3,4 --frequencies 4 --out " + (dir / "t").string(), dir);
+  const Result result = run("transparency " + kImpedanceConfig.string() + " --axis x --axis 0,3,4 --frequencies 4 --band 1,30 --out " + (dir / "t").string(), dir);
   ASSERT_EQ(result.exit_code, 0) << result.err;
   EXPECT_NE(result.out.find("felt mass [kg]"), std::string::npos) << result.out;
   const nlohmann::json summary = read_json_file(dir / "t" / "transparency-summary.json");
@@ -175,7 +180,7 @@ TEST(Transparency, RunsThatLoseTheHandleAreNamedAndTheRestIsWritten) {
   // each failure has a line saying which run and why, the rest is written, exit 1.
   const std::filesystem::path dir = scratch("transparency-failed");
   const Result result = run("transparency " + kImpedanceConfig.string() +
-                                " --axis x --frequencies 3 --set controller.compensation.inertia=true"
+                                " --axis x --frequencies 3 --band 1,30 --set controller.compensation.inertia=true"
                                 " --set controller.compensation.acceleration_cutoff_hz=10 --out " + (dir / "t").string(), dir);
   EXPECT_EQ(result.exit_code, 1) << result.err;
   EXPECT_NE(result.err.find("x, the free-space motion at 0.5 Hz: t = "), std::string::npos) << result.err;
@@ -213,7 +218,7 @@ TEST(TransparencySweep, EachPointIsMeasuredResumedAndMergedByItsRequest) {
   // is refused before anything runs.
   const std::filesystem::path dir = scratch("transparency-sweep");
   const std::string sweep = R"({"base": ")" + kImpedanceConfig.string() +
-                            R"(", "parameters": {"controller.compensation.friction": [false, true]}, "transparency": {"axes": ["x"], "frequencies": 2, "compare": false}})";
+                            R"(", "parameters": {"controller.compensation.friction": [false, true]}, "transparency": {"axes": ["x"], "frequencies": 2, "band": [2, 10], "compare": false}})";
   write(dir, "sweep.json", sweep);
   auto in = [&](const std::string& name) { return (dir / name).string(); };
   const Result first = run("sweep " + in("sweep.json") + " --out " + in("all"), dir);
