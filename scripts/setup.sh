@@ -66,7 +66,9 @@ case "$mode" in
          # The example scripts (Examples.*) and the packaging (Install.*) ran above; the examples'
          # code paths are the Sweep.* tests here. The coverage study (Coverage.*: 8000 fits, a
          # statistical check) ran above too; identify's code paths are the Identify.* tests here.
+         # So did the transparency targets at 10 kHz (TransparencyTargets.*, 30 s here); their
+         # code paths are the Transparency.* tests here.
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-           ctest --preset asan -j "$jobs" -E '^(Examples|Install|Coverage)[.]' ;;
+           ctest --preset asan -j "$jobs" -E '^(Examples|Install|Coverage|TransparencyTargets)[.]' ;;
   build) ;;
 esac

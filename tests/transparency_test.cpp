@@ -111,7 +111,9 @@ TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
   }
 }
 
-TEST(Transparency, FrictionAndInertiaCompensationTakeTheDeviceAway) {
+// The issue's targets at 10 kHz (about 30 s under ASan, so that pass leaves it out: its code
+// paths are the Transparency.* tests there; scripts/setup.sh).
+TEST(TransparencyTargets, FrictionAndInertiaCompensationTakeTheDeviceAway) {
   // data/impedance.json's device. Without compensation: the felt mass is the linearised apparent
   // mass 1/(nᵀ J M⁻¹ Jᵀ n) within 3 % (the fit spans ±10 mm of a curved map), and the friction at least 0.25 N. With the exact model's
   // friction and inertia at 10 kHz: felt mass and friction under 2 % of that, and the spring
@@ -218,7 +220,7 @@ TEST(TransparencySweep, EachPointIsMeasuredResumedAndMergedByItsRequest) {
   // is refused before anything runs.
   const std::filesystem::path dir = scratch("transparency-sweep");
   const std::string sweep = R"({"base": ")" + kImpedanceConfig.string() +
-                            R"(", "parameters": {"controller.compensation.friction": [false, true]}, "transparency": {"axes": ["x"], "frequencies": 2, "band": [2, 10], "compare": false}})";
+                            R"(", "parameters": {"controller.compensation.friction": [false, true]}, "transparency": {"axes": ["x"], "frequencies": 1, "band": [10, 10], "compare": false}})";
   write(dir, "sweep.json", sweep);
   auto in = [&](const std::string& name) { return (dir / name).string(); };
   const Result first = run("sweep " + in("sweep.json") + " --out " + in("all"), dir);
@@ -238,7 +240,7 @@ TEST(TransparencySweep, EachPointIsMeasuredResumedAndMergedByItsRequest) {
   const Result again = run("sweep " + in("sweep.json") + " --out " + in("all"), dir);
   EXPECT_NE(again.err.find("2 of 2 runs already complete"), std::string::npos) << again.err;
   std::string other = sweep;
-  other.replace(other.find(R"("frequencies": 2)"), 16, R"("frequencies": 3)");
+  other.replace(other.find(R"("band": [10, 10])"), 16, R"("band": [5, 5.0])");
   write(dir, "other.json", other);
   const Result remeasured = run("sweep " + in("other.json") + " --out " + in("all"), dir);
   EXPECT_EQ(remeasured.err.find("already complete"), std::string::npos) << remeasured.err;
