@@ -59,6 +59,12 @@ bool sweep_has_contact(const SweepDefinition& sweep) {
   return wall || hand;
 }
 
+std::string csv_line(const std::vector<Json>& cells) {
+  std::string line;
+  for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + csv_cell(cells[i]);
+  return line;
+}
+
 // What a row holds beyond the swept values: a run's metrics (with the contact's), or a
 // transparency measurement's numbers per axis.
 struct RowShape {
@@ -113,9 +119,7 @@ std::string results_line(const std::string& run, const std::string& status, cons
     cells.push_back(error.empty() && summary && at(*summary, "failures").is_array() && !at(*summary, "failures").empty()
                         ? at(*summary, "failures")[0]
                         : Json(error));
-    std::string line;
-    for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + csv_cell(cells[i]);
-    return line;
+    return csv_line(cells);
   }
   const bool contact = shape.contact;
   const Json& tracking = summary ? at(*summary, "tracking_error_m") : null;
@@ -131,9 +135,7 @@ std::string results_line(const std::string& run, const std::string& status, cons
   }
   cells.push_back(summary ? at(*summary, "wall_time_s") : null);
   cells.push_back(error.empty() && summary ? at(*summary, "error") : Json(error));
-  std::string line;
-  for (std::size_t i = 0; i < cells.size(); ++i) line += (i ? "," : "") + csv_cell(cells[i]);
-  return line;
+  return csv_line(cells);
 }
 
 std::string results_text(const std::vector<std::string>& columns, const std::vector<std::string>& lines) {
@@ -416,7 +418,7 @@ class SweepRun {
   SweepRun(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points, const CheckedPoints& checked,
            const fs::path& folder, bool quiet, const PointMeasurement& measure)
       : sweep_(sweep), points_(points), checked_(checked), folder_(folder), quiet_(quiet), measure_(measure),
-        columns_(results_columns(sweep)), contact_(row_shape(sweep)), lines_(checked.indices.size()) {}
+        columns_(results_columns(sweep)), shape_(row_shape(sweep)), lines_(checked.indices.size()) {}
 
   /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
   void resume() {
@@ -425,11 +427,11 @@ class SweepRun {
       const std::size_t i = checked_.indices[k];
       if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs, point_summary_name(sweep_))) {
         const std::string status = summary->value("status", "");
-        lines_[k] = results_line(name(i), status, points_[i], &*summary, "", contact_);
+        lines_[k] = results_line(name(i), status, points_[i], &*summary, "", shape_);
         tally_.count(status);
         ++skipped_;
       } else {
-        lines_[k] = results_line(name(i), "pending", points_[i], nullptr, "", contact_);
+        lines_[k] = results_line(name(i), "pending", points_[i], nullptr, "", shape_);
         queue_.push_back(k);
       }
     }
@@ -521,7 +523,7 @@ class SweepRun {
         const auto k = static_cast<std::size_t>(std::lower_bound(checked_.indices.begin(), checked_.indices.end(), i) - checked_.indices.begin());
         const Json summary = measure_(config, sweep_.transparency, folder_ / name(i), checked_.hashes[k]);
         status = summary.value("status", "failed");
-        return results_line(name(i), status, points_[i], &summary, "", contact_);
+        return results_line(name(i), status, points_[i], &summary, "", shape_);
       }
       RunOutputOptions run_options;
       run_options.scenario_checked = true;
@@ -530,20 +532,20 @@ class SweepRun {
       run_options.refuse_link = true;
       const RunReport report = run_to_directory(config, folder_ / name(i), {}, run_options);
       status = report.outcome.status();
-      return results_line(name(i), status, points_[i], &report.summary, "", contact_);
+      return results_line(name(i), status, points_[i], &report.summary, "", shape_);
     } catch (const IoError& error) {
       status = "pending";
       const std::lock_guard<std::mutex> guard(mutex_);
       if (io_failure_.empty()) io_failure_ = error.what();
       stop_ = kStopRequested;
-      return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
+      return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
     } catch (const Interrupted& error) {  // a measurement stopped by SIGINT/SIGTERM: nothing of it written
       status = "interrupted";
       if (stop_.load() == 0) stop_ = interrupt_flag().load();
-      return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
+      return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
     } catch (const std::exception& error) {  // e.g. its folder held by another process
       status = "failed";
-      return results_line(name(i), status, points_[i], nullptr, error.what(), contact_);
+      return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
     }
   }
 
@@ -554,7 +556,7 @@ class SweepRun {
   const bool quiet_;
   const PointMeasurement& measure_;
   const std::vector<std::string> columns_;
-  const RowShape contact_;
+  const RowShape shape_;
   std::vector<std::string> lines_;  // results.csv's rows, one per point of the shard
   std::vector<std::size_t> queue_;  // positions in checked_ still to run
   std::size_t skipped_ = 0;
