@@ -14,7 +14,7 @@ _delta_sim_options() {
     workspace)   echo "--help -h --set --grid --step --low --high --slice --force --joint-range --jobs -j --out --quiet -q" ;;
     excite)      echo "--help -h --set --harmonics --period --criterion --seed --starts --evaluations --out --quiet -q" ;;
     sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
-    plot)        echo "--help -h --out --format --size --metric --x --y --log --quiet -q" ;;
+    plot)        echo "--help -h --out --format --size --font --dpi --title --no-title --keep-script --metric --x --y --by --log --quiet -q" ;;
     transparency) echo "--help -h --set --axis --amplitude --band --frequencies --free-amplitude --no-compare --jobs -j --out --quiet -q" ;;
   esac
 }
@@ -51,8 +51,8 @@ _delta_sim() {
 
   # The value of an option.
   case $command:$prev in
-    plot:--format)  COMPREPLY=($(compgen -W "png svg pdf" -- "$cur")); return ;;
-    plot:--log)     COMPREPLY=($(compgen -W "x y xy" -- "$cur")); return ;;
+    plot:--format)  COMPREPLY=($(compgen -W "png svg pdf eps" -- "$cur")); return ;;
+    plot:--log)     COMPREPLY=($(compgen -W "x y xy c xc yc xyc" -- "$cur")); return ;;
     plot:--metric)  COMPREPLY=($(compgen -W "rms_m max_m settled_rms_m settled_max_m max_abs_torque_Nm1 max_abs_torque_Nm2
                                             max_abs_torque_Nm3 wall_time_s" -- "$cur")); return ;;
     identify:--loss) COMPREPLY=($(compgen -W "none huber: cauchy:" -- "$cur")); compopt -o nospace 2>/dev/null; return ;;

@@ -16,7 +16,7 @@ case "$mode" in run|test|build) ;; *) echo "usage: scripts/setup.sh [run|test|bu
 packages=(build-essential cmake g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev
           libvalijson-dev zlib1g-dev libmujoco-dev libnlopt-dev
-          gnuplot-nox fonts-dejavu-core help2man)
+          gnuplot-nox fonts-dejavu-core fonts-lmodern help2man)
 # What testing adds: GoogleTest, Google Benchmark, clang (sanitizers, libFuzzer: scripts/fuzz.sh),
 # the measurement and example tools (scripts/bench_*.sh, examples/ and their tests), python3
 # (scripts/mutants.sh, scripts/integrator_accuracy.sh).

@@ -38,8 +38,8 @@ for command in $commands; do
   from_help=$("$exe" "$command" --help | sed -n -E 's/^  (-[^ ]+).*/\1/p' | tr ',' '\n' | sort -u | tr '\n' ' ' | sed 's/ $//')
   expect "delta-sim $command -" "$from_help"
 done
-expect "delta-sim plot out/paper --format " "pdf png svg"
-expect "delta-sim plot results.csv --log " "x xy y"
+expect "delta-sim plot out/paper --format " "eps pdf png svg"
+expect "delta-sim plot results.csv --log " "c x xc xy xyc y yc"
 expect "delta-sim run data/paper" "data/paper-literal.json data/paper-pd.json data/paper.json"
 expect "delta-sim run --quiet data/paper.j" "data/paper.json"
 expect "delta-sim identify tests/data/identify/rigid-v" "tests/data/identify/rigid-validate.csv"

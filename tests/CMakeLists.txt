@@ -6,6 +6,7 @@ add_executable(delta_sim_tests
   cli_test.cpp
   output_test.cpp
   plot_test.cpp
+  plot_publication_test.cpp
   security_test.cpp
   integrity_test.cpp
   hardening_test.cpp

@@ -74,8 +74,8 @@ TEST(PlotScript, StringsAreQuotedForGnuplot) {
 TEST(PlotOptions, FormatAndSizeAreCheckedWithTheExpectation) {
   ImageStyle style;
   parse_image_size("640x480", style);
-  EXPECT_EQ(style.width_px, 640);
-  EXPECT_EQ(style.height_px, 480);
+  EXPECT_EQ(style.width, 640);
+  EXPECT_EQ(style.height, 480);
   EXPECT_EQ(parse_image_format("svg"), ImageFormat::svg);
   for (const char* bad : {"640", "640x", "x480", "640x480x2", "10x10", "640*480", "-640x480"}) {
     try {
@@ -349,7 +349,7 @@ TEST(PlotCommand, InputsThatAreNoneOfTheKindsAreRefused) {
   EXPECT_NE(json.err.find("expected an identification report (identify --out) or a run's summary.json"), std::string::npos) << json.err;
   const Result format = run("plot " + (dir / "other.json").string() + " --format jpeg", dir);
   EXPECT_EQ(format.exit_code, 2);
-  EXPECT_NE(format.err.find("--format jpeg: expected png, svg or pdf"), std::string::npos) << format.err;
+  EXPECT_NE(format.err.find("--format jpeg: expected png, svg, pdf or eps"), std::string::npos) << format.err;
 }
 
 }  // namespace

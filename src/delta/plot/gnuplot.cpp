@@ -14,6 +14,8 @@
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
+#include <optional>
+#include <cctype>
 #include <sstream>
 #include <stdexcept>
 #include <system_error>
@@ -60,20 +62,96 @@ std::string read_whole(const fs::path& file) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-std::string terminal_command(const ImageStyle& style) {
-  const std::string size = std::to_string(style.width_px) + "," + std::to_string(style.height_px);
+// The canvas of a figure [pt] and its font [pt].
+struct Canvas {
+  double width_pt, height_pt, font_pt;
+};
+
+Canvas canvas_of(const ImageStyle& style, double aspect) {
+  const bool vector = style.format == ImageFormat::pdf || style.format == ImageFormat::eps;
+  const double points_per_unit = style.physical ? 72.0 : vector ? 0.72 : 1.0;
+  const double width = style.width * points_per_unit;
+  const double height = style.height > 0 ? style.height * points_per_unit : width * aspect;
+  return {width, height, style.font_pt > 0 ? style.font_pt : style.physical ? 9.0 : 10.0};
+}
+
+std::string terminal_command(const ImageStyle& style, const Canvas& canvas) {
+  const std::string font = " enhanced font " + gnuplot_string(style.font_face + "," + gnuplot_number(canvas.font_pt, "%g"));
+  const std::string inches = gnuplot_number(canvas.width_pt / 72, "%.4g") + "in," + gnuplot_number(canvas.height_pt / 72, "%.4g") + "in";
   switch (style.format) {
-    case ImageFormat::png:
-      return "set terminal pngcairo size " + size + " noenhanced font 'Sans,10' background rgb 'white'\n";
-    case ImageFormat::svg:
-      return "set terminal svg size " + size + " noenhanced font 'Sans,10' background rgb 'white'\n";
-    case ImageFormat::pdf: {
-      char inches[64];
-      std::snprintf(inches, sizeof inches, "%.2fin,%.2fin", style.width_px / 100.0, style.height_px / 100.0);
-      return std::string("set terminal pdfcairo size ") + inches + " noenhanced font 'Sans,10'\n";
+    case ImageFormat::png: {
+      // pngcairo draws at 72 px to the inch; at a physical size it draws at --dpi, every font,
+      // line and point scaled with it.
+      const double scale = style.physical ? style.dpi / 72.0 : 1.0;
+      const std::string size = std::to_string(static_cast<long>(std::lround(canvas.width_pt * scale))) + "," +
+                               std::to_string(static_cast<long>(std::lround(canvas.height_pt * scale)));
+      std::string scaled;
+      if (style.physical) {
+        const std::string factor = gnuplot_number(scale, "%.6g");
+        scaled = " fontscale " + factor + " linewidth " + factor + " pointscale " + factor;
+      }
+      return "set terminal pngcairo size " + size + font + scaled + " background rgb 'white'\n";
     }
+    case ImageFormat::svg:
+      return "set terminal svg size " + std::to_string(static_cast<long>(std::lround(canvas.width_pt))) + "," +
+             std::to_string(static_cast<long>(std::lround(canvas.height_pt))) + font + " background rgb 'white'\n";
+    case ImageFormat::pdf: return "set terminal pdfcairo size " + inches + font + "\n";
+    case ImageFormat::eps: return "set terminal epscairo size " + inches + font + "\n";
   }
   return {};
+}
+
+// What every figure's commands may use (gnuplot.hpp, Figure), after the terminal and the output.
+std::string figure_variables(const ImageStyle& style, const Figure& figure, const Canvas& canvas) {
+  std::string title;
+  if (style.title == TitleMode::automatic) title = figure.title;
+  if (style.title == TitleMode::custom) title = style.title_text;
+  std::string s = "W = " + gnuplot_number(canvas.width_pt, "%.6g") + "; H = " + gnuplot_number(canvas.height_pt, "%.6g") +
+                  "; FS = " + gnuplot_number(canvas.font_pt, "%g") + "\n";
+  s += "TITLE = " + gnuplot_string(title) + "; TL = " + (title.empty() ? "0" : "1") + "\n";
+  s += "cw(n) = n*0.6*FS/W\nlh(n) = n*1.3*FS/H\n";
+  s += "SMALL = sprintf(',%g', 0.85*FS); NOTE = sprintf(',%g', 0.72*FS); BIG = sprintf(',%g', 1.1*FS)\n";
+  s += "nice(s) = (nice_p = 10**floor(log10(s)), nice_f = s/nice_p, "
+       "(nice_f <= 1 ? 1 : nice_f <= 2 ? 2 : nice_f <= 2.5 ? 2.5 : nice_f <= 5 ? 5 : 10)*nice_p)\n";
+  s += "step_y(span, frac) = nice(span/(frac*H/(2.4*1.3*FS) > 1 ? frac*H/(2.4*1.3*FS) : 1))\n";
+  s += "step_x(span, frac, chars) = nice(span/(frac*W/((chars+2)*0.6*FS) > 1 ? frac*W/((chars+2)*0.6*FS) : 1))\n";
+  return s;
+}
+
+// A script's data blocks ($name << EOD ... EOD), taken out of it: `commands` keeps the rest.
+struct SplitScript {
+  std::string commands;
+  std::vector<std::pair<std::string, std::string>> blocks;  // name ("$run0"), the block's lines
+};
+
+SplitScript split_blocks(const std::string& script) {
+  SplitScript split;
+  std::istringstream in(script);
+  std::string* block = nullptr;
+  for (std::string line; std::getline(in, line);) {
+    if (block) {
+      *block += line + "\n";
+      if (line == "EOD") block = nullptr;
+      continue;
+    }
+    const std::size_t marker = line.find(" << EOD");
+    if (!line.empty() && line[0] == '$' && marker != std::string::npos && marker + 7 == line.size()) {
+      split.blocks.push_back({line.substr(0, marker), line + "\n"});
+      block = &split.blocks.back().second;
+      continue;
+    }
+    split.commands += line + "\n";
+  }
+  return split;
+}
+
+// True when `commands` names the data block `name` ("$run1", not "$run10").
+bool uses_block(const std::string& commands, const std::string& name) {
+  for (std::size_t at = commands.find(name); at != std::string::npos; at = commands.find(name, at + 1)) {
+    const std::size_t end = at + name.size();
+    if (end == commands.size() || !(std::isalnum(static_cast<unsigned char>(commands[end])) || commands[end] == '_')) return true;
+  }
+  return false;
 }
 
 // Runs `gnuplot script` in `working_folder` with stdout discarded and stderr into `messages`; returns its wait status.
@@ -125,19 +203,83 @@ ImageFormat parse_image_format(const std::string& text) {
   if (text == "png") return ImageFormat::png;
   if (text == "svg") return ImageFormat::svg;
   if (text == "pdf") return ImageFormat::pdf;
-  throw InputError("--format " + text + ": expected png, svg or pdf");
+  if (text == "eps") return ImageFormat::eps;
+  throw InputError("--format " + text + ": expected png, svg, pdf or eps");
 }
 
+namespace {
+
+// "3.5in" or "8.9cm" as inches, 1 to 50 cm; nullopt when it is not that.
+std::optional<double> physical_length(const std::string& text) {
+  if (text.size() < 3) return std::nullopt;
+  const std::string unit = text.substr(text.size() - 2);
+  if (unit != "in" && unit != "cm") return std::nullopt;
+  const std::string number = text.substr(0, text.size() - 2);
+  char* end = nullptr;
+  const double value = std::strtod(number.c_str(), &end);
+  if (number.empty() || end != number.c_str() + number.size() || !std::isfinite(value)) return std::nullopt;
+  const double inches = unit == "in" ? value : value / 2.54;
+  if (inches < 1 / 2.54 || inches > 50 / 2.54) return std::nullopt;
+  return inches;
+}
+
+}  // namespace
+
 void parse_image_size(const std::string& text, ImageStyle& style) {
+  const std::string expected = "--size " + text +
+                               ": expected WxH in pixels (each 100 to 10000, e.g. 1000x750), or a width and height in "
+                               "in or cm (each 1 to 50 cm, e.g. 3.5in,2.6in or 8.9cm), a width alone keeping each figure's shape";
+  // "W,H", or "WinxHin" / "WcmxHcm": the x after a unit.
+  std::string first = text, second;
+  bool separated = false;
+  if (const std::size_t comma = text.find(','); comma != std::string::npos) {
+    first = text.substr(0, comma), second = text.substr(comma + 1), separated = true;
+  } else {
+    for (const char* unit : {"inx", "cmx", "inX", "cmX"}) {
+      const std::size_t at = text.find(unit);
+      if (at != std::string::npos) first = text.substr(0, at + 2), second = text.substr(at + 3), separated = true;
+    }
+  }
+  if (const std::optional<double> width = physical_length(first)) {
+    const std::optional<double> height = second.empty() ? std::optional<double>(0.0) : physical_length(second);
+    if (!height || (separated && second.empty())) throw InputError(expected);
+    style.physical = true;
+    style.width = *width;
+    style.height = *height;
+    return;
+  }
   int width = 0, height = 0;
   char separator = 0, rest = 0;
   const bool parsed = std::sscanf(text.c_str(), "%d%c%d%c", &width, &separator, &height, &rest) == 3 &&
                       (separator == 'x' || separator == 'X');
-  if (!parsed || width < 100 || height < 100 || width > 10000 || height > 10000) {
-    throw InputError("--size " + text + ": expected WxH in pixels, each 100 to 10000, e.g. 1000x750");
+  if (!parsed || width < 100 || height < 100 || width > 10000 || height > 10000) throw InputError(expected);
+  style.physical = false;
+  style.width = width;
+  style.height = height;
+}
+
+void parse_image_font(const std::string& text, ImageStyle& style) {
+  const std::string expected = "--font " + text + ": expected FACE, FACE,PT or ,PT (a fontconfig family, a size of 4 to 40 pt), "
+                               "e.g. 'Latin Modern Roman,9'";
+  const std::size_t comma = text.find(',');
+  const std::string face = text.substr(0, comma);
+  for (const char c : face) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == '\'' || c == '"' || c == '\\') throw InputError(expected);
   }
-  style.width_px = width;
-  style.height_px = height;
+  if (comma != std::string::npos) {
+    const std::string size = text.substr(comma + 1);
+    char* end = nullptr;
+    const double pt = std::strtod(size.c_str(), &end);
+    if (size.empty() || end != size.c_str() + size.size() || !(pt >= 4 && pt <= 40)) throw InputError(expected);
+    style.font_pt = pt;
+  }
+  if (!face.empty()) style.font_face = face;
+  if (face.empty() && comma == std::string::npos) throw InputError(expected);
+}
+
+void parse_image_dpi(int dpi, ImageStyle& style) {
+  if (dpi < 50 || dpi > 2400) throw InputError("--dpi " + std::to_string(dpi) + ": expected 50 to 2400 dots per inch");
+  style.dpi = dpi;
 }
 
 std::string image_extension(ImageFormat format) {
@@ -145,6 +287,7 @@ std::string image_extension(ImageFormat format) {
     case ImageFormat::png: return ".png";
     case ImageFormat::svg: return ".svg";
     case ImageFormat::pdf: return ".pdf";
+    case ImageFormat::eps: return ".eps";
   }
   return {};
 }
@@ -211,11 +354,32 @@ std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const I
   const std::string extension = image_extension(style.format);
   // gnuplot runs in the scratch folder and writes figure-N there: no path or name in the script.
   auto scratch_name = [&](std::size_t i) { return "figure-" + std::to_string(i) + extension; };
-  std::string script = terminal_command(style);
+  std::string script;
+  std::vector<NamedContent> kept;  // --keep-script: <name>.gp and <name>.dat per figure
+  std::vector<std::pair<std::string, std::string>> blocks;  // every data block so far
   for (std::size_t i = 0; i < figures.size(); ++i) {
-    script += "reset\nset output '" + scratch_name(i) + "'\n";
+    const Canvas canvas = canvas_of(style, figures[i].aspect);
+    const std::string setup = terminal_command(style, canvas);
+    const std::string variables = figure_variables(style, figures[i], canvas);
+    script += "reset\n" + setup + "set output '" + scratch_name(i) + "'\n" + variables;
     script += figures[i].commands;
     script += "\nunset multiplot\nset output\n";
+    if (!style.keep_script) continue;
+    SplitScript split = split_blocks(figures[i].commands);
+    blocks.insert(blocks.end(), split.blocks.begin(), split.blocks.end());
+    const std::string stem = safe_file_stem(figures[i].name);
+    std::string data = "# " + stem + ".dat: the data " + stem + ".gp draws, as gnuplot data blocks\n";
+    for (const auto& [name, lines] : blocks) {
+      if (uses_block(split.commands, name)) data += lines;
+    }
+    std::string kept_script = "# " + stem + ".gp: drawn by delta-sim plot. Edit it and redraw " + stem + extension +
+                              " in this folder with\n#   gnuplot " + stem + ".gp\n# The size, font and title are the variables below.\n";
+    kept_script += "load " + gnuplot_string(stem + ".dat") + "\nreset\n" + setup + "set output " +
+                   gnuplot_string(stem + extension) + "\n" + variables + split.commands + "\nunset multiplot\nset output\n";
+    require_plain_script(kept_script);
+    require_plain_script(data);
+    kept.push_back({stem + ".gp", kept_script});
+    kept.push_back({stem + ".dat", data});
   }
   require_plain_script(script);
   const fs::path script_file = scratch.path() / "figures.gp";
@@ -244,8 +408,12 @@ std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const I
     }
     images.push_back({target, read_whole(image)});
   }
+  const std::size_t image_count = images.size();
+  images.insert(images.end(), kept.begin(), kept.end());
   // All or none: a full disk halfway leaves the previous figures as they were.
-  return write_files_together(folder, images);
+  std::vector<fs::path> written = write_files_together(folder, images);
+  written.resize(std::min(written.size(), image_count));  // the images; the kept scripts are beside them
+  return written;
 }
 
 std::string gnuplot_string(const std::string& text) {
@@ -266,10 +434,41 @@ std::string gnuplot_number(double value, const char* format) {
   return text;
 }
 
-std::string stacked_panels(int panels, const std::string& title, double left, double top) {
-  return "set multiplot layout " + std::to_string(panels) + ",1 title " + title + " font ',11' margins " +
-         gnuplot_number(left) + ",0.97,0.105," + gnuplot_number(top) + " spacing 0,0.035\n";
+std::string panels_top() { return "1-lh(TL*2+0.6)"; }
+
+std::string stacked_panels(int panels, double left_chars, double extra_top_lines) {
+  return "set multiplot layout " + std::to_string(panels) + ",1 title TITLE font BIG margins cw(" + gnuplot_number(left_chars) +
+         "),1-cw(2.5),lh(4.4)," + panels_top() + "-lh(" + gnuplot_number(extra_top_lines) + ") spacing 0,lh(1.1)\n";
 }
+
+std::string fitted_tics(const char* which, double low, double high, const std::string& fraction, int chars) {
+  const double span = high - low;
+  if (!std::isfinite(span) || !(span > 0)) return std::string("set ") + which + "tics autofreq\n";
+  const std::string step = which[0] == 'x' ? "step_x(" + gnuplot_number(span, "%.10g") + ", " + fraction + ", " + std::to_string(chars) + ")"
+                                           : "step_y(" + gnuplot_number(span, "%.10g") + ", " + fraction + ")";
+  return std::string("set ") + which + "tics " + step + "\n";
+}
+
+int text_key_rows(std::size_t entries, std::size_t per_row) {
+  per_row = std::max<std::size_t>(per_row, 1);
+  return static_cast<int>((entries + per_row - 1) / per_row);
+}
+
+std::string text_key(const std::vector<std::pair<std::string, std::string>>& entries, const std::string& top,
+                     std::size_t row_size) {
+  std::string s;
+  const std::size_t per_row = std::min<std::size_t>(std::max<std::size_t>(row_size, 1), std::max<std::size_t>(entries.size(), 1));
+  for (std::size_t i = 0; i < entries.size(); ++i) {
+    const std::size_t row = i / per_row, column = i % per_row;
+    const std::size_t in_row = std::min(per_row, entries.size() - row * per_row);
+    s += "set label " + std::to_string(900 + i) + " " + entries[i].first + " at screen " +
+         gnuplot_number((static_cast<double>(column) + 0.5) / static_cast<double>(in_row)) + ", screen " + top + "-lh(" +
+         std::to_string(row) + ") center font SMALL textcolor rgb " + entries[i].second + " front\n";
+  }
+  return s;
+}
+
+std::string plain_text(const std::string& text) { return gnuplot_string(text) + " noenhanced"; }
 
 // ---- decimation ---------------------------------------------------------------------------------
 
@@ -444,8 +643,8 @@ std::string corner_note(const std::vector<std::string>& notes) {
   }
   if (text.empty()) return {};
   // A single plot keeps a strip below its x label for the note (multiplots place their panels above it).
-  return "set bmargin 5\nset label 999 " + gnuplot_string(text) +
-         " at screen 0.995, screen 0.012 right font ',8' textcolor rgb '#777777'\n";
+  return "set bmargin 5\nset label 999 " + plain_text(text) +
+         " at screen 1-cw(0.5), screen lh(0.5) right font NOTE textcolor rgb '#777777'\n";
 }
 
 std::string decimation_note(const PlotData& data) {

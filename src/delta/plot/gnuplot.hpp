@@ -9,27 +9,53 @@
 
 namespace delta {
 
-enum class ImageFormat { png, svg, pdf };
+enum class ImageFormat { png, svg, pdf, eps };
 
+/// A figure's title: the default that names it, none (a paper puts it in the caption), or the user's.
+enum class TitleMode { automatic, none, custom };
+
+/// How the images are made. A size is in pixels (`physical` false: png and svg count 72 px to the
+/// inch, as gnuplot's cairo and svg terminals do, pdf and eps 100 px to the inch) or in inches.
+/// Every length in a figure (margins, tic spacing, key and note fonts) follows the canvas and the
+/// font, so a figure keeps its layout at any size.
 struct ImageStyle {
   ImageFormat format = ImageFormat::png;
-  int width_px = 1000;   // pdf: 100 px to the inch
-  int height_px = 750;
+  bool physical = false;
+  double width = 1000, height = 750;  // pixels, or inches; height 0: each figure's own aspect
+  int dpi = 300;                       // png at a physical size
+  std::string font_face = "Sans";      // a fontconfig family ("Latin Modern Roman" for LaTeX papers)
+  double font_pt = 0;                  // 0: 10 pt at a pixel size, 9 pt at a physical one
+  TitleMode title = TitleMode::automatic;
+  std::string title_text;              // TitleMode::custom; gnuplot enhanced text (K_p, {/Symbol q})
+  bool keep_script = false;            // write <name>.gp and <name>.dat beside each image
 };
 
-/// "png" | "svg" | "pdf"; InputError "--format X: expected png, svg or pdf" otherwise.
+/// "png" | "svg" | "pdf" | "eps"; InputError "--format X: expected png, svg, pdf or eps" otherwise.
 ImageFormat parse_image_format(const std::string& text);
-/// "WxH" in pixels, each 100..10000; InputError "--size X: expected WxH in pixels, e.g. 1000x750".
+/// "WxH" in pixels (each 100..10000), or a physical size "3.5in", "3.5in,2.6in", "8.9cmx6.5cm"
+/// (each 1 to 50 cm; a width alone leaves each figure its own aspect). InputError naming the forms.
 void parse_image_size(const std::string& text, ImageStyle& style);
-/// ".png", ".svg", ".pdf".
+/// "FACE", "FACE,PT" or ",PT" (PT 4..40); InputError otherwise.
+void parse_image_font(const std::string& text, ImageStyle& style);
+/// --dpi: 50..2400.
+void parse_image_dpi(int dpi, ImageStyle& style);
+/// ".png", ".svg", ".pdf", ".eps".
 std::string image_extension(ImageFormat format);
 
-/// One image: its file name without extension and the gnuplot commands that draw it (after the
-/// terminal and output are set, and `reset`). Data blocks named in one figure must not be
-/// reused by another.
+/// One image: its file name without extension, its default title (our own text, gnuplot enhanced
+/// markup allowed), its height over width when the user gives a width alone, and the gnuplot
+/// commands that draw it. The commands run after `reset`, the terminal, and these variables:
+///   W, H   the canvas [pt];   FS  the font size [pt];   TITLE  the title ('' for none), TL 1 or 0
+///   cw(n)  n character widths as a fraction of W;  lh(n)  n text lines as a fraction of H
+///   SMALL, NOTE, BIG  font strings (',7.6') for keys, corner notes and titles
+///   step_y(span, frac)  a tic step for a span of values on frac of H (tics >= 2 lines apart)
+///   step_x(span, frac, chars)  the same along frac of W for labels of `chars` characters
+/// Data blocks named in one figure may be used by a later one (gnuplot keeps them across reset).
 struct Figure {
   std::string name;
+  std::string title;
   std::string commands;
+  double aspect = 0.75;
 };
 
 /// Renders every figure with one gnuplot process and writes `<name><extension>` into `folder`
@@ -63,9 +89,30 @@ std::string gnuplot_string(const std::string& text);
 /// A number for a script or a label, printf-formatted.
 std::string gnuplot_number(double value, const char* format = "%.6g");
 
-/// `set multiplot` of `panels` panels stacked in one column sharing the time axis, under `title`
-/// (a gnuplot string), the panels inside [left, right] × [bottom, top] of the image.
-std::string stacked_panels(int panels, const std::string& title, double left, double top);
+/// `set multiplot` of `panels` panels stacked in one column sharing the time axis, under TITLE,
+/// `left_chars` character widths left for the y tic labels and label, room below for the time axis,
+/// and `extra_top_lines` lines under the title (for a key in a row).
+std::string stacked_panels(int panels, double left_chars, double extra_top_lines = 0);
+
+/// The top edge of a figure's panels as a gnuplot expression: below the title when there is one.
+std::string panels_top();
+
+/// `set ?tics STEP` for values spanning [low, high] on `fraction` (a gnuplot expression) of the
+/// height (which "y") or width ("x", labels of `chars` characters): no more tics than fit.
+std::string fitted_tics(const char* which, double low, double high, const std::string& fraction, int chars = 5);
+
+/// A key drawn as coloured words in rows of up to three across the whole image, its first row's
+/// centre at `top` (a gnuplot expression of the screen height): one key for the panels of a
+/// multiplot, whatever a panel's width. Entries are {text (a gnuplot string), colour (series_colour)};
+/// labels 900 and up.
+std::string text_key(const std::vector<std::pair<std::string, std::string>>& entries, const std::string& top,
+                     std::size_t per_row = 3);
+/// Its height in lines.
+int text_key_rows(std::size_t entries, std::size_t per_row = 3);
+
+/// A string of data (a file or folder name, a --set value) for a title or key: gnuplot_string
+/// with `noenhanced`, so '_' and '^' are drawn as they are.
+std::string plain_text(const std::string& text);
 
 /// Columns of equal length, drawn against the first.
 struct PlotData {

@@ -30,6 +30,7 @@ struct RunLog {
   double settle_time_s = 2.0;  // the summary's, else the default metrics.settle_time
   std::string status;          // the summary's status ("ok", "failed", "interrupted"), or empty
   std::string controller;      // the summary's controller type, or empty
+  nlohmann::json config;       // the summary's config (the run's settings), or null
   std::size_t rows = 0;        // samples in the log
   double last_t_s = 0;         // its last time stamp
   double span_y_m = 0, span_z_m = 0;  // the widest range of y and y_d, of z and z_d
@@ -77,7 +78,9 @@ std::vector<Figure> identification_figures(const nlohmann::json& report, const s
 struct SweepPlotOptions {
   std::string metric = "settled_max_m";  // a metric column of results.csv
   std::string x, y;                    // swept parameters on the axes; default the swept ones
+  std::string by;                      // one curve per value of this swept parameter (with x, no y)
   bool log_x = false, log_y = false;   // logarithmic axes (the line plot's value axis is y)
+  bool log_c = false;                  // a logarithmic colour scale (heat maps and scatters)
 };
 
 /// A metric against one swept parameter (a line) or two (a heat map with the values written in

@@ -132,7 +132,7 @@ TorquePredictions predict(const fs::path& log, const Mechanism& mechanism, const
 }
 
 // Room above the panels for the legend row.
-std::string report_panels(int panels, const std::string& title) { return stacked_panels(panels, gnuplot_string(title), 0.10, 0.86); }
+
 
 double rms(const std::vector<double>& a, const std::vector<double>& b) {
   double sum = 0;
@@ -160,7 +160,8 @@ void break_lines_at_gaps(PlotData& data) {
 }
 
 // Measured and predicted torques, and the residuals (prediction − measurement), of one log.
-std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string& prefix, const std::string& title) {
+std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string& prefix, const std::string& title,
+                                   const std::string& source) {
   const std::size_t models = p.models.size();
   // Block columns: t, τ1..3, then per model its τ̂1..3, then per model its residuals [mN·m].
   std::vector<std::vector<double>> columns{p.t, p.tau[0], p.tau[1], p.tau[2]};
@@ -178,32 +179,54 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
   std::string block = prefix + "torques";  // a data block's name: letters, digits and underscores
   std::replace(block.begin(), block.end(), '-', '_');
   append_data_block(block_script, block, data);
+  (void)source;
   const std::string note = corner_note({decimation_note(data), "log: " + p.log});
+  double last = 0;
+  for (const double t : p.t) last = std::isfinite(t) ? std::max(last, t) : last;
+  const std::string tics = fitted_tics("x", p.t.empty() ? 0 : p.t.front(), last, "0.8", 4);
   auto column = [](std::size_t c) { return std::to_string(c + 1); };
 
-  std::string torques = block_script + note + report_panels(3, title + ": measured and predicted joint torques");
-  std::string residuals = note + report_panels(3, title + ": torque residuals (predicted - measured), rms per joint in the key");
-  // One legend for the three panels, in a row under the title.
+  std::string torques = block_script + note + stacked_panels(3, 10, text_key_rows(models + 1) + 0.4);
+  std::string residuals = note + stacked_panels(3, 10, text_key_rows(models) + 0.4);
+  // One legend for the three panels, in rows under the title.
   for (std::string* script : {&torques, &residuals}) {
-    *script += "set grid\nset key at screen 0.5, screen 0.93 center top horizontal maxcols 3 font ',9' samplen 2\n"
-               "set format x ''\n";
+    *script += "set grid\nunset key\nset format x ''\n" + tics;
   }
+  // One key for the three panels, in rows under the title, the words in the curves' colours.
+  std::vector<std::pair<std::string, std::string>> keys{{"'measured'", "'#999999'"}};
+  for (std::size_t m = 0; m < models; ++m) keys.push_back({plain_text(p.models[m]), series_colour(m)});
+  torques += text_key(keys, "1-lh(TL*2+0.6)");
+  keys.erase(keys.begin());
+  residuals += text_key(keys, "1-lh(TL*2+0.6)");
   for (std::size_t i = 0; i < 3; ++i) {
     const std::string joint = std::to_string(i + 1);
     if (i == 2) {
-      torques += "set format x '%g'\nset xlabel 'time t [s]'\n";
-      residuals += "set format x '%g'\nset xlabel 'time t [s]'\n";
+      torques += "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\n";
+      residuals += "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\n";
     }
-    torques += "set ylabel " + gnuplot_string("tau" + joint + " [N*m]") + "\nplot $" + block + " using 1:" + column(1 + i) +
+    auto range_tics = [&](std::size_t first, std::size_t step, std::size_t count) {
+      double low = INFINITY, high = -INFINITY;
+      for (std::size_t k = 0; k < count; ++k) {
+        for (const double v : data.columns[first + k * step]) {
+          if (std::isfinite(v)) low = std::min(low, v), high = std::max(high, v);
+        }
+      }
+      return fitted_tics("y", low, high, "0.18");
+    };
+    torques += range_tics(1 + i, 3, models + 1);
+    residuals += range_tics(4 + 3 * models + i, 3, models);
+    torques += "set ylabel " + gnuplot_string("τ_" + joint) + "\nplot $" + block + " using 1:" + column(1 + i) +
                " title 'measured' with lines linewidth 4 linecolor rgb '#bbbbbb'";
-    residuals += "set ylabel " + gnuplot_string("joint " + joint + " [mN*m]") + "\nplot ";
+    // Each model's rms on this joint, in the key's order.
+    std::string rms_text = "rms:";
+    for (std::size_t m = 0; m < models; ++m) rms_text += (m ? " / " : " ") + gnuplot_number(1e3 * rms(p.predicted[m][i], p.tau[i]), "%.3g");
+    residuals += "set label 5 " + gnuplot_string(rms_text) + " at graph 0.01, graph 0.88 left front font NOTE textcolor rgb '#555555'\n";
+    residuals += "set ylabel " + gnuplot_string("Δτ_" + joint) + "\nplot ";
     for (std::size_t m = 0; m < models; ++m) {
-      torques += ", $" + block + " using 1:" + column(4 + 3 * m + i) + " title " + gnuplot_string(p.models[m]) +
+      torques += ", $" + block + " using 1:" + column(4 + 3 * m + i) + " notitle" +
                  " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
-      std::string rms_text;
-      for (std::size_t j = 0; j < 3; ++j) rms_text += (j ? " / " : "") + gnuplot_number(1e3 * rms(p.predicted[m][j], p.tau[j]), "%.3g");
       residuals += std::string(m ? ", " : "") + "$" + block + " using 1:" + column(4 + 3 * models + 3 * m + i) +
-                   " title " + gnuplot_string(p.models[m] + " " + rms_text) +
+                   " notitle" +
                    " with lines linewidth 1.2 linecolor rgb " + series_colour(m);
     }
     torques += "\n";
@@ -213,7 +236,8 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
       residuals += "set key off\n";
     }
   }
-  return {{prefix + "torques", torques}, {prefix + "residuals", residuals}};
+  return {{prefix + "torques", title + "joint torques τ [N·m]", torques, 1.1},
+          {prefix + "residuals", title + "residuals Δτ = τ_{model} − τ [mN·m]", residuals, 1.25}};
 }
 
 // The three split estimates with their 95 % intervals, against 2/3 (with the tolerance band) and 1/2.
@@ -222,7 +246,7 @@ Figure split_figure(const Json& report, const std::string& title) {
   const double paper = split.value("paper", 2.0 / 3.0);
   const double tolerance = split.value("tolerance", 0.01);
   const char* keys[] = {"joint", "inertial", "gravity"};
-  const char* names[] = {"joint alpha", "inertial alpha_I", "gravity alpha_G"};
+  const char* names[] = {"α (joint)", "α_I", "α_G"};
   double low = std::min(0.5, paper - tolerance), high = std::max(0.5, paper + tolerance);
   std::string rows, labels;
   for (int i = 0; i < 3; ++i) {
@@ -231,7 +255,7 @@ Figure split_figure(const Json& report, const std::string& title) {
     const bool identifiable = estimate.contains("value") && estimate["value"].is_number() && estimate.contains("ci95") &&
                               estimate["ci95"].is_array() && estimate["ci95"].size() == 2;
     if (!identifiable) {
-      labels += "set label " + gnuplot_string("not identifiable") + " at " + std::to_string(i) + ", graph 0.5 center\n";
+      labels += "set label " + gnuplot_string("not identifiable") + " at " + std::to_string(i) + ", graph 0.5 center font SMALL\n";
       continue;
     }
     const double value = estimate["value"].get<double>();
@@ -239,29 +263,31 @@ Figure split_figure(const Json& report, const std::string& title) {
     low = std::min(low, a);
     high = std::max(high, b);
     rows += std::to_string(i) + " " + gnuplot_number(value, "%.10g") + " " + gnuplot_number(a, "%.10g") + " " + gnuplot_number(b, "%.10g") + "\n";
-    const std::string at = " at " + std::to_string(i) + ".08, first " + gnuplot_number(value, "%.10g") + " left font ',9'";
-    labels += "set label " + gnuplot_string(gnuplot_number(value, "%.4f") + " +- " + gnuplot_number(0.5 * (b - a), "%.2g")) + at + " offset 0,0.6\n";
-    labels += "set label " + gnuplot_string(verdict) + at + " offset 0,-0.6\n";
+    const std::string at = " at " + std::to_string(i) + ".08, first " + gnuplot_number(value, "%.10g") + " left font NOTE";
+    labels += "set label " + gnuplot_string(gnuplot_number(value, "%.4f") + " ± " + gnuplot_number(0.5 * (b - a), "%.2g")) + at + " offset 0,0.6\n";
+    labels += "set label " + plain_text(verdict) + at + " offset 0,-0.6\n";
   }
   const double pad = 0.12 * (high - low);
   std::string s;
-  s += "set title " + gnuplot_string(title + ": rod split estimates with 95 % intervals, verdicts on the paper's 2/3") + "\n";
-  s += "set xrange [-0.5:2.7]\nset yrange [" + gnuplot_number(low - pad) + ":" + gnuplot_number(high + pad) + "]\n";
+  s += "set title TITLE font BIG\n";
+  s += "set xrange [-0.5:3.2]\nset yrange [" + gnuplot_number(low - pad) + ":" + gnuplot_number(high + pad) + "]\n";
   s += "set xtics (";
   for (int i = 0; i < 3; ++i) s += std::string(i ? ", " : "") + gnuplot_string(names[i]) + " " + std::to_string(i);
-  s += ")\nset ylabel 'fraction of each long rod''s mass lumped at the arm'\nset grid ytics\n";
-  s += "set key right center box opaque font ',9'\n";
+  s += ")\nset ylabel 'fraction at the arm'\nset grid ytics\n";
+  s += "unset key\nset bmargin 8\n" +
+       text_key({{gnuplot_string("— the paper's 2/3 (band ±" + gnuplot_number(tolerance) + ")"), series_colour(0)},
+                 {"'- - rigid rod, 1/2'", series_colour(1)}, {"'● estimate, 95 %'", "'#000000'"}}, "lh(4.2)", 1);
   s += "set object 1 rect from graph 0, first " + gnuplot_number(paper - tolerance) + " to graph 1, first " +
        gnuplot_number(paper + tolerance) + " behind fillcolor rgb '#dbe9f6' fillstyle solid 1.0 noborder\n";
   s += labels;
   if (!rows.empty()) s += "$split << EOD\n" + rows + "EOD\n";
-  s += "plot " + gnuplot_number(paper, "%.10g") + " title " + gnuplot_string("the paper's 2/3 (band: tolerance +-" + gnuplot_number(tolerance) + ")") +
-       " with lines linewidth 2 linecolor rgb '#0072b2', \\\n  0.5 title \"a rigid rod's centre of mass, 1/2\" with lines "
+  s += "plot " + gnuplot_number(paper, "%.10g") + " title " + gnuplot_string("the paper's 2/3 (band ±" + gnuplot_number(tolerance) + ")") +
+       " with lines linewidth 2 linecolor rgb '#0072b2', \\\n  0.5 title \"rigid rod's centre of mass, 1/2\" with lines "
        "linewidth 2 dashtype 2 linecolor rgb '#d55e00'";
   if (!rows.empty()) {
     s += ", \\\n  $split using 1:2:3:4 title 'estimate' with yerrorbars pointtype 7 pointsize 1.3 linewidth 2 linecolor rgb '#000000'";
   }
-  return {"identify-split", s + "\n"};
+  return {"identify-split", "long-rod mass split α", s + "\n", 0.75};
 }
 
 }  // namespace
@@ -301,10 +327,11 @@ std::vector<Figure> identification_figures(const Json& report, const std::string
   std::vector<Figure> figures;
   for (std::size_t i = 0; i < predictions.size(); ++i) {
     const std::string prefix = i == 0 ? "identify-" : "validation-";
-    const std::string title = report_name + (i == 0 ? "" : ", validation log") + configured;
-    for (Figure& figure : torque_figures(predictions[i], prefix, title)) figures.push_back(std::move(figure));
+    for (Figure& figure : torque_figures(predictions[i], prefix, i == 0 ? "" : "validation log: ", report_name + configured)) figures.push_back(std::move(figure));
   }
   figures.push_back(split_figure(report, report_name + configured));
+  // The figures name what they show; the report and its mechanism are in the corner.
+  figures.back().commands = corner_note({report_name + configured}) + figures.back().commands;
   return figures;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <stdexcept>
 #include <system_error>
 
@@ -65,15 +66,34 @@ std::string run_blocks(const std::vector<RunLog>& runs, std::string& note) {
   return script;
 }
 
-// "a.json vs b.json: what"; runs of one config (with different --set) are named by their labels.
-std::string title_of(const std::vector<RunLog>& runs, const std::string& what) {
-  const bool one_config = std::all_of(runs.begin(), runs.end(), [&](const RunLog& run) { return run.config_name == runs.front().config_name; });
-  std::string names;
-  for (std::size_t i = 0; i < runs.size(); ++i) {
-    names += (i ? " vs " : "") + (one_config && runs.size() > 1 ? runs[i].label : runs[i].config_name);
+// The smallest and largest finite value of a run-block column over the runs (times `scale`).
+// From time `from_t` on, when given.
+std::pair<double, double> range_of(const std::vector<RunLog>& runs, const std::vector<int>& columns, double scale = 1,
+                                   double from_t = -INFINITY) {
+  double low = INFINITY, high = -INFINITY;
+  for (const RunLog& run : runs) {
+    const std::vector<double>& t = run.data.columns[0];
+    for (const int column : columns) {
+      const std::vector<double>& values = run.data.columns[static_cast<std::size_t>(column - 1)];
+      for (std::size_t k = 0; k < values.size(); ++k) {
+        if (std::isfinite(values[k]) && t[k] >= from_t) low = std::min(low, values[k] * scale), high = std::max(high, values[k] * scale);
+      }
+    }
   }
-  if (one_config && runs.size() > 1) names = runs.front().config_name + " (" + names + ")";
-  return gnuplot_string(names + ": " + what);
+  return {low, high};
+}
+
+// Time tics that fit the width (labels of up to 4 characters), over the longest run.
+std::string time_tics(const std::vector<RunLog>& runs, const std::string& width = "0.8") {
+  double last = 0;
+  for (const RunLog& run : runs) last = std::max(last, run.last_t_s);
+  return fitted_tics("x", 0, last, width, 4);
+}
+
+std::string value_tics(const std::vector<RunLog>& runs, const std::vector<int>& columns, const std::string& height,
+                       double scale = 1, double from_t = -INFINITY) {
+  const auto [low, high] = range_of(runs, columns, scale, from_t);
+  return fitted_tics("y", low, high, height);
 }
 
 // True when some run goes past the (first run's) settle time: there is a settled window to show.
@@ -84,32 +104,37 @@ bool has_settled_window(const std::vector<RunLog>& runs) {
 }
 
 // The grey band over t >= settle time, and its label (nothing when no run gets there).
-std::string settled_band(const std::vector<RunLog>& runs) {
+std::string settled_band(const std::vector<RunLog>& runs, bool labelled = true) {
   if (!has_settled_window(runs)) return {};
   const std::string t = gnuplot_number(runs.front().settle_time_s);
-  return "set object 1 rect from first " + t + ", graph 0 to graph 1, graph 1 behind fillcolor rgb '#ececec' "
-         "fillstyle solid 1.0 noborder\n"
-         "set label 1 " + gnuplot_string("settled (t >= " + t + " s)") + " at first " + t +
-         ", graph 0.05 offset 0.5,0 font ',8' textcolor rgb '#555555'\n";
+  const std::string band = "set object 1 rect from first " + t + ", graph 0 to graph 1, graph 1 behind fillcolor rgb '#ececec' "
+                           "fillstyle solid 1.0 noborder\n";
+  if (!labelled) return band + "unset label 1\n";
+  return band + "set label 1 " + gnuplot_string("settled, {/:Italic t} ≥ " + t + " s") + " at first " + t +
+         ", graph 1 offset 0.5,-0.8 font NOTE textcolor rgb '#555555'\n";
 }
 
-// Multiplot of `panels` stacked panels sharing the time axis, titled.
-std::string run_panels(int panels, const std::string& title) { return stacked_panels(panels, title, 0.09, 0.92); }
-
-// A panel placed by its edges, as fractions of the image (for layouts `layout` cannot make).
-std::string panel(double left, double right, double bottom, double top) {
-  return "set lmargin at screen " + gnuplot_number(left) + "; set rmargin at screen " + gnuplot_number(right) +
-         "; set bmargin at screen " + gnuplot_number(bottom) + "; set tmargin at screen " + gnuplot_number(top) + "\n";
+// A panel placed by its edges, gnuplot expressions of screen fractions (for layouts `layout` cannot make).
+std::string panel(const std::string& left, const std::string& right, const std::string& bottom, const std::string& top) {
+  return "set lmargin at screen " + left + "; set rmargin at screen " + right + "; set bmargin at screen " + bottom +
+         "; set tmargin at screen " + top + "\n";
 }
 
 // The panel of the settled window alone (t >= settle time, its own y range) drawing `curves`, or,
 // when no run gets there, the panel saying so. Leaves the x range and the title as they were.
-std::string settled_panel(const std::vector<RunLog>& runs, const std::string& curves, bool titled) {
+std::string settled_panel(const std::vector<RunLog>& runs, const std::string& curves, bool titled,
+                          const std::vector<int>& columns) {
   const std::string t = gnuplot_number(runs.front().settle_time_s);
   std::string s = "unset object 1; unset label 1\nset ylabel ''\nunset key\n";
-  s += titled ? "set title " + gnuplot_string("settled window, t >= " + t + " s") + " font ',9'\n" : "unset title\n";
-  if (has_settled_window(runs)) return s + "set xrange [" + t + ":*]\nplot " + curves + "\nset xrange [*:*]\nunset title\n";
-  s += "set label 2 " + gnuplot_string("no settled window: the run ends before t = " + t + " s") + " at graph 0.5, graph 0.5 center\n";
+  s += titled ? "set title " + gnuplot_string("settled, {/:Italic t} ≥ " + t + " s") + "\n" : "unset title\n";
+  if (has_settled_window(runs)) {
+    double last = 0;
+    for (const RunLog& run : runs) last = std::max(last, run.last_t_s);
+    return s + "set xrange [" + t + ":*]\n" + fitted_tics("x", runs.front().settle_time_s, last, "0.35", 4) +
+           value_tics(runs, columns, "PH", 1, runs.front().settle_time_s) + "plot " +
+           curves + "\nset xrange [*:*]\nunset title\n";
+  }
+  s += "set label 2 " + gnuplot_string("no settled window: the run ends before " + t + " s") + " at graph 0.5, graph 0.5 center font SMALL\n";
   return s + "set xrange [0:1]\nset yrange [0:1]\nunset xtics\nunset ytics\nplot -1 notitle\n"
              "unset label 2\nset xrange [*:*]\nset yrange [*:*]\nset xtics\nset ytics\nunset title\n";
 }
@@ -125,7 +150,7 @@ std::string using_column(int column) { return " using 1:" + std::to_string(colum
 // "actual x" for one run; "actual x, paper-pd (failed)" among several.
 std::string actual(const std::vector<RunLog>& runs, std::size_t i, const std::string& what) {
   const RunLog& run = runs[i];
-  std::string name = "actual" + what + (runs.size() > 1 ? ", " + run.label : "");
+  std::string name = runs.size() > 1 ? run.label : "actual" + what;
   if (!run.status.empty() && run.status != "ok") name += " (" + run.status + ")";
   return name;
 }
@@ -135,31 +160,32 @@ std::string curves(const std::vector<RunLog>& runs, int column) {
   std::string s;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     s += std::string(i ? ", " : "") + "$run" + std::to_string(i) + using_column(column) + " title " +
-         gnuplot_string(runs[i].label) + line(i);
+         plain_text(runs[i].label) + line(i);
   }
   return s;
 }
 
 std::string key_for(const std::vector<RunLog>& runs) {
-  return runs.size() > 1 ? "set key top right box opaque font ',8'\n" : "unset key\n";
+  return runs.size() > 1 ? "set key inside top right box opaque font SMALL samplen 2\n" : "unset key\n";
 }
 
-// Fig. 4: x against time, desired and actual.
+// Fig. 4: x against time, desired and actual [mm].
 Figure x_tracking(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks + settled_band(runs);
-  s += "set title " + title_of(runs, "x tracking, desired vs actual (paper Fig. 4)") + "\n";
-  s += "set xlabel 'time t [s]'\nset ylabel 'x [m]'\nset grid\nset key bottom right box opaque\n";
-  s += "plot $run0" + using_column(kXd) + " title 'desired x_d'" + kDesiredStyle;
+  s += "set title TITLE font BIG\n";
+  s += "set xlabel 'time {/:Italic t} [s]'\nset ylabel '{/:Italic x} [mm]'\nset grid\nset autoscale xfix\nset key bottom right box opaque font SMALL samplen 2\n";
+  s += time_tics(runs) + value_tics(runs, {kX, kXd}, "0.7", kMillimetres);
+  s += "plot $run0 using 1:($" + std::to_string(kXd) + "*1e3) title 'desired {/:Italic x}_d'" + kDesiredStyle;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    s += ", \\\n  $run" + std::to_string(i) + using_column(kX) + " title " + gnuplot_string(actual(runs, i, " x")) + line(i);
+    s += ", \\\n  $run" + std::to_string(i) + " using 1:($" + std::to_string(kX) + "*1e3) title " + plain_text(actual(runs, i, " x")) + line(i);
   }
-  return {"fig4-x-tracking", s + "\n"};
+  return {"fig4-x-tracking", "{/:Italic x} tracking (Fig. 4)", s + "\n", 0.62};
 }
 
-// Fig. 5: the path in the y–z plane (y horizontal, z up), desired and actual, starts marked.
+// Fig. 5: the path in the y–z plane (y horizontal, z up) [mm], desired and actual, starts marked.
 Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks;
-  s += "set title " + title_of(runs, "path in the y-z plane, desired vs actual (paper Fig. 5)") + "\n";
+  s += "set title TITLE font BIG\n";
   // Equal scales, unless the path is (nearly) a line along one axis: gnuplot cannot draw that.
   double span_y = 0, span_z = 0;  // the widest range over the runs [m]
   for (const RunLog& run : runs) {
@@ -167,83 +193,99 @@ Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
     span_z = std::max(span_z, run.span_z_m);
   }
   const bool flat = std::min(span_y, span_z) < 0.02 * std::max(span_y, span_z);
-  s += std::string("set xlabel 'y [m]'\nset ylabel 'z [m]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
-       "set key outside right top box\n";
+  s += std::string("set xlabel '{/:Italic y} [mm]'\nset ylabel '{/:Italic z} [mm]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
+       "set key outside right top box font SMALL samplen 2\n";
+  s += fitted_tics("x", 0, 1e3 * span_y, "0.55", 4) + fitted_tics("y", 0, 1e3 * span_z, "0.7");
   s += "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
-  s += "plot $path0 using 3:4 title 'desired' " + std::string(kDesiredStyle);
+  s += "plot $path0 using ($3*1e3):($4*1e3) title 'desired' " + std::string(kDesiredStyle);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string block = "$path" + std::to_string(i);
-    s += ", \\\n  " + block + " using 1:2 title " + gnuplot_string(actual(runs, i, "")) + line(i);
-    s += ", \\\n  " + block + " every ::0::0 using 1:2 title " +
-         gnuplot_string("start" + (runs.size() > 1 ? ", " + runs[i].label : std::string())) +
+    s += ", \\\n  " + block + " using ($1*1e3):($2*1e3) title " + plain_text(actual(runs, i, "")) + line(i);
+    s += ", \\\n  " + block + " every ::0::0 using ($1*1e3):($2*1e3) title " +
+         plain_text("start" + (runs.size() > 1 ? ", " + runs[i].label : std::string())) +
          " with points pointtype 7 pointsize 1.2 linecolor rgb " + series_colour(i);
   }
-  return {"fig5-yz-path", s + "\n"};
+  return {"fig5-yz-path", "{/:Italic y}–{/:Italic z} path (Fig. 5)", s + "\n", 0.75};
 }
 
 // Fig. 6: Cartesian errors X_d − X per axis [mm], and |X_d − X| on a log scale with the 3 mm mark.
 Figure cartesian_errors(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks + settled_band(runs);
-  s += run_panels(4, title_of(runs, "Cartesian tracking errors (paper Fig. 6)"));
-  s += "set grid\n" + key_for(runs) + "set format x ''\n";
+  s += stacked_panels(4, 10);
+  const std::string height = "(" + panels_top() + "-lh(4.4))/4";
+  s += "set grid\nset autoscale xfix\n" + key_for(runs) + "set format x ''\n" + time_tics(runs);
   const char* axes[] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
-    s += "set ylabel " + gnuplot_string(std::string("e_") + axes[k] + " = " + axes[k] + "_d - " + axes[k] + " [mm]") + "\n";
-    s += "plot " + curves(runs, kErrorX + k) + "\n";
-    if (k == 0) s += "set key off\n";
+    s += "set ylabel " + gnuplot_string("{/:Italic e}_" + std::string(axes[k])) + "\n";
+    s += value_tics(runs, {kErrorX + k}, height) + "plot " + curves(runs, kErrorX + k) + "\n";
+    if (k == 0) s += "set key off\nunset label 1\n";
   }
-  s += "set format x '%g'\nset xlabel 'time t [s]'\nset logscale y\n";
-  s += "set ylabel '|X_d - X| [mm]'\nset key top right box opaque font ',8'\nplot ";
+  s += "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\nset logscale y\nset ytics autofreq\nset format y '10^{%T}'\n";
+  s += "set ylabel '|{/:Italic e}|'\nset label 3 '3 mm bound' at graph 0.99, first 3 right offset 0,0.6 font NOTE textcolor rgb '#444444'\nplot ";
   const std::string norm = std::to_string(kErrorNorm);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     // A zero error has no logarithm: drawn at 1 nm instead of leaving a gap.
     s += std::string(i ? ", " : "") + "$run" + std::to_string(i) + " using 1:($" + norm + " > 1e-6 ? $" + norm +
          " : 1e-6) notitle" + line(i);
   }
-  s += ", 3 title '3 mm (the paper''s bound)' with lines dashtype 3 linewidth 1.5 linecolor rgb '#444444'\n";
-  return {"fig6-cartesian-errors", s};
+  s += ", 3 notitle with lines dashtype 3 linewidth 1.5 linecolor rgb '#444444'\n";
+  return {"fig6-cartesian-errors", "errors {/:Italic e} = {/:Bold X}_d − {/:Bold X} [mm] (Fig. 6)", s, 1.15};
 }
+
+// The rows of a figure's panels as gnuplot variables: PT the top of the first row (under the
+// title and a line for the row titles), PB the bottom of the last, PG the gap, PH a row's height.
+std::string panel_rows(int rows, double gap_lines) {
+  return "PT = " + panels_top() + "-lh(1.8); PB = lh(4.4); PG = lh(" + gnuplot_number(gap_lines) + "); PH = (PT-PB-" +
+         std::to_string(rows - 1) + "*PG)/" + std::to_string(rows) + "\n";
+}
+
+std::string row_top(int row) { return "PT-" + std::to_string(row) + "*(PH+PG)"; }
+std::string row_bottom(int row) { return row_top(row) + "-PH"; }
 
 // Fig. 7: desired joint angles; the joint errors θ_d − θ over the whole run and in the settled window.
 Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) {
-  std::string s = blocks + settled_band(runs);
-  s += "set multiplot title " + title_of(runs, "desired joint angles and joint errors (paper Fig. 7)") + " font ',11'\n";
-  s += "set grid\nset key top right box opaque font ',8'\n";
-  s += panel(0.08, 0.97, 0.61, 0.91) + "set xlabel 'time t [s]'\nset ylabel 'desired angle theta_d [deg]'\nplot ";
+  std::string s = blocks + settled_band(runs, false);
+  s += "set multiplot title TITLE font BIG\n" + panel_rows(2, 4.4);
+  s += "set grid\nset autoscale xfix\nset key tmargin center horizontal maxrows 1 samplen 1.5 font SMALL\n" + time_tics(runs);
+  s += panel("cw(10)", "1-cw(2.5)", row_bottom(0), row_top(0)) + "unset xlabel\n";
+  s += "set ylabel 'θ_d [deg]'\n" + value_tics(runs, {kThetaD1, kThetaD2, kThetaD3}, "PH") + "plot ";
   for (int j = 0; j < 3; ++j) {
     s += std::string(j ? ", " : "") + "$run0" + using_column(kThetaD1 + j) + " title " +
-         gnuplot_string("theta" + std::to_string(j + 1) + "_d") + line(static_cast<std::size_t>(j));
+         gnuplot_string("θ_{" + std::to_string(j + 1) + ",d}") + line(static_cast<std::size_t>(j));
   }
   const char* dashes[] = {"1", "2", "3", "4", "5"};
   std::string errors;
   for (std::size_t i = 0; i < runs.size(); ++i) {
     for (int j = 0; j < 3; ++j) {
-      const std::string name = "joint " + std::to_string(j + 1) + (runs.size() > 1 ? ", " + runs[i].label : "");
+      const std::string joint = "joint " + std::to_string(j + 1);
+      const std::string name = runs.size() > 1 ? plain_text(joint + ", " + runs[i].label) : gnuplot_string(joint);
       errors += std::string(i || j ? ", " : "") + "$run" + std::to_string(i) + using_column(kJointError1 + j) +
-                " title " + gnuplot_string(name) + line(static_cast<std::size_t>(j), dashes[i % 5]);
+                " title " + name + line(static_cast<std::size_t>(j), dashes[i % 5]);
     }
   }
-  s += "\n" + panel(0.08, 0.50, 0.105, 0.46) + "set title 'whole run' font ',9'\n";
-  s += "set ylabel 'joint error theta_d - theta [deg]'\nplot " + errors + "\n";
-  s += panel(0.57, 0.97, 0.105, 0.46) + settled_panel(runs, errors, true);
-  return {"fig7-joint-angles", s};
+  s += "\n" + panel("cw(10)", "0.5-cw(1)", row_bottom(1), row_top(1)) + "set title 'whole run'\nset xlabel 'time {/:Italic t} [s]'\n";
+  // One run: the joints have the colours of the panel above, which names them.
+  s += runs.size() > 1 ? "set key inside top right box opaque font SMALL samplen 2\n" : "unset key\n";
+  s += time_tics(runs, "0.35") + value_tics(runs, {kJointError1, kJointError2, kJointError3}, "PH");
+  s += "set ylabel 'θ_d − θ [deg]'\nplot " + errors + "\n";
+  s += panel("0.5+cw(7)", "1-cw(2.5)", row_bottom(1), row_top(1)) + settled_panel(runs, errors, true, {kJointError1, kJointError2, kJointError3});
+  return {"fig7-joint-angles", "joint angles and errors (Fig. 7)", s, 0.95};
 }
 
 // Fig. 8: the joint torques, one row per joint: the whole run, and the settled window.
 Figure joint_torques(const std::vector<RunLog>& runs, const std::string& blocks) {
-  std::string s = blocks + settled_band(runs);
-  s += "set multiplot title " + title_of(runs, "joint torques (paper Fig. 8)") + " font ',11'\n";
-  s += "set grid\n" + key_for(runs);
-  const double top = 0.91, bottom = 0.105, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  std::string s = blocks;
+  s += "set multiplot title TITLE font BIG\n" + panel_rows(3, 1.1);
+  s += "set grid\nset autoscale xfix\n" + key_for(runs);
   for (int j = 0; j < 3; ++j) {
-    const double panel_top = top - j * (height + gap);
-    s += j == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
-    s += settled_band(runs) + panel(0.08, 0.52, panel_top - height, panel_top) +
-         (j == 0 ? "set title 'whole run' font ',9'\n" : "unset title\n");
-    s += "set ylabel " + gnuplot_string("tau" + std::to_string(j + 1) + " [N*m]") + "\nplot " + curves(runs, kTau1 + j) + "\n";
-    s += panel(0.58, 0.97, panel_top - height, panel_top) + settled_panel(runs, curves(runs, kTau1 + j), j == 0);
+    s += j == 2 ? "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\n" : "set format x ''\nunset xlabel\n";
+    s += settled_band(runs, false) + panel("cw(10)", "0.5-cw(1)", row_bottom(j), row_top(j)) +
+         (j == 0 ? "set title 'whole run'\n" : "unset title\n");
+    s += time_tics(runs, "0.35") + value_tics(runs, {kTau1 + j}, "PH");
+    s += "set ylabel " + gnuplot_string("τ_" + std::to_string(j + 1)) + "\nplot " + curves(runs, kTau1 + j) + "\n";
+    s += panel("0.5+cw(7)", "1-cw(2.5)", row_bottom(j), row_top(j)) + settled_panel(runs, curves(runs, kTau1 + j), j == 0, {kTau1 + j});
   }
-  return {"fig8-joint-torques", s};
+  return {"fig8-joint-torques", "joint torques τ [N·m] (Fig. 8)", s, 1.0};
 }
 
 // Fig. 9 (a wall or a hand): the wall's depth, the wall's and the hand's forces, and the wall's
@@ -256,40 +298,104 @@ Figure contact_figure(const std::vector<RunLog>& runs) {
     shown.push_back(i);
     append_data_block(s, "contact" + std::to_string(i), *runs[i].contact);
   }
-  s += "set multiplot title " + title_of(runs, "contact with the virtual wall") + " font ',11'\n";
-  s += "set grid\nset key top right box opaque font ',8'\n";
-  const char* labels[] = {"depth in the wall [mm]", "force [N]", "wall's work on the hand [mJ]"};
-  const double top = 0.91, bottom = 0.105, gap = 0.035, height = (top - bottom - 2 * gap) / 3;
+  s += "set multiplot title TITLE font BIG\n" + panel_rows(3, 1.1) + "PT = PT+lh(1.3); PH = (PT-PB-2*PG)/3\n";
+  s += "set grid\nset key top right box opaque font SMALL samplen 2\n" + time_tics(runs);
+  const char* labels[] = {"depth [mm]", "force [N]", "work [mJ]"};
   for (int p = 0; p < 3; ++p) {
-    const double panel_top = top - p * (height + gap);
-    s += p == 2 ? "set format x '%g'\nset xlabel 'time t [s]'\n" : "set format x ''\nunset xlabel\n";
-    s += panel(0.09, 0.97, panel_top - height, panel_top) + "set ylabel " + gnuplot_string(labels[p]) + "\nplot ";
+    s += p == 2 ? "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\n" : "set format x ''\nunset xlabel\n";
+    s += panel("cw(10)", "1-cw(2.5)", row_bottom(p), row_top(p)) + "set ylabel " + gnuplot_string(labels[p]) + "\n";
+    double low = INFINITY, high = -INFINITY;
+    for (const std::size_t i : shown) {
+      for (int c = p == 0 ? 1 : p == 1 ? 2 : 4; c <= (p == 0 ? 1 : p == 1 ? 3 : 4); ++c) {
+        for (const double v : runs[i].contact->columns[static_cast<std::size_t>(c)]) {
+          if (std::isfinite(v)) low = std::min(low, v), high = std::max(high, v);
+        }
+      }
+    }
+    s += fitted_tics("y", std::min(low, 0.0), high, "PH") + "plot ";
     for (std::size_t k = 0; k < shown.size(); ++k) {
       const std::size_t i = shown[k];
       const std::string block = "$contact" + std::to_string(i);
       const std::string who = runs.size() > 1 ? ", " + runs[i].label : "";
       if (k) s += ", ";
       if (p == 0) {
-        s += block + " using 1:2 title " + gnuplot_string("handle's depth" + who) + line(k);
+        s += block + " using 1:2 title " + plain_text("handle's depth in the wall" + who) + line(k);
       } else if (p == 1) {
-        s += block + " using 1:3 title " + gnuplot_string("wall" + who) + line(k) + ", " + block + " using 1:4 title " +
-             gnuplot_string("hand |F_h|" + who) + line(k, "2");
+        s += block + " using 1:3 title " + plain_text("wall" + who) + line(k) + ", " + block + " using 1:4 title " +
+             (who.empty() ? gnuplot_string("hand |{/:Italic F}_h|") : plain_text("hand |F_h|" + who)) + line(k, "2");
       } else {
-        s += block + " using 1:5 title " + gnuplot_string("integral of F_wall . v" + who) + line(k);
+        s += block + " using 1:5 title " + plain_text("wall's work on the hand" + who) + line(k);
       }
     }
     s += p == 0 ? ", 0 notitle with lines linewidth 1 linecolor rgb '#888888'\n" : "\n";
   }
-  return {"fig9-contact", s + "unset multiplot\n"};
+  return {"fig9-contact", "contact with the wall", s + "unset multiplot\n", 0.95};
 }
 
-// Legend names: the config's file stem, else the folder's name, else numbered.
+// Every leaf of a config as "path" -> its value as text ("controller.kp" -> "50", arrays whole).
+void flatten(const nlohmann::json& node, const std::string& path, std::map<std::string, std::string>& leaves) {
+  if (node.is_object()) {
+    for (const auto& [key, value] : node.items()) flatten(value, path.empty() ? key : path + "." + key, leaves);
+    return;
+  }
+  if (node.is_number_float()) {
+    leaves[path] = gnuplot_number(node.get<double>(), "%.10g");  // 1900, not 1900.0
+  } else {
+    leaves[path] = node.is_string() ? node.get<std::string>() : node.dump();
+  }
+}
+
+// The config settings in which runs differ (where they were written to excluded), in path order.
+std::vector<std::string> differing_settings(const std::vector<std::map<std::string, std::string>>& leaves) {
+  std::set<std::string> paths;
+  for (const auto& run : leaves) {
+    for (const auto& entry : run) paths.insert(entry.first);
+  }
+  std::vector<std::string> differing;
+  for (const std::string& path : paths) {
+    if (path.rfind("output.", 0) == 0 || path == "$schema" || path == "description") continue;
+    auto value = [&](const std::map<std::string, std::string>& run) {
+      const auto it = run.find(path);
+      return it == run.end() ? std::string("(not set)") : it->second;
+    };
+    if (std::any_of(leaves.begin(), leaves.end(), [&](const auto& run) { return value(run) != value(leaves.front()); })) {
+      differing.push_back(path);
+    }
+  }
+  return differing;
+}
+
+// Legend names, unique: what differs between the runs' configs ("controller.kp = 50", the --set
+// values), else the config's file stem (with the controller when those differ), else the
+// folder's name, else numbered.
 void make_labels_unique(std::vector<RunLog>& runs) {
   auto unique = [&] {
     std::map<std::string, int> count;
     for (const RunLog& run : runs) ++count[run.label];
     return std::all_of(count.begin(), count.end(), [](const auto& entry) { return entry.second == 1; });
   };
+  if (runs.size() < 2) return;
+  const bool configs = std::all_of(runs.begin(), runs.end(), [](const RunLog& run) { return run.config.is_object(); });
+  if (configs) {
+    std::vector<std::map<std::string, std::string>> leaves(runs.size());
+    for (std::size_t i = 0; i < runs.size(); ++i) flatten(runs[i].config, "", leaves[i]);
+    const std::vector<std::string> differing = differing_settings(leaves);
+    // A different config file often differs in many settings: its name says it better.
+    const bool one_file = std::all_of(runs.begin(), runs.end(), [&](const RunLog& run) { return run.config_name == runs.front().config_name; });
+    if (!differing.empty() && (one_file || differing.size() <= 2)) {
+      constexpr std::size_t kShown = 3;
+      for (std::size_t i = 0; i < runs.size(); ++i) {
+        std::string label;
+        for (std::size_t k = 0; k < std::min(kShown, differing.size()); ++k) {
+          const auto it = leaves[i].find(differing[k]);
+          label += (k ? ", " : "") + differing[k] + " = " + (it == leaves[i].end() ? "(not set)" : it->second);
+        }
+        if (differing.size() > kShown) label += ", +" + std::to_string(differing.size() - kShown) + " more";
+        runs[i].label = label;
+      }
+      if (unique()) return;
+    }
+  }
   // Runs under different controllers say which (the computed torque vs PD comparison).
   const bool controllers_differ = std::any_of(runs.begin(), runs.end(), [&](const RunLog& run) {
     return run.controller != runs.front().controller;
@@ -403,6 +509,7 @@ RunLog read_run_log(const fs::path& log_or_folder) {
     if (summary.contains("status") && summary["status"].is_string()) run.status = summary["status"].get<std::string>();
     const nlohmann::json controller = summary.value("/config/controller/type"_json_pointer, nlohmann::json());
     if (controller.is_string()) run.controller = controller.get<std::string>();
+    if (summary.contains("config") && summary["config"].is_object()) run.config = summary["config"];
   }
   run.label = fs::path(run.config_name).stem().string();
   return run;

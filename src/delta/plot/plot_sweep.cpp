@@ -1,6 +1,8 @@
 // A sweep's results.csv drawn (docs/plotting.md §3): a metric against one swept parameter (a line)
 // or two (a heat map with the values in the cells, or a coloured scatter when not a grid).
 #include <algorithm>
+#include <cctype>
+#include <map>
 #include <charconv>
 #include <cmath>
 #include <cstdio>
@@ -8,6 +10,7 @@
 #include <set>
 
 #include "delta/errors.hpp"
+#include "delta/io/schemas.hpp"
 #include "delta/plot/plot.hpp"
 
 namespace delta {
@@ -18,7 +21,72 @@ namespace {
 struct MetricDisplay {
   std::string label;
   double scale = 1;
+  bool typeset = true;  // our own text (enhanced markup); false: a column name from the file, drawn as it is
 };
+
+// A label for a title or an axis: typeset text of ours, or a name from a file drawn as it is.
+std::string label_text(const std::string& text, bool typeset) { return typeset ? gnuplot_string(text) : plain_text(text); }
+
+// "tau_max" -> "τ_{max}", "m_lp" -> "m_{lp}", "K_p" -> "K_p": a schema's symbol as enhanced text.
+std::string typeset_symbol(const std::string& symbol) {
+  static const std::pair<const char*, const char*> greek[] = {{"alpha", "α"}, {"tau", "τ"}, {"theta", "θ"}, {"phi", "φ"},
+                                                               {"omega", "ω"}, {"zeta", "ζ"}, {"mu", "μ"}};
+  std::string base = symbol, subscript;
+  if (const std::size_t underscore = symbol.find('_'); underscore != std::string::npos) {
+    base = symbol.substr(0, underscore), subscript = symbol.substr(underscore + 1);
+  }
+  for (const auto& [name, letter] : greek) {
+    if (base == name) base = letter;
+  }
+  if (subscript.empty()) return base;
+  return base + "_" + (subscript.size() == 1 ? subscript : "{" + subscript + "}");
+}
+
+// "N*m/rad" -> "N·m/rad", "m/s^2" stays (enhanced text draws s²).
+std::string typeset_unit(std::string unit) {
+  std::replace(unit.begin(), unit.end(), '*', '\x01');
+  std::string out;
+  for (const char c : unit) out += c == '\x01' ? std::string("·") : std::string(1, c);
+  return out;
+}
+
+// A swept parameter's axis label from the config schema's description ("m_lp, each of the six long
+// rods [kg]; default 0.03" -> "m_{lp} [kg]"): its symbol and its unit. Parameters the schema does
+// not describe are drawn by their path, as they are. `controller.kp[0]` is described by controller.kp.
+struct ParameterLabel {
+  std::string text;
+  bool typeset = false;
+};
+
+ParameterLabel parameter_label(const std::string& name) {
+  static const std::vector<std::pair<std::string, std::string>> keys = schema_keys(SchemaId::config);
+  const std::string path = name.substr(0, name.find('['));
+  const auto found = std::find_if(keys.begin(), keys.end(), [&](const auto& key) { return key.first == path; });
+  if (found == keys.end()) return {name, false};
+  const std::string& description = found->second;
+  std::string symbol;
+  // The symbol: the first word, when a comma, " (" or " [" follows it.
+  const std::size_t space = description.find(' '), comma = description.find(',');
+  std::size_t end = std::string::npos;
+  if (comma != std::string::npos && comma < space) end = comma;
+  if (space != std::string::npos && space < comma && space + 1 < description.size() &&
+      (description[space + 1] == '(' || description[space + 1] == '[')) end = space;
+  if (end != std::string::npos && end > 0 && end <= 10) symbol = description.substr(0, end);
+  for (const char c : symbol) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) symbol.clear();
+  }
+  std::string unit;
+  if (const std::size_t open = description.find('['); open != std::string::npos) {
+    const std::size_t close = description.find(']', open);
+    if (close != std::string::npos) unit = description.substr(open + 1, close - open - 1);
+  }
+  if (unit.rfind("docs/", 0) == 0) unit.clear();
+  std::string text = symbol.empty() ? path.substr(path.rfind('.') + 1) : typeset_symbol(symbol);
+  if (symbol.empty()) std::replace(text.begin(), text.end(), '_', ' ');
+  if (name.size() > path.size()) text += " " + name.substr(path.size());  // the index, [0]
+  if (!unit.empty()) text += " [" + typeset_unit(unit) + "]";
+  return {text, true};
+}
 
 // The tracking errors were `rms`, `max`, `settled_rms`, `settled_max` in results.csv files of
 // earlier versions; either name finds the column.
@@ -32,11 +100,13 @@ std::string tracking_alias(const std::string& metric) {
 
 MetricDisplay display_of(std::string metric) {
   if (metric == "rms_m" || metric == "max_m" || metric == "settled_rms_m" || metric == "settled_max_m") metric.resize(metric.size() - 2);
-  if (metric == "rms") return {"rms tracking error |X - X_d| [mm]", 1e3};
-  if (metric == "max") return {"max tracking error |X - X_d| [mm]", 1e3};
-  if (metric == "settled_rms") return {"settled rms tracking error [mm]", 1e3};
-  if (metric == "settled_max") return {"settled max tracking error [mm]", 1e3};
-  if (metric.rfind("max_abs_torque_Nm", 0) == 0) return {"max |tau" + metric.substr(17) + "| [N*m]", 1};
+  if (metric == "rms") return {"rms error [mm]", 1e3};
+  if (metric == "max") return {"max error [mm]", 1e3};
+  if (metric == "settled_rms") return {"settled rms error [mm]", 1e3};
+  if (metric == "settled_max") return {"settled max error [mm]", 1e3};
+  if (metric.rfind("max_abs_torque_Nm", 0) == 0 && metric.size() == 18 && metric[17] >= '1' && metric[17] <= '3') {
+    return {"max |τ_" + metric.substr(17) + "| [N·m]", 1};
+  }
   if (metric == "wall_time_s") return {"wall time per run [s]", 1};
   if (metric == "energy_generated_J") return {"energy the device generated over the contact [mJ]", 1e3};
   if (metric == "peak_penetration_m") return {"deepest into the wall [mm]", 1e3};
@@ -47,7 +117,9 @@ MetricDisplay display_of(std::string metric) {
   if (metric == "oscillation_decay_per_s") return {"decay rate of the oscillation late in the hold [1/s]", 1};
   if (metric == "stability_limit_N_per_m") return {"stiffness limit of the linearised contact [N/m]", 1};
   if (metric == "bounces") return {"rebounds into the wall", 1};
-  return {metric, 1};
+  if (metric.rfind("felt_mass_kg_", 0) == 0 && metric.size() == 14) return {"felt mass along " + metric.substr(13) + " [kg]", 1};
+  if (metric.rfind("felt_friction_N_", 0) == 0 && metric.size() == 17) return {"felt friction along " + metric.substr(16) + " [N]", 1};
+  return {metric, 1, false};
 }
 
 std::optional<double> parse_number(const std::string& text) {
@@ -207,9 +279,10 @@ std::string log_tics(const char* which, const std::vector<double>& values) {
 }
 
 std::string axis_settings(const Axis& axis, const char* which, bool logarithmic) {
-  std::string s = std::string("set ") + which + "label " + gnuplot_string(axis.name) + "\n";
+  const ParameterLabel label = parameter_label(axis.name);
+  std::string s = std::string("set ") + which + "label " + label_text(label.text, label.typeset) + "\n";
   if (!axis.numeric) {
-    s += std::string("set ") + which + "tics " + axis.tics() + "\n";
+    s += std::string("set ") + which + "tics noenhanced " + axis.tics() + "\n";
     s += std::string("set ") + which + "range [-0.5:" + gnuplot_number(static_cast<double>(axis.categories.size()) - 0.5) + "]\n";
   } else if (logarithmic) {
     s += log_tics(which, axis.positions);
@@ -217,74 +290,154 @@ std::string axis_settings(const Axis& axis, const char* which, bool logarithmic)
   return s;
 }
 
-Figure line_figure(const SweepTable& table, const Axis& x, const SweepPlotOptions& options,
-                   const MetricDisplay& display, const std::string& title) {
-  const bool repeated = x.levels().size() < table.outcomes.size();  // other parameters vary too
-  std::string s = points_block("ok", x, table, Outcome::ok) + points_block("failed", x, table, Outcome::failed) +
-                  points_block("unfinished", x, table, Outcome::not_finished);
+// "K_d = 5" for a curve of --by, the value as it is when it is not a number.
+std::string level_title(const Axis& axis, double level) {
+  const ParameterLabel label = parameter_label(axis.name);
+  const std::string symbol = label.text.substr(0, label.text.find(" ["));
+  const std::string unit = label.text.size() > symbol.size() ? label.text.substr(symbol.size() + 2, label.text.size() - symbol.size() - 3) : "";
+  if (!axis.numeric) return plain_text(axis.name + " = " + axis.categories[static_cast<std::size_t>(level)]);
+  (void)unit;  // the key's title names the parameter and its unit
+  return gnuplot_string(gnuplot_number(level, "%.4g"));
+}
+
+Figure line_figure(const SweepTable& table, const Axis& x, const Axis* by, const SweepPlotOptions& options,
+                   const MetricDisplay& display) {
+  // Rows per curve: one curve, or one per level of --by.
+  const std::vector<double> levels = by ? by->levels() : std::vector<double>{0};
+  std::size_t distinct = 0;  // distinct (x, by) pairs: fewer than the runs when other parameters vary too
+  {
+    std::set<std::pair<double, double>> pairs;
+    for (std::size_t r = 0; r < table.outcomes.size(); ++r) pairs.insert({x.positions[r], by ? by->positions[r] : 0});
+    distinct = pairs.size();
+  }
+  const bool repeated = distinct < table.outcomes.size();
+  std::string s;
+  for (std::size_t k = 0; k < levels.size(); ++k) {
+    // This curve's ok runs (failed and unfinished runs are marked below, once).
+    SweepTable ok_only = table;
+    for (std::size_t r = 0; r < table.outcomes.size(); ++r) {
+      if (by && by->positions[r] != levels[k]) ok_only.outcomes[r] = Outcome::failed;
+    }
+    s += points_block("ok" + std::to_string(k), x, ok_only, Outcome::ok);
+  }
+  s += points_block("failed", x, table, Outcome::failed) + points_block("unfinished", x, table, Outcome::not_finished);
   s += corner_note({counts_note(table), repeated ? "other swept parameters vary: points, not a line" : ""});
-  s += "set title " + gnuplot_string(title + ": " + display.label + " against " + x.name) + "\n";
+  s += "set title TITLE font BIG\n";
   s += axis_settings(x, "x", options.log_x && x.numeric);
-  s += "set ylabel " + gnuplot_string(display.label) + "\nset grid\nset key top right box opaque\n";
-  if (options.log_y) s += log_tics("y", table.metric);
+  s += "set ylabel " + label_text(display.label, display.typeset) + "\nset grid\n";
+  if (by) {
+    const ParameterLabel label = parameter_label(by->name);
+    s += "set key top right box opaque font SMALL samplen 2 title " + label_text(label.text, label.typeset) + "\n";
+  } else {
+    s += "set key top right box opaque font SMALL samplen 2\n";
+  }
+  if (options.log_y) {
+    s += log_tics("y", table.metric);
+  } else {
+    double low = INFINITY, high = -INFINITY;
+    for (const double v : table.metric) {
+      if (std::isfinite(v)) low = std::min(low, v), high = std::max(high, v);
+    }
+    s += fitted_tics("y", low, high, "0.6");
+  }
   s += "set y2range [0:1]\nunset y2tics\nset autoscale fix\nset offsets graph 0.04, graph 0.04, graph 0.1, graph 0.1\n";
-  s += "plot $ok using 1:2 title 'ok' with " + std::string(repeated ? "points" : "linespoints") +
-       " pointtype 7 pointsize 1.2 linewidth 2 linecolor rgb '#0072b2'";
+  s += "plot ";
+  for (std::size_t k = 0; k < levels.size(); ++k) {
+    const std::string title = by ? level_title(*by, levels[k]) : "'ok'";
+    s += std::string(k ? ", \\\n  " : "") + "$ok" + std::to_string(k) + " using 1:2 title " + title + " with " +
+         (repeated ? "points" : "linespoints") + " pointtype " + std::to_string(by ? 5 + 2 * static_cast<int>(k % 4) : 7) +
+         " pointsize 1.1 linewidth 1.5 linecolor rgb " + series_colour(k);
+  }
   s += marks(table, false);
-  return {"sweep-" + options.metric, s + "\n"};
+  return {"sweep-" + options.metric, "parameter sweep, " + std::to_string(table.outcomes.size()) + " runs", s + "\n", 0.75};
+}
+
+// A heat map's cell edges along one axis: halfway between neighbouring levels (geometrically on a
+// logarithmic axis), the end cells as wide as their neighbours; categories at 0, 1, 2 ...
+std::vector<double> cell_edges(const std::vector<double>& levels, bool logarithmic) {
+  const std::size_t n = levels.size();
+  auto middle = [&](double a, double b) { return logarithmic ? std::sqrt(a * b) : 0.5 * (a + b); };
+  std::vector<double> edges(n + 1);
+  for (std::size_t i = 1; i < n; ++i) edges[i] = middle(levels[i - 1], levels[i]);
+  if (n == 1) {
+    edges[0] = logarithmic ? levels[0] / 1.5 : levels[0] - 0.5 * std::max(1e-12, std::abs(levels[0]) * 0.2);
+    edges[1] = logarithmic ? levels[0] * 1.5 : 2 * levels[0] - edges[0];
+    return edges;
+  }
+  edges[0] = logarithmic ? levels[0] * levels[0] / edges[1] : 2 * levels[0] - edges[1];
+  edges[n] = logarithmic ? levels[n - 1] * levels[n - 1] / edges[n - 1] : 2 * levels[n - 1] - edges[n - 1];
+  return edges;
 }
 
 Figure heat_map(const SweepTable& table, const Axis& x, const Axis& y, const SweepPlotOptions& options,
-                const MetricDisplay& display, const std::string& title) {
+                const MetricDisplay& display) {
   const std::vector<double> xs = x.levels(), ys = y.levels();
+  const bool log_x = options.log_x && x.numeric && xs.front() > 0, log_y = options.log_y && y.numeric && ys.front() > 0;
+  const bool log_c = options.log_c && std::all_of(table.metric.begin(), table.metric.end(), [](double v) { return std::isnan(v) || v > 0; });
+  const std::vector<double> x_edges = cell_edges(xs, log_x), y_edges = cell_edges(ys, log_y);
   auto index = [](const std::vector<double>& levels, double v) {
-    return static_cast<double>(std::lower_bound(levels.begin(), levels.end(), v) - levels.begin());
+    return static_cast<std::size_t>(std::lower_bound(levels.begin(), levels.end(), v) - levels.begin());
   };
-  // Cells by index (so uneven or logarithmic steps still make square cells), labelled with the value.
-  std::string cells = "$cells << EOD\n", labels = "$labels << EOD\n";
+  // Cells at their values (a real axis; categories at 0, 1, 2 ...), each labelled with its value;
+  // runs without a value in grey.
+  std::string cells = "$cells << EOD\n", empty = "$empty << EOD\n", labels = "$labels << EOD\n";
   for (std::size_t r = 0; r < table.outcomes.size(); ++r) {
-    const std::string at = gnuplot_number(index(xs, x.positions[r])) + " " + gnuplot_number(index(ys, y.positions[r]));
+    const std::size_t i = index(xs, x.positions[r]), j = index(ys, y.positions[r]);
+    const std::string at = gnuplot_number(x.positions[r], "%.10g") + " " + gnuplot_number(y.positions[r], "%.10g");
+    const std::string box = at + " " + gnuplot_number(x_edges[i], "%.10g") + " " + gnuplot_number(x_edges[i + 1], "%.10g") + " " +
+                            gnuplot_number(y_edges[j], "%.10g") + " " + gnuplot_number(y_edges[j + 1], "%.10g");
     const double v = table.metric[r];
-    cells += at + " " + (std::isnan(v) ? "NaN" : gnuplot_number(v, "%.10g")) + "\n";
+    (std::isnan(v) ? empty : cells) += box + (std::isnan(v) ? std::string() : " " + gnuplot_number(v, "%.10g")) + "\n";
     const std::string text = table.outcomes[r] == Outcome::failed ? "failed"
                              : table.outcomes[r] == Outcome::not_finished ? "not run"
-                             : std::isnan(v) ? "n/a" : gnuplot_number(v, "%.3g");
+                             : std::isnan(v) ? "n/a" : gnuplot_number(v, "%.2g");
     labels += at + " \"" + text + "\"\n";  // a quoted field of a data block is one column
   }
-  std::string s = cells + "EOD\n" + labels + "EOD\n";
-  s += corner_note({counts_note(table), options.log_x || options.log_y ? "--log does not apply to a heat map" : ""});
-  s += "set title " + gnuplot_string(title + ": " + display.label) + "\n";
-  auto tics = [&](const Axis& axis, const std::vector<double>& levels) {
-    std::string t = "(";
-    for (std::size_t i = 0; i < levels.size(); ++i) {
-      const std::string name = axis.numeric ? gnuplot_number(levels[i], "%.4g") : axis.categories[static_cast<std::size_t>(levels[i])];
-      t += std::string(i ? ", " : "") + gnuplot_string(name) + " " + std::to_string(i);
+  std::string s = cells + "EOD\n" + empty + "0 0 0 0 0 0\nEOD\n" + labels + "EOD\n";
+  s += corner_note({counts_note(table), options.log_c && !log_c ? "--log c needs positive values: linear colours" : ""});
+  s += "set title TITLE font BIG\n";
+  for (const auto& [axis, which, levels, logarithmic] :
+       {std::make_tuple(&x, "x", &xs, log_x), std::make_tuple(&y, "y", &ys, log_y)}) {
+    const ParameterLabel label = parameter_label(axis->name);
+    s += std::string("set ") + which + "label " + label_text(label.text, label.typeset) + "\n";
+    if (!axis->numeric) {
+      s += std::string("set ") + which + "tics noenhanced " + axis->tics() + "\n";
+    } else if (logarithmic) {
+      s += std::string("set logscale ") + which + "\n";
     }
-    return t + ")";
-  };
-  s += "set xlabel " + gnuplot_string(x.name) + "\nset ylabel " + gnuplot_string(y.name) + "\n";
-  s += "set xtics " + tics(x, xs) + "\nset ytics " + tics(y, ys) + "\n";
-  s += "set xrange [-0.5:" + gnuplot_number(static_cast<double>(xs.size()) - 0.5) + "]\n";
-  s += "set yrange [-0.5:" + gnuplot_number(static_cast<double>(ys.size()) - 0.5) + "]\n";
-  s += "set cblabel " + gnuplot_string(display.label) + "\nset palette defined (0 '#fff7ec', 0.5 '#fdbb84', 1 '#e34a33')\n";
+    std::string tics = "(";  // a tic at every level when there are few, else gnuplot's
+    for (std::size_t i = 0; i < levels->size(); ++i) tics += std::string(i ? ", " : "") + gnuplot_number((*levels)[i], "%.10g");
+    if (axis->numeric && levels->size() <= 8) s += std::string("set ") + which + "tics " + tics + ")\n";
+    if (std::string(which) == "x" && levels->size() > 4) s += "set xtics rotate by 45 right\n";
+  }
+  s += "set xrange [" + gnuplot_number(x_edges.front(), "%.10g") + ":" + gnuplot_number(x_edges.back(), "%.10g") + "]\n";
+  s += "set yrange [" + gnuplot_number(y_edges.front(), "%.10g") + ":" + gnuplot_number(y_edges.back(), "%.10g") + "]\n";
+  s += "set cblabel " + label_text(display.label, display.typeset) + "\nset palette defined (0 '#fff7ec', 0.5 '#fdbb84', 1 '#e34a33')\n";
+  if (log_c) s += log_tics("cb", table.metric) + "set format cb '%g'\n";
+  // The values in the cells, in a font that fits a cell's width (5 characters).
+  s += "CELLFONT = sprintf(',%g', (0.85*FS < 0.45*W/" + std::to_string(xs.size()) + "/(4*0.6) ? 0.85*FS : 0.45*W/" +
+       std::to_string(xs.size()) + "/(4*0.6)))\n";
   s += "set tics out nomirror\nunset key\n";
-  s += "plot $cells using 1:2:3 with image, \\\n  $labels using 1:2:3 with labels font ',10' textcolor rgb '#000000'\n";
-  return {"sweep-" + options.metric, s};
+  s += "plot $cells using 1:2:3:4:5:6:7 with boxxyerror fillstyle solid 1.0 noborder linecolor palette, \\\n"
+       "  $empty using 1:2:3:4:5:6 with boxxyerror fillstyle solid 1.0 noborder linecolor rgb '#dddddd', \\\n"
+       "  $labels using 1:2:3 with labels font CELLFONT textcolor rgb '#000000'\n";
+  return {"sweep-" + options.metric, "parameter sweep, " + std::to_string(table.outcomes.size()) + " runs", s, 0.8};
 }
 
 Figure scatter(const SweepTable& table, const Axis& x, const Axis& y, const SweepPlotOptions& options,
-               const MetricDisplay& display, const std::string& title) {
+               const MetricDisplay& display) {
   std::string s = points_block("ok", x, table, Outcome::ok, &y) + points_block("failed", x, table, Outcome::failed, &y) +
                   points_block("unfinished", x, table, Outcome::not_finished, &y);
   s += corner_note({counts_note(table), "not a grid: each run a point, coloured by its value"});
-  s += "set title " + gnuplot_string(title + ": " + display.label) + "\n";
+  s += "set title TITLE font BIG\n";
   s += axis_settings(x, "x", options.log_x && x.numeric) + axis_settings(y, "y", options.log_y && y.numeric);
-  s += "set cblabel " + gnuplot_string(display.label) + "\nset palette defined (0 '#fdd49e', 0.5 '#fc8d59', 1 '#7f0000')\n";
+  s += "set cblabel " + label_text(display.label, display.typeset) + "\nset palette defined (0 '#fdd49e', 0.5 '#fc8d59', 1 '#7f0000')\n";
+  if (options.log_c) s += log_tics("cb", table.metric) + "set format cb '%g'\n";
   s += "set grid\nset offsets graph 0.03, graph 0.03, graph 0.03, graph 0.03\n";
-  s += table.failed || table.not_finished ? "set key top left box opaque\n" : "unset key\n";
+  s += table.failed || table.not_finished ? "set key top left box opaque font SMALL\n" : "unset key\n";
   s += "plot $ok using 1:2:3 title 'ok' with points pointtype 7 pointsize 1.3 palette";
   s += marks(table, true);
-  return {"sweep-" + options.metric, s + "\n"};
+  return {"sweep-" + options.metric, "parameter sweep, " + std::to_string(table.outcomes.size()) + " runs", s + "\n", 0.8};
 }
 
 // True when every (x, y) pair occurs exactly once and all combinations are there.
@@ -320,13 +473,23 @@ std::vector<Figure> sweep_figures(const CsvRecords& results, const SweepPlotOpti
   }
   const std::string x_name = options.x.empty() ? table.parameters[0] : options.x;
   std::string y_name = options.y;
-  if (options.x.empty() && y_name.empty() && table.parameters.size() == 2) y_name = table.parameters[1];
+  if (options.x.empty() && y_name.empty() && options.by.empty() && table.parameters.size() == 2) y_name = table.parameters[1];
   const Axis x = axis_of(results, column_of(x_name, "--x"));
-  const std::string title = std::filesystem::path(results.source).parent_path().filename().string() + "/results.csv";
-  if (y_name.empty()) return {line_figure(table, x, options, display, title)};
+  if (!options.by.empty()) {
+    if (!y_name.empty()) throw InputError("--by " + options.by + ": draws curves against --x; it does not go with --y");
+    if (options.by == x_name) throw InputError("--by " + options.by + ": is also --x; choose two different parameters");
+    const Axis by = axis_of(results, column_of(options.by, "--by"));
+    constexpr std::size_t kMaxCurves = 12;
+    if (by.levels().size() > kMaxCurves) {
+      throw InputError("--by " + options.by + ": has " + std::to_string(by.levels().size()) + " values; at most " +
+                       std::to_string(kMaxCurves) + " curves are drawn (use a heat map: --y " + options.by + ")");
+    }
+    return {line_figure(table, x, &by, options, display)};
+  }
+  if (y_name.empty()) return {line_figure(table, x, nullptr, options, display)};
   const Axis y = axis_of(results, column_of(y_name, "--y"));
   if (y_name == x_name) throw InputError("--y " + y_name + ": is also --x; choose two different parameters");
-  return {is_grid(x, y) ? heat_map(table, x, y, options, display, title) : scatter(table, x, y, options, display, title)};
+  return {is_grid(x, y) ? heat_map(table, x, y, options, display) : scatter(table, x, y, options, display)};
 }
 
 }  // namespace delta

@@ -46,8 +46,11 @@ std::vector<Figure> transparency_figures(const CsvRecords& table) {
     rows[{index, compensated}].push_back(r);
   }
   const std::size_t panels = directions.size();
-  std::string s = "set multiplot layout 2," + std::to_string(panels) + " columnsfirst title " +
-                  gnuplot_string("Felt impedance Z = F/v at the handle, against the rendered environment's") + "\n";
+  // One row per direction: the magnitude on the left, the phase on the right; the key at the foot.
+  std::string s = "set multiplot layout " + std::to_string(panels) + ",2 rowsfirst title TITLE font BIG margins cw(10),1-cw(2)," +
+                  "lh(5)," + panels_top() + "-lh(1.3) spacing cw(13),lh(2.2)\n";
+  s += text_key({{"'● felt'", series_colour(0)}, {"'■ uncompensated'", series_colour(1)}, {"'- - rendered'", "'#000000'"}}, "lh(0.8)");
+  s += "unset key\n";
   s += "set logscale x\nset grid xtics mxtics ytics lc rgb '#dddddd'\nset tics out nomirror\nset mxtics 10\n";
   s += "set format x '%g'\n";
   double low = INFINITY, high = -INFINITY;
@@ -83,10 +86,10 @@ std::vector<Figure> transparency_figures(const CsvRecords& table) {
     if (!rendered) names[2].clear();  // free space: nothing rendered to draw
     for (int half = 0; half < 2; ++half) {
       const char* using_columns = half == 0 ? "1:2" : "1:3";
-      s += "set title " + gnuplot_string(half == 0 ? direction_text(directions[p]) : "") + "\n";
-      s += half == 0 ? "set ylabel '|Z| [dB re 1 N·s/m]'\nunset xlabel\nset yrange [*:*]\nset ytics autofreq\n"
-                     : "set ylabel 'phase of Z [deg]'\nset xlabel 'frequency [Hz]'\nset yrange [-180:180]\nset ytics 90\n";
-      s += p == 0 && half == 1 ? "set key bottom left box opaque samplen 2 font ',9'\n" : "unset key\n";
+      s += "set title " + gnuplot_string(direction_text(directions[p])) + " font SMALL\n";
+      s += half == 0 ? "set ylabel '|{/:Italic Z}| [dB]'\nset yrange [*:*]\nset ytics autofreq\n"
+                     : "set ylabel 'phase [deg]'\nset yrange [-180:180]\nset ytics 90\n";
+      s += p + 1 == panels ? "set xlabel 'frequency [Hz]'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n";
       std::string plot = "plot ";
       std::string comma;
       if (!names[0].empty()) {
@@ -103,7 +106,8 @@ std::vector<Figure> transparency_figures(const CsvRecords& table) {
     }
   }
   s += "unset multiplot\n";
-  return {{"transparency-bode", s}};
+  return {{"transparency-bode", "felt impedance {/:Italic Z} = {/:Italic F}/{/:Italic v}, dB re 1 N·s/m", s,
+           0.3 + 0.4 * static_cast<double>(panels)}};
 }
 
 }  // namespace delta

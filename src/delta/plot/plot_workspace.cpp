@@ -27,10 +27,10 @@ struct Quantity {
 };
 
 constexpr Quantity kQuantities[] = {
-    {"isotropic_force_with_gravity_N", "force held in every direction, gravity included [N]", 1, false},
-    {"jacobian_condition", "condition number of J", 1, true},
-    {"apparent_mass_min_kg", "lightest apparent mass at the handle [g]", 1e3, false},
-    {"apparent_mass_max_kg", "heaviest apparent mass at the handle [g]", 1e3, false},
+    {"isotropic_force_with_gravity_N", "force held, all directions [N]", 1, false},
+    {"jacobian_condition", "condition of {/:Italic J}", 1, true},
+    {"apparent_mass_min_kg", "lightest apparent mass [g]", 1e3, false},
+    {"apparent_mass_max_kg", "heaviest apparent mass [g]", 1e3, false},
 };
 
 }  // namespace
@@ -73,13 +73,14 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
     if (csv_number(map, r, axis_column[normal]) == plane) rows.push_back(r);
   }
   const bool held = levels[normal].size() == 1;
-  const std::string where = std::string(axes[normal]) + " = " + gnuplot_number(plane * 1e3, "%.4g") + " mm" +
-                            (held ? "" : " (the middle of the grid; delta-sim workspace --slice " + std::string(axes[normal]) +
-                                             "=VALUE for another plane)");
-  std::string s = "set multiplot layout 2,2 title " + gnuplot_string("Workspace map, the plane " + where) + ".\"\\n\".'" +
-                  "white: out of reach or singular; colours clipped to the 2nd-98th percentile'\n";
-  s += "set size ratio -1\nset tics out nomirror\nunset key\nset xtics 100\nset ytics 100\nset mxtics 2\nset mytics 2\n";
-  s += "set xlabel " + gnuplot_string(std::string(axes[u]) + " [mm]") + "\nset ylabel " + gnuplot_string(std::string(axes[v]) + " [mm]") + "\n";
+  const std::string where = std::string(axes[normal]) + " = " + gnuplot_number(plane * 1e3, "%.4g") + " mm";
+  const std::string hint = held ? "" : "the middle of the grid (workspace --slice " + std::string(axes[normal]) + "=VALUE for another plane)";
+  std::string s = corner_note({hint, "white: out of reach or singular; colours clipped to the 2nd-98th percentile"});
+  s += "set multiplot layout 2,2 title TITLE font BIG margins cw(9),1-cw(6),lh(4.5)," + panels_top() + "-lh(0.8) spacing cw(17),lh(3.4)\n";
+  s += "set size ratio -1\nset tics out nomirror\nunset key\n";
+  s += fitted_tics("x", levels[u].front() * 1e3, levels[u].back() * 1e3, "0.3", 4) +
+       fitted_tics("y", levels[v].front() * 1e3, levels[v].back() * 1e3, "0.3");
+  s += "set xlabel " + gnuplot_string("{/:Italic " + std::string(axes[u]) + "} [mm]") + "\nset ylabel " + gnuplot_string("{/:Italic " + std::string(axes[v]) + "} [mm]") + "\n";
   s += "set palette defined (0 '#440154', 0.35 '#31688e', 0.65 '#35b779', 1 '#fde725')\n";
   const double step_u = levels[u].size() > 1 ? (levels[u][1] - levels[u][0]) * 1e3 : 1;
   const double step_v = levels[v].size() > 1 ? (levels[v][1] - levels[v][0]) * 1e3 : 1;
@@ -99,7 +100,10 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
               (std::isfinite(value) ? gnuplot_number(value, "%.10g") : "NaN") + "\n";
     }
     s += data + "EOD\n";
-    s += "set title " + gnuplot_string(q.label) + "\n";
+    s += "set title " + gnuplot_string(q.label) + " font SMALL\n";
+    // Axis labels on the outer panels only: the left column and the bottom row.
+    s += block % 2 == 0 ? "set ylabel " + gnuplot_string("{/:Italic " + std::string(axes[v]) + "} [mm]") + "\n" : "unset ylabel\n";
+    s += block >= 2 ? "set xlabel " + gnuplot_string("{/:Italic " + std::string(axes[u]) + "} [mm]") + "\n" : "unset xlabel\n";
     s += q.log ? "set logscale cb\nset cbtics (1, 1.5, 2, 3, 5, 7, 10, 20, 50, 100, 1000)\n" : "unset logscale cb\nset cbtics autofreq\n";
     if (finite.empty()) {
       s += "set cbrange [0:1]\nset label 9 'nothing reachable in this plane' at graph 0.5, graph 0.5 center front\n";
@@ -107,12 +111,13 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
       double low = quantile(finite, 0.02), high = quantile(finite, 0.98);
       if (!(high > low)) high = low + (low == 0 ? 1 : std::abs(low) * 0.01);
       s += "unset label 9\nset cbrange [" + gnuplot_number(low) + ":" + gnuplot_number(high) + "]\n";
+      if (!q.log) s += fitted_tics("cb", low, high, "0.3");
     }
     s += "plot $w" + std::to_string(block) + " using 1:2:3 with image\n";
     ++block;
   }
   s += "unset multiplot\n";
-  return {{"workspace-" + std::string(axes[normal]) + "-slice", s}};
+  return {{"workspace-" + std::string(axes[normal]) + "-slice", "workspace, the plane " + where, s, 1.05}};
 }
 
 }  // namespace delta
