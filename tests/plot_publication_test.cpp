@@ -163,8 +163,8 @@ TEST(PublicationRuns, OverlayLegendsNameTheSettingsThatDiffer) {
   ASSERT_EQ(run("run " + kPaper + " --set duration=0.3 --set controller.kp=2500 --out " + (dir / "b").string() + " -q", dir).exit_code, 0);
   const std::vector<Figure> figures = run_figures({read_run_log(dir / "a"), read_run_log(dir / "b")});
   const std::string& fig6 = figures[2].commands;
-  EXPECT_NE(fig6.find("title 'controller.kp = 1900' noenhanced"), std::string::npos) << fig6.substr(fig6.find("plot"), 600);
-  EXPECT_NE(fig6.find("title 'controller.kp = 2500' noenhanced"), std::string::npos);
+  EXPECT_NE(fig6.find("'controller.kp = 1900' noenhanced"), std::string::npos) << fig6.substr(fig6.find("plot"), 600);
+  EXPECT_NE(fig6.find("'controller.kp = 2500' noenhanced"), std::string::npos);
   EXPECT_EQ(fig6.find("paper.json"), std::string::npos) << "no file names in the figure";
   for (const Figure& figure : figures) EXPECT_EQ(figure.title.find(".json"), std::string::npos) << figure.title;
 }

@@ -270,7 +270,8 @@ Figure split_figure(const Json& report, const std::string& title) {
   const double pad = 0.12 * (high - low);
   std::string s;
   s += "set title TITLE font BIG\n";
-  s += "set xrange [-0.5:3.2]\nset yrange [" + gnuplot_number(low - pad) + ":" + gnuplot_number(high + pad) + "]\n";
+  s += "set xrange [-0.5:3.4]\nset yrange [" + gnuplot_number(low - pad) + ":" + gnuplot_number(high + pad) + "]\n";
+  s += fitted_tics("y", low - pad, high + pad, "0.6");
   s += "set xtics (";
   for (int i = 0; i < 3; ++i) s += std::string(i ? ", " : "") + gnuplot_string(names[i]) + " " + std::to_string(i);
   s += ")\nset ylabel 'fraction at the arm'\nset grid ytics\n";
@@ -287,7 +288,7 @@ Figure split_figure(const Json& report, const std::string& title) {
   if (!rows.empty()) {
     s += ", \\\n  $split using 1:2:3:4 title 'estimate' with yerrorbars pointtype 7 pointsize 1.3 linewidth 2 linecolor rgb '#000000'";
   }
-  return {"identify-split", "long-rod mass split α", s + "\n", 0.75};
+  return {"identify-split", "long-rod mass split α", s + "\n", 1.0};
 }
 
 }  // namespace

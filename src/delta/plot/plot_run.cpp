@@ -109,7 +109,10 @@ std::string settled_band(const std::vector<RunLog>& runs, bool labelled = true) 
   const std::string t = gnuplot_number(runs.front().settle_time_s);
   const std::string band = "set object 1 rect from first " + t + ", graph 0 to graph 1, graph 1 behind fillcolor rgb '#ececec' "
                            "fillstyle solid 1.0 noborder\n";
-  if (!labelled) return band + "unset label 1\n";
+  double last = 0;
+  for (const RunLog& run : runs) last = std::max(last, run.last_t_s);
+  // The label only where the band is wide enough to hold it.
+  if (!labelled || last - runs.front().settle_time_s < 0.35 * last) return band + "unset label 1\n";
   return band + "set label 1 " + gnuplot_string("settled, {/:Italic t} ≥ " + t + " s") + " at first " + t +
          ", graph 1 offset 0.5,-0.8 font NOTE textcolor rgb '#555555'\n";
 }
@@ -147,13 +150,8 @@ const char* kDesiredStyle = " with lines linewidth 1.5 dashtype 2 linecolor rgb 
 
 std::string using_column(int column) { return " using 1:" + std::to_string(column); }
 
-// "actual x" for one run; "actual x, paper-pd (failed)" among several.
-std::string actual(const std::vector<RunLog>& runs, std::size_t i, const std::string& what) {
-  const RunLog& run = runs[i];
-  std::string name = runs.size() > 1 ? run.label : "actual" + what;
-  if (!run.status.empty() && run.status != "ok") name += " (" + run.status + ")";
-  return name;
-}
+// " (failed)" for a run that did not end ok, as its summary says; nothing otherwise.
+std::string status_suffix(const RunLog& run) { return run.status.empty() || run.status == "ok" ? "" : " (" + run.status + ")"; }
 
 // One curve per run of a column (the legend naming the runs only when there are several).
 std::string curves(const std::vector<RunLog>& runs, int column) {
@@ -165,8 +163,39 @@ std::string curves(const std::vector<RunLog>& runs, int column) {
   return s;
 }
 
-std::string key_for(const std::vector<RunLog>& runs) {
-  return runs.size() > 1 ? "set key inside top right box opaque font SMALL samplen 2\n" : "unset key\n";
+// Several runs: their names in their colours, in rows under the title (`top` the first row's
+// centre), so no key box covers a panel; one run: nothing.
+// Names per row of the runs' key: two when they are short enough to sit side by side in a column.
+std::size_t runs_per_row(const std::vector<RunLog>& runs) {
+  const bool short_names = std::all_of(runs.begin(), runs.end(), [](const RunLog& run) { return run.label.size() <= 18; });
+  return short_names ? 2 : 1;
+}
+
+std::string runs_key(const std::vector<RunLog>& runs, const std::string& top) {
+  if (runs.size() < 2) return {};
+  std::vector<std::pair<std::string, std::string>> entries;
+  for (std::size_t i = 0; i < runs.size(); ++i) entries.push_back({plain_text(runs[i].label + status_suffix(runs[i])), series_colour(i)});
+  return text_key(entries, top, runs_per_row(runs));
+}
+
+// The lines the runs' key takes under the title (0 for one run).
+double runs_key_lines(const std::vector<RunLog>& runs) {
+  return runs.size() < 2 ? 0.0 : 1.1 * text_key_rows(runs.size(), runs_per_row(runs)) + 0.2;
+}
+
+const char* kRunsKeyTop = "1-lh(TL*2+0.7)";
+
+// A single plot under the runs' key: its top edge below the key (nothing for one run).
+std::string below_runs_key(const std::vector<RunLog>& runs) {
+  if (runs.size() < 2) return {};
+  // The title goes to the top of the image (a single plot's title sits on the plot), the key under it.
+  return "unset title\nset label 998 TITLE at screen 0.5, screen 1-lh(TL*1.1) center font BIG\nset tmargin at screen " + panels_top() +
+         "-lh(" + gnuplot_number(runs_key_lines(runs)) + ")\n" + runs_key(runs, kRunsKeyTop);
+}
+
+// A curve's key entry: its name for one run; none for several (their colours are named above).
+std::string curve_title(const std::vector<RunLog>& runs, const std::string& name) {
+  return runs.size() > 1 ? " notitle" : " title " + gnuplot_string(name + status_suffix(runs.front()));
 }
 
 // Fig. 4: x against time, desired and actual [mm].
@@ -174,12 +203,12 @@ Figure x_tracking(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks + settled_band(runs);
   s += "set title TITLE font BIG\n";
   s += "set xlabel 'time {/:Italic t} [s]'\nset ylabel '{/:Italic x} [mm]'\nset grid\nset autoscale xfix\nset key bottom right box opaque font SMALL samplen 2\n";
-  s += time_tics(runs) + value_tics(runs, {kX, kXd}, "0.7", kMillimetres);
+  s += time_tics(runs) + value_tics(runs, {kX, kXd}, "0.7", kMillimetres) + below_runs_key(runs);
   s += "plot $run0 using 1:($" + std::to_string(kXd) + "*1e3) title 'desired {/:Italic x}_d'" + kDesiredStyle;
   for (std::size_t i = 0; i < runs.size(); ++i) {
-    s += ", \\\n  $run" + std::to_string(i) + " using 1:($" + std::to_string(kX) + "*1e3) title " + plain_text(actual(runs, i, " x")) + line(i);
+    s += ", \\\n  $run" + std::to_string(i) + " using 1:($" + std::to_string(kX) + "*1e3)" + curve_title(runs, "actual {/:Italic x}") + line(i);
   }
-  return {"fig4-x-tracking", "{/:Italic x} tracking (Fig. 4)", s + "\n", 0.62};
+  return {"fig4-x-tracking", "{/:Italic x} tracking (Fig. 4)", s + "\n", 0.62 + 0.06 * runs_key_lines(runs)};
 }
 
 // Fig. 5: the path in the y–z plane (y horizontal, z up) [mm], desired and actual, starts marked.
@@ -194,31 +223,31 @@ Figure yz_path(const std::vector<RunLog>& runs, const std::string& blocks) {
   }
   const bool flat = std::min(span_y, span_z) < 0.02 * std::max(span_y, span_z);
   s += std::string("set xlabel '{/:Italic y} [mm]'\nset ylabel '{/:Italic z} [mm]'\nset grid\n") + (flat ? "" : "set size ratio -1\n") +
-       "set key outside right top box font SMALL samplen 2\n";
+       "set key below center horizontal nobox font SMALL samplen 2\n";
   s += fitted_tics("x", 0, 1e3 * span_y, "0.55", 4) + fitted_tics("y", 0, 1e3 * span_z, "0.7");
-  s += "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n";
+  s += "set offsets graph 0.05, graph 0.05, graph 0.05, graph 0.05\n" + below_runs_key(runs);
   s += "plot $path0 using ($3*1e3):($4*1e3) title 'desired' " + std::string(kDesiredStyle);
   for (std::size_t i = 0; i < runs.size(); ++i) {
     const std::string block = "$path" + std::to_string(i);
-    s += ", \\\n  " + block + " using ($1*1e3):($2*1e3) title " + plain_text(actual(runs, i, "")) + line(i);
-    s += ", \\\n  " + block + " every ::0::0 using ($1*1e3):($2*1e3) title " +
-         plain_text("start" + (runs.size() > 1 ? ", " + runs[i].label : std::string())) +
+    s += ", \\\n  " + block + " using ($1*1e3):($2*1e3)" + curve_title(runs, "actual") + line(i);
+    s += ", \\\n  " + block + " every ::0::0 using ($1*1e3):($2*1e3)" + curve_title(runs, "start") +
          " with points pointtype 7 pointsize 1.2 linecolor rgb " + series_colour(i);
   }
-  return {"fig5-yz-path", "{/:Italic y}–{/:Italic z} path (Fig. 5)", s + "\n", 0.75};
+  if (runs.size() > 1) s += ", \\\n  NaN title 'start' with points pointtype 7 pointsize 1.2 linecolor rgb '#000000'";
+  return {"fig5-yz-path", "{/:Italic y}–{/:Italic z} path (Fig. 5)", s + "\n", 0.75 + 0.06 * runs_key_lines(runs)};
 }
 
 // Fig. 6: Cartesian errors X_d − X per axis [mm], and |X_d − X| on a log scale with the 3 mm mark.
 Figure cartesian_errors(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks + settled_band(runs);
-  s += stacked_panels(4, 10);
+  s += stacked_panels(4, 10, runs_key_lines(runs)) + runs_key(runs, kRunsKeyTop);
   const std::string height = "(" + panels_top() + "-lh(4.4))/4";
-  s += "set grid\nset autoscale xfix\n" + key_for(runs) + "set format x ''\n" + time_tics(runs);
+  s += "set grid\nset autoscale xfix\nunset key\nset format x ''\n" + time_tics(runs);
   const char* axes[] = {"x", "y", "z"};
   for (int k = 0; k < 3; ++k) {
     s += "set ylabel " + gnuplot_string("{/:Italic e}_" + std::string(axes[k])) + "\n";
     s += value_tics(runs, {kErrorX + k}, height) + "plot " + curves(runs, kErrorX + k) + "\n";
-    if (k == 0) s += "set key off\nunset label 1\n";
+    if (k == 0) s += "unset label 1\n";
   }
   s += "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\nset logscale y\nset ytics autofreq\nset format y '10^{%T}'\n";
   s += "set ylabel '|{/:Italic e}|'\nset label 3 '3 mm bound' at graph 0.99, first 3 right offset 0,0.6 font NOTE textcolor rgb '#444444'\nplot ";
@@ -246,7 +275,15 @@ std::string row_bottom(int row) { return row_top(row) + "-PH"; }
 Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks + settled_band(runs, false);
   s += "set multiplot title TITLE font BIG\n" + panel_rows(2, 4.4);
-  s += "set grid\nset autoscale xfix\nset key tmargin center horizontal maxrows 1 samplen 1.5 font SMALL\n" + time_tics(runs);
+  if (runs.size() > 1) {  // a row naming the runs by their dashes, above the joints' key
+    std::vector<std::pair<std::string, std::string>> dashed;
+    const char* marks[] = {"—", "- -", "···", "- ·", "-- --"};
+    for (std::size_t i = 0; i < runs.size(); ++i) dashed.push_back({plain_text(std::string(marks[i % 5]) + " " + runs[i].label), "'#000000'"});
+    s += "PT = PT-lh(" + gnuplot_number(runs_key_lines(runs)) + "); PH = (PT-PB-PG)/2\n" +
+         text_key(dashed, kRunsKeyTop, runs_per_row(runs));
+  }
+  s += "set grid\nset autoscale xfix\nset key at screen 0.5, screen PT+lh(0.9) center center horizontal maxrows 1 samplen 1.5 font SMALL\n" +
+       time_tics(runs);
   s += panel("cw(10)", "1-cw(2.5)", row_bottom(0), row_top(0)) + "unset xlabel\n";
   s += "set ylabel 'θ_d [deg]'\n" + value_tics(runs, {kThetaD1, kThetaD2, kThetaD3}, "PH") + "plot ";
   for (int j = 0; j < 3; ++j) {
@@ -264,8 +301,8 @@ Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) 
     }
   }
   s += "\n" + panel("cw(10)", "0.5-cw(1)", row_bottom(1), row_top(1)) + "set title 'whole run'\nset xlabel 'time {/:Italic t} [s]'\n";
-  // One run: the joints have the colours of the panel above, which names them.
-  s += runs.size() > 1 ? "set key inside top right box opaque font SMALL samplen 2\n" : "unset key\n";
+  // The joints have the colours of the panel above, which names them; the runs their dashes.
+  s += "unset key\n";
   s += time_tics(runs, "0.35") + value_tics(runs, {kJointError1, kJointError2, kJointError3}, "PH");
   s += "set ylabel 'θ_d − θ [deg]'\nplot " + errors + "\n";
   s += panel("0.5+cw(7)", "1-cw(2.5)", row_bottom(1), row_top(1)) + settled_panel(runs, errors, true, {kJointError1, kJointError2, kJointError3});
@@ -276,7 +313,8 @@ Figure joint_angles(const std::vector<RunLog>& runs, const std::string& blocks) 
 Figure joint_torques(const std::vector<RunLog>& runs, const std::string& blocks) {
   std::string s = blocks;
   s += "set multiplot title TITLE font BIG\n" + panel_rows(3, 1.1);
-  s += "set grid\nset autoscale xfix\n" + key_for(runs);
+  if (runs.size() > 1) s += "PT = PT-lh(" + gnuplot_number(runs_key_lines(runs)) + "); PH = (PT-PB-2*PG)/3\n" + runs_key(runs, kRunsKeyTop);
+  s += "set grid\nset autoscale xfix\nunset key\n";
   for (int j = 0; j < 3; ++j) {
     s += j == 2 ? "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\n" : "set format x ''\nunset xlabel\n";
     s += settled_band(runs, false) + panel("cw(10)", "0.5-cw(1)", row_bottom(j), row_top(j)) +
@@ -298,8 +336,9 @@ Figure contact_figure(const std::vector<RunLog>& runs) {
     shown.push_back(i);
     append_data_block(s, "contact" + std::to_string(i), *runs[i].contact);
   }
-  s += "set multiplot title TITLE font BIG\n" + panel_rows(3, 1.1) + "PT = PT+lh(1.3); PH = (PT-PB-2*PG)/3\n";
-  s += "set grid\nset key top right box opaque font SMALL samplen 2\n" + time_tics(runs);
+  s += "set multiplot title TITLE font BIG\n" + panel_rows(3, 1.1) + "PT = PT+lh(1.3)-lh(" + gnuplot_number(runs_key_lines(runs)) +
+       "); PH = (PT-PB-2*PG)/3\n" + runs_key(runs, kRunsKeyTop);
+  s += "set grid\n" + time_tics(runs);
   const char* labels[] = {"depth [mm]", "force [N]", "work [mJ]"};
   for (int p = 0; p < 3; ++p) {
     s += p == 2 ? "set format x '%g'\nset xlabel 'time {/:Italic t} [s]'\n" : "set format x ''\nunset xlabel\n";
@@ -312,24 +351,31 @@ Figure contact_figure(const std::vector<RunLog>& runs) {
         }
       }
     }
-    s += fitted_tics("y", std::min(low, 0.0), high, "PH") + "plot ";
+    s += fitted_tics("y", std::min(low, 0.0), high, "PH");
+    s += p == 1 ? "set key top right nobox samplen 1.5 font NOTE\n" : "unset key\n";
+    s += "plot ";
     for (std::size_t k = 0; k < shown.size(); ++k) {
       const std::size_t i = shown[k];
       const std::string block = "$contact" + std::to_string(i);
       const std::string who = runs.size() > 1 ? ", " + runs[i].label : "";
       if (k) s += ", ";
       if (p == 0) {
-        s += block + " using 1:2 title " + plain_text("handle's depth in the wall" + who) + line(k);
+        s += block + " using 1:2 notitle" + line(k);
       } else if (p == 1) {
-        s += block + " using 1:3 title " + plain_text("wall" + who) + line(k) + ", " + block + " using 1:4 title " +
-             (who.empty() ? gnuplot_string("hand |{/:Italic F}_h|") : plain_text("hand |F_h|" + who)) + line(k, "2");
+        // The runs are named by colour above the panels; the key names the two forces by dash.
+        s += block + " using 1:3 " + (who.empty() ? "title 'wall'" : "notitle") + line(k) + ", " + block + " using 1:4 " +
+             (who.empty() ? "title " + gnuplot_string("hand |{/:Italic F}_h|") : std::string("notitle")) + line(k, "2");
       } else {
-        s += block + " using 1:5 title " + plain_text("wall's work on the hand" + who) + line(k);
+        s += block + " using 1:5 notitle" + line(k);
       }
+    }
+    if (p == 1 && runs.size() > 1) {
+      s += ", NaN title 'wall' with lines linewidth 1.5 linecolor rgb '#000000', NaN title " + gnuplot_string("hand |{/:Italic F}_h|") +
+           " with lines linewidth 1.5 dashtype 2 linecolor rgb '#000000'";
     }
     s += p == 0 ? ", 0 notitle with lines linewidth 1 linecolor rgb '#888888'\n" : "\n";
   }
-  return {"fig9-contact", "contact with the wall", s + "unset multiplot\n", 0.95};
+  return {"fig9-contact", "contact with the wall", s + "unset multiplot\n", 1.15};
 }
 
 // Every leaf of a config as "path" -> its value as text ("controller.kp" -> "50", arrays whole).

@@ -47,9 +47,10 @@ std::vector<Figure> transparency_figures(const CsvRecords& table) {
   }
   const std::size_t panels = directions.size();
   // One row per direction: the magnitude on the left, the phase on the right; the key at the foot.
-  std::string s = "set multiplot layout " + std::to_string(panels) + ",2 rowsfirst title TITLE font BIG margins cw(10),1-cw(2)," +
-                  "lh(5)," + panels_top() + "-lh(1.3) spacing cw(13),lh(2.2)\n";
-  s += text_key({{"'● felt'", series_colour(0)}, {"'■ uncompensated'", series_colour(1)}, {"'- - rendered'", "'#000000'"}}, "lh(0.8)");
+  std::string s = corner_note({"|Z| in dB re 1 N·s/m"});
+  s += "set multiplot layout " + std::to_string(panels) + ",2 rowsfirst title TITLE font BIG margins cw(10),1-cw(3.5)," +
+                  "lh(6.8)," + panels_top() + "-lh(1.3) spacing cw(13),lh(2.4)\n";
+  s += text_key({{"'● felt'", series_colour(0)}, {"'■ uncompensated'", series_colour(1)}, {"'- - rendered'", "'#000000'"}}, "lh(1.8)");
   s += "unset key\n";
   s += "set logscale x\nset grid xtics mxtics ytics lc rgb '#dddddd'\nset tics out nomirror\nset mxtics 10\n";
   s += "set format x '%g'\n";
@@ -89,7 +90,7 @@ std::vector<Figure> transparency_figures(const CsvRecords& table) {
       s += "set title " + gnuplot_string(direction_text(directions[p])) + " font SMALL\n";
       s += half == 0 ? "set ylabel '|{/:Italic Z}| [dB]'\nset yrange [*:*]\nset ytics autofreq\n"
                      : "set ylabel 'phase [deg]'\nset yrange [-180:180]\nset ytics 90\n";
-      s += p + 1 == panels ? "set xlabel 'frequency [Hz]'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n";
+      s += p + 1 == panels ? "set xlabel '{/:Italic f} [Hz]'\nset format x '%g'\n" : "unset xlabel\nset format x ''\n";
       std::string plot = "plot ";
       std::string comma;
       if (!names[0].empty()) {
@@ -106,7 +107,7 @@ std::vector<Figure> transparency_figures(const CsvRecords& table) {
     }
   }
   s += "unset multiplot\n";
-  return {{"transparency-bode", "felt impedance {/:Italic Z} = {/:Italic F}/{/:Italic v}, dB re 1 N·s/m", s,
+  return {{"transparency-bode", "felt impedance {/:Italic Z} = {/:Italic F}/{/:Italic v}", s,
            0.3 + 0.4 * static_cast<double>(panels)}};
 }
 

@@ -27,10 +27,10 @@ struct Quantity {
 };
 
 constexpr Quantity kQuantities[] = {
-    {"isotropic_force_with_gravity_N", "force held, all directions [N]", 1, false},
+    {"isotropic_force_with_gravity_N", "force held [N]", 1, false},
     {"jacobian_condition", "condition of {/:Italic J}", 1, true},
-    {"apparent_mass_min_kg", "lightest apparent mass [g]", 1e3, false},
-    {"apparent_mass_max_kg", "heaviest apparent mass [g]", 1e3, false},
+    {"apparent_mass_min_kg", "lightest mass [g]", 1e3, false},
+    {"apparent_mass_max_kg", "heaviest mass [g]", 1e3, false},
 };
 
 }  // namespace
@@ -75,8 +75,13 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
   const bool held = levels[normal].size() == 1;
   const std::string where = std::string(axes[normal]) + " = " + gnuplot_number(plane * 1e3, "%.4g") + " mm";
   const std::string hint = held ? "" : "the middle of the grid (workspace --slice " + std::string(axes[normal]) + "=VALUE for another plane)";
-  std::string s = corner_note({hint, "white: out of reach or singular; colours clipped to the 2nd-98th percentile"});
-  s += "set multiplot layout 2,2 title TITLE font BIG margins cw(9),1-cw(6),lh(4.5)," + panels_top() + "-lh(0.8) spacing cw(17),lh(3.4)\n";
+  std::string s = corner_note({hint, "white: out of reach; colours span the 2nd-98th percentile"});
+  // Four panels placed by hand, each with its colour bar to its right (PT, PB: the rows' top and
+  // bottom, PH a row's height, PW a column's width).
+  s += "set multiplot title TITLE font BIG\nPT = " + panels_top() + "-lh(1.2); PB = lh(5.2); PH = (PT-PB-lh(4.4))/2\n";
+  // The columns' width: the y label and tics on the left, each colour bar and its tics to its panel's right.
+  s += "PW = (1-cw(29))/2\n";
+  s += "set cbtics font NOTE\nset colorbox user size cw(1.2), PH*0.55\n";
   s += "set size ratio -1\nset tics out nomirror\nunset key\n";
   s += fitted_tics("x", levels[u].front() * 1e3, levels[u].back() * 1e3, "0.3", 4) +
        fitted_tics("y", levels[v].front() * 1e3, levels[v].back() * 1e3, "0.3");
@@ -100,9 +105,15 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
               (std::isfinite(value) ? gnuplot_number(value, "%.10g") : "NaN") + "\n";
     }
     s += data + "EOD\n";
+    const std::string left = block % 2 == 0 ? "cw(11)" : "cw(20)+PW", right = block % 2 == 0 ? "cw(11)+PW" : "1-cw(9)";
+    const std::string top = block < 2 ? "PT" : "PB+PH", bottom = block < 2 ? "PT-PH" : "PB";
+    s += "set lmargin at screen " + left + "; set rmargin at screen " + right + "; set tmargin at screen " + top +
+         "; set bmargin at screen " + bottom + "\nset colorbox user origin " + right + "+cw(0.8), " + bottom + "+PH*0.12\n";
     s += "set title " + gnuplot_string(q.label) + " font SMALL\n";
     // Axis labels on the outer panels only: the left column and the bottom row.
-    s += block % 2 == 0 ? "set ylabel " + gnuplot_string("{/:Italic " + std::string(axes[v]) + "} [mm]") + "\n" : "unset ylabel\n";
+    // The right column shares the left's axes: no y tic labels.
+    s += block % 2 == 0 ? "set ylabel " + gnuplot_string("{/:Italic " + std::string(axes[v]) + "} [mm]") + "\nset format y '%g'\n"
+                        : "unset ylabel\nset format y ''\n";
     s += block >= 2 ? "set xlabel " + gnuplot_string("{/:Italic " + std::string(axes[u]) + "} [mm]") + "\n" : "unset xlabel\n";
     s += q.log ? "set logscale cb\nset cbtics (1, 1.5, 2, 3, 5, 7, 10, 20, 50, 100, 1000)\n" : "unset logscale cb\nset cbtics autofreq\n";
     if (finite.empty()) {
@@ -117,7 +128,7 @@ std::vector<Figure> workspace_figures(const CsvRecords& map) {
     ++block;
   }
   s += "unset multiplot\n";
-  return {{"workspace-" + std::string(axes[normal]) + "-slice", "workspace, the plane " + where, s, 1.05}};
+  return {{"workspace-" + std::string(axes[normal]) + "-slice", "workspace, the plane " + where, s, 1.3}};
 }
 
 }  // namespace delta
