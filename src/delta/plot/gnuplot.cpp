@@ -95,8 +95,10 @@ std::string terminal_command(const ImageStyle& style, const Canvas& canvas) {
     case ImageFormat::svg:
       return "set terminal svg size " + std::to_string(static_cast<long>(std::lround(canvas.width_pt))) + "," +
              std::to_string(static_cast<long>(std::lround(canvas.height_pt))) + font + " background rgb 'white'\n";
-    case ImageFormat::pdf: return "set terminal pdfcairo size " + inches + font + "\n";
-    case ImageFormat::eps: return "set terminal epscairo size " + inches + font + "\n";
+    // pdfcairo and epscairo draw fonts at half their size and lines 0.5 pt wide unless told:
+    // fontscale 1 makes a 9 pt font 9 pt, linewidth 2 makes a line of width 1 one point, as in PNG.
+    case ImageFormat::pdf: return "set terminal pdfcairo size " + inches + font + " fontscale 1 linewidth 2\n";
+    case ImageFormat::eps: return "set terminal epscairo size " + inches + font + " fontscale 1 linewidth 2\n";
   }
   return {};
 }
