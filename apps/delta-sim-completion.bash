@@ -13,7 +13,7 @@ _delta_sim_options() {
     export-mjcf) echo "--help -h --out -o --set" ;;
     workspace)   echo "--help -h --set --grid --step --low --high --slice --force --joint-range --jobs -j --out --quiet -q" ;;
     excite)      echo "--help -h --set --harmonics --period --criterion --seed --starts --evaluations --out --quiet -q" ;;
-    sweep)       echo "--help -h --jobs -j --shard --out --merge --quiet -q --wait" ;;
+    sweep)       echo "--help -h --jobs -j --shard --out --point --merge --quiet -q --wait" ;;
     plot)        echo "--help -h --out --format --size --font --dpi --title --no-title --keep-script --metric --x --y --by --log --quiet -q" ;;
     transparency) echo "--help -h --set --axis --amplitude --band --frequencies --free-amplitude --no-compare --jobs -j --out --quiet -q" ;;
   esac

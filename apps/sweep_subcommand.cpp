@@ -21,12 +21,21 @@ struct SweepCliOptions {
   std::vector<std::string> inputs;  // the sweep file, or with --merge the folders to merge
   bool merge = false, quiet = false, wait = false;
   int jobs = 0;
-  std::string shard = "0/1", out;
+  std::string shard = "0/1", out, point;
 };
+
+// The measurement a transparency sweep makes of each point, as `delta-sim transparency` would.
+delta::PointMeasurement transparency_measurement() {
+  return [](const delta::LoadedConfig& config, const nlohmann::json& request, const std::filesystem::path& folder,
+            const std::string& hash) {
+    return delta::write_transparency(config, delta::transparency_request(request), folder, {}, {{"config_hash", hash}}).summary;
+  };
+}
 
 int sweep_command(const SweepCliOptions& cli) {
   delta::install_interrupt_handlers();
   const delta::LockWait wait = cli.wait ? delta::LockWait::wait : delta::LockWait::fail;
+  if (cli.merge && !cli.point.empty()) throw delta::InputError("sweep: --point and --merge: give one of them");
   if (cli.merge) {
     if (cli.out.empty()) throw delta::InputError("sweep --merge: --out DIR is required (where the merged results.csv goes)");
     std::vector<std::filesystem::path> folders(cli.inputs.begin(), cli.inputs.end());
@@ -53,6 +62,14 @@ int sweep_command(const SweepCliOptions& cli) {
                             std::to_string(cli.inputs.size()) + " arguments");
   }
   const delta::SweepDefinition sweep = delta::read_sweep(cli.inputs.front());
+  if (!cli.point.empty()) {  // one point alone, into its own folder
+    if (cli.out.empty()) throw delta::InputError("sweep --point: --out DIR is required (the run's folder)");
+    if (cli.shard != "0/1") throw delta::InputError("sweep --point: runs one point; it does not go with --shard");
+    const delta::PointOutcome point =
+        delta::run_sweep_point(sweep, delta::parse_point_index(cli.point), cli.out, transparency_measurement(), wait);
+    if (!cli.quiet) std::printf("delta-sim sweep --point: %s %s, in %s\n", point.run.c_str(), point.status.c_str(), point.folder.string().c_str());
+    return point.status == "ok" ? delta::kExitOk : delta::kExitRunFailed;
+  }
   delta::SweepOptions options;
   options.jobs = cli.jobs;
   options.shard = delta::parse_shard(cli.shard);
@@ -60,11 +77,7 @@ int sweep_command(const SweepCliOptions& cli) {
                                  : std::filesystem::path("out") / std::filesystem::path(cli.inputs.front()).stem();
   options.quiet = cli.quiet;
   options.wait = wait;
-  // A sweep of transparency measurements measures each point as `delta-sim transparency` would.
-  options.measure = [](const delta::LoadedConfig& config, const nlohmann::json& request, const std::filesystem::path& folder,
-                       const std::string& hash) {
-    return delta::write_transparency(config, delta::transparency_request(request), folder, {}, {{"config_hash", hash}}).summary;
-  };
+  options.measure = transparency_measurement();
   const delta::SweepOutcome outcome = delta::run_sweep(sweep, options);
   if (!cli.quiet) std::fputs(delta::sweep_summary_text(outcome).c_str(), stdout);
   if (outcome.interrupted_by) {
@@ -101,6 +114,9 @@ Subcommand add_sweep(CLI::App& app) {
   sweep_app->add_option("--out", sweep.out, "Output folder (default: out/<sweep file name>)")
       ->check(kNotEmpty)
       ->check(folder_not_stream("a folder per run and results.csv"));
+  sweep_app->add_option("--point", sweep.point,
+                        "N or run-000N: run that one point alone into --out DIR, as the sweep writes its run folder "
+                        "(to look at or reproduce one point)");
   sweep_app->add_flag("--merge", sweep.merge,
                       "Gather the results of shards: delta-sim sweep --merge DIR... --out DIR");
   sweep_app->add_flag("--quiet,-q", sweep.quiet, "No progress and no closing line, only errors");

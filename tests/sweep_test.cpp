@@ -155,6 +155,59 @@ TEST(Sweep, ARerunRunsNothingNewAndAChangedPointReRunsOnlyThatPoint) {
   EXPECT_EQ(sweep_into(write_sweep(dir, "grid.json", changed), dir / "out").skipped, 0u);
 }
 
+// A point reads its trajectory from a CSV file: rewriting that file with other values of the same
+// size changes every point's config_hash, so the next sweep runs them all again.
+TEST(Sweep, ARewrittenInputFileOfTheSameSizeRunsItsPointsAgain) {
+  const fs::path dir = scratch("sweep_input_edit");
+  auto path_csv = [](const char* z) {
+    return std::string("t,x,y,z\n0,0.2,0,") + z + "\n0.1,0.2,0.01," + z + "\n0.2,0.2,0.02," + z + "\n0.3,0.2,0.03," + z + "\n";
+  };
+  write(dir, "path.csv", path_csv("0.01"));
+  Json base = Json::parse(slurp(kSourceDir / "data/paper.json"));
+  base["duration"] = 0.3;
+  base["metrics"] = {{"settle_time", 0.2}};
+  base["trajectory"] = {{"type", "csv"}, {"file", "path.csv"}};
+  write(dir, "base.json", base.dump());
+  const Json sweep = {{"base", "base.json"}, {"parameters", {{"controller.kp", {1000, 1900}}}}};
+  const fs::path file = write_sweep(dir, "sweep.json", sweep);
+  ASSERT_EQ(sweep_into(file, dir / "out").ok, 2u);
+  const std::string before = slurp(dir / "out/results.csv");
+  EXPECT_EQ(sweep_into(file, dir / "out").skipped, 2u);  // nothing changed
+  const std::string old_csv = slurp(dir / "path.csv");
+  write(dir, "path.csv", path_csv("0.02"));
+  ASSERT_EQ(slurp(dir / "path.csv").size(), old_csv.size());
+  const SweepOutcome again = sweep_into(file, dir / "out");
+  EXPECT_EQ(again.skipped, 0u);
+  EXPECT_EQ(again.ok, 2u);
+  EXPECT_NE(slurp(dir / "out/results.csv"), before);
+}
+
+// `sweep --point N --out DIR` writes point N's folder as the sweep wrote it: the same config and
+// log byte for byte, the same summary but for the run's wall time.
+TEST(Sweep, APointRunAloneWritesTheFolderTheSweepWrote) {
+  const fs::path dir = scratch("sweep_point");
+  Json grid = kGrid;
+  grid["keep_logs"] = true;
+  const fs::path file = write_sweep(dir, "grid.json", grid);
+  ASSERT_EQ(sweep_into(file, dir / "out").ok, 9u);
+  const Result alone = run("sweep " + file.string() + " --point run-0005 --out " + (dir / "alone").string(), dir);
+  ASSERT_EQ(alone.exit_code, 0) << alone.err;
+  EXPECT_NE(alone.out.find("run-0005 ok"), std::string::npos) << alone.out;
+  EXPECT_EQ(slurp(dir / "alone/log.csv"), slurp(dir / "out/run-0005/log.csv"));
+  EXPECT_EQ(slurp(dir / "alone/config.json"), slurp(dir / "out/run-0005/config.json"));
+  Json a = Json::parse(slurp(dir / "alone/summary.json")), b = Json::parse(slurp(dir / "out/run-0005/summary.json"));
+  a.erase("wall_time_s");
+  b.erase("wall_time_s");
+  EXPECT_EQ(a, b);
+  const Result beyond = run("sweep " + file.string() + " --point 9 --out " + (dir / "x").string(), dir);
+  EXPECT_EQ(beyond.exit_code, 2);
+  EXPECT_NE(beyond.err.find("has 9 points, run-0000 to run-0008"), std::string::npos) << beyond.err;
+  const Result no_out = run("sweep " + file.string() + " --point 1", dir);
+  EXPECT_EQ(no_out.exit_code, 2);
+  EXPECT_NE(no_out.err.find("--out DIR is required"), std::string::npos) << no_out.err;
+  EXPECT_FALSE(fs::exists(dir / "x"));
+}
+
 TEST(Sweep, AFailingPointIsRecordedAndTheOthersComplete) {
   const fs::path dir = scratch("sweep_fail");
   // Released with no torque, the arms fall through a parallel singularity at about 0.41 s.

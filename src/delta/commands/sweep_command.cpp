@@ -573,6 +573,45 @@ class SweepRun {
 
 }  // namespace
 
+std::size_t parse_point_index(const std::string& text) {
+  const std::string digits = text.rfind("run-", 0) == 0 ? text.substr(4) : text;
+  if (digits.empty() || digits.size() > 12 || digits.find_first_not_of("0123456789") != std::string::npos) {
+    throw InputError("--point " + text + ": expected a point's number as results.csv names it, e.g. 7 or run-0007");
+  }
+  return static_cast<std::size_t>(std::stoull(digits));
+}
+
+PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, const fs::path& out,
+                             const PointMeasurement& measure, LockWait wait) {
+  const std::vector<std::vector<Json>> points = sweep_points(sweep);
+  if (index >= points.size()) {
+    throw InputError("--point " + std::to_string(index) + ": " + sweep.source + " has " + std::to_string(points.size()) +
+                     " points, " + run_name(0, points.size()) + " to " + run_name(points.size() - 1, points.size()));
+  }
+  // Loaded, checked and run exactly as the sweep loads, checks and runs it.
+  const LoadedConfig config = load_point(sweep, index, points.size(), points[index], true);
+  PointOutcome outcome{run_name(index, points.size()), "", out};
+  if (!sweep.transparency.is_null()) {
+    if (!measure) throw std::logic_error("sweep --point: a transparency sweep needs a measurement");
+    const Scenario& scenario = config.scenario;
+    if (scenario.controller.type != ControllerType::impedance || !scenario.plant.hand) {
+      throw InputError(config.source + ": transparency measures the impedance controller with a hand "
+                                       "(controller.type \"impedance\" and plant.hand)");
+    }
+    const std::string hash = Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
+    outcome.status = measure(config, sweep.transparency, out, hash).value("status", "failed");
+    return outcome;
+  }
+  RunOutputOptions run_options;
+  run_options.scenario_checked = true;
+  run_options.keep_log = sweep.keep_logs;
+  run_options.stop = &interrupt_flag();
+  run_options.wait = wait;
+  const RunReport report = run_to_directory(config, out, {}, run_options);
+  outcome.status = report.outcome.status();
+  return outcome;
+}
+
 std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   std::vector<std::string> columns{"run", "status"};
   for (const SweepParameter& p : sweep.parameters) columns.push_back(p.path);

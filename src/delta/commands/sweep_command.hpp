@@ -62,6 +62,21 @@ struct MergeOutcome {
 MergeOutcome merge_sweeps(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out,
                           LockWait wait);
 
+struct PointOutcome {
+  std::string run;     // its name in the sweep, "run-0007"
+  std::string status;  // "ok", "failed", "interrupted"
+  std::filesystem::path folder;
+};
+
+/// Point `index` (0-based, as results.csv's run-K numbers it) of a sweep, run alone into `out` as
+/// the sweep writes its run folder: the same config, config_hash, summary and (with keep_logs)
+/// log; only the timings differ. InputError when the sweep has no such point or it is invalid.
+PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, const std::filesystem::path& out,
+                             const PointMeasurement& measure, LockWait wait);
+
+/// "7" or "run-0007" as a point index; InputError otherwise.
+std::size_t parse_point_index(const std::string& text);
+
 /// The console's closing line for a sweep.
 std::string sweep_summary_text(const SweepOutcome& outcome);
 
