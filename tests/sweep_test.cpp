@@ -158,7 +158,9 @@ TEST(Sweep, ARerunRunsNothingNewAndAChangedPointReRunsOnlyThatPoint) {
 // A point reads its trajectory from a CSV file: rewriting that file with other values of the same
 // size changes every point's config_hash, so the next sweep runs them all again.
 TEST(Sweep, ARewrittenInputFileOfTheSameSizeRunsItsPointsAgain) {
-  const fs::path dir = scratch("sweep_input_edit");
+  for (const bool keep_runs : {true, false}) {
+  SCOPED_TRACE(keep_runs ? "folders" : "results only");
+  const fs::path dir = scratch(keep_runs ? "sweep_input_edit" : "sweep_input_edit_results_only");
   auto path_csv = [](const char* z) {
     return std::string("t,x,y,z\n0,0.2,0,") + z + "\n0.1,0.2,0.01," + z + "\n0.2,0.2,0.02," + z + "\n0.3,0.2,0.03," + z + "\n";
   };
@@ -168,7 +170,7 @@ TEST(Sweep, ARewrittenInputFileOfTheSameSizeRunsItsPointsAgain) {
   base["metrics"] = {{"settle_time", 0.2}};
   base["trajectory"] = {{"type", "csv"}, {"file", "path.csv"}};
   write(dir, "base.json", base.dump());
-  const Json sweep = {{"base", "base.json"}, {"parameters", {{"controller.kp", {1000, 1900}}}}};
+  const Json sweep = {{"base", "base.json"}, {"keep_runs", keep_runs}, {"parameters", {{"controller.kp", {1000, 1900}}}}};
   const fs::path file = write_sweep(dir, "sweep.json", sweep);
   ASSERT_EQ(sweep_into(file, dir / "out").ok, 2u);
   const std::string before = slurp(dir / "out/results.csv");
@@ -180,6 +182,106 @@ TEST(Sweep, ARewrittenInputFileOfTheSameSizeRunsItsPointsAgain) {
   EXPECT_EQ(again.skipped, 0u);
   EXPECT_EQ(again.ok, 2u);
   EXPECT_NE(slurp(dir / "out/results.csv"), before);
+  EXPECT_EQ(fs::exists(dir / "out/run-0000"), keep_runs);
+  }
+}
+
+// ---- results only (keep_runs: false) ----------------------------------------------------------
+
+const Json kResultsOnly = {{"base", {{"duration", 0.3}, {"metrics", {{"settle_time", 0.2}}}}},
+                           {"keep_runs", false},
+                           {"parameters", {{"controller.kp", {1000, 1900, 1e7}}}}};  // 1e7 at 1 ms diverges
+
+TEST(SweepResultsOnly, RunsThatEndOkAreRowsWithTheirHashAndAFailedRunKeepsItsFolderAndLog) {
+  const fs::path dir = scratch("sweep_results_only");
+  const fs::path file = write_sweep(dir, "ro.json", kResultsOnly);
+  const SweepOutcome first = sweep_into(file, dir / "out");
+  EXPECT_EQ(first.ok, 2u);
+  EXPECT_EQ(first.failed, 1u);
+  EXPECT_FALSE(fs::exists(dir / "out/run-0000"));
+  EXPECT_FALSE(fs::exists(dir / "out/run-0001"));
+  const Json failed = Json::parse(slurp(dir / "out/run-0002/summary.json"));
+  EXPECT_EQ(failed["status"], "failed");
+  EXPECT_TRUE(fs::exists(dir / "out/run-0002/log.csv")) << "the log up to the failure";
+  const Table rows = read_results(dir / "out/results.csv");
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[2].at("config_hash"), failed["config_hash"].get<std::string>());
+  // Any point's folder comes back with --point, stating the hash its row holds.
+  const Result alone = run("sweep " + file.string() + " --point 1 --out " + (dir / "one").string() + " -q", dir);
+  ASSERT_EQ(alone.exit_code, 0) << alone.err;
+  const Json one = Json::parse(slurp(dir / "one/summary.json"));
+  EXPECT_EQ(rows[1].at("config_hash"), one["config_hash"].get<std::string>());
+  EXPECT_DOUBLE_EQ(std::stod(rows[1].at("rms_m")), one["tracking_error_m"]["rms"].get<double>()) << "the same run";
+  // Resume reads the rows: nothing runs again; a changed point runs alone.
+  EXPECT_EQ(sweep_into(file, dir / "out").skipped, 3u);
+  Json changed = kResultsOnly;
+  changed["parameters"]["controller.kp"][1] = 2000;
+  const SweepOutcome third = sweep_into(write_sweep(dir, "ro.json", changed), dir / "out");
+  EXPECT_EQ(third.skipped, 2u);
+  EXPECT_EQ(read_results(dir / "out/results.csv")[1].at("controller.kp"), "2000");
+  EXPECT_FALSE(fs::exists(dir / "out/run-0001"));
+  // A folder sweep's results.csv has no config_hash column: its folders hold it.
+  EXPECT_EQ(results_columns(read_sweep(write_sweep(dir, "grid.json", kGrid))).back(), "error");
+}
+
+TEST(SweepResultsOnly, ShardsMergedEqualTheUnshardedSweep) {
+  const fs::path dir = scratch("sweep_results_only_shards");
+  Json grid = kGrid;
+  grid["keep_runs"] = false;
+  const fs::path file = write_sweep(dir, "grid.json", grid);
+  sweep_into(file, dir / "whole");
+  std::vector<fs::path> shards;
+  for (long k = 0; k < 3; ++k) {
+    shards.push_back(dir / ("shard-" + std::to_string(k)));
+    sweep_into(file, shards.back(), 1, Shard{k, 3});
+    EXPECT_FALSE(fs::exists(shards.back() / ("run-000" + std::to_string(k))));
+  }
+  const MergeOutcome merged = merge_sweeps(shards, dir / "merged", LockWait::fail);
+  EXPECT_EQ(merged.ok, 9u);
+  EXPECT_EQ(merged.other, 0u);
+  Table whole = read_results(dir / "whole/results.csv"), joined = read_results(dir / "merged/results.csv");
+  ASSERT_EQ(joined.size(), 9u);
+  for (std::size_t i = 0; i < 9; ++i) {
+    whole[i].erase("wall_time_s");
+    joined[i].erase("wall_time_s");
+    EXPECT_EQ(whole[i], joined[i]) << "row " << i;
+  }
+  // A shard's row whose hash is not its point's (another sweep's file copied in) is not merged.
+  std::string text = slurp(shards[1] / "results.csv");
+  const std::size_t at = text.find("run-0001");
+  ASSERT_NE(at, std::string::npos);
+  const std::size_t end = text.find('\n', at);
+  text.replace(end - 16, 16, "0000000000000000");
+  write(shards[1], "results.csv", text);
+  EXPECT_EQ(merge_sweeps(shards, dir / "merged2", LockWait::fail).other, 1u);
+}
+
+TEST(SweepResultsOnly, AKilledSweepResumesWhereItStopped) {
+  const fs::path dir = scratch("sweep_results_only_sigint");
+  // Runs of about a quarter of a second: results.csv, where their rows appear, is written every 0.5 s.
+  const Json sweep = {{"base", {{"duration", 300}}}, {"keep_runs", false},
+                      {"parameters", {{"controller.kp", {1000, 1200, 1400, 1600, 1800, 2000, 2200, 2400}}}}};
+  const fs::path file = write_sweep(dir, "long.json", sweep);
+  const fs::path out = dir / "out";
+  auto finished = [&] {
+    std::size_t ok = 0;
+    if (!fs::exists(out / "results.csv")) return ok;
+    for (const auto& row : read_results(out / "results.csv")) ok += row.at("status") == "ok";
+    return ok;
+  };
+  Spawned first({"sweep", file.string(), "--jobs", "1", "--out", out.string()}, dir, "first");
+  ASSERT_TRUE(eventually([&] { return finished() >= 2; }));
+  first.signal(SIGTERM);
+  const Result stopped = first.wait();
+  EXPECT_EQ(stopped.exit_code, 1) << stopped.err;
+  const std::size_t done = finished();
+  EXPECT_GE(done, 2u);
+  EXPECT_LT(done, 8u);
+  const Result resumed = run("sweep " + file.string() + " --out " + out.string(), dir);
+  EXPECT_EQ(resumed.exit_code, 0) << resumed.err;
+  EXPECT_NE(resumed.out.find(std::to_string(done) + " already complete"), std::string::npos) << resumed.out;
+  EXPECT_EQ(finished(), 8u);
+  for (std::size_t i = 0; i < 8; ++i) EXPECT_FALSE(fs::exists(out / ("run-000" + std::to_string(i))));
 }
 
 // `sweep --point N --out DIR` writes point N's folder as the sweep wrote it: the same config and
@@ -333,6 +435,7 @@ TEST(Sweep, TheShippedSweepFilesReadAndTheSchemaDefaultsAreTheReaders) {
   EXPECT_EQ(properties["seed"]["default"], defaults.seed);
   EXPECT_EQ(properties["latin_hypercube"]["default"], defaults.latin_hypercube);
   EXPECT_EQ(properties["keep_logs"]["default"], defaults.keep_logs);
+  EXPECT_EQ(properties["keep_runs"]["default"], defaults.keep_runs);
 }
 
 TEST(Sweep, BadUsageGetsExitTwo) {

@@ -278,6 +278,16 @@ RunReport run_to_directory(const LoadedConfig& config, const std::filesystem::pa
   return report;
 }
 
+RunReport run_without_files(const LoadedConfig& config, const RunOutputOptions& options) {
+  if (!options.scenario_checked) throw std::logic_error("run_without_files: the scenario must be checked first");
+  RunReport report;
+  const auto start = std::chrono::steady_clock::now();
+  report.outcome = simulate_input_checked(config, nullptr, {}, options.stop);
+  report.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  report.summary = make_summary(config, report.outcome, report.wall_time_s, nullptr, 0);
+  return report;
+}
+
 std::string log_mismatch(const std::filesystem::path& folder, const nlohmann::json& summary) {
   const nlohmann::json* log = summary.contains("log") ? &summary["log"] : nullptr;
   if (!log || !log->is_object()) return "the summary records no log";

@@ -58,6 +58,11 @@ std::filesystem::path run_log_in(const std::filesystem::path& folder);
 bool is_run_log_name(const std::filesystem::path& file);
 
 /// Empty if the log in `folder` is the one its summary describes (bytes and CRC-32), else why not.
+/// The run run_to_directory makes, without its files: the outcome and the summary it would write
+/// (with no log). A results-only sweep's runs (their rows are their record). The scenario must be
+/// checked already (options.scenario_checked), as a sweep checks every point first.
+RunReport run_without_files(const LoadedConfig& config, const RunOutputOptions& options = {});
+
 std::string log_mismatch(const std::filesystem::path& folder, const nlohmann::json& summary);
 
 }  // namespace delta

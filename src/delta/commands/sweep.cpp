@@ -64,6 +64,7 @@ SweepDefinition definition_from(const Json& resolved, const std::string& source)
   sweep.seed = resolved["seed"].get<std::uint64_t>();
   sweep.latin_hypercube = resolved["latin_hypercube"].get<bool>();
   sweep.keep_logs = resolved["keep_logs"].get<bool>();
+  sweep.keep_runs = resolved.value("keep_runs", true);
   sweep.transparency = resolved.value("transparency", Json());
   for (const Json& entry : resolved["parameters"]) {
     SweepParameter parameter;
@@ -186,6 +187,8 @@ SweepDefinition read_sweep(const fs::path& file) {
   resolved["seed"] = document.value("seed", std::uint64_t{1});
   resolved["latin_hypercube"] = document.value("latin_hypercube", false);
   resolved["keep_logs"] = document.value("keep_logs", false);
+  // Stated only when given, so that a folder sweep's manifest and hash are what they were.
+  if (document.contains("keep_runs")) resolved["keep_runs"] = document["keep_runs"].get<bool>();
   if (document.contains("transparency")) {
     Json request = document["transparency"];
     const Json defaults = {{"axes", {"x", "y", "z"}}, {"amplitude", 0.002}, {"band", {0.1, 30}}, {"frequencies", 13},
@@ -246,6 +249,7 @@ SweepDefinition sweep_from_resolved(const Json& resolved, const std::string& sou
   const bool random = resolved["mode"] == "random";
   if (random || resolved["samples"] != 0) document["samples"] = resolved["samples"];
   if (resolved.contains("transparency") && !resolved["transparency"].is_null()) document["transparency"] = resolved["transparency"];
+  if (resolved.contains("keep_runs")) document["keep_runs"] = resolved["keep_runs"];
   std::vector<std::string> problems = schema_problems(document, SchemaId::sweep);
   if (!problems.empty()) throw InputProblems(prefixed(std::move(problems), where + ": "));
   if (random && !document.contains("samples")) fail(".samples: missing (random mode draws `samples` points)");

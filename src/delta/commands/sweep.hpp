@@ -31,6 +31,7 @@ struct SweepDefinition {
   std::uint64_t seed = 1;
   bool latin_hypercube = false;
   bool keep_logs = false;
+  bool keep_runs = true;  // false: results only, no folder for a run that ends ok (its row holds its config_hash)
   /// The sweep file's `transparency` request (null: each point is run): each point is measured
   /// by SweepOptions::measure instead (docs/studies.md).
   nlohmann::json transparency;

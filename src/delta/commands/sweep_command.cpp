@@ -138,6 +138,37 @@ std::string results_line(const std::string& run, const std::string& status, cons
   return csv_line(cells);
 }
 
+// A results-only sweep's row also states its point's config_hash (its last column).
+std::string with_hash(std::string line, const SweepDefinition& sweep, const std::string& hash) {
+  return sweep.keep_runs ? line : line + "," + hash;
+}
+
+// A row of an earlier results.csv: its status, its config_hash and the row as it was written.
+struct RecordedRow {
+  std::string status, hash, line;
+};
+
+// The rows a results-only sweep's results.csv holds (from an earlier invocation, or a shard's for
+// --merge), by run name. Empty when there is no such file or its columns are not `columns`
+// (another sweep's): then every point is looked for in its folder, or run.
+std::map<std::string, RecordedRow> recorded_rows(const fs::path& file, const std::vector<std::string>& columns) {
+  std::map<std::string, RecordedRow> rows;
+  std::error_code error;
+  if (columns.empty() || columns.back() != "config_hash" || !fs::is_regular_file(file, error)) return rows;
+  try {
+    const CsvRecords records = read_csv_records(file);
+    if (records.header != columns) return rows;
+    for (const std::vector<std::string>& record : records.rows) {
+      if (record.size() != columns.size()) continue;
+      std::vector<Json> cells(record.begin(), record.end());
+      rows[record[0]] = {record[1], record.back(), csv_line(cells)};
+    }
+  } catch (const std::exception&) {  // unreadable or malformed: its points run again
+    rows.clear();
+  }
+  return rows;
+}
+
 std::string results_text(const std::vector<std::string>& columns, const std::vector<std::string>& lines) {
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + csv_cell(columns[i]);
@@ -422,16 +453,24 @@ class SweepRun {
 
   /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
   void resume() {
+    // A results-only sweep's runs that ended ok are rows of results.csv, not folders.
+    const std::map<std::string, RecordedRow> recorded =
+        sweep_.keep_runs ? std::map<std::string, RecordedRow>() : recorded_rows(folder_ / kResultsName, columns_);
     for (std::size_t k = 0; k < checked_.indices.size(); ++k) {
       if (k % 4096 == 0) throw_if_interrupted("sweep");
       const std::size_t i = checked_.indices[k];
-      if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs, point_summary_name(sweep_))) {
+      const auto row = recorded.find(name(i));
+      if (row != recorded.end() && row->second.status == "ok" && row->second.hash == checked_.hashes[k]) {
+        lines_[k] = row->second.line;
+        tally_.count("ok");
+        ++skipped_;
+      } else if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs, point_summary_name(sweep_))) {
         const std::string status = summary->value("status", "");
-        lines_[k] = results_line(name(i), status, points_[i], &*summary, "", shape_);
+        lines_[k] = with_hash(results_line(name(i), status, points_[i], &*summary, "", shape_), sweep_, checked_.hashes[k]);
         tally_.count(status);
         ++skipped_;
       } else {
-        lines_[k] = results_line(name(i), "pending", points_[i], nullptr, "", shape_);
+        lines_[k] = with_hash(results_line(name(i), "pending", points_[i], nullptr, "", shape_), sweep_, checked_.hashes[k]);
         queue_.push_back(k);
       }
     }
@@ -503,7 +542,7 @@ class SweepRun {
       }
       const std::size_t k = queue_[q];
       std::string status;
-      std::string line = run_point(checked_.indices[k], status);
+      std::string line = with_hash(run_point(checked_.indices[k], status), sweep_, checked_.hashes[k]);
       const std::lock_guard<std::mutex> guard(mutex_);
       --running_;
       ++finished_;
@@ -523,6 +562,7 @@ class SweepRun {
         const auto k = static_cast<std::size_t>(std::lower_bound(checked_.indices.begin(), checked_.indices.end(), i) - checked_.indices.begin());
         const Json summary = measure_(config, sweep_.transparency, folder_ / name(i), checked_.hashes[k]);
         status = summary.value("status", "failed");
+        if (!sweep_.keep_runs && status == "ok") remove_run_folder(i);
         return results_line(name(i), status, points_[i], &summary, "", shape_);
       }
       RunOutputOptions run_options;
@@ -530,6 +570,12 @@ class SweepRun {
       run_options.keep_log = sweep_.keep_logs;
       run_options.stop = &stop_;
       run_options.refuse_link = true;
+      if (!sweep_.keep_runs) {  // results only: the row is the record of a run that ends ok
+        const RunReport report = run_without_files(config, run_options);
+        status = report.outcome.status();
+        if (status != "ok" && status != "interrupted") keep_failed_run(config, i, run_options);
+        return results_line(name(i), status, points_[i], &report.summary, "", shape_);
+      }
       const RunReport report = run_to_directory(config, folder_ / name(i), {}, run_options);
       status = report.outcome.status();
       return results_line(name(i), status, points_[i], &report.summary, "", shape_);
@@ -547,6 +593,19 @@ class SweepRun {
       status = "failed";
       return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
     }
+  }
+
+  // Results only: a failed run gets its folder, run again with its log (the same point fails the
+  // same way: every input is in its config hash), so that what went wrong can be looked at.
+  void keep_failed_run(const LoadedConfig& config, std::size_t i, RunOutputOptions options) {
+    options.keep_log = true;
+    run_to_directory(config, folder_ / name(i), {}, options);
+  }
+
+  void remove_run_folder(std::size_t i) const {
+    std::error_code error;
+    fs::remove_all(folder_ / name(i), error);
+    if (error) throw IoError(system_reason((folder_ / name(i)).string() + ": cannot remove the folder of a run that ended ok", error.value()));
   }
 
   const SweepDefinition& sweep_;
@@ -619,6 +678,7 @@ std::vector<std::string> results_columns(const SweepDefinition& sweep) {
     for (std::string& column : transparency_columns(sweep.transparency)) columns.push_back(std::move(column));
     columns.emplace_back("wall_time_s");
     columns.emplace_back("error");
+    if (!sweep.keep_runs) columns.emplace_back("config_hash");
     return columns;
   }
   for (const char* metric : {"rms_m", "max_m", "settled_rms_m", "settled_max_m", "max_abs_torque_Nm1", "max_abs_torque_Nm2",
@@ -628,6 +688,7 @@ std::vector<std::string> results_columns(const SweepDefinition& sweep) {
   if (sweep_has_contact(sweep)) columns.insert(columns.end(), std::begin(kContactMetrics), std::end(kContactMetrics));
   columns.emplace_back("wall_time_s");
   columns.emplace_back("error");
+  if (!sweep.keep_runs) columns.emplace_back("config_hash");
   return columns;
 }
 
@@ -676,12 +737,26 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
   const RowShape contact = row_shape(*sweep);
   MergeOutcome outcome;
   outcome.points = points.size();
+  // Results only: each shard's rows of runs that ended ok (they have no folders).
+  std::vector<std::map<std::string, RecordedRow>> recorded(folders.size());
+  if (!sweep->keep_runs) {
+    for (std::size_t f = 0; f < folders.size(); ++f) recorded[f] = recorded_rows(folders[f] / kResultsName, results_columns(*sweep));
+  }
   std::vector<std::string> lines;
   for (std::size_t i = 0; i < points.size(); ++i) {
     if (i % 4096 == 0) throw_if_interrupted("sweep --merge");
     const std::string name = run_name(i, points.size());
     std::optional<Json> found;
-    for (const fs::path& folder : folders) {  // the first folder with a finished run of this point
+    std::string recorded_line;  // a results-only shard's row for this point, ok with its hash
+    for (std::size_t f = 0; f < folders.size(); ++f) {  // the first folder with a finished run of this point
+      const fs::path& folder = folders[f];
+      if (!sweep->keep_runs) {
+        const auto row = recorded[f].find(name);
+        if (row != recorded[f].end() && row->second.status == "ok" && row->second.hash == hashes[i]) {
+          recorded_line = row->second.line;
+          break;
+        }
+      }
       std::string refused;
       std::optional<Json> summary = merged_summary(folder / name, hashes[i], refused, point_summary_name(*sweep));
       if (!refused.empty()) {
@@ -694,11 +769,13 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
       if (status == "ok" || status == "failed" || !found) found = std::move(summary);
       if (status == "ok" || status == "failed") break;
     }
-    const std::string status = found ? found->value("status", "missing") : "missing";
+    const std::string status = !recorded_line.empty() ? "ok" : found ? found->value("status", "missing") : "missing";
     if (status == "ok") ++outcome.ok;
     else if (status == "failed") ++outcome.failed;
     else ++outcome.other;
-    lines.push_back(results_line(name, status, points[i], found ? &*found : nullptr, "", contact));
+    lines.push_back(!recorded_line.empty() ? recorded_line
+                                           : with_hash(results_line(name, status, points[i], found ? &*found : nullptr, "", contact),
+                                                       *sweep, hashes[i]));
   }
   const FolderLock lock(out, wait);
   outcome.results_file = lock.folder() / kResultsName;
