@@ -359,6 +359,28 @@ TEST(Sweep, ShardsMergedEqualTheUnshardedSweep) {
   EXPECT_THROW(merge_sweeps({shards[0], dir / "other"}, dir / "bad", LockWait::fail), InputError);
 }
 
+// Points that share their trajectory, geometry and timing share its tick-by-tick check; a point
+// whose trajectory differs is checked on its own: the out-of-reach ones are each reported.
+TEST(Sweep, TheTrajectoryCheckIsSharedOnlyByPointsWithTheSameMotion) {
+  const fs::path dir = scratch("sweep_shared_check");
+  const Json sweep = {{"base", {{"duration", 0.5}}},
+                      {"parameters", {{"trajectory.amplitude", {{0, 0.08, 0.08}, {0, 0.5, 0.5}}}, {"controller.kp", {1000, 1900}}}}};
+  try {
+    sweep_into(write_sweep(dir, "reach.json", sweep), dir / "out");
+    ADD_FAILURE() << "the points out of reach were not reported";
+  } catch (const InputProblems& error) {
+    std::string all;
+    for (const std::string& line : error.problems()) all += line + "\n";
+    // The points in order: kp 1000 with each amplitude, then kp 1900; the same reason is one line.
+    EXPECT_NE(all.find("run-0001 [controller.kp=1000, trajectory.amplitude=[0,0.5,0.5]]: trajectory: t = 0 s: inverse kinematics"),
+              std::string::npos) << all;
+    EXPECT_NE(all.find("(and the same at 1 more point)"), std::string::npos) << all;
+    EXPECT_EQ(all.find("run-0000"), std::string::npos) << all;
+    EXPECT_EQ(all.find("run-0002"), std::string::npos) << all;
+    EXPECT_NE(all.find("2 of 4 points cannot run"), std::string::npos) << all;
+  }
+}
+
 TEST(Sweep, EveryPointIsCheckedBeforeAnythingRuns) {
   const fs::path dir = scratch("sweep_check");
   Json bad = kGrid;

@@ -1,6 +1,8 @@
 #include "delta/commands/sweep.hpp"
 
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -10,6 +12,7 @@
 #include "delta/io/interrupt.hpp"
 #include "delta/io/hash.hpp"
 #include "delta/io/json_reader.hpp"
+#include "delta/io/output_files.hpp"
 #include "delta/io/schemas.hpp"
 
 namespace delta {
@@ -337,6 +340,46 @@ std::string describe_point(const SweepDefinition& sweep, const std::vector<Json>
   return text;
 }
 
+namespace {
+
+// What scenario_problems reads: the geometry, the initial pose, the duration and the control
+// period (the ticks), the trajectory (and the files it reads, by content). Points that agree on
+// these (a sweep of gains or masses) have the same problems, so the trajectory, checked at every
+// tick, is checked once for them.
+std::string scenario_check_key(const LoadedConfig& config) {
+  const Json& resolved = config.resolved;
+  const Json nothing;
+  Json key = {{"geometry", resolved.value("geometry", nothing)},  {"initial", resolved.value("initial", nothing)},
+              {"duration", resolved.value("duration", nothing)},  {"trajectory", resolved.value("trajectory", nothing)},
+              {"excitation", resolved.value("excitation", nothing)},
+              {"period", resolved.contains("controller") ? resolved["controller"].value("period", nothing) : nothing}};
+  std::string text = key.dump();
+  for (const fs::path& file : config.input_files) {
+    const FileDigest digest = digest_file(file);
+    text += "\n" + file.string() + " " + std::to_string(digest.bytes) + " " + crc32_text(digest.crc32);
+  }
+  return text;
+}
+
+// scenario_problems of a point, remembered for the last few distinct keys (threads share it).
+std::vector<std::string> checked_scenario_problems(const LoadedConfig& config) {
+  static std::mutex mutex;
+  static std::map<std::string, std::vector<std::string>> known;
+  constexpr std::size_t kRemembered = 64;
+  const std::string key = scenario_check_key(config);
+  {
+    const std::lock_guard<std::mutex> guard(mutex);
+    if (const auto found = known.find(key); found != known.end()) return found->second;
+  }
+  std::vector<std::string> problems = scenario_problems(config.scenario);
+  const std::lock_guard<std::mutex> guard(mutex);
+  if (known.size() >= kRemembered) known.clear();
+  known.emplace(key, problems);
+  return problems;
+}
+
+}  // namespace
+
 LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::size_t total,
                         const std::vector<Json>& values, bool check_scenario) {
   const std::string label = sweep.source + " " + run_name(index, total);
@@ -352,7 +395,7 @@ LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::si
   try {
     LoadedConfig config = read_config(document, label, sweep.base_directory);
     std::vector<std::string> problems;
-    if (check_scenario) problems = scenario_problems(config.scenario);
+    if (check_scenario) problems = checked_scenario_problems(config);
     if (!problems.empty()) {
       throw InputProblems(std::move(problems));
     }
