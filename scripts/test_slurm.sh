@@ -1,8 +1,10 @@
 #!/usr/bin/env bash
 # The Slurm recipe on a real single-node Slurm: starts it (scripts/slurm_local.sh), submits
 # examples/kp-sweep.json as a 4-task job array plus the dependent merge (examples/slurm-submit.sh),
-# waits, checks the merged results.csv against the same sweep run in one process, stops Slurm.
-#   scripts/test_slurm.sh [DELTA_SIM]   (default build/release/apps/delta-sim)
+# waits, checks the merged results.csv against the same sweep run in one process; then the
+# million-point study (examples/million-sweep.json, results only) scaled down to POINTS points
+# as 4 tasks and a merge; stops Slurm.
+#   [POINTS=10000] scripts/test_slurm.sh [DELTA_SIM]   (default build/release/apps/delta-sim; POINTS 1000)
 # Exit 0 on success, 77 (skipped) without root or without slurm-wlm/munge, 1 on a failed check.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -45,4 +47,28 @@ strip() { cut -d, -f1-11,13 "$1"; }   # no quoted commas here: every error cell 
 [ "$(strip "$merged")" = "$(strip "$work/whole/results.csv")" ] || fail "merged table differs from the unsharded sweep"
 echo "test_slurm: merged results.csv (9 rows) equals the unsharded sweep"
 cut -d, -f1-4,8 "$merged"
-echo "test_slurm: 1 passed, 0 failed"
+
+# The million-point study, scaled down: results only, 4 tasks and the merge.
+points="${POINTS:-1000}"
+jq --arg base "$root/data/paper.json" --argjson n "$points" '.base = $base | .samples = $n' \
+  "$root/examples/million-sweep.json" > "$work/million.json"
+study_started=$(date +%s.%N)
+bash "$root/examples/slurm-submit.sh" "$work/million.json" "$work/million" 4
+for _ in $(seq 1 3000); do   # up to 300 s
+  [ -z "$(squeue -h)" ] && break
+  sleep 0.1
+done
+[ -z "$(squeue -h)" ] || fail "the study's jobs still queued after 300 s: $(squeue -h)"
+study=$(awk -v a="$study_started" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
+merged="$work/million/results.csv"
+[ -f "$merged" ] || fail "the study has no merged results.csv"
+[ "$(tail -n +2 "$merged" | wc -l)" -eq "$points" ] || fail "expected $points rows, got $(tail -n +2 "$merged" | wc -l)"
+[ "$(head -n 1 "$merged" | awk -F, '{ print $NF }')" = config_hash ] || fail "results only: the last column is not config_hash"
+[ "$(tail -n +2 "$merged" | grep -c ',ok,')" -eq "$points" ] || fail "not every point of the study is ok"
+[ -z "$(find "$work"/million/shard-* -mindepth 1 -maxdepth 1 -type d)" ] || fail "results only, yet a shard has run folders"
+# Any point comes back alone, stating the hash its row holds.
+row=$(sed -n 2p "$merged")
+"$DELTA_SIM" sweep "$work/million.json" --point "${row%%,*}" --out "$work/point" --quiet
+[ "$(jq -r .config_hash "$work/point/summary.json")" = "${row##*,}" ] || fail "--point ${row%%,*} states another config_hash"
+echo "test_slurm: the study, $points points results only in 4 tasks, merged in $study s: $(wc -c < "$merged") bytes, $(find "$work/million" -type f | wc -l) files"
+echo "test_slurm: 2 passed, 0 failed"
