@@ -67,8 +67,10 @@ case "$mode" in
          # code paths are the Sweep.* tests here. The coverage study (Coverage.*: 8000 fits, a
          # statistical check) ran above too; identify's code paths are the Identify.* tests here.
          # So did the transparency targets at 10 kHz (TransparencyTargets.*, 30 s here); their
-         # code paths are the Transparency.* tests here.
+         # code paths are the Transparency.* tests here. And the killed results-only sweep (eight
+         # 300 s runs, 26 s here): its signal path is Sweep.AnInterruptedSweep... here, its rows
+         # the other SweepResultsOnly.* tests.
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-           ctest --preset asan -j "$jobs" -E '^(Examples|Install|Coverage|TransparencyTargets)[.]' ;;
+           ctest --preset asan -j "$jobs" -E '^(Examples|Install|Coverage|TransparencyTargets)[.]|^SweepResultsOnly[.]AKilled' ;;
   build) ;;
 esac

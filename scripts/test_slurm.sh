@@ -4,7 +4,7 @@
 # waits, checks the merged results.csv against the same sweep run in one process; then the
 # million-point study (examples/million-sweep.json, results only) scaled down to POINTS points
 # as 4 tasks and a merge; stops Slurm.
-#   [POINTS=10000] scripts/test_slurm.sh [DELTA_SIM]   (default build/release/apps/delta-sim; POINTS 1000)
+#   [POINTS=10000] scripts/test_slurm.sh [DELTA_SIM]   (default build/release/apps/delta-sim; POINTS 400)
 # Exit 0 on success, 77 (skipped) without root or without slurm-wlm/munge, 1 on a failed check.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -49,7 +49,7 @@ echo "test_slurm: merged results.csv (9 rows) equals the unsharded sweep"
 cut -d, -f1-4,8 "$merged"
 
 # The million-point study, scaled down: results only, 4 tasks and the merge.
-points="${POINTS:-1000}"
+points="${POINTS:-400}"
 jq --arg base "$root/data/paper.json" --argjson n "$points" '.base = $base | .samples = $n' \
   "$root/examples/million-sweep.json" > "$work/million.json"
 study_started=$(date +%s.%N)

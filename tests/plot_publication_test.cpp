@@ -181,6 +181,8 @@ TEST(PublicationScript, KeepScriptWritesAScriptAndItsDataThatRedrawTheFigureWith
   EXPECT_NE(script.find("set output 'fig4-x-tracking.pdf'"), std::string::npos);
   EXPECT_NE(script.find("TITLE = 'Run A'; TL = 1"), std::string::npos);
   EXPECT_NE(script.find("size 3.5in,2.17in"), std::string::npos) << "3.5 in wide, Fig. 4's own shape";
+  // pdfcairo halves fonts unless told: a 9 pt label must be 9 pt on the page.
+  EXPECT_NE(script.find("font 'Sans,9' fontscale 1 linewidth 2"), std::string::npos) << script.substr(0, 600);
   EXPECT_EQ(script.find("<< EOD"), std::string::npos) << "the data are in the .dat file";
   // The data are the log's: x [m] of the first row in the block is the log's first x.
   const auto rows = block_rows(data, "run0");
