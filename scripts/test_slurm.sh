@@ -24,14 +24,17 @@ fail() {
 started=$(date +%s.%N)
 eval "$(bash "$root/scripts/slurm_local.sh" start "$work/slurm")"
 elapsed() { awk -v a="$started" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }'; }
+wait_for_queue() {  # wait_for_queue SECONDS WHAT: until Slurm's queue is empty, or fail
+  for _ in $(seq 1 $(( $1 * 10 ))); do
+    [ -z "$(squeue -h)" ] && return 0
+    sleep 0.1
+  done
+  fail "$2 still queued after $1 s: $(squeue -h)"
+}
 echo "test_slurm: Slurm up in $(elapsed) s: $(sinfo -h -o '%P %D node(s) %c CPUs %t')"
 
 bash "$root/examples/slurm-submit.sh" "$root/examples/kp-sweep.json" "$work/out" 4
-for _ in $(seq 1 600); do   # up to 60 s
-  [ -z "$(squeue -h)" ] && break
-  sleep 0.1
-done
-[ -z "$(squeue -h)" ] || fail "jobs still queued after 60 s: $(squeue -h)"
+wait_for_queue 60 "jobs"
 echo "test_slurm: jobs done $(elapsed) s after the start"
 
 merged="$work/out/results.csv"
@@ -54,11 +57,7 @@ jq --arg base "$root/data/paper.json" --argjson n "$points" '.base = $base | .sa
   "$root/examples/million-sweep.json" > "$work/million.json"
 study_started=$(date +%s.%N)
 bash "$root/examples/slurm-submit.sh" "$work/million.json" "$work/million" 4
-for _ in $(seq 1 3000); do   # up to 300 s
-  [ -z "$(squeue -h)" ] && break
-  sleep 0.1
-done
-[ -z "$(squeue -h)" ] || fail "the study's jobs still queued after 300 s: $(squeue -h)"
+wait_for_queue 300 "the study's jobs"
 study=$(awk -v a="$study_started" -v b="$(date +%s.%N)" 'BEGIN { printf "%.1f", b - a }')
 merged="$work/million/results.csv"
 [ -f "$merged" ] || fail "the study has no merged results.csv"

@@ -359,18 +359,27 @@ TEST(Sweep, ShardsMergedEqualTheUnshardedSweep) {
   EXPECT_THROW(merge_sweeps({shards[0], dir / "other"}, dir / "bad", LockWait::fail), InputError);
 }
 
+// The lines of the InputProblems a sweep is refused with, one per line; empty if it ran.
+std::string refusal(const fs::path& file, const fs::path& out) {
+  try {
+    sweep_into(file, out);
+  } catch (const InputProblems& error) {
+    std::string all;
+    for (const std::string& line : error.problems()) all += line + "\n";
+    return all;
+  }
+  return {};
+}
+
 // Points that share their trajectory, geometry and timing share its tick-by-tick check; a point
 // whose trajectory differs is checked on its own: the out-of-reach ones are each reported.
 TEST(Sweep, TheTrajectoryCheckIsSharedOnlyByPointsWithTheSameMotion) {
   const fs::path dir = scratch("sweep_shared_check");
   const Json sweep = {{"base", {{"duration", 0.5}}},
                       {"parameters", {{"trajectory.amplitude", {{0, 0.08, 0.08}, {0, 0.5, 0.5}}}, {"controller.kp", {1000, 1900}}}}};
-  try {
-    sweep_into(write_sweep(dir, "reach.json", sweep), dir / "out");
-    ADD_FAILURE() << "the points out of reach were not reported";
-  } catch (const InputProblems& error) {
-    std::string all;
-    for (const std::string& line : error.problems()) all += line + "\n";
+  const std::string all = refusal(write_sweep(dir, "reach.json", sweep), dir / "out");
+  ASSERT_FALSE(all.empty()) << "the points out of reach were not reported";
+  {
     // The points in order: kp 1000 with each amplitude, then kp 1900; the same reason is one line.
     EXPECT_NE(all.find("run-0001 [controller.kp=1000, trajectory.amplitude=[0,0.5,0.5]]: trajectory: t = 0 s: inverse kinematics"),
               std::string::npos) << all;
@@ -385,12 +394,9 @@ TEST(Sweep, EveryPointIsCheckedBeforeAnythingRuns) {
   const fs::path dir = scratch("sweep_check");
   Json bad = kGrid;
   bad["parameters"]["controller.kp"] = {1000, 1900, -5};
-  try {
-    sweep_into(write_sweep(dir, "bad.json", bad), dir / "out");
-    ADD_FAILURE() << "a bad point was not reported";
-  } catch (const InputProblems& error) {
-    std::string all;
-    for (const std::string& line : error.problems()) all += line + "\n";
+  {
+    const std::string all = refusal(write_sweep(dir, "bad.json", bad), dir / "out");
+    ASSERT_FALSE(all.empty()) << "a bad point was not reported";
     EXPECT_NE(all.find("bad.json run-0006 [controller.kp=-5, plant.masses.long_rod=0.01]: controller.kp = -5: must be >= 0"),
               std::string::npos) << all;
     EXPECT_NE(all.find("3 of 9 points cannot run; nothing was run"), std::string::npos) << all;

@@ -276,6 +276,18 @@ struct Tally {
   }
 };
 
+// The config_hash a point's summary states. A measurement's is the config's and the request's, so
+// that a new request measures again; InputError when the point cannot be measured.
+std::string point_hash(const SweepDefinition& sweep, const LoadedConfig& config) {
+  if (sweep.transparency.is_null()) return config_hash(config);
+  const Scenario& scenario = config.scenario;
+  if (scenario.controller.type != ControllerType::impedance || !scenario.plant.hand) {
+    throw InputError(config.source + ": transparency measures the impedance controller with a hand "
+                                     "(controller.type \"impedance\" and plant.hand)");
+  }
+  return Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
+}
+
 // The shard's points, checked: their hashes, or every problem (one line per bad point).
 struct CheckedPoints {
   std::vector<std::size_t> indices;  // global point indices in this shard
@@ -294,18 +306,7 @@ std::vector<std::string> hashes_of(const SweepDefinition& sweep, const std::vect
   parallel_for(indices.size(), jobs, [&](std::size_t k) {
     const std::size_t i = indices[k];
     try {
-      const LoadedConfig config = load_point(sweep, i, points.size(), points[i], check_scenario);
-      if (sweep.transparency.is_null()) {
-        hashes[k] = config_hash(config);
-      } else {
-        // A measurement's hash: the config's and the request's, so that a new request measures again.
-        hashes[k] = Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
-        const Scenario& scenario = config.scenario;
-        if (scenario.controller.type != ControllerType::impedance || !scenario.plant.hand) {
-          throw InputError(config.source + ": transparency measures the impedance controller with a hand "
-                                           "(controller.type \"impedance\" and plant.hand)");
-        }
-      }
+      hashes[k] = point_hash(sweep, load_point(sweep, i, points.size(), points[i], check_scenario));
     } catch (const InputProblems& error) {
       problems[k] = error.problems();
     } catch (const Interrupted&) {
@@ -652,13 +653,7 @@ PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, co
   PointOutcome outcome{run_name(index, points.size()), "", out};
   if (!sweep.transparency.is_null()) {
     if (!measure) throw std::logic_error("sweep --point: a transparency sweep needs a measurement");
-    const Scenario& scenario = config.scenario;
-    if (scenario.controller.type != ControllerType::impedance || !scenario.plant.hand) {
-      throw InputError(config.source + ": transparency measures the impedance controller with a hand "
-                                       "(controller.type \"impedance\" and plant.hand)");
-    }
-    const std::string hash = Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
-    outcome.status = measure(config, sweep.transparency, out, hash).value("status", "failed");
+    outcome.status = measure(config, sweep.transparency, out, point_hash(sweep, config)).value("status", "failed");
     return outcome;
   }
   RunOutputOptions run_options;

@@ -160,8 +160,7 @@ void break_lines_at_gaps(PlotData& data) {
 }
 
 // Measured and predicted torques, and the residuals (prediction − measurement), of one log.
-std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string& prefix, const std::string& title,
-                                   const std::string& source) {
+std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string& prefix, const std::string& title) {
   const std::size_t models = p.models.size();
   // Block columns: t, τ1..3, then per model its τ̂1..3, then per model its residuals [mN·m].
   std::vector<std::vector<double>> columns{p.t, p.tau[0], p.tau[1], p.tau[2]};
@@ -179,7 +178,6 @@ std::vector<Figure> torque_figures(const TorquePredictions& p, const std::string
   std::string block = prefix + "torques";  // a data block's name: letters, digits and underscores
   std::replace(block.begin(), block.end(), '-', '_');
   append_data_block(block_script, block, data);
-  (void)source;
   const std::string note = corner_note({decimation_note(data), "log: " + p.log});
   double last = 0;
   for (const double t : p.t) last = std::isfinite(t) ? std::max(last, t) : last;
@@ -328,7 +326,7 @@ std::vector<Figure> identification_figures(const Json& report, const std::string
   std::vector<Figure> figures;
   for (std::size_t i = 0; i < predictions.size(); ++i) {
     const std::string prefix = i == 0 ? "identify-" : "validation-";
-    for (Figure& figure : torque_figures(predictions[i], prefix, i == 0 ? "" : "validation log: ", report_name + configured)) figures.push_back(std::move(figure));
+    for (Figure& figure : torque_figures(predictions[i], prefix, i == 0 ? "" : "validation log: ")) figures.push_back(std::move(figure));
   }
   figures.push_back(split_figure(report, report_name + configured));
   // The figures name what they show; the report and its mechanism are in the corner.

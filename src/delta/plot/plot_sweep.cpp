@@ -290,13 +290,10 @@ std::string axis_settings(const Axis& axis, const char* which, bool logarithmic)
   return s;
 }
 
-// "K_d = 5" for a curve of --by, the value as it is when it is not a number.
+// A --by curve's key entry: its value (the key's title names the parameter and its unit); a value
+// that is not a number as "path = value", as it is.
 std::string level_title(const Axis& axis, double level) {
-  const ParameterLabel label = parameter_label(axis.name);
-  const std::string symbol = label.text.substr(0, label.text.find(" ["));
-  const std::string unit = label.text.size() > symbol.size() ? label.text.substr(symbol.size() + 2, label.text.size() - symbol.size() - 3) : "";
   if (!axis.numeric) return plain_text(axis.name + " = " + axis.categories[static_cast<std::size_t>(level)]);
-  (void)unit;  // the key's title names the parameter and its unit
   return gnuplot_string(gnuplot_number(level, "%.4g"));
 }
 
