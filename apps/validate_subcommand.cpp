@@ -11,6 +11,7 @@
 #include "cli.hpp"
 #include "delta/commands/config.hpp"
 #include "delta/commands/identify_command.hpp"
+#include "delta/commands/sweep_command.hpp"
 #include "delta/errors.hpp"
 #include "delta/io/escape.hpp"
 #include "delta/io/input_files.hpp"
@@ -33,6 +34,16 @@ int validate_command(const ValidateOptions& options) {
     delta::read_recording_map(options.config);  // InputError or InputProblems, as for identify
     std::printf("%s: ok (a recording map for identify --recording: schema and values checked)\n",
                 delta::input_name(options.config).c_str());
+    return delta::kExitOk;
+  }
+  if (options.config != "-" && delta::other_delta_sim_file(delta::read_json_file(options.config)).starts_with("a sweep file")) {
+    if (!options.overrides.empty()) {
+      throw delta::InputError("--set: applies to a config; a sweep file's values are its base's and its parameters'");
+    }
+    const std::size_t points = delta::check_sweep(delta::read_sweep(options.config), 0, false);
+    std::printf("%s: ok (a sweep of %zu point%s: each point's schema, geometry, models, initial pose and every "
+                "trajectory tick checked)\n",
+                delta::input_name(options.config).c_str(), points, points == 1 ? "" : "s");
     return delta::kExitOk;
   }
   // A long trajectory takes a while to check tick by tick: say how far it is, on a terminal.
@@ -64,8 +75,9 @@ Subcommand add_validate(CLI::App& app) {
       "validate",
       "Check a config and change nothing: print every problem (JSON path, value, rule), one line\n"
       "each, then exit 2; or say ok. The same checks run before `run` starts. A recording map\n"
-      "(identify --recording MAP.json) is checked the same way.");
-  validate_app->add_option("CONFIG", validate.config, "Config file (JSON); - reads it from standard input")->required();
+      "(identify --recording MAP.json) is checked the same way, and so is a sweep file: each of\n"
+      "its points, as `sweep` checks them before its first run.");
+  validate_app->add_option("CONFIG", validate.config, "Config file (JSON), a recording map or a sweep file; - reads a config from standard input")->required();
   validate_app->add_option("--set", validate.overrides, "Override a value by dotted path, as for run (repeatable)");
   return {validate_app, [options] { return validate_command(*options); }};
 }

@@ -13,7 +13,7 @@ case "$mode" in run|test|build) ;; *) echo "usage: scripts/setup.sh [run|test|bu
 
 # What running needs: the compiler, the libraries, gnuplot for `delta-sim plot`, help2man for the
 # man page the install puts beside the program.
-packages=(build-essential cmake g++ pkg-config
+packages=(build-essential cmake ninja-build g++ pkg-config
           libeigen3-dev libceres-dev libcli11-dev nlohmann-json3-dev libboost-dev
           libvalijson-dev zlib1g-dev libmujoco-dev libnlopt-dev
           gnuplot-nox fonts-dejavu-core fonts-lmodern help2man)
@@ -37,6 +37,15 @@ if [ "${#missing[@]}" -gt 0 ]; then
 fi
 
 jobs="$(nproc 2>/dev/null || echo 2)"
+# The presets build with Ninja: it compiles the tests while the library is still being compiled
+# (make waits for each library first), which takes a fifth off a clean build on 2 cores. A build
+# folder configured earlier with make is configured afresh.
+for folder in build/release build/asan; do
+  if [ -f "$folder/CMakeCache.txt" ] && ! grep -q '^CMAKE_GENERATOR:INTERNAL=Ninja$' "$folder/CMakeCache.txt"; then
+    echo "setup: $folder was configured for another generator; configuring it afresh for Ninja"
+    rm -rf "$folder"
+  fi
+done
 # One compiler process per 8 sources (a unity build): each heavy header (Eigen, Ceres, nlohmann_json,
 # GoogleTest) is parsed and its templates instantiated once per 8 files, not once per file. A clean
 # build takes 40 % less CPU; an edit recompiles its 8-file batch (build without it for edit-compile work).

@@ -16,6 +16,7 @@
 #include "delta/errors.hpp"
 #include "delta/io/output_files.hpp"
 #include "delta/commands/run.hpp"
+#include "delta/version.hpp"
 
 namespace delta {
 namespace {
@@ -53,6 +54,26 @@ TEST(Outputs, TheSummaryRecordsItsLogsRowsBytesAndCrc) {
   log[log.size() / 2] = log[log.size() / 2] == '1' ? '2' : '1';
   write(dir / "out", "log.csv", log);
   EXPECT_NE(pair_mismatch(dir / "out").find("CRC-32"), std::string::npos);
+}
+
+// The hash is FNV-1a of the version, a newline, the resolved config's compact JSON and each input
+// file's name, size and CRC-32: computed here from those texts, by hand, and compared.
+TEST(Outputs, TheConfigHashIsTheHashOfTheResolvedConfigsText) {
+  const fs::path dir = scratch("config_hash");
+  write(dir, "path.csv", "t,x,y,z\n0,0.2,0,0\n1,0.2,0.01,0\n5,0.2,0.01,0\n");
+  Json config = Json::parse(slurp(kPaper));
+  config["trajectory"] = {{"type", "csv"}, {"file", (dir / "path.csv").string()}};
+  write(dir, "config.json", config.dump());
+  const LoadedConfig loaded = load_config(dir / "config.json");
+  ASSERT_EQ(loaded.input_files.size(), 1u);
+  const FileDigest digest = digest_file(loaded.input_files[0]);
+  const std::string text = std::string(kVersion) + "\n" + loaded.resolved.dump() + "\n" + loaded.input_files[0].string() +
+                           " " + std::to_string(digest.bytes) + " " + crc32_text(digest.crc32);
+  std::uint64_t fnv = 0xcbf29ce484222325ULL;
+  for (unsigned char c : text) fnv = (fnv ^ c) * 0x100000001b3ULL;
+  char expected[17];
+  std::snprintf(expected, sizeof expected, "%016llx", static_cast<unsigned long long>(fnv));
+  EXPECT_EQ(config_hash(loaded), expected);
 }
 
 TEST(Outputs, AnEmptySettledWindowIsNullNotZero) {

@@ -201,6 +201,55 @@ TEST(ConfigSchema, ProblemsNameThePathTheValueAndTheRule) {
   EXPECT_EQ(problems.size(), 8u) << all;  // the six, and the fourier trajectory's missing a and b
 }
 
+// A sweep validates each point by the subtrees its parameters change. Its verdict must be the
+// whole document's, for values of every kind at the swept paths: numbers in and out of range,
+// strings, lists of the right and wrong length, objects, booleans; and a path through a node with
+// alternatives (trajectory: allOf) validates that node whole.
+TEST(SubtreeValidation, AgreesWithTheWholeDocumentsValidation) {
+  const Json base = Json::parse(std::ifstream(kSourceDir / "data/paper.json"));
+  const std::vector<std::string> paths = {"controller.kp", "plant.masses.long_rod", "duration", "trajectory.period",
+                                          "plant.transmission.ratio", "controller.wall.stiffness"};
+  const SubtreeValidator validator(SchemaId::config, base, paths);
+  std::vector<std::string> roots = validator.roots();
+  std::sort(roots.begin(), roots.end());
+  // controller.wall sits inside controller; plant.transmission is not in the base, so plant is the
+  // deepest object it has on that path, and plant.masses lies inside it.
+  EXPECT_EQ(roots, (std::vector<std::string>{"controller", "duration", "plant", "trajectory"}));
+  const std::vector<Json> values = {Json(1900),        Json(-1),     Json(0),          Json(0.03),        Json(1e300),
+                                    Json("heavy"),     Json(true),   Json::array({1, 2, 3}), Json::array({1, 2}),
+                                    Json::object({{"k", 1}}), Json::array({-1, 2, 3}), Json(2.5)};
+  std::size_t agreed = 0, valid = 0;
+  for (std::size_t p = 0; p < paths.size(); ++p) {
+    for (const Json& value : values) {
+      Json document = base;
+      set_config_value(document, paths[p], value, "test");
+      const bool whole = schema_problems(document, SchemaId::config).empty();
+      EXPECT_EQ(validator.valid(document), whole) << paths[p] << " = " << value.dump();
+      agreed += validator.valid(document) == whole;
+      valid += whole;
+    }
+  }
+  EXPECT_EQ(agreed, paths.size() * values.size());
+  EXPECT_GT(valid, 10u);  // both verdicts were met
+  EXPECT_LT(valid, agreed - 10);
+  // A null is "not given": inside a part it is dropped as the whole validation drops it; a part
+  // that is the null itself leaves the verdict to the whole document.
+  Json document = base;
+  set_config_value(document, "controller.kp", nullptr, "test");
+  EXPECT_TRUE(schema_problems(document, SchemaId::config).empty());
+  EXPECT_TRUE(validator.valid(document));
+  const SubtreeValidator leaf(SchemaId::config, base, {"duration"});
+  EXPECT_EQ(leaf.roots(), std::vector<std::string>{"duration"});
+  set_config_value(document, "duration", nullptr, "test");
+  EXPECT_FALSE(leaf.valid(document));
+  // An invalid base gives no shortcut: every document is validated whole.
+  Json bad = base;
+  bad["geometry"]["rod_length"] = -1;
+  const SubtreeValidator none(SchemaId::config, bad, {"controller.kp"});
+  EXPECT_EQ(none.roots(), std::vector<std::string>{""});
+  EXPECT_FALSE(none.valid(base));
+}
+
 // ---- What delta-sim writes ---------------------------------------------------------------------
 
 TEST(OutputSchemas, SummariesValidate) {

@@ -224,6 +224,16 @@ TEST(SweepResultsOnly, RunsThatEndOkAreRowsWithTheirHashAndAFailedRunKeepsItsFol
   EXPECT_EQ(results_columns(read_sweep(write_sweep(dir, "grid.json", kGrid))).back(), "error");
 }
 
+// The message of a merge that is refused (InputError), or "" when it is not.
+std::string merge_refusal(const std::vector<fs::path>& shards, const fs::path& out) {
+  try {
+    merge_sweeps(shards, out, LockWait::fail);
+  } catch (const InputError& error) {
+    return error.what();
+  }
+  return {};
+}
+
 TEST(SweepResultsOnly, ShardsMergedEqualTheUnshardedSweep) {
   const fs::path dir = scratch("sweep_results_only_shards");
   Json grid = kGrid;
@@ -246,14 +256,35 @@ TEST(SweepResultsOnly, ShardsMergedEqualTheUnshardedSweep) {
     joined[i].erase("wall_time_s");
     EXPECT_EQ(whole[i], joined[i]) << "row " << i;
   }
-  // A shard's row whose hash is not its point's (another sweep's file copied in) is not merged.
-  std::string text = slurp(shards[1] / "results.csv");
-  const std::size_t at = text.find("run-0001");
+  // The merge reads each shard's rows in step with the points and holds none of them; it takes
+  // a row as its runs were checked when it ran, so it checks what ties the row to its point. A
+  // row whose values are not its point's (run-0001's row renamed run-0002) is refused, and point 1
+  // is then missing; point 2 comes from the next shard that has it.
+  const std::string text = slurp(shards[1] / "results.csv");
+  std::string renamed = text;
+  const std::size_t at = renamed.find("run-0001");
   ASSERT_NE(at, std::string::npos);
-  const std::size_t end = text.find('\n', at);
-  text.replace(end - 16, 16, "0000000000000000");
+  renamed.replace(at, 8, "run-0002");
+  write(shards[1], "results.csv", renamed);
+  const MergeOutcome refused = merge_sweeps(shards, dir / "merged2", LockWait::fail);
+  EXPECT_EQ(refused.other, 1u);
+  EXPECT_EQ(refused.ok, 8u);
+  EXPECT_EQ(refused.refused_count, 1u);
+  ASSERT_EQ(refused.refused.size(), 1u);
+  EXPECT_NE(refused.refused[0].find("run-0002: its values or config_hash are not its point's"), std::string::npos) << refused.refused[0];
   write(shards[1], "results.csv", text);
-  EXPECT_EQ(merge_sweeps(shards, dir / "merged2", LockWait::fail).other, 1u);
+  // Shards that ran with other input files, or another delta-sim, are refused whole.
+  const std::string manifest = slurp(shards[2] / "sweep-manifest.json");
+  Json other = Json::parse(manifest);
+  ASSERT_TRUE(other.contains("inputs"));
+  other["inputs"] = Json::array({{{"file", "/data/trajectory.csv"}, {"bytes", 120}, {"crc32", "0badf00d"}}});
+  write(shards[2], "sweep-manifest.json", other.dump(2));
+  EXPECT_NE(merge_refusal(shards, dir / "merged3").find("the shards ran with different inputs"), std::string::npos);
+  other = Json::parse(manifest);
+  other["version"] = "0.0.1";
+  write(shards[2], "sweep-manifest.json", other.dump(2));
+  EXPECT_NE(merge_refusal(shards, dir / "merged3").find("are merged only when one program ran them all"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "merged3" / "results.csv"));
 }
 
 TEST(SweepResultsOnly, AKilledSweepResumesWhereItStopped) {
@@ -454,7 +485,15 @@ TEST(Sweep, AnInterruptedSweepStopsCleanlyAndContinuesWhereItStopped) {
 TEST(Sweep, TheShippedSweepFilesReadAndTheSchemaDefaultsAreTheReaders) {
   const SweepDefinition kp = read_sweep(kSourceDir / "examples/kp-sweep.json");
   EXPECT_EQ(sweep_points(kp).size(), 9u);
-  EXPECT_EQ(sweep_points(read_sweep(kSourceDir / "examples/lhs-sweep.json")).size(), 200u);
+  EXPECT_EQ(SweepPoints(kp).bytes(), 0u);  // a grid's points are made from their index
+  const SweepDefinition lhs = read_sweep(kSourceDir / "examples/lhs-sweep.json");
+  const SweepPoints drawn(lhs);
+  EXPECT_EQ(drawn.size(), 200u);
+  EXPECT_EQ(drawn.bytes(), 200u * 2 * sizeof(double));
+  // A seed keeps its points from version to version (a resumed or merged study depends on it):
+  // point 137 as delta-sim 0.x drew it before points were made one at a time.
+  EXPECT_EQ(drawn[137][0].get<double>(), 0.18695262778297334);
+  EXPECT_EQ(drawn[137][1].get<double>(), 0.042105968061764386);
   const Json& properties = schema_document(SchemaId::sweep)["properties"];
   const SweepDefinition defaults = read_sweep(write(scratch("sweep_defaults"), "s.json",
                                                     R"({"base": {}, "parameters": {"controller.kp": [1]}})"));
@@ -464,6 +503,23 @@ TEST(Sweep, TheShippedSweepFilesReadAndTheSchemaDefaultsAreTheReaders) {
   EXPECT_EQ(properties["latin_hypercube"]["default"], defaults.latin_hypercube);
   EXPECT_EQ(properties["keep_logs"]["default"], defaults.keep_logs);
   EXPECT_EQ(properties["keep_runs"]["default"], defaults.keep_runs);
+}
+
+// `validate` takes a sweep file: every point checked as the sweep checks it, nothing run or written.
+TEST(Sweep, ValidateChecksEveryPointOfASweepFile) {
+  const fs::path dir = scratch("sweep_validate");
+  const Result ok = run("validate " + (kSourceDir / "examples/kp-sweep.json").string(), dir);
+  EXPECT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_NE(ok.out.find("ok (a sweep of 9 points"), std::string::npos) << ok.out;
+  const fs::path bad = write_sweep(dir, "bad.json", {{"parameters", {{"controller.kp", {1900, -5, 2500}}}}});
+  const Result refused = run("validate " + bad.string(), dir);
+  EXPECT_EQ(refused.exit_code, 2) << refused.err;
+  EXPECT_NE(refused.err.find("run-0001 [controller.kp=-5]: controller.kp = -5"), std::string::npos) << refused.err;
+  EXPECT_NE(refused.err.find("1 of 3 points cannot run"), std::string::npos) << refused.err;
+  EXPECT_EQ(run("validate " + bad.string() + " --set duration=1", dir).exit_code, 2);
+  for (const fs::directory_entry& entry : fs::directory_iterator(dir)) {  // bad.json and run()'s stdout and stderr
+    EXPECT_TRUE(entry.is_regular_file()) << entry.path();
+  }
 }
 
 TEST(Sweep, BadUsageGetsExitTwo) {

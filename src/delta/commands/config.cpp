@@ -867,8 +867,9 @@ ExcitationLimits read_excitation(JsonReader excitation) {
 namespace {
 
 LoadedConfig read_config_sections(const nlohmann::json& document, const std::string& source,
-                                  const std::filesystem::path& base_directory) {
-  std::vector<std::string> problems = schema_problems(document, SchemaId::config);
+                                  const std::filesystem::path& base_directory, SchemaCheck schema) {
+  std::vector<std::string> problems;
+  if (schema == SchemaCheck::whole) problems = schema_problems(document, SchemaId::config);
   if (!problems.empty()) {
     for (std::string& line : problems) line = source + ": " + line;
     throw InputProblems(std::move(problems));
@@ -926,14 +927,14 @@ LoadedConfig read_config_sections(const nlohmann::json& document, const std::str
 }  // namespace
 
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
-                         const std::filesystem::path& base_directory) {
+                         const std::filesystem::path& base_directory, SchemaCheck schema) {
   if (!document.is_object()) throw InputError(source + ": expected a JSON object at the top level");
   // The values as given (defaults are plausible): a unit slip is named even when it makes the
   // config fail (a rod of 243.51 "m" is a singular pose), after the failure's own line.
   std::vector<std::string> warnings = plausibility_warnings(document);
   for (std::string& warning : warnings) warning = source + ": " + warning;
   try {
-    LoadedConfig config = read_config_sections(document, source, base_directory);
+    LoadedConfig config = read_config_sections(document, source, base_directory, schema);
     config.warnings = std::move(warnings);
     return config;
   } catch (const InputError& error) {

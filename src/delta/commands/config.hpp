@@ -69,9 +69,14 @@ void apply_override(nlohmann::json& document, const std::string& assignment);
 void set_config_value(nlohmann::json& document, const std::string& path, const nlohmann::json& value,
                       const std::string& where);
 
+/// Whether read_config validates the document against the config schema (every key, type and
+/// range the schema states), or the caller has (a sweep's point, whose changed subtrees
+/// SubtreeValidator found valid).
+enum class SchemaCheck { whole, done_by_caller };
+
 /// Reads a config document. Relative file names inside it resolve against `base_directory`.
 LoadedConfig read_config(const nlohmann::json& document, const std::string& source,
-                         const std::filesystem::path& base_directory);
+                         const std::filesystem::path& base_directory, SchemaCheck schema = SchemaCheck::whole);
 
 /// What a JSON document is when it is one of delta-sim's outputs rather than a config ("an
 /// identification report (delta-sim identify --out)", "a sweep's manifest ...", "a workspace map's

@@ -89,11 +89,25 @@ bool is_run_log_name(const std::filesystem::path& file) {
   return file.filename() == kLogName || file.filename() == kCompressedLogName;
 }
 
+namespace {
+
+// The text json::dump() writes, fed to the hash as it is written instead of held (a sweep hashes
+// a config per point).
+struct HashingOutput final : nlohmann::detail::output_adapter_protocol<char> {
+  explicit HashingOutput(Fnv1a& into) : hash(into) {}
+  void write_character(char c) override { hash.add(std::string_view(&c, 1)); }
+  void write_characters(const char* text, std::size_t length) override { hash.add(std::string_view(text, length)); }
+  Fnv1a& hash;
+};
+
+}  // namespace
+
 std::string config_hash(const LoadedConfig& config) {
   Fnv1a hash;
   hash.add(kVersion);
   hash.add("\n");
-  hash.add(config.resolved.dump());
+  nlohmann::detail::serializer<nlohmann::json> compact(std::make_shared<HashingOutput>(hash), ' ');
+  compact.dump(config.resolved, false, false, 0);  // = hash.add(config.resolved.dump())
   for (const std::filesystem::path& file : config.input_files) {
     const FileDigest digest = digest_file(file);
     hash.add("\n" + file.string() + " " + std::to_string(digest.bytes) + " " + crc32_text(digest.crc32));

@@ -83,6 +83,9 @@ SweepDefinition definition_from(const Json& resolved, const std::string& source)
     }
     sweep.parameters.push_back(std::move(parameter));
   }
+  std::vector<std::string> paths;
+  for (const SweepParameter& parameter : sweep.parameters) paths.push_back(parameter.path);
+  if (sweep.base.is_object()) sweep.point_schema = std::make_shared<const SubtreeValidator>(SchemaId::config, sweep.base, paths);
   return sweep;
 }
 
@@ -271,56 +274,65 @@ std::string sweep_hash(const SweepDefinition& sweep) {
   return Fnv1a().add(key.dump()).hex();
 }
 
-std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
+SweepPoints::SweepPoints(const SweepDefinition& sweep) : sweep_(&sweep) {
   const std::size_t dimensions = sweep.parameters.size();
-  std::vector<std::vector<Json>> points;
   if (sweep.mode == SweepMode::zip) {
-    const std::size_t n = sweep.parameters.front().values.size();
-    for (std::size_t i = 0; i < n; ++i) {
-      std::vector<Json>& point = points.emplace_back();
-      for (const SweepParameter& p : sweep.parameters) point.push_back(p.values[i]);
-    }
+    size_ = sweep.parameters.front().values.size();
   } else if (sweep.mode == SweepMode::grid) {
-    std::size_t n = 1;
-    for (const SweepParameter& p : sweep.parameters) n *= p.values.size();
-    points.reserve(n);
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i % 65536 == 0) throw_if_interrupted("sweep");
-      std::vector<Json> point(dimensions);
-      std::size_t rest = i;
-      for (std::size_t d = dimensions; d-- > 0;) {  // the last parameter varies fastest
-        const std::vector<Json>& values = sweep.parameters[d].values;
-        point[d] = values[rest % values.size()];
-        rest /= values.size();
-      }
-      points.push_back(std::move(point));
-    }
+    size_ = 1;
+    for (const SweepParameter& p : sweep.parameters) size_ *= p.values.size();
   } else {
-    const auto n = static_cast<std::size_t>(sweep.samples);
+    // Drawn parameter by parameter (all of the first, then all of the second, ...), as sweeps
+    // have always drawn them, so that a seed keeps its points.
+    size_ = static_cast<std::size_t>(sweep.samples);
+    const std::size_t n = size_;
     std::mt19937_64 rng(sweep.seed);
-    std::vector<std::vector<double>> unit(dimensions, std::vector<double>(n));
+    unit_.resize(n * dimensions);
+    std::vector<std::uint64_t> strata;
     for (std::size_t d = 0; d < dimensions; ++d) {
+      throw_if_interrupted("sweep");
       if (sweep.latin_hypercube) {
-        std::vector<std::size_t> strata(n);
+        strata.resize(n);
         for (std::size_t i = 0; i < n; ++i) strata[i] = i;
         for (std::size_t i = n; i > 1; --i) std::swap(strata[i - 1], strata[bounded(rng, i)]);  // Fisher-Yates
         for (std::size_t i = 0; i < n; ++i) {
-          unit[d][i] = (static_cast<double>(strata[i]) + unit_uniform(rng)) / static_cast<double>(n);
+          unit_[i * dimensions + d] = (static_cast<double>(strata[i]) + unit_uniform(rng)) / static_cast<double>(n);
         }
       } else {
-        for (std::size_t i = 0; i < n; ++i) unit[d][i] = unit_uniform(rng);
-      }
-    }
-    for (std::size_t i = 0; i < n; ++i) {
-      if (i % 65536 == 0) throw_if_interrupted("sweep");
-      std::vector<Json>& point = points.emplace_back();
-      for (std::size_t d = 0; d < dimensions; ++d) {
-        const SweepParameter& p = sweep.parameters[d];
-        point.emplace_back(p.from + (p.to - p.from) * unit[d][i]);
+        for (std::size_t i = 0; i < n; ++i) unit_[i * dimensions + d] = unit_uniform(rng);
       }
     }
   }
-  return points;
+}
+
+std::vector<Json> SweepPoints::operator[](std::size_t i) const {
+  const SweepDefinition& sweep = *sweep_;
+  const std::size_t dimensions = sweep.parameters.size();
+  std::vector<Json> point(dimensions);
+  if (sweep.mode == SweepMode::zip) {
+    for (std::size_t d = 0; d < dimensions; ++d) point[d] = sweep.parameters[d].values[i];
+  } else if (sweep.mode == SweepMode::grid) {
+    std::size_t rest = i;
+    for (std::size_t d = dimensions; d-- > 0;) {  // the last parameter varies fastest
+      const std::vector<Json>& values = sweep.parameters[d].values;
+      point[d] = values[rest % values.size()];
+      rest /= values.size();
+    }
+  } else {
+    for (std::size_t d = 0; d < dimensions; ++d) {
+      const SweepParameter& p = sweep.parameters[d];
+      point[d] = p.from + (p.to - p.from) * unit_[i * dimensions + d];
+    }
+  }
+  return point;
+}
+
+std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
+  const SweepPoints points(sweep);
+  std::vector<std::vector<Json>> all;
+  all.reserve(points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) all.push_back(points[i]);
+  return all;
 }
 
 std::string run_name(std::size_t index, std::size_t total) {
@@ -348,12 +360,12 @@ namespace {
 // tick, is checked once for them.
 std::string scenario_check_key(const LoadedConfig& config) {
   const Json& resolved = config.resolved;
-  const Json nothing;
-  Json key = {{"geometry", resolved.value("geometry", nothing)},  {"initial", resolved.value("initial", nothing)},
-              {"duration", resolved.value("duration", nothing)},  {"trajectory", resolved.value("trajectory", nothing)},
-              {"excitation", resolved.value("excitation", nothing)},
-              {"period", resolved.contains("controller") ? resolved["controller"].value("period", nothing) : nothing}};
-  std::string text = key.dump();
+  std::string text;
+  for (const char* part : {"geometry", "initial", "duration", "trajectory", "excitation"}) {
+    text.append(part).append("=").append(resolved.contains(part) ? resolved[part].dump() : "null").append("\n");
+  }
+  const bool period = resolved.contains("controller") && resolved["controller"].contains("period");
+  text.append("period=").append(period ? resolved["controller"]["period"].dump() : "null");
   for (const fs::path& file : config.input_files) {
     const FileDigest digest = digest_file(file);
     text += "\n" + file.string() + " " + std::to_string(digest.bytes) + " " + crc32_text(digest.crc32);
@@ -393,7 +405,10 @@ LoadedConfig load_point(const SweepDefinition& sweep, std::size_t index, std::si
     return where + ": " + line;
   };
   try {
-    LoadedConfig config = read_config(document, label, sweep.base_directory);
+    // The parameters' subtrees validated, the rest is the base's (validated once); when that says
+    // no, the whole document is validated, for the messages.
+    const bool valid = sweep.point_schema && sweep.point_schema->valid(document);
+    LoadedConfig config = read_config(document, label, sweep.base_directory, valid ? SchemaCheck::done_by_caller : SchemaCheck::whole);
     std::vector<std::string> problems;
     if (check_scenario) problems = checked_scenario_problems(config);
     if (!problems.empty()) {

@@ -4,12 +4,14 @@
 // file turns it into points and points into configs; sweep_command runs them.
 #include <cstdint>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
 #include "delta/commands/config.hpp"
+#include "delta/io/schemas.hpp"
 
 namespace delta {
 
@@ -38,6 +40,8 @@ struct SweepDefinition {
   /// The sweep with its base inlined and its parameters in order: what a sweep's folder records
   /// (sweep-manifest.json) so that `--merge` can rebuild the points; its hash names the sweep.
   nlohmann::json resolved;
+  /// Validates a point's config by the subtrees the parameters change (the base is validated once).
+  std::shared_ptr<const SubtreeValidator> point_schema;
 };
 
 /// Reads and checks a sweep file (its schema, then the rules the schema cannot say: steps needed
@@ -51,9 +55,28 @@ SweepDefinition sweep_from_resolved(const nlohmann::json& resolved, const std::s
 /// 16 hex digits naming the sweep: equal for the same base, parameters and mode.
 std::string sweep_hash(const SweepDefinition& sweep);
 
-/// Every point: points[i][p] is parameter p's value at point i. Grid: the first parameter varies
-/// slowest. Random: the same seed gives the same points on every platform. Interrupted (errors.hpp)
-/// when SIGINT/SIGTERM arrives while a large sweep is laid out.
+/// The points of a sweep, each made when asked: points[i][p] is parameter p's value at point i.
+/// Grid: the first parameter varies slowest; grid and zip points are computed from their index and
+/// nothing is held per point. Random: the same seed gives the same points on every platform; the
+/// design's unit coordinates are held, 8 bytes per parameter per point (48 MB for 10^6 points of 6
+/// parameters; a Latin hypercube also needs 8 bytes per point while it is laid out). Interrupted
+/// (errors.hpp) when SIGINT/SIGTERM arrives while a large design is laid out. The sweep must
+/// outlive it.
+class SweepPoints {
+ public:
+  explicit SweepPoints(const SweepDefinition& sweep);
+  std::size_t size() const { return size_; }
+  std::vector<nlohmann::json> operator[](std::size_t i) const;
+  /// The bytes held for the design (random mode's coordinates).
+  std::size_t bytes() const { return unit_.size() * sizeof(double); }
+
+ private:
+  const SweepDefinition* sweep_;
+  std::size_t size_ = 0;
+  std::vector<double> unit_;  // random: point i's coordinate d in [0, 1) at i * dimensions + d
+};
+
+/// Every point at once (small sweeps and tests; a sweep itself makes them one at a time).
 std::vector<std::vector<nlohmann::json>> sweep_points(const SweepDefinition& sweep);
 
 /// "run-0007": the point's folder name (at least 4 digits, more if the sweep needs them).

@@ -10,12 +10,15 @@
 #include <cstdio>
 #include <functional>
 #include <mutex>
+#include <memory>
+#include <set>
 #include <optional>
 #include <thread>
 
 #include "delta/errors.hpp"
 #include "delta/io/hash.hpp"
 #include "delta/io/interrupt.hpp"
+#include "delta/io/csv.hpp"
 #include "delta/io/json_reader.hpp"
 #include "delta/commands/run.hpp"
 #include "delta/version.hpp"
@@ -143,38 +146,70 @@ std::string with_hash(std::string line, const SweepDefinition& sweep, const std:
   return sweep.keep_runs ? line : line + "," + hash;
 }
 
-// A row of an earlier results.csv: its status, its config_hash and the row as it was written.
-struct RecordedRow {
-  std::string status, hash, line;
-};
-
-// The rows a results-only sweep's results.csv holds (from an earlier invocation, or a shard's for
-// --merge), by run name. Empty when there is no such file or its columns are not `columns`
-// (another sweep's): then every point is looked for in its folder, or run.
-std::map<std::string, RecordedRow> recorded_rows(const fs::path& file, const std::vector<std::string>& columns) {
-  std::map<std::string, RecordedRow> rows;
-  std::error_code error;
-  if (columns.empty() || columns.back() != "config_hash" || !fs::is_regular_file(file, error)) return rows;
-  try {
-    const CsvRecords records = read_csv_records(file);
-    if (records.header != columns) return rows;
-    for (const std::vector<std::string>& record : records.rows) {
-      if (record.size() != columns.size()) continue;
-      std::vector<Json> cells(record.begin(), record.end());
-      rows[record[0]] = {record[1], record.back(), csv_line(cells)};
-    }
-  } catch (const std::exception&) {  // unreadable or malformed: its points run again
-    rows.clear();
+// "run-0007" of a sweep of `total` points as its index, if it is one (as run_name writes it).
+std::optional<std::size_t> point_of_run(const std::string& name, std::size_t total) {
+  if (name.rfind("run-", 0) != 0 || name.size() > 24 || name.find_first_not_of("0123456789", 4) != std::string::npos || name.size() == 4) {
+    return std::nullopt;
   }
-  return rows;
+  const std::size_t index = static_cast<std::size_t>(std::stoull(name.substr(4)));
+  if (index >= total || run_name(index, total) != name) return std::nullopt;
+  return index;
 }
 
-std::string results_text(const std::vector<std::string>& columns, const std::vector<std::string>& lines) {
+// The rows of an earlier results.csv of a results-only sweep (from an earlier invocation, or a
+// shard's for --merge), read alongside the points in order and in constant memory: a sweep writes
+// its rows in point order, so a row out of that order, or not naming a point, is passed over. A
+// file that is missing, has other columns (another sweep's) or turns out malformed gives no (more)
+// rows: those points are run again, or missing from a merge.
+class RecordedRows {
+ public:
+  RecordedRows(const fs::path& file, const std::vector<std::string>& columns, std::size_t total) : total_(total) {
+    std::error_code error;
+    if (columns.empty() || columns.back() != "config_hash" || !fs::is_regular_file(file, error)) return;
+    try {
+      reader_ = std::make_unique<CsvRecordReader>(file);
+      if (reader_->header() != columns) reader_.reset();
+    } catch (const std::exception&) {  // unreadable: its points run again
+      reader_.reset();
+    }
+  }
+
+  /// Point i's row (fields as read), if the file has one; i must increase from call to call.
+  const std::vector<std::string>* find(std::size_t i) {
+    while (reader_ && (!head_ || *head_ < i)) advance();
+    return reader_ && head_ && *head_ == i ? &fields_ : nullptr;
+  }
+
+ private:
+  void advance() {
+    head_.reset();
+    try {
+      if (!reader_->next(fields_)) {
+        reader_.reset();
+        return;
+      }
+    } catch (const std::exception&) {  // malformed from here on: the rest run again
+      reader_.reset();
+      return;
+    }
+    const std::optional<std::size_t> index = point_of_run(fields_[0], total_);
+    if (index && (!last_ || *index > *last_)) head_ = last_ = index;
+  }
+
+  std::size_t total_;
+  std::unique_ptr<CsvRecordReader> reader_;
+  std::vector<std::string> fields_;
+  std::optional<std::size_t> head_, last_;  // the point of fields_ (when it names one in order), the last such
+};
+
+// A recorded row as a results.csv line.
+std::string recorded_line(const std::vector<std::string>& fields) { return csv_line(std::vector<Json>(fields.begin(), fields.end())); }
+
+// The header line of results.csv.
+std::string header_line(const std::vector<std::string>& columns) {
   std::string text;
   for (std::size_t i = 0; i < columns.size(); ++i) text += (i ? "," : "") + csv_cell(columns[i]);
-  text += "\n";
-  for (const std::string& line : lines) text += line + "\n";
-  return text;
+  return text + "\n";
 }
 
 // A run folder's summary if that run is complete (ok or failed, same config hash, its log intact
@@ -248,6 +283,24 @@ class Progress {
     if (!quiet_) std::fprintf(stderr, "delta-sim sweep: %s\n", text.c_str());
   }
 
+  /// While a large shard's points are checked: how many are, on a terminal (the line is cleared
+  /// at the end), else a line every 5 s.
+  void checking(std::size_t done, std::size_t total) const {
+    if (quiet_ || total < 200) return;
+    const auto now = Clock::now();
+    if (done >= total) {
+      if (terminal_ && check_shown_) std::fprintf(stderr, "\r%70s\r", "");
+      return;
+    }
+    const auto interval = terminal_ ? std::chrono::milliseconds(200) : std::chrono::milliseconds(5000);
+    if (now - last_check_ < interval) return;
+    last_check_ = now;
+    check_shown_ = true;
+    std::fprintf(stderr, terminal_ ? "\rdelta-sim sweep: checking configs, %zu of %zu  " : "delta-sim sweep: checked %zu of %zu configs\n",
+                 done, total);
+    std::fflush(stderr);
+  }
+
  private:
   static std::string duration_text(double seconds) {
     const long s = std::lround(seconds);
@@ -262,6 +315,8 @@ class Progress {
   bool quiet_, terminal_;
   std::size_t total_;
   Clock::time_point last_ = Clock::now();  // the first line after one interval, not at once
+  mutable Clock::time_point last_check_ = Clock::now();
+  mutable bool check_shown_ = false;
 };
 
 // ---- the sweep's state while it runs -------------------------------------------------------------
@@ -288,93 +343,125 @@ std::string point_hash(const SweepDefinition& sweep, const LoadedConfig& config)
   return Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
 }
 
-// The shard's points, checked: their hashes, or every problem (one line per bad point).
-struct CheckedPoints {
-  std::vector<std::size_t> indices;  // global point indices in this shard
-  std::vector<std::string> hashes;   // config_hash of each
+// The points of a shard: i = first, first + step, ... below total, numbered k = 0, 1, ...
+struct ShardPoints {
+  std::size_t first = 0, step = 1, count = 0, total = 0;
+  static ShardPoints of(const Shard& shard, std::size_t total) {
+    const auto first = static_cast<std::size_t>(shard.index), step = static_cast<std::size_t>(shard.count);
+    return {first, step, first < total ? (total - first + step - 1) / step : 0, total};
+  }
+  std::size_t at(std::size_t k) const { return first + k * step; }
 };
 
-// The config_hash of each point in `indices`, loaded as `run` loads a config (with
-// `check_scenario`, every tick checked too), on `jobs` threads; or InputProblems: the first 20 bad
-// points' lines, then "<sweep>: B of N points <consequence>". Stops early on SIGINT/SIGTERM (the
-// caller checks the flag).
-std::vector<std::string> hashes_of(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points,
-                                   const std::vector<std::size_t>& indices, int jobs, bool check_scenario,
-                                   const std::string& consequence) {
-  std::vector<std::string> hashes(indices.size());
-  std::vector<std::vector<std::string>> problems(indices.size());
-  parallel_for(indices.size(), jobs, [&](std::size_t k) {
-    const std::size_t i = indices[k];
-    try {
-      hashes[k] = point_hash(sweep, load_point(sweep, i, points.size(), points[i], check_scenario));
-    } catch (const InputProblems& error) {
-      problems[k] = error.problems();
-    } catch (const Interrupted&) {
-      // The flag stays set: parallel_for stops and the caller says what was not done.
-    } catch (const std::exception& error) {
-      problems[k] = {error.what()};
-    }
-  });
-  throw_if_interrupted("sweep, while checking the points");  // nothing written yet
-  // A problem every point shares (a misspelt parameter) is one line, not one per point: lines are
-  // grouped by what follows the point's "SWEEP run-K [values]: " prefix.
-  std::vector<std::string> lines;
-  std::vector<std::size_t> repeats;  // per line: how many more points said the same
-  std::map<std::string, std::size_t> line_of_reason;
-  std::size_t bad = 0, bad_shown = 0, unshown = 0;
-  constexpr std::size_t kShown = 20;
-  for (const std::vector<std::string>& point_problems : problems) {
-    if (point_problems.empty()) continue;
-    ++bad;
+// What the check of a shard keeps: each point's config_hash (8 bytes a point), and the input files
+// its points read, with their contents' digests (a results-only shard's manifest states them).
+struct CheckedPoints {
+  explicit CheckedPoints(ShardPoints points) : set(points) {}
+  ShardPoints set;
+  std::vector<std::uint64_t> hashes;  // of point set.at(k)
+  std::set<fs::path> input_files;
+};
+
+// Bad points' lines as a check finds them, in point order: the first 20 bad points, a problem
+// every point shares (a misspelt parameter) once with a count (lines are grouped by what follows
+// the point's "SWEEP run-K [values]: " prefix), then "<sweep>: B of N points <consequence>".
+class PointProblems {
+ public:
+  void add(const std::vector<std::string>& point_problems) {
+    if (point_problems.empty()) return;
+    ++bad_;
     bool shown = false, repeated = false;
     for (const std::string& line : point_problems) {
       const std::size_t prefix = line.find("]: ");
       const std::string reason = prefix == std::string::npos ? line : line.substr(prefix + 3);
-      if (const auto seen = line_of_reason.find(reason); seen != line_of_reason.end()) {
-        ++repeats[seen->second];
+      if (const auto seen = line_of_reason_.find(reason); seen != line_of_reason_.end()) {
+        ++repeats_[seen->second];
         repeated = true;
-      } else if (bad_shown < kShown) {
-        line_of_reason.emplace(reason, lines.size());
-        lines.push_back(line);
-        repeats.push_back(0);
+      } else if (bad_shown_ < kShown) {
+        line_of_reason_.emplace(reason, lines_.size());
+        lines_.push_back(line);
+        repeats_.push_back(0);
         shown = true;
       }
     }
-    bad_shown += shown ? 1 : 0;
-    unshown += shown || repeated ? 0 : 1;
+    bad_shown_ += shown ? 1 : 0;
+    unshown_ += shown || repeated ? 0 : 1;
   }
-  for (std::size_t k = 0; k < lines.size(); ++k) {
-    if (repeats[k] > 0) lines[k] += " (and the same at " + std::to_string(repeats[k]) + " more point" + (repeats[k] == 1 ? "" : "s") + ")";
+
+  /// InputProblems if any point was bad.
+  void throw_if_any(const std::string& source, std::size_t points, const std::string& consequence) {
+    if (bad_ == 0) return;
+    for (std::size_t k = 0; k < lines_.size(); ++k) {
+      if (repeats_[k] > 0) lines_[k] += " (and the same at " + std::to_string(repeats_[k]) + " more point" + (repeats_[k] == 1 ? "" : "s") + ")";
+    }
+    if (unshown_ > 0) lines_.push_back("... and " + std::to_string(unshown_) + " more bad points");
+    lines_.push_back(source + ": " + std::to_string(bad_) + " of " + std::to_string(points) + " points " + consequence);
+    throw InputProblems(std::move(lines_));
   }
-  if (bad > 0) {
-    if (unshown > 0) lines.push_back("... and " + std::to_string(unshown) + " more bad points");
-    lines.push_back(sweep.source + ": " + std::to_string(bad) + " of " + std::to_string(indices.size()) + " points " + consequence);
-    throw InputProblems(std::move(lines));
+
+ private:
+  static constexpr std::size_t kShown = 20;
+  std::vector<std::string> lines_;
+  std::vector<std::size_t> repeats_;  // per line: how many more points said the same
+  std::map<std::string, std::size_t> line_of_reason_;
+  std::size_t bad_ = 0, bad_shown_ = 0, unshown_ = 0;
+};
+
+/// Loads each point of `set` as `run` loads a config (with `check_scenario`, every tick checked
+/// too) on `jobs` threads, a block at a time, so that nothing is held per point but what `keep`
+/// keeps: keep(k, hash, input files) is called in point order for each good point. InputProblems
+/// (PointProblems) when a point is bad; Interrupted on SIGINT/SIGTERM (nothing written yet).
+using KeepPoint = std::function<void(std::size_t k, std::uint64_t hash, const std::vector<fs::path>& input_files)>;
+void check_each(const SweepDefinition& sweep, const SweepPoints& points, const ShardPoints& set, int jobs,
+                bool check_scenario, const std::string& consequence, const Progress& progress, const KeepPoint& keep) {
+  constexpr std::size_t kBlock = 2048;
+  const std::size_t block = std::min(kBlock, set.count);
+  std::vector<std::uint64_t> hashes(block);
+  std::vector<std::vector<fs::path>> inputs(block);
+  std::vector<std::vector<std::string>> problems(block);
+  PointProblems found;
+  for (std::size_t begin = 0; begin < set.count; begin += kBlock) {
+    const std::size_t n = std::min(kBlock, set.count - begin);
+    parallel_for(n, jobs, [&](std::size_t b) {
+      const std::size_t i = set.at(begin + b);
+      problems[b].clear();
+      try {
+        const LoadedConfig config = load_point(sweep, i, points.size(), points[i], check_scenario);
+        if (keep) {  // a check alone (validate) needs no hash
+          hashes[b] = *Fnv1a::hash_value(point_hash(sweep, config));
+          inputs[b] = config.input_files;
+        } else if (!sweep.transparency.is_null()) {
+          point_hash(sweep, config);  // it refuses a point transparency cannot measure
+        }
+      } catch (const InputProblems& error) {
+        problems[b] = error.problems();
+      } catch (const Interrupted&) {
+        // The flag stays set: parallel_for stops and the caller says what was not done.
+      } catch (const std::exception& error) {
+        problems[b] = {error.what()};
+      }
+    });
+    throw_if_interrupted("sweep, while checking the points");  // nothing written yet
+    for (std::size_t b = 0; b < n; ++b) {
+      found.add(problems[b]);
+      if (problems[b].empty() && keep) keep(begin + b, hashes[b], inputs[b]);
+    }
+    progress.checking(begin + n, set.count);
   }
-  return hashes;
+  found.throw_if_any(sweep.source, set.count, consequence);
 }
 
-CheckedPoints check_points(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points,
-                           const Shard& shard, int jobs, const Progress& progress) {
-  CheckedPoints checked;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (shard.contains(i)) checked.indices.push_back(i);
-  }
-  if (checked.indices.size() >= 200) progress.message("checking " + std::to_string(checked.indices.size()) + " configs");
-  checked.hashes = hashes_of(sweep, points, checked.indices, jobs, true, "cannot run; nothing was run");
+CheckedPoints check_points(const SweepDefinition& sweep, const SweepPoints& points, const Shard& shard, int jobs,
+                           const Progress& progress) {
+  CheckedPoints checked(ShardPoints::of(shard, points.size()));
+  if (checked.set.count >= 200) progress.message("checking " + std::to_string(checked.set.count) + " configs");
+  checked.hashes.reserve(checked.set.count);
+  check_each(sweep, points, checked.set, jobs, true, "cannot run; nothing was run", progress,
+             [&](std::size_t, std::uint64_t hash, const std::vector<fs::path>& input_files) {
+               checked.hashes.push_back(hash);
+               checked.input_files.insert(input_files.begin(), input_files.end());
+             });
   return checked;
-}
-
-// Each point's config_hash, as its run folder's summary must state it: the point's config rebuilt
-// from the sweep.
-std::vector<std::string> point_hashes(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points) {
-  std::vector<std::size_t> all(points.size());
-  for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
-  std::vector<std::string> hashes =
-      hashes_of(sweep, points, all, default_jobs(), false,
-                "cannot be rebuilt here, so their runs' config_hash cannot be checked; nothing was merged");
-  throw_if_interrupted("sweep --merge");
-  return hashes;
 }
 
 // A run folder's summary for the merge: nothing if there is none (or it is unfinished, half-written,
@@ -413,23 +500,33 @@ std::optional<Json> merged_summary(const fs::path& run_folder, const std::string
   return summary;
 }
 
-// A sweep's folder holds its own files: a run folder that is a symbolic link would send a run's
-// outputs elsewhere, so the sweep refuses to start (InputProblems, one line each).
-void refuse_links_in(const fs::path& folder, const std::vector<std::size_t>& indices, std::size_t total) {
-  std::vector<std::string> lines;
-  std::size_t links = 0;
-  for (const std::size_t i : indices) {
-    const fs::path run_folder = folder / run_name(i, total);
-    std::error_code error;
-    const fs::file_status status = fs::symlink_status(run_folder, error);
-    if (!fs::is_symlink(status) && (!fs::exists(status) || fs::is_directory(status))) continue;
-    if (++links <= 20) {
-      lines.push_back(run_folder.string() + (fs::is_symlink(status) ? ": is a symbolic link" : ": is not a folder") +
-                      "; a sweep writes its runs into folders of its own and follows no links (remove it)");
-    }
+// The shard's points that have an entry in the sweep's folder (a run folder from an earlier
+// invocation: every one in folder mode, a failed run's results only), in point order, read from
+// one listing of the folder rather than a look per point. A sweep's folder holds its own files: a
+// run folder that is a symbolic link would send a run's outputs elsewhere, so the sweep refuses to
+// start (InputProblems, one line each).
+std::vector<std::size_t> run_folders_in(const fs::path& folder, const ShardPoints& set) {
+  std::vector<std::size_t> present, bad;
+  std::error_code error;
+  for (fs::directory_iterator entry(folder, error), end; !error && entry != end; entry.increment(error)) {
+    const std::optional<std::size_t> point = point_of_run(entry->path().filename().string(), set.total);
+    if (!point || *point < set.first || (*point - set.first) % set.step != 0) continue;
+    const fs::file_status status = fs::symlink_status(entry->path(), error);
+    if (fs::is_symlink(status) || !fs::is_directory(status)) bad.push_back(*point);
+    present.push_back(*point);
+    error.clear();
   }
-  if (links == 0) return;
-  if (links > 20) lines.push_back("... and " + std::to_string(links - 20) + " more");
+  if (error) throw IoError(system_reason(folder.string() + ": cannot list the folder", error.value()));
+  std::sort(present.begin(), present.end());
+  if (bad.empty()) return present;
+  std::sort(bad.begin(), bad.end());
+  std::vector<std::string> lines;
+  for (std::size_t b = 0; b < bad.size() && b < 20; ++b) {
+    const fs::path run_folder = folder / run_name(bad[b], set.total);
+    lines.push_back(run_folder.string() + (fs::is_symlink(fs::symlink_status(run_folder, error)) ? ": is a symbolic link" : ": is not a folder") +
+                    "; a sweep writes its runs into folders of its own and follows no links (remove it)");
+  }
+  if (bad.size() > 20) lines.push_back("... and " + std::to_string(bad.size() - 20) + " more");
   throw InputProblems(std::move(lines));
 }
 
@@ -442,36 +539,51 @@ Json manifest(const SweepDefinition& sweep, std::size_t points, const Shard& sha
           {"version", kVersion}};
 }
 
+// The input files a shard's points read, with their contents' digests: what a results-only
+// shard's manifest states, so that --merge can tell shards that ran with other inputs apart
+// without loading every point again.
+Json input_digests(const std::set<fs::path>& files) {
+  Json inputs = Json::array();
+  for (const fs::path& file : files) {
+    const FileDigest digest = digest_file(file);
+    inputs.push_back({{"file", file.string()}, {"bytes", digest.bytes}, {"crc32", crc32_text(digest.crc32)}});
+  }
+  return inputs;
+}
+
 /// One invocation of a sweep while it runs: the table (a line per point of the shard), the queue
 /// of points still to run, and what the workers share (under mutex_). The main thread waits in
 /// run(), writing results.csv and the progress while the workers run points.
 class SweepRun {
  public:
-  SweepRun(const SweepDefinition& sweep, const std::vector<std::vector<Json>>& points, const CheckedPoints& checked,
-           const fs::path& folder, bool quiet, const PointMeasurement& measure)
+  SweepRun(const SweepDefinition& sweep, const SweepPoints& points, const CheckedPoints& checked, const fs::path& folder,
+           bool quiet, const PointMeasurement& measure)
       : sweep_(sweep), points_(points), checked_(checked), folder_(folder), quiet_(quiet), measure_(measure),
-        columns_(results_columns(sweep)), shape_(row_shape(sweep)), lines_(checked.indices.size()) {}
+        columns_(results_columns(sweep)), shape_(row_shape(sweep)), lines_(checked.set.count) {}
 
-  /// Rows of runs complete from an earlier invocation; the rest "pending" and queued. Writes results.csv.
-  void resume() {
+  /// Rows of runs complete from an earlier invocation (a results-only row, or one of `folders`,
+  /// the points with a run folder); the rest "pending" and queued. Writes results.csv.
+  void resume(const std::vector<std::size_t>& folders) {
     // A results-only sweep's runs that ended ok are rows of results.csv, not folders.
-    const std::map<std::string, RecordedRow> recorded =
-        sweep_.keep_runs ? std::map<std::string, RecordedRow>() : recorded_rows(folder_ / kResultsName, columns_);
-    for (std::size_t k = 0; k < checked_.indices.size(); ++k) {
+    RecordedRows recorded(sweep_.keep_runs ? fs::path() : folder_ / kResultsName, columns_, points_.size());
+    for (std::size_t k = 0; k < checked_.set.count; ++k) {
       if (k % 4096 == 0) throw_if_interrupted("sweep");
-      const std::size_t i = checked_.indices[k];
-      const auto row = recorded.find(name(i));
-      if (row != recorded.end() && row->second.status == "ok" && row->second.hash == checked_.hashes[k]) {
-        lines_[k] = row->second.line;
+      const std::size_t i = checked_.set.at(k);
+      const std::string hash = Fnv1a::hash_text(checked_.hashes[k]);
+      const std::vector<std::string>* row = sweep_.keep_runs ? nullptr : recorded.find(i);
+      if (row && (*row)[1] == "ok" && row->back() == hash) {
+        lines_[k] = recorded_line(*row);
         tally_.count("ok");
         ++skipped_;
-      } else if (const auto summary = complete_summary(folder_ / name(i), checked_.hashes[k], sweep_.keep_logs, point_summary_name(sweep_))) {
+      } else if (const auto summary = std::binary_search(folders.begin(), folders.end(), i)
+                                          ? complete_summary(folder_ / name(i), hash, sweep_.keep_logs, point_summary_name(sweep_))
+                                          : std::nullopt) {
         const std::string status = summary->value("status", "");
-        lines_[k] = with_hash(results_line(name(i), status, points_[i], &*summary, "", shape_), sweep_, checked_.hashes[k]);
+        lines_[k] = with_hash(results_line(name(i), status, points_[i], &*summary, "", shape_), sweep_, hash);
         tally_.count(status);
         ++skipped_;
       } else {
-        lines_[k] = with_hash(results_line(name(i), "pending", points_[i], nullptr, "", shape_), sweep_, checked_.hashes[k]);
+        lines_[k] = with_hash(results_line(name(i), "pending", points_[i], nullptr, "", shape_), sweep_, hash);
         queue_.push_back(k);
       }
     }
@@ -479,10 +591,12 @@ class SweepRun {
       Progress(quiet_, 0).message(std::to_string(skipped_) + " of " + std::to_string(lines_.size()) +
                                   " runs already complete (same config hash): not run again");
     }
-    write_results(results_text(columns_, lines_));
+    write_results();
   }
 
   /// Runs the queue on `jobs` threads until it is done or stopped (a signal, an I/O failure).
+  /// results.csv is written again every 0.5 s while rows change, or less often when writing it
+  /// takes long (a million rows): at most a twentieth of the time goes to writing it.
   void run(int jobs, Clock::time_point start) {
     Progress bar(quiet_, lines_.size());
     std::vector<std::thread> threads;
@@ -490,23 +604,31 @@ class SweepRun {
       throw RunError("sweep: the system refused every worker thread; nothing was run (results.csv lists the points as pending)");
     }
     auto last_write = Clock::now();
+    auto write_interval = std::chrono::duration<double>(0.5);
     std::unique_lock<std::mutex> guard(mutex_);
     while (finished_ < queue_.size() && !(stop_.load() != 0 && running_ == 0 && finished_ >= next_.load())) {
       changed_.wait_for(guard, std::chrono::milliseconds(100));
       if (const int signal = interrupt_flag().load(); signal != 0 && stop_.load() == 0) stop_ = signal;
       bar.update(skipped_ + finished_, tally_.failed, running_, finished_, seconds_since(start));
-      if (dirty_ && Clock::now() - last_write > std::chrono::milliseconds(500)) {  // valid at every moment
-        const std::string text = results_text(columns_, lines_);
+      if (dirty_ && Clock::now() - last_write > write_interval) {  // valid at every moment
         dirty_ = false;
         guard.unlock();
-        write_results(text);
-        guard.lock();
+        const auto begin = Clock::now();
+        try {
+          write_results();
+        } catch (const IoError& error) {
+          const std::lock_guard<std::mutex> failed(mutex_);
+          if (io_failure_.empty()) io_failure_ = error.what();
+          stop_ = kStopRequested;
+        }
         last_write = Clock::now();
+        write_interval = std::max(std::chrono::duration<double>(0.5), std::chrono::duration<double>(20 * (last_write - begin)));
+        guard.lock();
       }
     }
     guard.unlock();
     for (std::thread& thread : threads) thread.join();
-    write_results(results_text(columns_, lines_));
+    write_results();
     bar.update(skipped_ + finished_, tally_.failed, 0, finished_, seconds_since(start), true);
     if (!io_failure_.empty()) throw IoError(io_failure_);
   }
@@ -530,7 +652,23 @@ class SweepRun {
   static double seconds_since(Clock::time_point start) {
     return std::chrono::duration<double>(Clock::now() - start).count();
   }
-  void write_results(const std::string& text) const { write_file_atomically(folder_ / kResultsName, text, Links::replace); }
+
+  // results.csv as the rows stand, streamed a block of rows at a time under the lock (so that the
+  // workers wait for a block, not for the file; each row is whole, from before or after its run).
+  void write_results() {
+    AtomicFile file(folder_ / kResultsName, Links::replace);
+    file.write(header_line(columns_));
+    std::string block;
+    for (std::size_t k = 0; k < lines_.size();) {
+      {
+        const std::lock_guard<std::mutex> guard(mutex_);
+        for (const std::size_t end = std::min(lines_.size(), k + 4096); k < end; ++k) block.append(lines_[k]).append("\n");
+      }
+      file.write(block);
+      block.clear();
+    }
+    file.commit();
+  }
 
   // A worker: takes points from the queue until it is empty or the sweep stops.
   void work() {
@@ -543,7 +681,7 @@ class SweepRun {
       }
       const std::size_t k = queue_[q];
       std::string status;
-      std::string line = with_hash(run_point(checked_.indices[k], status), sweep_, checked_.hashes[k]);
+      std::string line = with_hash(run_point(k, status), sweep_, Fnv1a::hash_text(checked_.hashes[k]));
       const std::lock_guard<std::mutex> guard(mutex_);
       --running_;
       ++finished_;
@@ -554,17 +692,18 @@ class SweepRun {
     }
   }
 
-  // One point: its run folder and its row. An I/O failure stops the sweep (its row stays pending).
-  std::string run_point(std::size_t i, std::string& status) {
+  // The shard's point k: its run folder and its row. An I/O failure stops the sweep (its row stays pending).
+  std::string run_point(std::size_t k, std::string& status) {
+    const std::size_t i = checked_.set.at(k);
+    const std::vector<Json> values = points_[i];
     try {
-      const LoadedConfig config = load_point(sweep_, i, points_.size(), points_[i], false);  // checked first
+      const LoadedConfig config = load_point(sweep_, i, points_.size(), values, false);  // checked first
       if (!sweep_.transparency.is_null()) {
         if (!measure_) throw std::logic_error("sweep: a transparency sweep needs SweepOptions::measure");
-        const auto k = static_cast<std::size_t>(std::lower_bound(checked_.indices.begin(), checked_.indices.end(), i) - checked_.indices.begin());
-        const Json summary = measure_(config, sweep_.transparency, folder_ / name(i), checked_.hashes[k]);
+        const Json summary = measure_(config, sweep_.transparency, folder_ / name(i), Fnv1a::hash_text(checked_.hashes[k]));
         status = summary.value("status", "failed");
         if (!sweep_.keep_runs && status == "ok") remove_run_folder(i);
-        return results_line(name(i), status, points_[i], &summary, "", shape_);
+        return results_line(name(i), status, values, &summary, "", shape_);
       }
       RunOutputOptions run_options;
       run_options.scenario_checked = true;
@@ -575,24 +714,24 @@ class SweepRun {
         const RunReport report = run_without_files(config, run_options);
         status = report.outcome.status();
         if (status != "ok" && status != "interrupted") keep_failed_run(config, i, run_options);
-        return results_line(name(i), status, points_[i], &report.summary, "", shape_);
+        return results_line(name(i), status, values, &report.summary, "", shape_);
       }
       const RunReport report = run_to_directory(config, folder_ / name(i), {}, run_options);
       status = report.outcome.status();
-      return results_line(name(i), status, points_[i], &report.summary, "", shape_);
+      return results_line(name(i), status, values, &report.summary, "", shape_);
     } catch (const IoError& error) {
       status = "pending";
       const std::lock_guard<std::mutex> guard(mutex_);
       if (io_failure_.empty()) io_failure_ = error.what();
       stop_ = kStopRequested;
-      return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
+      return results_line(name(i), status, values, nullptr, error.what(), shape_);
     } catch (const Interrupted& error) {  // a measurement stopped by SIGINT/SIGTERM: nothing of it written
       status = "interrupted";
       if (stop_.load() == 0) stop_ = interrupt_flag().load();
-      return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
+      return results_line(name(i), status, values, nullptr, error.what(), shape_);
     } catch (const std::exception& error) {  // e.g. its folder held by another process
       status = "failed";
-      return results_line(name(i), status, points_[i], nullptr, error.what(), shape_);
+      return results_line(name(i), status, values, nullptr, error.what(), shape_);
     }
   }
 
@@ -610,7 +749,7 @@ class SweepRun {
   }
 
   const SweepDefinition& sweep_;
-  const std::vector<std::vector<Json>>& points_;
+  const SweepPoints& points_;
   const CheckedPoints& checked_;
   const fs::path folder_;
   const bool quiet_;
@@ -618,7 +757,7 @@ class SweepRun {
   const std::vector<std::string> columns_;
   const RowShape shape_;
   std::vector<std::string> lines_;  // results.csv's rows, one per point of the shard
-  std::vector<std::size_t> queue_;  // positions in checked_ still to run
+  std::vector<std::size_t> queue_;  // the shard's points k still to run
   std::size_t skipped_ = 0;
   // Shared with the workers:
   std::mutex mutex_;
@@ -643,7 +782,7 @@ std::size_t parse_point_index(const std::string& text) {
 
 PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, const fs::path& out,
                              const PointMeasurement& measure, LockWait wait) {
-  const std::vector<std::vector<Json>> points = sweep_points(sweep);
+  const SweepPoints points(sweep);
   if (index >= points.size()) {
     throw InputError("--point " + std::to_string(index) + ": " + sweep.source + " has " + std::to_string(points.size()) +
                      " points, " + run_name(0, points.size()) + " to " + run_name(points.size() - 1, points.size()));
@@ -690,88 +829,106 @@ std::vector<std::string> results_columns(const SweepDefinition& sweep) {
 SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options) {
   const auto start = Clock::now();
   const int jobs = options.jobs > 0 ? options.jobs : default_jobs();
-  const std::vector<std::vector<Json>> points = sweep_points(sweep);
+  const SweepPoints points(sweep);
   const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, Progress(options.quiet, 0));
-  SweepOutcome outcome;
-  outcome.points = checked.indices.size();
   throw_if_interrupted("sweep, while checking the points");  // nothing written yet
   const FolderLock lock(options.out, options.wait);
-  refuse_links_in(lock.folder(), checked.indices, points.size());
-  write_file_atomically(lock.folder() / kManifestName, manifest(sweep, points.size(), options.shard).dump(2) + "\n", Links::replace);
+  const std::vector<std::size_t> folders = run_folders_in(lock.folder(), checked.set);
+  Json record = manifest(sweep, points.size(), options.shard);
+  if (!sweep.keep_runs) record["inputs"] = input_digests(checked.input_files);
+  write_file_atomically(lock.folder() / kManifestName, record.dump(2) + "\n", Links::replace);
   SweepRun run(sweep, points, checked, lock.folder(), options.quiet, options.measure);
-  run.resume();
+  run.resume(folders);
   run.run(jobs, start);
   return run.outcome(std::chrono::duration<double>(Clock::now() - start).count());
 }
 
+std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet) {
+  const SweepPoints points(sweep);
+  const ShardPoints all = ShardPoints::of(Shard{}, points.size());
+  const Progress progress(quiet, 0);
+  if (all.count >= 200) progress.message("checking " + std::to_string(all.count) + " configs");
+  check_each(sweep, points, all, jobs > 0 ? jobs : default_jobs(), true, "cannot run", progress, nullptr);
+  return all.count;
+}
+
+namespace {
+
+// A shard's folder for --merge: its manifest, read and checked.
+struct MergedShard {
+  fs::path folder;
+  Json manifest;
+};
+
+MergedShard read_shard(const fs::path& folder) {
+  const fs::path file = folder / kManifestName;
+  std::error_code error;
+  if (!fs::is_regular_file(file, error)) {
+    throw InputError(folder.string() + ": no " + kManifestName + " (not the output folder of a delta-sim sweep)");
+  }
+  Json manifest = read_json_file(file);
+  if (!manifest.is_object() || !manifest.contains("definition") || !manifest.contains("sweep_hash")) {
+    throw InputError(file.string() + ": not a sweep manifest written by delta-sim");
+  }
+  return {folder, std::move(manifest)};
+}
+
+// Results only: the merge takes each shard's rows as they are (their runs were checked when they
+// ran), so the shards must have run the same program on the same inputs; InputError otherwise.
+void require_same_inputs(const std::vector<MergedShard>& shards) {
+  const MergedShard& first = shards.front();
+  const Json none = Json::array();
+  for (const MergedShard& shard : shards) {
+    const fs::path file = shard.folder / kManifestName;
+    if (shard.manifest.value("version", Json()) != first.manifest.value("version", Json())) {
+      throw InputError(file.string() + ": run by delta-sim " + shard.manifest.value("version", Json()).dump() + ", " +
+                       (first.folder / kManifestName).string() + " by " + first.manifest.value("version", Json()).dump() +
+                       ": a results-only sweep's shards are merged only when one program ran them all (run the shard again)");
+    }
+    const Json& inputs = shard.manifest.contains("inputs") ? shard.manifest["inputs"] : none;
+    const Json& expected = first.manifest.contains("inputs") ? first.manifest["inputs"] : none;
+    if (inputs != expected) {
+      throw InputError(file.string() + ": its runs read input files " + inputs.dump() + ", those of " +
+                       (first.folder / kManifestName).string() + " read " + expected.dump() +
+                       ": the shards ran with different inputs; run them again with the same files");
+    }
+  }
+}
+
+// A recorded row's swept values as the sweep writes them (results_line).
+bool row_values_are(const std::vector<std::string>& row, const std::vector<Json>& values) {
+  for (std::size_t p = 0; p < values.size(); ++p) {
+    const Json& value = values[p];
+    const std::string text = value.is_string() ? value.get<std::string>() : value.dump(-1, ' ', false, Json::error_handler_t::replace);
+    if (row[2 + p] != text) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
 MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& out, LockWait wait) {
   if (folders.empty()) throw InputError("--merge: expected the folders of the shards to merge");
-  std::optional<SweepDefinition> sweep;
-  std::string hash;
-  for (const fs::path& folder : folders) {
-    const fs::path file = folder / kManifestName;
-    std::error_code error;
-    if (!fs::is_regular_file(file, error)) {
-      throw InputError(folder.string() + ": no " + kManifestName + " (not the output folder of a delta-sim sweep)");
-    }
-    const Json manifest = read_json_file(file);
-    if (!manifest.is_object() || !manifest.contains("definition") || !manifest.contains("sweep_hash")) {
-      throw InputError(file.string() + ": not a sweep manifest written by delta-sim");
-    }
-    if (!sweep) {
-      sweep = sweep_from_resolved(manifest["definition"], file.string());
-      if (manifest.contains("sweep_file") && manifest["sweep_file"].is_string()) sweep->source = manifest["sweep_file"].get<std::string>();
-      hash = sweep_hash(*sweep);
-    } else if (manifest["sweep_hash"] != hash) {
-      throw InputError(file.string() + ": a different sweep (hash " + manifest["sweep_hash"].dump() + ") from " +
-                       (folders.front() / kManifestName).string() + " (hash \"" + hash + "\"): not merged");
+  std::vector<MergedShard> shards;
+  for (const fs::path& folder : folders) shards.push_back(read_shard(folder));
+  SweepDefinition sweep = sweep_from_resolved(shards.front().manifest["definition"], (folders.front() / kManifestName).string());
+  if (shards.front().manifest.contains("sweep_file") && shards.front().manifest["sweep_file"].is_string()) {
+    sweep.source = shards.front().manifest["sweep_file"].get<std::string>();
+  }
+  const std::string hash = sweep_hash(sweep);
+  for (const MergedShard& shard : shards) {
+    if (shard.manifest["sweep_hash"] != hash) {
+      throw InputError((shard.folder / kManifestName).string() + ": a different sweep (hash " + shard.manifest["sweep_hash"].dump() +
+                       ") from " + (folders.front() / kManifestName).string() + " (hash \"" + hash + "\"): not merged");
     }
   }
-  const std::vector<std::vector<Json>> points = sweep_points(*sweep);
-  const std::vector<std::string> hashes = point_hashes(*sweep, points);
-  const RowShape contact = row_shape(*sweep);
+  if (!sweep.keep_runs) require_same_inputs(shards);
+  const SweepPoints points(sweep);
+  const RowShape contact = row_shape(sweep);
+  const std::vector<std::string> columns = results_columns(sweep);
   MergeOutcome outcome;
   outcome.points = points.size();
-  // Results only: each shard's rows of runs that ended ok (they have no folders).
-  std::vector<std::map<std::string, RecordedRow>> recorded(folders.size());
-  if (!sweep->keep_runs) {
-    for (std::size_t f = 0; f < folders.size(); ++f) recorded[f] = recorded_rows(folders[f] / kResultsName, results_columns(*sweep));
-  }
-  std::vector<std::string> lines;
-  for (std::size_t i = 0; i < points.size(); ++i) {
-    if (i % 4096 == 0) throw_if_interrupted("sweep --merge");
-    const std::string name = run_name(i, points.size());
-    std::optional<Json> found;
-    std::string recorded_line;  // a results-only shard's row for this point, ok with its hash
-    for (std::size_t f = 0; f < folders.size(); ++f) {  // the first folder with a finished run of this point
-      const fs::path& folder = folders[f];
-      if (!sweep->keep_runs) {
-        const auto row = recorded[f].find(name);
-        if (row != recorded[f].end() && row->second.status == "ok" && row->second.hash == hashes[i]) {
-          recorded_line = row->second.line;
-          break;
-        }
-      }
-      std::string refused;
-      std::optional<Json> summary = merged_summary(folder / name, hashes[i], refused, point_summary_name(*sweep));
-      if (!refused.empty()) {
-        if (outcome.refused.size() < 20) outcome.refused.push_back((folder / name).string() + ": " + refused);
-        ++outcome.refused_count;
-        continue;
-      }
-      if (!summary) continue;
-      const std::string status = summary->value("status", "");
-      if (status == "ok" || status == "failed" || !found) found = std::move(summary);
-      if (status == "ok" || status == "failed") break;
-    }
-    const std::string status = !recorded_line.empty() ? "ok" : found ? found->value("status", "missing") : "missing";
-    if (status == "ok") ++outcome.ok;
-    else if (status == "failed") ++outcome.failed;
-    else ++outcome.other;
-    lines.push_back(!recorded_line.empty() ? recorded_line
-                                           : with_hash(results_line(name, status, points[i], found ? &*found : nullptr, "", contact),
-                                                       *sweep, hashes[i]));
-  }
+
   const FolderLock lock(out, wait);
   outcome.results_file = lock.folder() / kResultsName;
   for (const fs::path& folder : folders) {
@@ -780,12 +937,78 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
       throw InputError(out.string() + ": is one of the folders merged; give --out a folder of its own");
     }
   }
-  Json merged = manifest(*sweep, points.size(), Shard{});
+  AtomicFile results(outcome.results_file, Links::replace);
+  results.write(header_line(columns));
+  auto refuse = [&](const fs::path& where, const std::string& why) {
+    if (outcome.refused.size() < 20) outcome.refused.push_back(where.string() + ": " + why);
+    ++outcome.refused_count;
+  };
+  // A point's row: the first folder with a finished run of it. Results only: a shard's row of a
+  // run that ended ok (no folder), read in step with the points; a failed run's folder must state
+  // its row's hash. Folders: each run's summary must state its point's config_hash, rebuilt here
+  // from the definition a block of points at a time.
+  std::vector<RecordedRows> recorded;
+  if (!sweep.keep_runs) {
+    for (const fs::path& folder : folders) recorded.emplace_back(folder / kResultsName, columns, points.size());
+  }
+  std::vector<std::uint64_t> block_hashes;
+  constexpr std::size_t kBlock = 4096;
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    if (i % kBlock == 0) {
+      throw_if_interrupted("sweep --merge");
+      if (sweep.keep_runs) {
+        block_hashes.clear();
+        const ShardPoints part{i, 1, std::min(kBlock, points.size() - i), points.size()};
+        check_each(sweep, points, part, default_jobs(), false,
+                   "cannot be rebuilt here, so their runs' config_hash cannot be checked; nothing was merged",
+                   Progress(true, 0), [&](std::size_t, std::uint64_t h, const std::vector<fs::path>&) { block_hashes.push_back(h); });
+      }
+    }
+    const std::string name = run_name(i, points.size());
+    const std::vector<Json> values = points[i];
+    std::optional<Json> found;
+    std::string line;  // a results-only shard's row of this point that ended ok
+    std::string hash = sweep.keep_runs ? Fnv1a::hash_text(block_hashes[i % kBlock]) : std::string();
+    for (std::size_t f = 0; f < folders.size() && line.empty(); ++f) {
+      const fs::path& folder = folders[f];
+      if (!sweep.keep_runs) {
+        const std::vector<std::string>* row = recorded[f].find(i);
+        if (!row) continue;
+        if (!row_values_are(*row, values) || !Fnv1a::hash_value(row->back())) {
+          refuse(folder / kResultsName, name + ": its values or config_hash are not its point's (a row of another sweep or point)");
+          continue;
+        }
+        if ((*row)[1] == "ok") {
+          line = recorded_line(*row);
+          break;
+        }
+        hash = row->back();  // a failed run keeps its folder, which must state the row's hash
+      }
+      std::string refused;
+      std::optional<Json> summary = merged_summary(folder / name, hash, refused, point_summary_name(sweep));
+      if (!refused.empty()) {
+        refuse(folder / name, refused);
+        continue;
+      }
+      if (!summary) continue;
+      const std::string status = summary->value("status", "");
+      if (status == "ok" || status == "failed" || !found) found = std::move(summary);
+      if (status == "ok" || status == "failed") break;
+    }
+    const std::string status = !line.empty() ? "ok" : found ? found->value("status", "missing") : "missing";
+    if (status == "ok") ++outcome.ok;
+    else if (status == "failed") ++outcome.failed;
+    else ++outcome.other;
+    if (line.empty()) line = with_hash(results_line(name, status, values, found ? &*found : nullptr, "", contact), sweep, hash);
+    results.write(line.append("\n"));
+  }
+  Json merged = manifest(sweep, points.size(), Shard{});
   merged["shard"] = nullptr;
   merged["merged_from"] = Json::array();
   for (const fs::path& folder : folders) merged["merged_from"].push_back(fs::absolute(folder).lexically_normal().string());
+  if (!sweep.keep_runs && shards.front().manifest.contains("inputs")) merged["inputs"] = shards.front().manifest["inputs"];
   write_file_atomically(lock.folder() / kManifestName, merged.dump(2) + "\n", Links::replace);
-  write_file_atomically(outcome.results_file, results_text(results_columns(*sweep), lines), Links::replace);
+  results.commit();
   return outcome;
 }
 

@@ -48,6 +48,12 @@ std::vector<std::string> results_columns(const SweepDefinition& sweep);
 /// when SIGINT/SIGTERM arrives before the first run (while the points are laid out or checked).
 SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options);
 
+/// Checks every point of a sweep as a sweep does before its first run, and runs nothing: the
+/// number of points, or InputProblems (one line per bad point, at most 20, and a count). The points
+/// are made and checked a block at a time on `jobs` threads (0: one per core): memory does not grow
+/// with their number (a random design's coordinates aside: SweepPoints).
+std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet);
+
 struct MergeOutcome {
   std::size_t points = 0, ok = 0, failed = 0, other = 0;  // other: missing, pending, interrupted
   std::size_t refused_count = 0;      // run folders not merged: links, or another point's config_hash
@@ -57,8 +63,13 @@ struct MergeOutcome {
 
 /// Gathers the results of shards (each folder a `sweep --shard` output of the same sweep) into
 /// `out`/results.csv, one row per point of the sweep; points no folder completed are "missing".
-/// A run folder counts only if it is a real folder (symlinks are not followed) whose summary states
-/// its point's config_hash (rebuilt from the manifest); the manifests are checked like sweep files.
+/// The manifests are checked like sweep files and must name the same sweep. A run folder counts
+/// only if it is a real folder (symlinks are not followed) whose summary states its point's
+/// config_hash (rebuilt from the manifest). Results only: the shards must state the same program
+/// version and input files (contents' digests); a shard's row counts if it names a point and its
+/// values are that point's (the hashes were checked when it ran), and a failed run's folder must
+/// state its row's hash. Streams: memory does not grow with the points (a random design's
+/// coordinates aside), and the output appears whole or not at all.
 MergeOutcome merge_sweeps(const std::vector<std::filesystem::path>& folders, const std::filesystem::path& out,
                           LockWait wait);
 

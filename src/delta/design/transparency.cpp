@@ -28,6 +28,8 @@ namespace delta {
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
+// A number a measurement could not give (no contact, a zero response).
+constexpr double kNotMeasured = std::numeric_limits<double>::quiet_NaN();
 
 // What a measurement reads of each tick: the true handle (not the sensors': an encoder's counts
 // are the controller's problem, not the measurement's) and the hand's force on it.
@@ -141,8 +143,8 @@ ImpedancePoint impedance_point(const ProbeResult& result, const Probe& probe, co
   point.frequency_hz = probe.frequency_hz;
   point.rendered = rendered_impedance(environment, direction, probe.frequency_hz);
   if (!result.ok) {
-    point.felt = {kNaN, kNaN};
-    point.handle_amplitude_m = point.force_amplitude_N = kNaN;
+    point.felt = {kNotMeasured, kNotMeasured};
+    point.handle_amplitude_m = point.force_amplitude_N = kNotMeasured;
     return point;
   }
   const double omega = kTwoPi * probe.frequency_hz;
@@ -171,7 +173,7 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
   using Row = Eigen::Matrix<double, 6, 1>;  // a, v, sign v, x, 1, F
   for (const ProbeResult* run : runs) {
     if (!run->ok) {
-      felt.mass_kg = felt.friction_N = felt.damping_Ns_per_m = felt.stiffness_N_per_m = felt.offset_N = felt.residual_rms_N = kNaN;
+      felt.mass_kg = felt.friction_N = felt.damping_Ns_per_m = felt.stiffness_N_per_m = felt.offset_N = felt.residual_rms_N = kNotMeasured;
       return felt;
     }
   }
@@ -259,12 +261,12 @@ void check_request(const TransparencyRequest& request) {
 }  // namespace
 
 double ImpedancePoint::error_db() const {
-  if (rendered == 0.0) return kNaN;
+  if (rendered == 0.0) return kNotMeasured;
   return 20 * std::log10(std::abs(felt / rendered));
 }
 
 double ImpedancePoint::error_deg() const {
-  if (rendered == 0.0) return kNaN;
+  if (rendered == 0.0) return kNotMeasured;
   return std::arg(felt / rendered) * 180 / std::numbers::pi;
 }
 
@@ -361,7 +363,7 @@ AxisTransparency axis_transparency(const LoadedConfig& config, const Eigen::Vect
   const Scenario& base = config.scenario;
   AxisTransparency axis;
   axis.direction = direction;
-  axis.max_error_db_to_10hz = axis.max_error_deg_to_10hz = kNaN;
+  axis.max_error_db_to_10hz = axis.max_error_deg_to_10hz = kNotMeasured;
   std::vector<const ProbeResult*> free_runs;
   for (std::size_t i = 0; i < probes.size(); ++i) {
     const Probe& p = probes[i];
@@ -517,8 +519,8 @@ TransparencyOutcome write_transparency(const LoadedConfig& config, const Transpa
   outcome.csv_file = out / "transparency.csv";  // as the user named the folder
   outcome.summary_file = out / "transparency-summary.json";
   CsvWriter writer(folder.staging() / "transparency.csv", transparency_columns(), outcome.csv_file.string(), CsvFormat{8, false});
-  auto db = [](std::complex<double> z) { return z == 0.0 ? kNaN : 20 * std::log10(std::abs(z)); };
-  auto deg = [](std::complex<double> z) { return z == 0.0 ? kNaN : std::arg(z) * 180 / std::numbers::pi; };
+  auto db = [](std::complex<double> z) { return z == 0.0 ? kNotMeasured : 20 * std::log10(std::abs(z)); };
+  auto deg = [](std::complex<double> z) { return z == 0.0 ? kNotMeasured : std::arg(z) * 180 / std::numbers::pi; };
   for (const auto* axes : {&outcome.compensated, &outcome.uncompensated}) {
     for (const AxisTransparency& axis : *axes) {
       for (const ImpedancePoint& p : axis.points) {

@@ -244,69 +244,82 @@ int CsvRecords::find(const std::string& name) const {
   return it == header.end() ? -1 : static_cast<int>(it - header.begin());
 }
 
-CsvRecords read_csv_records(const std::filesystem::path& file) {
-  std::ifstream in = open_input_file(file);
-  CsvRecords records;
-  records.source = file.string();
-  TextLines lines(in, records.source);
-  std::string line;
-  // One record, which may span lines inside quotes.
-  auto next_record = [&](std::vector<std::string>& fields, long& first_line) -> bool {
-    fields.clear();
-    if (!lines.next(line)) return false;
-    first_line = lines.line_number();
-    std::string field;
-    bool quoted = false;
-    for (std::size_t i = 0;; ++i) {
-      if (i == line.size()) {
-        if (!quoted) break;
-        if (!lines.next(line)) {
-          throw InputError(records.source + ":" + std::to_string(first_line) + ": a quoted field is not closed");
-        }
-        field += '\n';
-        i = static_cast<std::size_t>(-1);
-        continue;
-      }
-      const char c = line[i];
-      if (quoted) {
-        if (c == '"' && i + 1 < line.size() && line[i + 1] == '"') {
-          field += '"';
-          ++i;
-        } else if (c == '"') {
-          quoted = false;
-        } else {
-          field += c;
-        }
+CsvRecordReader::CsvRecordReader(const std::filesystem::path& file)
+    : source_(file.string()), file_(std::make_unique<std::ifstream>(open_input_file(file))),
+      lines_(std::make_unique<TextLines>(*file_, source_)) {
+  std::vector<std::string> fields;
+  while (next_fields(fields)) {
+    if (fields.size() == 1 && fields[0].empty()) continue;
+    if (line_ == 1 && fields[0].rfind("\xEF\xBB\xBF", 0) == 0) fields[0].erase(0, 3);
+    header_ = fields;
+    require_unique_columns(header_, source_ + ":" + std::to_string(line_));
+    return;
+  }
+  throw InputError(source_ + ": empty file (expected a header row)");
+}
+
+CsvRecordReader::~CsvRecordReader() = default;
+
+// One record, which may span lines inside quotes (RFC 4180).
+bool CsvRecordReader::next_fields(std::vector<std::string>& fields) {
+  fields.clear();
+  if (!lines_->next(text_)) return false;
+  line_ = lines_->line_number();
+  std::string field;
+  bool quoted = false;
+  for (std::size_t i = 0;; ++i) {
+    if (i == text_.size()) {
+      if (!quoted) break;
+      if (!lines_->next(text_)) throw InputError(source_ + ":" + std::to_string(line_) + ": a quoted field is not closed");
+      field += '\n';
+      i = static_cast<std::size_t>(-1);
+      continue;
+    }
+    const char c = text_[i];
+    if (quoted) {
+      if (c == '"' && i + 1 < text_.size() && text_[i + 1] == '"') {
+        field += '"';
+        ++i;
       } else if (c == '"') {
-        quoted = true;
-      } else if (c == ',') {
-        fields.push_back(trim(field));
-        field.clear();
+        quoted = false;
       } else {
         field += c;
       }
+    } else if (c == '"') {
+      quoted = true;
+    } else if (c == ',') {
+      fields.push_back(trim(field));
+      field.clear();
+    } else {
+      field += c;
     }
-    fields.push_back(trim(field));
-    return true;
-  };
-  std::vector<std::string> fields;
-  long first_line = 0;
-  while (next_record(fields, first_line)) {
-    if (fields.size() == 1 && fields[0].empty()) continue;
-    if (records.header.empty()) {
-      if (first_line == 1 && fields[0].rfind("\xEF\xBB\xBF", 0) == 0) fields[0].erase(0, 3);
-      records.header = fields;
-      require_unique_columns(records.header, records.source + ":" + std::to_string(first_line));
-      continue;
-    }
-    if (fields.size() != records.header.size()) {
-      throw InputError(records.source + ":" + std::to_string(first_line) + ": expected " +
-                       std::to_string(records.header.size()) + " fields, got " + std::to_string(fields.size()));
-    }
-    records.rows.push_back(fields);
-    records.lines.push_back(first_line);
   }
-  if (records.header.empty()) throw InputError(records.source + ": empty file (expected a header row)");
+  fields.push_back(trim(field));
+  return true;
+}
+
+bool CsvRecordReader::next(std::vector<std::string>& fields) {
+  while (next_fields(fields)) {
+    if (fields.size() == 1 && fields[0].empty()) continue;
+    if (fields.size() != header_.size()) {
+      throw InputError(source_ + ":" + std::to_string(line_) + ": expected " + std::to_string(header_.size()) +
+                       " fields, got " + std::to_string(fields.size()));
+    }
+    return true;
+  }
+  return false;
+}
+
+CsvRecords read_csv_records(const std::filesystem::path& file) {
+  CsvRecordReader reader(file);
+  CsvRecords records;
+  records.source = reader.source();
+  records.header = reader.header();
+  std::vector<std::string> fields;
+  while (reader.next(fields)) {
+    records.rows.push_back(fields);
+    records.lines.push_back(reader.line());
+  }
   return records;
 }
 

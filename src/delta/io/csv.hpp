@@ -92,6 +92,32 @@ struct CsvRecords {
 /// InputError naming file:line for an unterminated quote or a row of the wrong width.
 CsvRecords read_csv_records(const std::filesystem::path& file);
 
+/// The same records one at a time, in constant memory (a sweep's results.csv of a million rows).
+class CsvRecordReader {
+ public:
+  /// Opens the file and reads its header; InputError for an empty file or repeated columns.
+  explicit CsvRecordReader(const std::filesystem::path& file);
+  ~CsvRecordReader();
+  CsvRecordReader(const CsvRecordReader&) = delete;
+  CsvRecordReader& operator=(const CsvRecordReader&) = delete;
+
+  const std::string& source() const { return source_; }
+  const std::vector<std::string>& header() const { return header_; }
+  /// The next record (as wide as the header; blank lines skipped); false at the end of the file.
+  bool next(std::vector<std::string>& fields);
+  /// The file line on which the last record starts.
+  long line() const { return line_; }
+
+ private:
+  bool next_fields(std::vector<std::string>& fields);
+  std::string source_;
+  std::unique_ptr<std::ifstream> file_;
+  std::unique_ptr<TextLines> lines_;
+  std::vector<std::string> header_;
+  std::string text_;
+  long line_ = 0;
+};
+
 /// Throws InputError unless the column is strictly increasing, naming the first bad line.
 void require_increasing(const CsvTable& table, const std::string& column);
 

@@ -3,6 +3,7 @@
 // apart (not for security). hex() is 16 lowercase hex digits.
 #include <cstdint>
 #include <cstdio>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -15,10 +16,24 @@ class Fnv1a {
     return *this;
   }
   std::uint64_t value() const { return hash_; }
-  std::string hex() const {
+  std::string hex() const { return hash_text(hash_); }
+
+  /// 16 lower-case hex digits, as config_hash and sweep_hash are written.
+  static std::string hash_text(std::uint64_t hash) {
     char text[17];
-    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash_));
+    std::snprintf(text, sizeof text, "%016llx", static_cast<unsigned long long>(hash));
     return text;
+  }
+  /// The value of hash_text's 16 digits; nullopt for any other text.
+  static std::optional<std::uint64_t> hash_value(std::string_view text) {
+    if (text.size() != 16) return std::nullopt;
+    std::uint64_t value = 0;
+    for (char c : text) {
+      const int digit = c >= '0' && c <= '9' ? c - '0' : c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+      if (digit < 0) return std::nullopt;
+      value = value << 4 | static_cast<std::uint64_t>(digit);
+    }
+    return value;
   }
 
  private:

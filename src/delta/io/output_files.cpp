@@ -14,6 +14,8 @@
 #include <fstream>
 #include <sstream>
 #include <system_error>
+#include <tuple>
+#include <utility>
 
 #include "delta/io/crc32.hpp"
 #include "delta/errors.hpp"
@@ -292,21 +294,40 @@ void write_all(int descriptor, const char* data, std::size_t size, const std::st
 
 namespace {
 
-// `content` in a new file beside `file` (unique name, created exclusively: never through a planted
-// link), with the permissions a new file gets; its path. IoError naming `shown_as`, and nothing
-// left behind, when it cannot be written whole.
-fs::path write_temporary_beside(const fs::path& file, const std::string& content, const std::string& shown_as) {
+// A new file beside `file` (unique name, created exclusively: never through a planted link):
+// its descriptor and path. IoError naming `shown_as`.
+std::pair<int, fs::path> create_temporary_beside(const fs::path& file, const std::string& shown_as) {
   const fs::path folder = file.has_parent_path() ? file.parent_path() : fs::path(".");
   std::string pattern = (folder / ("." + file.filename().string() + ".tmp-XXXXXX")).string();
   const int descriptor = mkstemp(pattern.data());  // O_CREAT | O_EXCL
   if (descriptor < 0) throw IoError(system_reason(shown_as + ": cannot create a temporary file beside it", errno));
-  const fs::path temporary = pattern;
+  return {descriptor, fs::path(pattern)};
+}
+
+// Gives a temporary file the permissions a new file gets and closes it; IoError naming `shown_as`.
+void finish_temporary(int descriptor, const std::string& shown_as) {
+  if (fchmod(descriptor, 0666 & ~process_umask()) != 0) {
+    const int reason = errno;
+    close(descriptor);
+    throw IoError(system_reason(shown_as + ": cannot set permissions", reason));
+  }
+  if (close(descriptor) != 0) throw IoError(system_reason(shown_as + ": cannot write", errno));
+}
+
+// `content` in a new file beside `file`, with the permissions a new file gets; its path. IoError
+// naming `shown_as`, and nothing left behind, when it cannot be written whole.
+fs::path write_temporary_beside(const fs::path& file, const std::string& content, const std::string& shown_as) {
+  const auto [descriptor, temporary] = create_temporary_beside(file, shown_as);
   try {
     write_all(descriptor, content.data(), content.size(), shown_as);
-    if (fchmod(descriptor, 0666 & ~process_umask()) != 0) throw IoError(system_reason(shown_as + ": cannot set permissions", errno));
-    if (close(descriptor) != 0) throw IoError(system_reason(shown_as + ": cannot write", errno));
   } catch (...) {
     close(descriptor);
+    unlink(temporary.c_str());
+    throw;
+  }
+  try {
+    finish_temporary(descriptor, shown_as);
+  } catch (...) {
     unlink(temporary.c_str());
     throw;
   }
@@ -315,34 +336,59 @@ fs::path write_temporary_beside(const fs::path& file, const std::string& content
 
 }  // namespace
 
-void write_file_atomically(const fs::path& requested, const std::string& content, Links links) {
+AtomicFile::AtomicFile(const fs::path& requested, Links links) : shown_as_(requested.string()), target_(requested) {
   std::error_code error;
-  fs::path file = requested;
   const bool link = fs::is_symlink(fs::symlink_status(requested, error));
-  if (link && links == Links::follow) file = fs::weakly_canonical(requested, error);
-  const fs::file_status status = link && links == Links::replace ? fs::symlink_status(file, error) : fs::status(file, error);
-  if (fs::is_directory(status)) {
-    throw InputError(requested.string() + ": is a folder (expected a file name)");
-  }
+  if (link && links == Links::follow) target_ = fs::weakly_canonical(requested, error);
+  const fs::file_status status = link && links == Links::replace ? fs::symlink_status(target_, error) : fs::status(target_, error);
+  if (fs::is_directory(status)) throw InputError(shown_as_ + ": is a folder (expected a file name)");
   if (fs::exists(status) && !fs::is_regular_file(status) && !fs::is_symlink(status)) {
     // A device or a FIFO: write to it as it is; renaming over it would replace the node.
-    const int descriptor = open(file.c_str(), O_WRONLY | O_CLOEXEC);
-    if (descriptor < 0) throw IoError(system_reason(requested.string() + ": cannot open for writing", errno));
-    try {
-      write_all(descriptor, content.data(), content.size(), requested.string());
-    } catch (...) {
-      close(descriptor);
-      throw;
-    }
-    close(descriptor);
+    descriptor_ = open(target_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (descriptor_ < 0) throw IoError(system_reason(shown_as_ + ": cannot open for writing", errno));
     return;
   }
-  const fs::path temporary = write_temporary_beside(file, content, requested.string());
-  if (rename(temporary.c_str(), file.c_str()) != 0) {
-    const int reason = errno;
-    unlink(temporary.c_str());
-    throw IoError(system_reason(requested.string() + ": cannot rename into place", reason));
+  std::tie(descriptor_, temporary_) = create_temporary_beside(target_, shown_as_);
+}
+
+AtomicFile::~AtomicFile() {
+  if (descriptor_ >= 0) close(descriptor_);
+  if (!temporary_.empty()) unlink(temporary_.c_str());
+}
+
+void AtomicFile::write(std::string_view text) {
+  constexpr std::size_t kBufferBytes = 1 << 20;
+  if (buffer_.size() + text.size() > kBufferBytes) flush();
+  if (text.size() > kBufferBytes) {
+    write_all(descriptor_, text.data(), text.size(), shown_as_);
+  } else {
+    buffer_.append(text);
   }
+}
+
+void AtomicFile::flush() {
+  write_all(descriptor_, buffer_.data(), buffer_.size(), shown_as_);
+  buffer_.clear();
+}
+
+void AtomicFile::commit() {
+  flush();
+  const int descriptor = std::exchange(descriptor_, -1);
+  if (temporary_.empty()) {
+    if (close(descriptor) != 0) throw IoError(system_reason(shown_as_ + ": cannot write", errno));
+    return;
+  }
+  finish_temporary(descriptor, shown_as_);
+  if (rename(temporary_.c_str(), target_.c_str()) != 0) {
+    throw IoError(system_reason(shown_as_ + ": cannot rename into place", errno));  // the destructor removes it
+  }
+  temporary_.clear();
+}
+
+void write_file_atomically(const fs::path& requested, const std::string& content, Links links) {
+  AtomicFile file(requested, links);
+  file.write(content);
+  file.commit();
 }
 
 void write_file_in_locked_folder(const fs::path& file, const std::string& content) {

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace delta {
@@ -83,6 +84,30 @@ enum class Links {
 /// one that is a character device or a FIFO (/dev/null, /dev/stdout) is written directly, never
 /// renamed over; a folder is refused (InputError). IoError with the reason when writing fails.
 void write_file_atomically(const std::filesystem::path& file, const std::string& content, Links links = Links::follow);
+
+/// A file too large to hold in memory (a million-point results.csv), written in pieces to a
+/// unique temporary file beside `file` and renamed into place by commit(), as write_file_atomically
+/// does (the same links rule; a device or a FIFO is written directly). Destroyed without commit()
+/// (an exception on the way), it removes the temporary: readers only ever see a whole file.
+class AtomicFile {
+ public:
+  AtomicFile(const std::filesystem::path& file, Links links = Links::follow);
+  ~AtomicFile();
+  AtomicFile(const AtomicFile&) = delete;
+  AtomicFile& operator=(const AtomicFile&) = delete;
+  /// Appends text (buffered); IoError naming the file when it cannot be written.
+  void write(std::string_view text);
+  /// Writes what is buffered, closes and renames the file into place; IoError on failure.
+  void commit();
+
+ private:
+  void flush();
+  std::string shown_as_;           // the file as asked for, in messages
+  std::filesystem::path target_;   // the file renamed onto (a followed link's target)
+  std::filesystem::path temporary_;  // empty: writing to a device or FIFO directly
+  int descriptor_ = -1;
+  std::string buffer_;
+};
 
 /// write_file_atomically while holding the lock of the file's folder (waiting for it), so that a
 /// run swapping that folder in at the same moment cannot drop the file (identify's report beside

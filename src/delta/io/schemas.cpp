@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <tuple>
 #include <vector>
@@ -402,6 +403,116 @@ Json without_nulls(const Json& document) {
 }
 
 const Json& schema_document(SchemaId id) { return compiled(id).document; }
+
+// ---- SubtreeValidator ----------------------------------------------------------------------------
+
+struct SubtreeValidator::Part {
+  std::vector<std::string> path;  // the subtree's keys from the document's root
+  Json schema_document;           // its part of the schema, with the root's definitions ($ref targets)
+  valijson::Schema schema;
+};
+
+namespace {
+
+// A schema node that constrains only its keys and each key's own value: a document node under it
+// is valid exactly when its key set is allowed and each value is valid under its own property.
+bool constrains_keys_only(const Json& node) {
+  static const std::set<std::string> allowed = {"type", "properties", "additionalProperties", "required", "description",
+                                                "title", "default", "$schema", "$id", "definitions"};
+  if (!node.is_object() || node.value("type", "") != "object") return false;
+  for (const auto& [key, value] : node.items()) {
+    if (!allowed.count(key)) return false;
+  }
+  return true;
+}
+
+std::vector<std::string> dotted(const std::string& path) {
+  std::vector<std::string> keys;
+  for (std::size_t start = 0;;) {
+    const std::size_t dot = path.find('.', start);
+    keys.push_back(path.substr(start, dot - start));
+    if (dot == std::string::npos) return keys;
+    start = dot + 1;
+  }
+}
+
+const Json* subtree(const Json& document, const std::vector<std::string>& path) {
+  const Json* node = &document;
+  for (const std::string& key : path) {
+    if (!node->is_object() || !node->contains(key)) return nullptr;
+    node = &(*node)[key];
+  }
+  return node;
+}
+
+}  // namespace
+
+SubtreeValidator::SubtreeValidator(SchemaId id, const Json& base, const std::vector<std::string>& paths) : id_(id) {
+  if (!schema_problems(base, id).empty()) return;  // an invalid base: every document is validated whole
+  const Json& root = compiled(id).document;
+  const Json clean = id == SchemaId::config ? without_nulls(base) : base;
+  std::vector<std::pair<std::vector<std::string>, const Json*>> found;  // each subtree and its schema
+  for (const std::string& path : paths) {
+    const std::vector<std::string> keys = dotted(path);
+    std::vector<std::string> prefix;
+    const Json* node = resolve(root, &root);
+    const Json* value = &clean;
+    for (std::size_t k = 0; k < keys.size() && node; ++k) {
+      if (!constrains_keys_only(*node) || !node->contains("properties") || !(*node)["properties"].contains(keys[k])) break;
+      const bool leaf = k + 1 == keys.size();
+      // Above the leaf, only through objects the base has (a key created there changes a key set).
+      if (!leaf && !(value->is_object() && value->contains(keys[k]) && (*value)[keys[k]].is_object())) break;
+      node = resolve(root, &(*node)["properties"][keys[k]]);
+      if (!leaf) value = &(*value)[keys[k]];
+      prefix.push_back(keys[k]);
+    }
+    if (prefix.empty() || !node) return;  // the whole document: no shortcut
+    found.emplace_back(prefix, node);
+  }
+  // A subtree inside another is validated with it.
+  for (const auto& [path, node] : found) {
+    const bool inside = std::any_of(found.begin(), found.end(), [&](const auto& other) {
+      return other.first.size() < path.size() && std::equal(other.first.begin(), other.first.end(), path.begin());
+    });
+    const bool repeated = std::any_of(parts_.begin(), parts_.end(), [&](const auto& part) { return part->path == path; });
+    if (inside || repeated) continue;
+    auto part = std::make_unique<Part>();
+    part->path = path;
+    part->schema_document = *node;
+    if (root.contains("definitions")) part->schema_document["definitions"] = root["definitions"];
+    valijson::SchemaParser parser(valijson::SchemaParser::kDraft7);
+    valijson::adapters::NlohmannJsonAdapter adapter(part->schema_document);
+    parser.populateSchema(adapter, part->schema);
+    parts_.push_back(std::move(part));
+  }
+  usable_ = !parts_.empty();
+}
+
+SubtreeValidator::~SubtreeValidator() = default;
+
+bool SubtreeValidator::valid(const Json& document) const {
+  if (!usable_) return false;
+  for (const std::unique_ptr<Part>& part : parts_) {
+    const Json* value = subtree(document, part->path);
+    if (!value || value->is_null()) return false;  // a key removed: the whole document decides
+    const Json clean = id_ == SchemaId::config ? without_nulls(*value) : *value;
+    valijson::Validator validator(valijson::Validator::kStrongTypes);
+    valijson::adapters::NlohmannJsonAdapter adapter(clean);
+    if (!validator.validate(part->schema, adapter, nullptr)) return false;
+  }
+  return true;
+}
+
+std::vector<std::string> SubtreeValidator::roots() const {
+  std::vector<std::string> roots;
+  if (!usable_) return {""};
+  for (const std::unique_ptr<Part>& part : parts_) {
+    std::string text;
+    for (const std::string& key : part->path) text += (text.empty() ? "" : ".") + key;
+    roots.push_back(text);
+  }
+  return roots;
+}
 
 std::vector<std::string> schema_problems(const Json& input, SchemaId id) {
   const CompiledSchema& c = compiled(id);
