@@ -99,7 +99,8 @@ Subcommand add_sweep(CLI::App& app) {
       "per run (run-0007/summary.json) and results.csv, one row per run, valid at every moment.\n"
       "\"keep_runs\": false in the sweep file keeps results only: no folder for a run that ends ok\n"
       "(its row states its config_hash); --point N --out DIR runs one point alone, as the sweep would.\n"
-      "Every point is checked before the first run. Running it again skips complete runs whose\n"
+      "Every point is checked before the first run (delta-sim validate SWEEP.json checks them and\n"
+      "runs nothing). Running it again skips complete runs whose\n"
       "config is unchanged, so an interrupted sweep continues where it stopped.\n"
       "Exit codes: 0 every run finished (ok or failed: see results.csv), 1 interrupted (or, with\n"
       "--merge, points missing), 2 bad input, 3 outputs could not be written.");

@@ -78,8 +78,13 @@ case "$mode" in
          # So did the transparency targets at 10 kHz (TransparencyTargets.*, 30 s here); their
          # code paths are the Transparency.* tests here. And the killed results-only sweep (eight
          # 300 s runs, 26 s here): its signal path is Sweep.AnInterruptedSweep... here, its rows
-         # the other SweepResultsOnly.* tests.
+         # the other SweepResultsOnly.* tests. Two more ran above that repeat under ASan what others
+         # test here: 18 wall runs at 20 substeps (Hardening.AVibratingHandle..., 45 s here; the
+         # between-ticks singularity check is Hardening.* and Simulation.* here) and identify's heap
+         # at 10^6 samples (Allocation.IdentifyMemory..., 32 s here; a heap count, which ASan's own
+         # allocator distorts; identify's streaming is the Identify.* tests here).
          ASAN_OPTIONS=detect_leaks=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-           ctest --preset asan -j "$jobs" -E '^(Examples|Install|Coverage|TransparencyTargets)[.]|^SweepResultsOnly[.]AKilled' ;;
+           ctest --preset asan -j "$jobs" \
+             -E '^(Examples|Install|Coverage|TransparencyTargets)[.]|^SweepResultsOnly[.]AKilled|^Hardening[.]AVibratingHandle|^Allocation[.]IdentifyMemory' ;;
   build) ;;
 esac
