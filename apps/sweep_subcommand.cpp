@@ -100,8 +100,8 @@ Subcommand add_sweep(CLI::App& app) {
       "\"keep_runs\": false in the sweep file keeps results only: no folder for a run that ends ok\n"
       "(its row states its config_hash); --point N --out DIR runs one point alone, as the sweep would.\n"
       "Every point is checked before the first run (delta-sim validate SWEEP.json checks them and\n"
-      "runs nothing). Running it again skips complete runs whose\n"
-      "config is unchanged, so an interrupted sweep continues where it stopped.\n"
+      "runs nothing). Running it again skips complete runs whose config is unchanged, so an\n"
+      "interrupted sweep continues where it stopped.\n"
       "Exit codes: 0 every run finished (ok or failed: see results.csv), 1 interrupted (or, with\n"
       "--merge, points missing), 2 bad input, 3 outputs could not be written.");
   sweep_app->add_option("SWEEP", sweep.inputs,

@@ -39,7 +39,10 @@ endif()
 target_compile_definitions(delta_sim_tests PRIVATE
   DELTA_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   DELTA_SIM_EXE="$<TARGET_FILE:delta-sim>")
-add_dependencies(delta_sim_tests delta-sim)
+# The tests run the program: building them builds it. A dependency of the link step on the
+# program's file, not add_dependencies, so that Ninja compiles the tests while the library and
+# the program are still compiling (add_dependencies makes every test source wait for them).
+set_property(TARGET delta_sim_tests APPEND PROPERTY LINK_DEPENDS $<TARGET_FILE:delta-sim>)
 include(GoogleTest)
 gtest_discover_tests(delta_sim_tests DISCOVERY_TIMEOUT 60)
 

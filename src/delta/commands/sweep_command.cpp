@@ -248,7 +248,8 @@ void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)
 
 class Progress {
  public:
-  Progress(bool quiet, std::size_t total) : quiet_(quiet), terminal_(isatty(STDERR_FILENO) == 1), total_(total) {}
+  Progress(bool quiet, std::size_t total, const char* command = "sweep")
+      : quiet_(quiet), terminal_(isatty(STDERR_FILENO) == 1), total_(total), command_(command) {}
 
   void update(std::size_t done, std::size_t failed, std::size_t running, std::size_t ran, double elapsed_s,
               bool final = false) {
@@ -280,7 +281,7 @@ class Progress {
   }
 
   void message(const std::string& text) const {
-    if (!quiet_) std::fprintf(stderr, "delta-sim sweep: %s\n", text.c_str());
+    if (!quiet_) std::fprintf(stderr, "delta-sim %s: %s\n", command_, text.c_str());
   }
 
   /// While a large shard's points are checked: how many are, on a terminal (the line is cleared
@@ -296,8 +297,8 @@ class Progress {
     if (now - last_check_ < interval) return;
     last_check_ = now;
     check_shown_ = true;
-    std::fprintf(stderr, terminal_ ? "\rdelta-sim sweep: checking configs, %zu of %zu  " : "delta-sim sweep: checked %zu of %zu configs\n",
-                 done, total);
+    std::fprintf(stderr, terminal_ ? "\rdelta-sim %s: checking configs, %zu of %zu  " : "delta-sim %s: checked %zu of %zu configs\n",
+                 command_, done, total);
     std::fflush(stderr);
   }
 
@@ -314,6 +315,7 @@ class Progress {
   }
   bool quiet_, terminal_;
   std::size_t total_;
+  const char* command_;  // "sweep", "validate": the lines' prefix
   Clock::time_point last_ = Clock::now();  // the first line after one interval, not at once
   mutable Clock::time_point last_check_ = Clock::now();
   mutable bool check_shown_ = false;
@@ -846,7 +848,7 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
 std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet) {
   const SweepPoints points(sweep);
   const ShardPoints all = ShardPoints::of(Shard{}, points.size());
-  const Progress progress(quiet, 0);
+  const Progress progress(quiet, 0, "validate");
   if (all.count >= 200) progress.message("checking " + std::to_string(all.count) + " configs");
   check_each(sweep, points, all, jobs > 0 ? jobs : default_jobs(), true, "cannot run", progress, nullptr);
   return all.count;
