@@ -37,6 +37,26 @@ fs::path write_sweep(const fs::path& dir, const std::string& name, Json sweep) {
   return write(dir, name, sweep.dump(2));
 }
 
+// Every point of a sweep, as a list.
+std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
+  const SweepPoints points(sweep);
+  std::vector<std::vector<Json>> all;
+  for (std::size_t i = 0; i < points.size(); ++i) all.push_back(points[i]);
+  return all;
+}
+
+// Two results.csv files have the same rows, the runs' timings aside.
+void expect_same_rows(const fs::path& expected_file, const fs::path& file, std::size_t rows) {
+  Table expected = read_results(expected_file), table = read_results(file);
+  ASSERT_EQ(table.size(), rows);
+  ASSERT_EQ(expected.size(), rows);
+  for (std::size_t i = 0; i < rows; ++i) {
+    expected[i].erase("wall_time_s");
+    table[i].erase("wall_time_s");
+    EXPECT_EQ(expected[i], table[i]) << "row " << i;
+  }
+}
+
 SweepOutcome sweep_into(const fs::path& file, const fs::path& out, int jobs = 2, Shard shard = {}) {
   SweepOptions options;
   options.jobs = jobs;
@@ -249,13 +269,7 @@ TEST(SweepResultsOnly, ShardsMergedEqualTheUnshardedSweep) {
   const MergeOutcome merged = merge_sweeps(shards, dir / "merged", LockWait::fail);
   EXPECT_EQ(merged.ok, 9u);
   EXPECT_EQ(merged.other, 0u);
-  Table whole = read_results(dir / "whole/results.csv"), joined = read_results(dir / "merged/results.csv");
-  ASSERT_EQ(joined.size(), 9u);
-  for (std::size_t i = 0; i < 9; ++i) {
-    whole[i].erase("wall_time_s");
-    joined[i].erase("wall_time_s");
-    EXPECT_EQ(whole[i], joined[i]) << "row " << i;
-  }
+  expect_same_rows(dir / "whole/results.csv", dir / "merged/results.csv", 9);
   // The merge reads each shard's rows in step with the points and holds none of them; it takes
   // a row as its runs were checked when it ran, so it checks what ties the row to its point. A
   // row whose values are not its point's (run-0001's row renamed run-0002) is refused, and point 1
@@ -285,6 +299,23 @@ TEST(SweepResultsOnly, ShardsMergedEqualTheUnshardedSweep) {
   write(shards[2], "sweep-manifest.json", other.dump(2));
   EXPECT_NE(merge_refusal(shards, dir / "merged3").find("are merged only when one program ran them all"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir / "merged3" / "results.csv"));
+}
+
+// A swept null ("not given": the base's default) is an empty cell in its row; the merge reads it
+// back as that point's value.
+TEST(SweepResultsOnly, ANullValueIsMergedAsItsRowWroteIt) {
+  const fs::path dir = scratch("sweep_results_only_null");
+  const fs::path file = write_sweep(dir, "null.json", {{"base", {{"duration", 0.5}}}, {"keep_runs", false},
+                                                       {"parameters", {{"controller.kd", {nullptr, 40}}}}});
+  std::vector<fs::path> shards;
+  for (long k = 0; k < 2; ++k) {
+    shards.push_back(dir / ("shard-" + std::to_string(k)));
+    sweep_into(file, shards.back(), 1, Shard{k, 2});
+  }
+  const MergeOutcome merged = merge_sweeps(shards, dir / "merged", LockWait::fail);
+  EXPECT_EQ(merged.ok, 2u);
+  EXPECT_EQ(merged.refused_count, 0u) << (merged.refused.empty() ? "" : merged.refused[0]);
+  EXPECT_EQ(read_results(dir / "merged/results.csv")[0].at("controller.kd"), "");
 }
 
 TEST(SweepResultsOnly, AKilledSweepResumesWhereItStopped) {
@@ -372,13 +403,7 @@ TEST(Sweep, ShardsMergedEqualTheUnshardedSweep) {
   EXPECT_EQ(merged.points, 9u);
   EXPECT_EQ(merged.ok, 9u);
   EXPECT_EQ(merged.other, 0u);
-  Table whole = read_results(dir / "whole/results.csv"), joined = read_results(dir / "merged/results.csv");
-  ASSERT_EQ(joined.size(), 9u);
-  for (std::size_t i = 0; i < 9; ++i) {
-    whole[i].erase("wall_time_s");
-    joined[i].erase("wall_time_s");
-    EXPECT_EQ(whole[i], joined[i]) << "row " << i;
-  }
+  expect_same_rows(dir / "whole/results.csv", dir / "merged/results.csv", 9);
   // A missing shard shows as missing rows, not silently fewer rows.
   const MergeOutcome partial = merge_sweeps({shards[0], shards[1]}, dir / "partial", LockWait::fail);
   EXPECT_EQ(partial.other, 4u);
@@ -484,7 +509,7 @@ TEST(Sweep, AnInterruptedSweepStopsCleanlyAndContinuesWhereItStopped) {
 
 TEST(Sweep, TheShippedSweepFilesReadAndTheSchemaDefaultsAreTheReaders) {
   const SweepDefinition kp = read_sweep(kSourceDir / "examples/kp-sweep.json");
-  EXPECT_EQ(sweep_points(kp).size(), 9u);
+  EXPECT_EQ(SweepPoints(kp).size(), 9u);
   EXPECT_EQ(SweepPoints(kp).bytes(), 0u);  // a grid's points are made from their index
   const SweepDefinition lhs = read_sweep(kSourceDir / "examples/lhs-sweep.json");
   const SweepPoints drawn(lhs);

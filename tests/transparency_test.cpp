@@ -270,7 +270,7 @@ TEST(TransparencySweep, EachPointIsMeasuredResumedAndMergedByItsRequest) {
   EXPECT_EQ(figures.size(), 1u);
   // The shipped example reads: three points of model error, measured along x.
   const SweepDefinition example = read_sweep(kSourceDir / "examples/transparency-sweep.json");
-  EXPECT_EQ(sweep_points(example).size(), 3u);
+  EXPECT_EQ(SweepPoints(example).size(), 3u);
   EXPECT_EQ(example.transparency["axes"], nlohmann::json::array({"x"}));
 }
 

@@ -327,14 +327,6 @@ std::vector<Json> SweepPoints::operator[](std::size_t i) const {
   return point;
 }
 
-std::vector<std::vector<Json>> sweep_points(const SweepDefinition& sweep) {
-  const SweepPoints points(sweep);
-  std::vector<std::vector<Json>> all;
-  all.reserve(points.size());
-  for (std::size_t i = 0; i < points.size(); ++i) all.push_back(points[i]);
-  return all;
-}
-
 std::string run_name(std::size_t index, std::size_t total) {
   std::size_t width = 4;
   for (std::size_t limit = 10000; total > limit; limit *= 10) ++width;

@@ -76,9 +76,6 @@ class SweepPoints {
   std::vector<double> unit_;  // random: point i's coordinate d in [0, 1) at i * dimensions + d
 };
 
-/// Every point at once (small sweeps and tests; a sweep itself makes them one at a time).
-std::vector<std::vector<nlohmann::json>> sweep_points(const SweepDefinition& sweep);
-
 /// "run-0007": the point's folder name (at least 4 digits, more if the sweep needs them).
 std::string run_name(std::size_t index, std::size_t total);
 

@@ -37,9 +37,13 @@ constexpr int kStopRequested = -1;  // the stop flag's value when the sweep itse
 
 // ---- results.csv ------------------------------------------------------------------------------
 
+// A value as results.csv holds it, before quoting: empty for null, a string as it is, else JSON.
+std::string cell_text(const Json& value) {
+  return value.is_null() ? "" : value.is_string() ? value.get<std::string>() : value.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
 std::string csv_cell(const Json& value) {
-  std::string text = value.is_null() ? "" : value.is_string() ? value.get<std::string>()
-                                                                : value.dump(-1, ' ', false, Json::error_handler_t::replace);
+  std::string text = cell_text(value);
   if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
   std::string quoted = "\"";
   for (char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
@@ -900,9 +904,7 @@ void require_same_inputs(const std::vector<MergedShard>& shards) {
 // A recorded row's swept values as the sweep writes them (results_line).
 bool row_values_are(const std::vector<std::string>& row, const std::vector<Json>& values) {
   for (std::size_t p = 0; p < values.size(); ++p) {
-    const Json& value = values[p];
-    const std::string text = value.is_string() ? value.get<std::string>() : value.dump(-1, ' ', false, Json::error_handler_t::replace);
-    if (row[2 + p] != text) return false;
+    if (row[2 + p] != cell_text(values[p])) return false;
   }
   return true;
 }
