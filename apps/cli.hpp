@@ -9,6 +9,10 @@
 
 #include <CLI/CLI.hpp>
 
+namespace delta {
+struct PointMeasurement;
+}
+
 namespace cli {
 
 /// An output path given as "" is a slip (an unset shell variable), not the working folder.
@@ -34,6 +38,10 @@ std::string duration_text(double seconds);
 std::string speed_text(double ratio);
 /// "3.501 mm".
 std::string millimetres(double metres);
+
+/// What a transparency sweep measures of each point, and its check of every point before the first
+/// run: `delta-sim transparency`'s measurement (sweep, validate).
+delta::PointMeasurement transparency_measurement();
 
 /// A subcommand: its CLI11 app (options bound to storage the callback owns) and what it does,
 /// returning the exit code.

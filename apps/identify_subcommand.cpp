@@ -48,6 +48,21 @@ int identify_command(IdentifyCliOptions& cli) {
   for (std::string& log : cli.logs) log = delta::identify_log_file(log).string();
   if (!cli.validate.empty()) cli.validate = delta::identify_log_file(cli.validate).string();
   if (!cli.config.empty()) cli.config = delta::identify_config_file(cli.config).string();
+  {  // standard input is one stream: one of the inputs may be it
+    std::vector<std::string> from_stdin;
+    for (const std::string& log : cli.logs) {
+      if (log == "-") from_stdin.push_back("LOG");
+    }
+    if (cli.config == "-") from_stdin.push_back("--config");
+    if (cli.recording == "-") from_stdin.push_back("--recording");
+    if (cli.validate == "-") from_stdin.push_back("--validate");
+    if (from_stdin.size() > 1) {
+      std::string names;
+      for (std::size_t i = 0; i < from_stdin.size(); ++i) names += (i == 0 ? "" : i + 1 == from_stdin.size() ? " and " : ", ") + from_stdin[i];
+      throw delta::InputError("identify: " + names + (from_stdin.size() == 2 ? " are both" : " are all") + " - (standard input), which is one stream: give at most one of them as -, "
+                              "the others as files");
+    }
+  }
   delta::IdentifyRequest& request = cli.request;
   request.log = cli.logs.front();
   request.pooled_with.assign(cli.logs.begin() + 1, cli.logs.end());

@@ -1,6 +1,7 @@
 // `delta-sim plot`: draw figures with gnuplot.
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,7 +19,7 @@ namespace {
 struct PlotCliOptions {
   std::vector<std::string> inputs;
   std::string out, format = "png", size, font, title, metric = "settled_max_m", x, y, by, log;
-  int dpi = 0;
+  std::optional<int> dpi;  // given or not: 0 is refused as every value outside 50..2400 is
   bool quiet = false, no_title = false, keep_script = false;
 };
 
@@ -29,7 +30,7 @@ int plot_command(const PlotCliOptions& cli) {
   request.style.format = delta::parse_image_format(cli.format);
   if (!cli.size.empty()) delta::parse_image_size(cli.size, request.style);
   if (!cli.font.empty()) delta::parse_image_font(cli.font, request.style);
-  if (cli.dpi != 0) delta::parse_image_dpi(cli.dpi, request.style);
+  if (cli.dpi) delta::parse_image_dpi(*cli.dpi, request.style);
   if (!cli.title.empty() && cli.no_title) throw delta::InputError("--title and --no-title: give one of them");
   if (!cli.title.empty()) request.style.title = delta::TitleMode::custom, request.style.title_text = cli.title;
   if (cli.no_title) request.style.title = delta::TitleMode::none;

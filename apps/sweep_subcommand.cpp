@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -15,27 +16,34 @@
 
 namespace cli {
 
+// The measurement a transparency sweep makes of each point, as `delta-sim transparency` would.
+delta::PointMeasurement transparency_measurement() {
+  delta::PointMeasurement measurement;
+  measurement.write = [](const delta::LoadedConfig& config, const nlohmann::json& request, const std::filesystem::path& folder,
+                         const std::string& hash) {
+    return delta::write_transparency(config, delta::transparency_request(request), folder, {}, {{"config_hash", hash}}).summary;
+  };
+  measurement.problems = [](const delta::LoadedConfig& config, const nlohmann::json& request) {
+    return delta::transparency_problems(config, delta::transparency_request(request),
+                                        {"transparency.amplitude", "transparency.free_amplitude", "transparency.band"});
+  };
+  return measurement;
+}
+
 namespace {
 
 struct SweepCliOptions {
   std::vector<std::string> inputs;  // the sweep file, or with --merge the folders to merge
   bool merge = false, quiet = false, wait = false;
   int jobs = 0;
-  std::string shard = "0/1", out, point;
+  std::string shard = "0/1", out;
+  std::optional<std::string> point;  // given (even as ''), or not
 };
-
-// The measurement a transparency sweep makes of each point, as `delta-sim transparency` would.
-delta::PointMeasurement transparency_measurement() {
-  return [](const delta::LoadedConfig& config, const nlohmann::json& request, const std::filesystem::path& folder,
-            const std::string& hash) {
-    return delta::write_transparency(config, delta::transparency_request(request), folder, {}, {{"config_hash", hash}}).summary;
-  };
-}
 
 int sweep_command(const SweepCliOptions& cli) {
   delta::install_interrupt_handlers();
   const delta::LockWait wait = cli.wait ? delta::LockWait::wait : delta::LockWait::fail;
-  if (cli.merge && !cli.point.empty()) throw delta::InputError("sweep: --point and --merge: give one of them");
+  if (cli.merge && cli.point) throw delta::InputError("sweep: --point and --merge: give one of them");
   if (cli.merge) {
     if (cli.out.empty()) throw delta::InputError("sweep --merge: --out DIR is required (where the merged results.csv goes)");
     std::vector<std::filesystem::path> folders(cli.inputs.begin(), cli.inputs.end());
@@ -62,11 +70,11 @@ int sweep_command(const SweepCliOptions& cli) {
                             std::to_string(cli.inputs.size()) + " arguments");
   }
   const delta::SweepDefinition sweep = delta::read_sweep(cli.inputs.front());
-  if (!cli.point.empty()) {  // one point alone, into its own folder
+  if (cli.point) {  // one point alone, into its own folder
     if (cli.out.empty()) throw delta::InputError("sweep --point: --out DIR is required (the run's folder)");
     if (cli.shard != "0/1") throw delta::InputError("sweep --point: runs one point; it does not go with --shard");
     const delta::PointOutcome point =
-        delta::run_sweep_point(sweep, delta::parse_point_index(cli.point), cli.out, transparency_measurement(), wait);
+        delta::run_sweep_point(sweep, delta::parse_point_index(*cli.point), cli.out, transparency_measurement(), wait);
     if (!cli.quiet) std::printf("delta-sim sweep --point: %s %s, in %s\n", point.run.c_str(), point.status.c_str(), point.folder.string().c_str());
     return point.status == "ok" ? delta::kExitOk : delta::kExitRunFailed;
   }

@@ -40,7 +40,7 @@ int validate_command(const ValidateOptions& options) {
     if (!options.overrides.empty()) {
       throw delta::InputError("--set: applies to a config; a sweep file's values are its base's and its parameters'");
     }
-    const std::size_t points = delta::check_sweep(delta::read_sweep(options.config), 0, false);
+    const std::size_t points = delta::check_sweep(delta::read_sweep(options.config), 0, false, transparency_measurement());
     std::printf("%s: ok (a sweep of %zu point%s: each point's schema, geometry, models, initial pose and every "
                 "trajectory tick checked)\n",
                 delta::input_name(options.config).c_str(), points, points == 1 ? "" : "s");

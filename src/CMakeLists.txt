@@ -58,6 +58,7 @@ add_library(delta_sim STATIC
   delta/design/transparency.cpp
   delta/sim/haptics.cpp
   delta/io/json_text.cpp
+  delta/number_text.cpp
   delta/commands/plausibility.cpp
   delta/identify/recording.cpp
   delta/sim/transmission.cpp

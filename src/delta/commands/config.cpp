@@ -515,6 +515,7 @@ ModelDescription read_plant(JsonReader& root, const Geometry& geometry, double g
       const double length = cable.required_number("free_length", Range::positive());
       cable.finish();
       t.stiffness.setConstant(2 * ea * geometry.disk_radius * geometry.disk_radius / length);
+      t.stiffness_key = "plant.transmission.cable (EA " + format_number(ea, 6) + " N, free_length " + format_number(length, 6) + " m)";
     } else {
       t.stiffness = reader.vector3("stiffness", Eigen::Vector3d::Zero(), Range::positive(), true);
     }
@@ -625,6 +626,12 @@ struct ReportModel {
 ReportModel read_report_model(const std::filesystem::path& file, const DynamicModel& config_model) {
   const std::string source = input_name(file);
   const nlohmann::json report = read_json_file(file);
+  if (!(report.is_object() && report.contains("rod_split") && report.contains("models"))) {
+    const std::string kind = delta_sim_file_kind(report);
+    throw InputError(source + ": is " + (kind.empty() ? std::string("not an identify report") : kind) +
+                     ", not an identify report (controller.compensation.model takes \"lumped\", \"rigid\" or the path of a "
+                     "report that delta-sim identify --out wrote)");
+  }
   std::vector<std::string> problems = schema_problems(report, SchemaId::identify_report);
   if (!problems.empty()) {
     for (std::string& line : problems) line = source + ": " + line + " (expected an identify report)";
@@ -659,29 +666,40 @@ ReportModel read_report_model(const std::filesystem::path& file, const DynamicMo
     }
   }
   const nlohmann::json& p = report["parameters"];
-  auto value = [&](const char* key) {
+  // identify never writes a negative mass, inertia or friction, nor an interval that is not finite:
+  // a report that says so was edited or damaged, and a compensation built on it would push the hand.
+  auto value = [&](const char* key, bool non_negative) {
     const nlohmann::json& entry = p[key];
-    if (!entry.contains("value") || !entry["value"].is_number() || !std::isfinite(entry["value"].get<double>())) {
-      throw InputError(source + ": parameters." + key + ": expected an identified value (a finite number)");
-    }
     if (entry.contains("identifiable") && entry["identifiable"] == false) {
       throw InputError(source + ": parameters." + key + ": not identifiable from that log: the report cannot say it");
     }
-    return entry["value"].get<double>();
+    if (!entry.contains("value") || !entry["value"].is_number() || !std::isfinite(entry["value"].get<double>())) {
+      throw InputError(source + ": parameters." + key + ": expected an identified value (a finite number)");
+    }
+    const double x = entry["value"].get<double>();
+    if (non_negative && x < 0) {
+      throw InputError(source + ": parameters." + key + ".value = " + shortest_text(x) + ": a mass, an inertia or a friction is >= 0, "
+                       "and identify never writes a negative one: an edited or damaged report");
+    }
+    if (entry.contains("std") && !(entry["std"].is_number() && std::isfinite(entry["std"].get<double>()) && entry["std"].get<double>() >= 0)) {
+      throw InputError(source + ": parameters." + key + ".std = " + describe_json_value(entry["std"]) +
+                       ": expected a finite standard error >= 0, as identify writes it");
+    }
+    return x;
   };
   ReportModel out;
   out.model.geometry = g;
   out.model.gravity = config_model.gravity;
-  out.model.parameters.end_effector_mass = value("m_e");
-  out.model.parameters.end_effector_mass_gravity = value("m_e_grav");
-  out.model.parameters.arm_inertia = value("I_arm");
-  out.model.parameters.arm_gravity_moment = value("g_arm");
-  out.model.parameters.disk_gravity_moment = value("g_disk");
+  out.model.parameters.end_effector_mass = value("m_e", true);
+  out.model.parameters.end_effector_mass_gravity = value("m_e_grav", true);
+  out.model.parameters.arm_inertia = value("I_arm", true);
+  out.model.parameters.arm_gravity_moment = value("g_arm", false);
+  out.model.parameters.disk_gravity_moment = value("g_disk", false);
   out.has_friction = report.value("friction", false);
   if (out.has_friction) {
     for (int j = 0; j < 3; ++j) {
-      out.friction.viscous_friction[j] = value(("b" + std::to_string(j + 1)).c_str());
-      out.friction.coulomb_friction[j] = value(("f_c" + std::to_string(j + 1)).c_str());
+      out.friction.viscous_friction[j] = value(("b" + std::to_string(j + 1)).c_str(), true);
+      out.friction.coulomb_friction[j] = value(("f_c" + std::to_string(j + 1)).c_str(), true);
     }
     if (mechanism.contains("coulomb_velocity") && mechanism["coulomb_velocity"].is_number()) {
       out.friction.coulomb_velocity = mechanism["coulomb_velocity"].get<double>();
@@ -936,6 +954,7 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
   try {
     LoadedConfig config = read_config_sections(document, source, base_directory, schema);
     config.warnings = std::move(warnings);
+    if (const auto cost = run_cost_warning(config.scenario)) config.warnings.push_back(source + ": " + *cost);
     return config;
   } catch (const InputError& error) {
     if (warnings.empty()) throw;
@@ -959,6 +978,15 @@ std::string other_delta_sim_file(const nlohmann::json& document) {
   if (document.contains("tracking_error_m") && document.contains("config")) return "a run's summary.json";
   if (document.contains("time") && document.contains("theta") && document.contains("torque") && !document.contains("geometry")) {
     return "a recording map (delta-sim identify REC.csv --recording MAP.json)";
+  }
+  return {};
+}
+
+std::string delta_sim_file_kind(const nlohmann::json& document) {
+  if (std::string kind = other_delta_sim_file(document); !kind.empty()) return kind;
+  if (!document.is_object()) return {};
+  for (const char* key : {"geometry", "plant", "controller", "trajectory", "initial", "duration"}) {
+    if (document.contains(key)) return "a config (delta-sim run CONFIG)";
   }
   return {};
 }

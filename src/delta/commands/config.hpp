@@ -84,6 +84,10 @@ LoadedConfig read_config(const nlohmann::json& document, const std::string& sour
 /// was given and what is expected.
 std::string other_delta_sim_file(const nlohmann::json& document);
 
+/// other_delta_sim_file, or "a config (delta-sim run CONFIG)" for a document with a config's
+/// top-level keys, or "": for messages about a file given where another kind was expected.
+std::string delta_sim_file_kind(const nlohmann::json& document);
+
 /// read_json_file + apply_override for each + read_config. The document is first validated
 /// against schemas/config.schema.json: InputProblems lists every violation.
 LoadedConfig load_config(const std::filesystem::path& file,

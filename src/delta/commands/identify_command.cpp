@@ -16,6 +16,8 @@
 #include "delta/identify/recording.hpp"
 #include "delta/io/output_files.hpp"
 #include "delta/errors.hpp"
+#include "delta/io/escape.hpp"
+#include "delta/io/input_files.hpp"
 #include "delta/io/json_reader.hpp"
 #include "delta/io/schemas.hpp"
 #include "delta/version.hpp"
@@ -233,10 +235,30 @@ Eigen::Vector3d signs(JsonReader& part, const std::string& where) {
 
 }  // namespace
 
+// One column is one quantity: a column named twice (two joints' angles, an angle and a torque,
+// the time and an angle) is a slip in the map, which the fit would take silently.
+void require_distinct_columns(const RecordingMap& map) {
+  std::vector<std::pair<std::string, std::string>> named;  // (key, column)
+  if (!map.time_column.empty()) named.emplace_back("time.column", map.time_column);
+  for (std::size_t i = 0; i < 3; ++i) named.emplace_back("theta.columns[" + std::to_string(i) + "]", map.theta_columns[i]);
+  for (std::size_t i = 0; i < 3; ++i) named.emplace_back("torque.columns[" + std::to_string(i) + "]", map.torque_columns[i]);
+  for (std::size_t a = 0; a < named.size(); ++a) {
+    for (std::size_t b = a + 1; b < named.size(); ++b) {
+      if (named[a].second != named[b].second) continue;
+      throw InputError(map.source + ": " + named[b].first + " = \"" + visible_text(shown_text(named[b].second, 60)) + "\" is also " +
+                       named[a].first + ": each column holds one quantity; give each its own column");
+    }
+  }
+}
+
 RecordingMap read_recording_map(const std::filesystem::path& file) {
   const nlohmann::json document = read_json_file(file);
   RecordingMap map;
-  map.source = file.string();
+  map.source = input_name(file);
+  if (const std::string kind = delta_sim_file_kind(document); !kind.empty() && !kind.starts_with("a recording map")) {
+    throw InputError(map.source + ": is " + kind + ", not a recording map (--recording takes a map of a lab's columns: "
+                     "{\"time\": ..., \"theta\": ..., \"torque\": ...}, docs/formats.md)");
+  }
   std::vector<std::string> problems = schema_problems(document, SchemaId::recording);
   if (!problems.empty()) {
     for (std::string& line : problems) line = map.source + ": " + line;
@@ -267,6 +289,7 @@ RecordingMap read_recording_map(const std::filesystem::path& file) {
       map.counts_per_rev = theta.required_number("counts_per_rev", Range::positive());
       map.theta_ratio = theta.vector3("ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
       map.zero_counts = theta.vector3("zero_counts", Eigen::Vector3d::Zero(), Range::any(), true);
+      map.counter_bits = static_cast<int>(theta.integer("counter_bits", 0, Range::closed(8, 63)));
     }
     map.zero_theta_rad = theta.vector3("zero_theta_deg", Eigen::Vector3d::Zero(), Range::any(), true) * std::numbers::pi / 180;
     theta.finish();
@@ -291,6 +314,7 @@ RecordingMap read_recording_map(const std::filesystem::path& file) {
     torque.finish();
   }
   root.finish();
+  require_distinct_columns(map);
   return map;
 }
 
@@ -603,6 +627,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
   constexpr double kAll = -std::numeric_limits<double>::infinity();
   IdentifyOutcome outcome;
   outcome.warnings = mechanism.warnings;
+  outcome.warnings.insert(outcome.warnings.end(), log.warnings().begin(), log.warnings().end());
   std::string source = log.source();
   std::vector<IdentificationLog> others;
   if (!request.pooled_with.empty()) {
@@ -628,6 +653,7 @@ IdentifyOutcome run_identification(const IdentifyRequest& request) {
       }
       others.emplace_back(file, read);
       const IdentificationLog& other = others.back();
+      outcome.warnings.insert(outcome.warnings.end(), other.warnings().begin(), other.warnings().end());
       if (!other.logged_check().agree()) {
         outcome.warnings.push_back(other.source() + ": " + derivative_disagreement(other.logged_check()));
       }

@@ -51,6 +51,8 @@ constexpr Rule kRules[] = {
     {"gravity", "m/s^2", 0, 30, "0 to 30 m/s^2; 9.81 on Earth", 1e-2, "cm/s^2 written as m/s^2"},
     {"sensors.theta_noise_std", "rad", 0, 0.1, "up to 0.1 rad", M_PI / 180, "degrees written as radians"},
     {"plant.actuator.rotor_inertia", "kg m^2", 0, 0.1, "up to 0.1 kg m^2", 1e-4, "kg cm^2 written as kg m^2"},
+    {"plant.transmission.cable.free_length", "m", 0, 2, "up to 2 m", 1e-3, "millimetres written as metres"},
+    {"plant.hand.mass", "kg", 0, 5, "up to 5 kg, a hand and forearm", 1e-3, "grams written as kilograms"},
 };
 
 }  // namespace

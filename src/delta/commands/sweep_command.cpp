@@ -172,11 +172,18 @@ class RecordedRows {
     if (columns.empty() || columns.back() != "config_hash" || !fs::is_regular_file(file, error)) return;
     try {
       reader_ = std::make_unique<CsvRecordReader>(file);
-      if (reader_->header() != columns) reader_.reset();
-    } catch (const std::exception&) {  // unreadable: its points run again
+      if (reader_->header() != columns) {
+        problem_ = header_problem(reader_->header(), columns);
+        reader_.reset();
+      }
+    } catch (const std::exception& error) {  // unreadable: its points run again
+      problem_ = error.what();
       reader_.reset();
     }
   }
+
+  /// Why the file's rows are not read (a header that is not the sweep's, an unreadable file), or "".
+  const std::string& problem() const { return problem_; }
 
   /// Point i's row (fields as read), if the file has one; i must increase from call to call.
   const std::vector<std::string>* find(std::size_t i) {
@@ -200,6 +207,25 @@ class RecordedRows {
     if (index && (!last_ || *index > *last_)) head_ = last_ = index;
   }
 
+  // "its header lacks the column rms_m (header: run,status,...)", or has one more, or another order.
+  static std::string header_problem(const std::vector<std::string>& header, const std::vector<std::string>& columns) {
+    std::string shown;
+    for (std::size_t c = 0; c < header.size(); ++c) shown += (c ? "," : "") + header[c];
+    shown = shown_text(shown, 200);
+    for (const std::string& column : columns) {
+      if (std::find(header.begin(), header.end(), column) == header.end()) {
+        return "its header lacks the column " + column + " (header: " + shown + ")";
+      }
+    }
+    for (const std::string& column : header) {
+      if (std::find(columns.begin(), columns.end(), column) == columns.end()) {
+        return "its header has a column the sweep does not write, " + shown_text(column, 40) + " (header: " + shown + ")";
+      }
+    }
+    return "its header's columns are not in the sweep's order (header: " + shown + ")";
+  }
+
+  std::string problem_;
   std::size_t total_;
   std::unique_ptr<CsvRecordReader> reader_;
   std::vector<std::string> fields_;
@@ -233,20 +259,6 @@ std::optional<Json> complete_summary(const fs::path& folder, const std::string& 
     return std::nullopt;
   }
 }
-
-/// Runs body(i) for i in [0, n) on up to `jobs` threads; stops taking items once SIGINT/SIGTERM
-/// arrived (the caller checks the flag).
-void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)>& body) {
-  std::atomic<std::size_t> next{0};
-  auto work = [&] {
-    for (std::size_t i = next++; i < n && interrupt_flag().load() == 0; i = next++) body(i);
-  };
-  std::vector<std::thread> threads;
-  start_threads(threads, worker_count(jobs, n) - 1, [&](int) { work(); });
-  work();
-  for (std::thread& thread : threads) thread.join();
-}
-
 
 // ---- progress ---------------------------------------------------------------------------------
 
@@ -419,7 +431,8 @@ class PointProblems {
 /// (PointProblems) when a point is bad; Interrupted on SIGINT/SIGTERM (nothing written yet).
 using KeepPoint = std::function<void(std::size_t k, std::uint64_t hash, const std::vector<fs::path>& input_files)>;
 void check_each(const SweepDefinition& sweep, const SweepPoints& points, const ShardPoints& set, int jobs,
-                bool check_scenario, const std::string& consequence, const Progress& progress, const KeepPoint& keep) {
+                bool check_scenario, const std::string& consequence, const Progress& progress, const PointMeasurement& measure,
+                const KeepPoint& keep) {
   constexpr std::size_t kBlock = 2048;
   const std::size_t block = std::min(kBlock, set.count);
   std::vector<std::uint64_t> hashes(block);
@@ -438,6 +451,11 @@ void check_each(const SweepDefinition& sweep, const SweepPoints& points, const S
           inputs[b] = config.input_files;
         } else if (!sweep.transparency.is_null()) {
           point_hash(sweep, config);  // it refuses a point transparency cannot measure
+        }
+        if (!sweep.transparency.is_null() && measure.problems) {  // a probe out of reach, a band past Nyquist
+          problems[b] = measure.problems(config, sweep.transparency);
+          const std::string where = config.source + " [" + describe_point(sweep, points[i]) + "]: ";
+          for (std::string& line : problems[b]) line = where + line;
         }
       } catch (const InputProblems& error) {
         problems[b] = error.problems();
@@ -458,11 +476,11 @@ void check_each(const SweepDefinition& sweep, const SweepPoints& points, const S
 }
 
 CheckedPoints check_points(const SweepDefinition& sweep, const SweepPoints& points, const Shard& shard, int jobs,
-                           const Progress& progress) {
+                           const Progress& progress, const PointMeasurement& measure) {
   CheckedPoints checked(ShardPoints::of(shard, points.size()));
   if (checked.set.count >= 200) progress.message("checking " + std::to_string(checked.set.count) + " configs");
   checked.hashes.reserve(checked.set.count);
-  check_each(sweep, points, checked.set, jobs, true, "cannot run; nothing was run", progress,
+  check_each(sweep, points, checked.set, jobs, true, "cannot run; nothing was run", progress, measure,
              [&](std::size_t, std::uint64_t hash, const std::vector<fs::path>& input_files) {
                checked.hashes.push_back(hash);
                checked.input_files.insert(input_files.begin(), input_files.end());
@@ -605,35 +623,40 @@ class SweepRun {
   /// takes long (a million rows): at most a twentieth of the time goes to writing it.
   void run(int jobs, Clock::time_point start) {
     Progress bar(quiet_, lines_.size());
-    std::vector<std::thread> threads;
-    if (start_threads(threads, worker_count(jobs, queue_.size()), [this](int) { work(); }) == 0) {
-      throw RunError("sweep: the system refused every worker thread; nothing was run (results.csv lists the points as pending)");
-    }
-    auto last_write = Clock::now();
-    auto write_interval = std::chrono::duration<double>(0.5);
-    std::unique_lock<std::mutex> guard(mutex_);
-    while (finished_ < queue_.size() && !(stop_.load() != 0 && running_ == 0 && finished_ >= next_.load())) {
-      changed_.wait_for(guard, std::chrono::milliseconds(100));
-      if (const int signal = interrupt_flag().load(); signal != 0 && stop_.load() == 0) stop_ = signal;
-      bar.update(skipped_ + finished_, tally_.failed, running_, finished_, seconds_since(start));
-      if (dirty_ && Clock::now() - last_write > write_interval) {  // valid at every moment
-        dirty_ = false;
-        guard.unlock();
-        const auto begin = Clock::now();
-        try {
-          write_results();
-        } catch (const IoError& error) {
-          const std::lock_guard<std::mutex> failed(mutex_);
-          if (io_failure_.empty()) io_failure_ = error.what();
-          stop_ = kStopRequested;
+    ParallelOptions parallel;
+    parallel.stop = [this] { return stop_.load() != 0; };
+    // This thread watches: the progress line, a signal, results.csv written now and then.
+    parallel.monitor = [&](const std::atomic<bool>& workers_ended) {
+      auto last_write = Clock::now();
+      auto write_interval = std::chrono::duration<double>(0.5);
+      std::unique_lock<std::mutex> guard(mutex_);
+      while (!workers_ended.load()) {
+        changed_.wait_for(guard, std::chrono::milliseconds(100));
+        if (const int signal = interrupt_flag().load(); signal != 0 && stop_.load() == 0) stop_ = signal;
+        bar.update(skipped_ + finished_, tally_.failed, running_, finished_, seconds_since(start));
+        if (dirty_ && Clock::now() - last_write > write_interval) {  // valid at every moment
+          dirty_ = false;
+          guard.unlock();
+          const auto begin = Clock::now();
+          try {
+            write_results();
+          } catch (const IoError& error) {
+            const std::lock_guard<std::mutex> failed(mutex_);
+            if (io_failure_.empty()) io_failure_ = error.what();
+            stop_ = kStopRequested;
+          }
+          last_write = Clock::now();
+          write_interval = std::max(std::chrono::duration<double>(0.5), std::chrono::duration<double>(20 * (last_write - begin)));
+          guard.lock();
         }
-        last_write = Clock::now();
-        write_interval = std::max(std::chrono::duration<double>(0.5), std::chrono::duration<double>(20 * (last_write - begin)));
-        guard.lock();
       }
+    };
+    try {
+      parallel_for(queue_.size(), jobs, [this](std::size_t q) { work(q); }, parallel);
+    } catch (...) {  // a worker's failure that is not a run's (memory): the rows stand as they are
+      write_results();
+      throw;
     }
-    guard.unlock();
-    for (std::thread& thread : threads) thread.join();
     write_results();
     bar.update(skipped_ + finished_, tally_.failed, 0, finished_, seconds_since(start), true);
     if (!io_failure_.empty()) throw IoError(io_failure_);
@@ -676,26 +699,30 @@ class SweepRun {
     file.commit();
   }
 
-  // A worker: takes points from the queue until it is empty or the sweep stops.
-  void work() {
-    while (stop_.load() == 0) {
-      const std::size_t q = next_++;
-      if (q >= queue_.size()) break;
-      {
-        const std::lock_guard<std::mutex> guard(mutex_);
-        ++running_;
-      }
-      const std::size_t k = queue_[q];
-      std::string status;
-      std::string line = with_hash(run_point(k, status), sweep_, Fnv1a::hash_text(checked_.hashes[k]));
+  // A worker's item: the queue's q-th point, run, its row in place.
+  void work(std::size_t q) {
+    {
+      const std::lock_guard<std::mutex> guard(mutex_);
+      ++running_;
+    }
+    const std::size_t k = queue_[q];
+    std::string status;
+    std::string line;
+    try {
+      line = with_hash(run_point(k, status), sweep_, Fnv1a::hash_text(checked_.hashes[k]));
+    } catch (...) {
       const std::lock_guard<std::mutex> guard(mutex_);
       --running_;
-      ++finished_;
-      lines_[k] = std::move(line);
-      tally_.count(status);
-      dirty_ = true;
       changed_.notify_all();
+      throw;
     }
+    const std::lock_guard<std::mutex> guard(mutex_);
+    --running_;
+    ++finished_;
+    lines_[k] = std::move(line);
+    tally_.count(status);
+    dirty_ = true;
+    changed_.notify_all();
   }
 
   // The shard's point k: its run folder and its row. An I/O failure stops the sweep (its row stays pending).
@@ -706,7 +733,7 @@ class SweepRun {
       const LoadedConfig config = load_point(sweep_, i, points_.size(), values, false);  // checked first
       if (!sweep_.transparency.is_null()) {
         if (!measure_) throw std::logic_error("sweep: a transparency sweep needs SweepOptions::measure");
-        const Json summary = measure_(config, sweep_.transparency, folder_ / name(i), Fnv1a::hash_text(checked_.hashes[k]));
+        const Json summary = measure_.write(config, sweep_.transparency, folder_ / name(i), Fnv1a::hash_text(checked_.hashes[k]));
         status = summary.value("status", "failed");
         if (!sweep_.keep_runs && status == "ok") remove_run_folder(i);
         return results_line(name(i), status, values, &summary, "", shape_);
@@ -769,7 +796,6 @@ class SweepRun {
   std::mutex mutex_;
   std::condition_variable changed_;
   std::atomic<int> stop_{0};  // a signal's number, or kStopRequested; the runs' stop flag
-  std::atomic<std::size_t> next_{0};
   std::size_t finished_ = 0, running_ = 0;
   bool dirty_ = false;
   Tally tally_;
@@ -781,10 +807,38 @@ class SweepRun {
 std::size_t parse_point_index(const std::string& text) {
   const std::string digits = text.rfind("run-", 0) == 0 ? text.substr(4) : text;
   if (digits.empty() || digits.size() > 12 || digits.find_first_not_of("0123456789") != std::string::npos) {
-    throw InputError("--point " + text + ": expected a point's number as results.csv names it, e.g. 7 or run-0007");
+    throw InputError("--point " + (text.empty() ? std::string("''") : shown_text(text, 40)) +
+                     ": expected a point's number as results.csv names it, e.g. 7 or run-0007");
   }
   return static_cast<std::size_t>(std::stoull(digits));
 }
+
+namespace {
+
+// --point's --out may be a new folder, or this point's own (its run folder in the sweep, or a
+// folder an earlier --point of it wrote); never a sweep's folder, nor another run's, whose files
+// it would mix with its own.
+void refuse_foreign_folder(const fs::path& out, const std::string& run, const std::string& hash, const char* summary_name) {
+  std::error_code error;
+  if (!fs::is_directory(out, error)) return;
+  if (fs::exists(out / kManifestName, error)) {
+    throw InputError("--out " + out.string() + ": is a sweep's folder (it has " + kManifestName + "); --point writes one run's folder: give " +
+                     (out / run).string() + " (the point's own) or a new folder");
+  }
+  if (!fs::is_regular_file(out / summary_name, error) || out.filename() == run) return;
+  std::string theirs;
+  try {
+    theirs = read_json_file(out / summary_name).value("config_hash", "");
+  } catch (const std::exception&) {
+    theirs.clear();
+  }
+  if (theirs == hash) return;
+  throw InputError("--out " + out.string() + ": is the folder of another run (its " + summary_name + " states config_hash " +
+                   (theirs.empty() ? std::string("none") : "\"" + shown_text(theirs, 20) + "\"") + ", not " + run + "'s \"" + hash +
+                   "\"): give a new folder, or remove that one");
+}
+
+}  // namespace
 
 PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, const fs::path& out,
                              const PointMeasurement& measure, LockWait wait) {
@@ -795,10 +849,17 @@ PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, co
   }
   // Loaded, checked and run exactly as the sweep loads, checks and runs it.
   const LoadedConfig config = load_point(sweep, index, points.size(), points[index], true);
+  refuse_foreign_folder(out, run_name(index, points.size()), point_hash(sweep, config), point_summary_name(sweep));
   PointOutcome outcome{run_name(index, points.size()), "", out};
   if (!sweep.transparency.is_null()) {
     if (!measure) throw std::logic_error("sweep --point: a transparency sweep needs a measurement");
-    outcome.status = measure(config, sweep.transparency, out, point_hash(sweep, config)).value("status", "failed");
+    if (measure.problems) {
+      std::vector<std::string> problems = measure.problems(config, sweep.transparency);
+      for (std::string& line : problems) line = config.source + ": " + line;
+      if (problems.size() == 1) throw InputError(problems.front());
+      if (!problems.empty()) throw InputProblems(problems);
+    }
+    outcome.status = measure.write(config, sweep.transparency, out, point_hash(sweep, config)).value("status", "failed");
     return outcome;
   }
   RunOutputOptions run_options;
@@ -836,7 +897,7 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
   const auto start = Clock::now();
   const int jobs = options.jobs > 0 ? options.jobs : default_jobs();
   const SweepPoints points(sweep);
-  const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, Progress(options.quiet, 0));
+  const CheckedPoints checked = check_points(sweep, points, options.shard, jobs, Progress(options.quiet, 0), options.measure);
   throw_if_interrupted("sweep, while checking the points");  // nothing written yet
   const FolderLock lock(options.out, options.wait);
   const std::vector<std::size_t> folders = run_folders_in(lock.folder(), checked.set);
@@ -849,12 +910,12 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
   return run.outcome(std::chrono::duration<double>(Clock::now() - start).count());
 }
 
-std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet) {
+std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet, const PointMeasurement& measure) {
   const SweepPoints points(sweep);
   const ShardPoints all = ShardPoints::of(Shard{}, points.size());
   const Progress progress(quiet, 0, "validate");
   if (all.count >= 200) progress.message("checking " + std::to_string(all.count) + " configs");
-  check_each(sweep, points, all, jobs > 0 ? jobs : default_jobs(), true, "cannot run", progress, nullptr);
+  check_each(sweep, points, all, jobs > 0 ? jobs : default_jobs(), true, "cannot run", progress, measure, nullptr);
   return all.count;
 }
 
@@ -953,40 +1014,46 @@ MergeOutcome merge_sweeps(const std::vector<fs::path>& folders, const fs::path& 
   // from the definition a block of points at a time.
   std::vector<RecordedRows> recorded;
   if (!sweep.keep_runs) {
-    for (const fs::path& folder : folders) recorded.emplace_back(folder / kResultsName, columns, points.size());
+    for (const fs::path& folder : folders) {
+      recorded.emplace_back(folder / kResultsName, columns, points.size());
+      if (!recorded.back().problem().empty()) refuse(folder / kResultsName, recorded.back().problem() + ": none of its rows is read");
+    }
   }
   std::vector<std::uint64_t> block_hashes;
   constexpr std::size_t kBlock = 4096;
   for (std::size_t i = 0; i < points.size(); ++i) {
-    if (i % kBlock == 0) {
+    if (i % kBlock == 0) {  // every point's hash, rebuilt a block at a time: nothing kept per point
       throw_if_interrupted("sweep --merge");
-      if (sweep.keep_runs) {
-        block_hashes.clear();
-        const ShardPoints part{i, 1, std::min(kBlock, points.size() - i), points.size()};
-        check_each(sweep, points, part, default_jobs(), false,
-                   "cannot be rebuilt here, so their runs' config_hash cannot be checked; nothing was merged",
-                   Progress(true, 0), [&](std::size_t, std::uint64_t h, const std::vector<fs::path>&) { block_hashes.push_back(h); });
-      }
+      block_hashes.clear();
+      const ShardPoints part{i, 1, std::min(kBlock, points.size() - i), points.size()};
+      check_each(sweep, points, part, default_jobs(), false,
+                 "cannot be rebuilt here, so their runs' config_hash cannot be checked; nothing was merged", Progress(true, 0), {},
+                 [&](std::size_t, std::uint64_t h, const std::vector<fs::path>&) { block_hashes.push_back(h); });
     }
     const std::string name = run_name(i, points.size());
     const std::vector<Json> values = points[i];
     std::optional<Json> found;
     std::string line;  // a results-only shard's row of this point that ended ok
-    std::string hash = sweep.keep_runs ? Fnv1a::hash_text(block_hashes[i % kBlock]) : std::string();
+    const std::string point_hash_text = Fnv1a::hash_text(block_hashes[i % kBlock]);
+    std::string hash = point_hash_text;
     for (std::size_t f = 0; f < folders.size() && line.empty(); ++f) {
       const fs::path& folder = folders[f];
       if (!sweep.keep_runs) {
         const std::vector<std::string>* row = recorded[f].find(i);
         if (!row) continue;
-        if (!row_values_are(*row, values) || !Fnv1a::hash_value(row->back())) {
-          refuse(folder / kResultsName, name + ": its values or config_hash are not its point's (a row of another sweep or point)");
+        if (!row_values_are(*row, values)) {
+          refuse(folder / kResultsName, name + ": its swept values are not its point's (a row of another sweep or point)");
+          continue;
+        }
+        if (row->back() != point_hash_text) {
+          refuse(folder / kResultsName, name + ": its config_hash " + shown_text(row->back(), 20) + " is not its point's, " +
+                                            point_hash_text + " (an edited row, or a run of other inputs)");
           continue;
         }
         if ((*row)[1] == "ok") {
           line = recorded_line(*row);
           break;
         }
-        hash = row->back();  // a failed run keeps its folder, which must state the row's hash
       }
       std::string refused;
       std::optional<Json> summary = merged_summary(folder / name, hash, refused, point_summary_name(sweep));

@@ -14,12 +14,19 @@
 
 namespace delta {
 
-/// How a sweep with a `transparency` request measures one point: into `folder`, writing its
-/// transparency.csv and transparency-summary.json (stating `hash` as its config_hash), returning
-/// that summary. The command line supplies it (design/transparency.hpp: the measurement stands
-/// above the commands).
-using PointMeasurement = std::function<nlohmann::json(const LoadedConfig& config, const nlohmann::json& request,
-                                                      const std::filesystem::path& folder, const std::string& hash)>;
+/// How a sweep with a `transparency` request measures one point. The command line supplies it
+/// (design/transparency.hpp: the measurement stands above the commands).
+struct PointMeasurement {
+  /// Measures into `folder`, writing its transparency.csv and transparency-summary.json (stating
+  /// `hash` as its config_hash), and returns that summary.
+  std::function<nlohmann::json(const LoadedConfig& config, const nlohmann::json& request, const std::filesystem::path& folder,
+                               const std::string& hash)>
+      write;
+  /// What keeps the request from being measured on a point's config (a probe out of reach), each
+  /// a line; the sweep's check of every point asks it before the first run.
+  std::function<std::vector<std::string>(const LoadedConfig& config, const nlohmann::json& request)> problems;
+  explicit operator bool() const { return static_cast<bool>(write); }
+};
 
 struct SweepOptions {
   PointMeasurement measure;  // needed by a sweep with `transparency`
@@ -52,7 +59,7 @@ SweepOutcome run_sweep(const SweepDefinition& sweep, const SweepOptions& options
 /// number of points, or InputProblems (one line per bad point, at most 20, and a count). The points
 /// are made and checked a block at a time on `jobs` threads (0: one per core): memory does not grow
 /// with their number (a random design's coordinates aside: SweepPoints).
-std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet);
+std::size_t check_sweep(const SweepDefinition& sweep, int jobs, bool quiet, const PointMeasurement& measure = {});
 
 struct MergeOutcome {
   std::size_t points = 0, ok = 0, failed = 0, other = 0;  // other: missing, pending, interrupted

@@ -335,23 +335,16 @@ std::vector<ProbeResult> run_probes(const LoadedConfig& config, const Eigen::Vec
   double total_s = 0, done_s = 0;
   for (const Probe& p : probes) total_s += simulated_s(p);
   std::vector<ProbeResult> results(probes.size());
-  std::atomic<std::size_t> next{0};
   std::mutex progress_mutex;
-  auto work = [&] {
-    for (std::size_t i = next++; i < order.size() && interrupt_flag().load() == 0; i = next++) {
-      const Probe& probe = probes[order[i]];
-      results[order[i]] = run_probe(config, pose, directions[static_cast<std::size_t>(probe.axis)], probe);
-      if (progress) {
-        const std::lock_guard<std::mutex> lock(progress_mutex);
-        done_s += simulated_s(probe);
-        progress(done_s / total_s);
-      }
+  parallel_for(order.size(), jobs, [&](std::size_t i) {
+    const Probe& probe = probes[order[i]];
+    results[order[i]] = run_probe(config, pose, directions[static_cast<std::size_t>(probe.axis)], probe);
+    if (progress) {
+      const std::lock_guard<std::mutex> lock(progress_mutex);
+      done_s += simulated_s(probe);
+      progress(done_s / total_s);
     }
-  };
-  std::vector<std::thread> threads;
-  start_threads(threads, jobs - 1, [&](int) { work(); });
-  work();
-  for (std::thread& thread : threads) thread.join();
+  });
   throw_if_interrupted("transparency");
   return results;
 }
@@ -454,19 +447,105 @@ nlohmann::json transparency_summary(const LoadedConfig& config, const Transparen
   return s;
 }
 
+// True when a desired motion can pass through P: inverse kinematics has an answer and the pose
+// is regular (what a Cartesian trajectory asks of every tick it reaches).
+bool usable_target(const Geometry& geometry, const Eigen::Vector3d& position) {
+  Eigen::Vector3d theta, cos_theta, sin_theta, dtheta, ddtheta;
+  if (solve_inverse_kinematics(geometry, position, theta, &cos_theta, &sin_theta) >= 0) return false;
+  try {
+    joint_rates(geometry, theta, cos_theta, sin_theta, position, Eigen::Vector3d::Zero(), Eigen::Vector3d::Zero(), dtheta, ddtheta);
+  } catch (const KinematicError&) {
+    return false;
+  }
+  return true;
+}
+
+// How far [m] a target can go from `pose` along `direction` before it leaves the usable
+// workspace, looked for up to `limit`: steps of limit/512, then bisection to 1e-7 of the limit.
+double reach_along(const Geometry& geometry, const Eigen::Vector3d& pose, const Eigen::Vector3d& direction, double limit) {
+  const int steps = 512;
+  double inside = 0;
+  for (int k = 1; k <= steps; ++k) {
+    const double s = limit * k / steps;
+    if (!usable_target(geometry, pose + s * direction)) {
+      double outside = s;
+      while (outside - inside > 1e-7 * limit) {
+        const double middle = 0.5 * (inside + outside);
+        (usable_target(geometry, pose + middle * direction) ? inside : outside) = middle;
+      }
+      return inside;
+    }
+    inside = s;
+  }
+  return limit;
+}
+
+// "(0.2, 0, 0) m": four digits, round-off below a nanometre shown as 0.
+std::string position_text(const Eigen::Vector3d& p) {
+  auto coordinate = [](double x) { return format_measurement(std::abs(x) < 1e-9 ? 0.0 : x); };
+  return "(" + coordinate(p[0]) + ", " + coordinate(p[1]) + ", " + coordinate(p[2]) + ") m";
+}
+
+std::vector<Eigen::Vector3d> request_directions(const TransparencyRequest& request) {
+  if (!request.directions.empty()) return request.directions;
+  return {Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()};
+}
+
 }  // namespace
+
+std::vector<std::string> transparency_problems(const LoadedConfig& config, const TransparencyRequest& request,
+                                               const RequestNames& names) {
+  std::vector<std::string> problems;
+  try {
+    require_measurable(config);
+  } catch (const InputError& error) {
+    return {error.what()};
+  }
+  const Scenario& base = config.scenario;
+  const double nyquist_hz = 0.5 / base.controller.period_s;
+  if (request.high_hz >= nyquist_hz) {
+    problems.push_back("transparency: " + names.band + " " + format_number(request.low_hz, 4) + "," + format_number(request.high_hz, 4) +
+                       " Hz: the stepped sines must stay below the control loop's Nyquist frequency, " + format_number(nyquist_hz, 4) +
+                       " Hz (controller.period " + format_number(base.controller.period_s, 4) + " s); expected HIGH < " +
+                       format_number(nyquist_hz, 4) + " Hz");
+  }
+  const Geometry& geometry = base.plant.model.geometry;
+  Eigen::Vector3d pose;
+  try {
+    pose = forward_kinematics(geometry, base.initial.theta);
+  } catch (const KinematicError& error) {
+    return {config.source + ": initial pose is not usable: " + error.what()};
+  }
+  for (const Eigen::Vector3d& direction : request_directions(request)) {
+    for (const auto& [amplitude, name] : {std::pair{request.amplitude_m, &names.amplitude}, std::pair{request.free_space_amplitude_m, &names.free_amplitude}}) {
+      const double forward = reach_along(geometry, pose, direction, amplitude);
+      const double backward = reach_along(geometry, pose, -direction, amplitude);
+      if (forward >= amplitude && backward >= amplitude) continue;
+      const double low = reach_along(geometry, pose, -direction, 1.0), high = reach_along(geometry, pose, direction, 1.0);
+      problems.push_back("transparency: " + *name + " " + format_number(amplitude, 4) + " m along " + axis_name(direction) +
+                         " leaves the reachable workspace: from the handle's rest pose " + position_text(pose) + " it reaches " + format_number(-low, 3) +
+                         " m to +" + format_number(high, 3) + " m along " + axis_name(direction) + "; expected " + *name + " < " +
+                         format_number(std::min(low, high), 3) + " m");
+    }
+  }
+  return problems;
+}
+
+void check_transparency(const LoadedConfig& config, const TransparencyRequest& request) {
+  check_request(request);
+  const std::vector<std::string> problems = transparency_problems(config, request);
+  if (problems.size() == 1) throw InputError(problems.front());
+  if (!problems.empty()) throw InputProblems(problems);
+}
 
 TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
                                          const std::function<void(double)>& progress) {
   const auto start = std::chrono::steady_clock::now();
-  check_request(request);
-  require_measurable(config);
+  check_transparency(config, request);
   const Scenario& base = config.scenario;
   TransparencyOutcome outcome;
   outcome.pose = forward_kinematics(base.plant.model.geometry, base.initial.theta);
-  const std::vector<Eigen::Vector3d> directions =
-      request.directions.empty() ? std::vector<Eigen::Vector3d>{Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY(), Eigen::Vector3d::UnitZ()}
-                                 : request.directions;
+  const std::vector<Eigen::Vector3d> directions = request_directions(request);
   const std::vector<Probe> probes = transparency_probes(request, directions.size());
   const int jobs = worker_count(request.jobs, probes.size());
   const std::vector<ProbeResult> results = run_probes(config, outcome.pose, directions, probes, jobs, progress);
@@ -512,6 +591,7 @@ TransparencyRequest transparency_request(const nlohmann::json& request) {
 TransparencyOutcome write_transparency(const LoadedConfig& config, const TransparencyRequest& request,
                                        const std::filesystem::path& out, const std::function<void(double)>& progress,
                                        const nlohmann::json& extra) {
+  check_transparency(config, request);  // bad input writes nothing
   // The folder before the work: one that cannot be written fails now, not after the runs.
   StagedFolder folder(out, LockWait::fail, {"transparency.csv", "transparency-summary.json"});
   TransparencyOutcome outcome = measure_transparency(config, request, progress);

@@ -80,9 +80,25 @@ std::complex<double> rendered_impedance(const Environment& environment, const Ei
 /// The stepped sines' frequencies: `count` points from low to high, logarithmically spaced.
 std::vector<double> transparency_frequencies(const TransparencyRequest& request);
 
+/// How a request's options are named where it was given: the command line's flags, or a sweep
+/// file's `transparency` keys.
+struct RequestNames {
+  std::string amplitude = "--amplitude", free_amplitude = "--free-amplitude", band = "--band";
+};
+
+/// What keeps the request from being measured on this config, each a line naming the option: the
+/// config is not an impedance controller with a hand; a stepped sine above the control loop's
+/// Nyquist frequency; a probe whose reference leaves the reachable workspace (naming the axis and
+/// how far the handle can go from its rest pose along it). Checked before any run starts.
+std::vector<std::string> transparency_problems(const LoadedConfig& config, const TransparencyRequest& request,
+                                               const RequestNames& names = {});
+
+/// The request's own ranges and transparency_problems: InputError (InputProblems for several).
+void check_transparency(const LoadedConfig& config, const TransparencyRequest& request);
+
 /// Measures without writing (the library's entry; `write_transparency` writes what it returns).
 /// InputError when the config is not an impedance controller with a hand, or a request is out of
-/// range. Failed runs are recorded in the outcome (their numbers NaN), not thrown.
+/// range or of reach (transparency_problems). Failed runs are recorded in the outcome (their numbers NaN), not thrown.
 TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
                                          const std::function<void(double)>& progress = {});
 

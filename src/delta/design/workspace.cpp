@@ -271,29 +271,23 @@ std::vector<WorkspacePoint> map_points(const LoadedConfig& config, const Workspa
   const Eigen::Vector3d& step = grid.step;
   std::vector<WorkspacePoint> points(grid.total);
   const std::size_t plane = static_cast<std::size_t>(counts[1]) * static_cast<std::size_t>(counts[2]);
-  std::atomic<int> next_plane{0};
-  auto compute = [&] {
-    for (int i = next_plane++; i < counts[0]; i = next_plane++) {
-      for (int j = 0; j < counts[1]; ++j) {
-        if (interrupt_flag().load() != 0) return;  // a line of the grid is at most 1000 points: well under a second
-        for (int k = 0; k < counts[2]; ++k) {
-          const Eigen::Vector3d position = grid.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
-          WorkspacePoint& p = points[static_cast<std::size_t>(i) * plane + static_cast<std::size_t>(j * counts[2] + k)];
-          p = workspace_point(config, position);
-          if (p.reachable && ((p.theta.array() < request.min_theta_deg * kDegree).any() ||
-                              (p.theta.array() > request.max_theta_deg * kDegree).any())) {
-            p = unreachable_point(position);  // outside the joints' range
-          }
+  // A plane of the grid an item; a line of it is at most 1000 points, well under a second, so a
+  // signal is answered between lines.
+  parallel_for(static_cast<std::size_t>(counts[0]), jobs, [&](std::size_t plane_index) {
+    const int i = static_cast<int>(plane_index);
+    for (int j = 0; j < counts[1]; ++j) {
+      if (interrupt_flag().load() != 0) return;
+      for (int k = 0; k < counts[2]; ++k) {
+        const Eigen::Vector3d position = grid.low + Eigen::Vector3d(i, j, k).cwiseProduct(step);
+        WorkspacePoint& p = points[static_cast<std::size_t>(i) * plane + static_cast<std::size_t>(j * counts[2] + k)];
+        p = workspace_point(config, position);
+        if (p.reachable && ((p.theta.array() < request.min_theta_deg * kDegree).any() ||
+                            (p.theta.array() > request.max_theta_deg * kDegree).any())) {
+          p = unreachable_point(position);  // outside the joints' range
         }
       }
     }
-  };
-  {
-    std::vector<std::thread> workers;
-    start_threads(workers, jobs - 1, [&](int) { compute(); });
-    compute();
-    for (std::thread& worker : workers) worker.join();
-  }
+  });
   return points;
 }
 

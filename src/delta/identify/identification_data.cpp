@@ -28,6 +28,8 @@ constexpr double kSpacingTolerance = 1e-3;
 constexpr double kMaxJitterPeriods = 0.25;
 // Spacings whose median is the period a log's stamps are first measured against.
 constexpr std::size_t kPeriodSpacings = 64;
+// A spacing of more than this many times the first one (11.6 days at 1 kHz) is a damaged stamp, not a gap.
+constexpr double kMaxGapSpacings = 1e9;
 
 bool in_window(double t, const LogReadOptions& options) {
   return (!options.from_s || t >= *options.from_s) && (!options.to_s || t <= *options.to_s);
@@ -252,15 +254,19 @@ IdentificationLog::IdentificationLog(const std::filesystem::path& file, const Lo
     time_name_ = map.time_column.empty() ? "t (from time.rate_hz)" : visible_text(columns[c++]) + " (as t [s])";
     shown_names_.push_back(time_name_);
     for (std::size_t k = 1; k < names.size(); ++k) shown_names_.push_back(visible_text(columns[c++]) + " (as " + names[k] + ")");
-    std::array<double, 7> row{};
+    std::vector<std::string> shown_columns;
+    for (const std::string& column : columns) shown_columns.push_back(visible_text(column));
+    RecordingRows recording(map, reader.source(), shown_columns);
+    recording_ = &recording;
     long rows = 0;
     read(reader.source(), names, [&](const double*& values, long& line) {
       if (!reader.next()) return false;
-      row = recording_row(map, reader.values(), rows++);
-      values = row.data();
       line = reader.line();
+      values = recording.convert(reader.values(), rows++, line).data();
       return true;
     }, options);
+    recording_ = nullptr;
+    warnings_.insert(warnings_.end(), recording.warnings().begin(), recording.warnings().end());
     return;
   }
   const auto [required, optional] = identification_log_columns();
@@ -371,6 +377,14 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
               << previous_t;
       throw InputError(message.str());
     }
+    if (count > 1 && !(t - previous_t <= kMaxGapSpacings * first_spacings.front())) {
+      std::ostringstream message;
+      message << source_ << ":" << line << ": column " << time_name_ << " = " << format_number(t) << " s: "
+              << format_measurement(t - previous_t) << " s after the row before, " << format_measurement((t - previous_t) / first_spacings.front())
+              << " times the first rows' spacing (" << format_measurement(first_spacings.front())
+              << " s): no recording pauses that long; is the stamp damaged?";
+      throw InputError(message.str());
+    }
     if (count > 0 && first_spacings.size() < kPeriodSpacings) first_spacings.push_back(t - previous_t);
     if (count == 0) first_t = t;
     previous_t = t;
@@ -402,6 +416,7 @@ void IdentificationLog::read(const std::string& source, const std::vector<std::s
     sample_period_s_ = (previous_t - first_t) / static_cast<double>(count - 1);
   } else {
     std::sort(first_spacings.begin(), first_spacings.end());
+    if (recording_) recording_->check_rate(first_spacings[first_spacings.size() / 2]);  // a wrong time unit, before the grid's messages
     find_grid(first_spacings[first_spacings.size() / 2]);
   }
   differentiator_ = resolved_half_width(differentiator_, sample_period_s_);

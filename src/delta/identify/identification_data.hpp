@@ -139,6 +139,8 @@ class IdentificationLog {
   double torque_hold_s() const { return options_.torque_hold_s.value_or(sample_period_s_); }
   const DerivativeAgreement& logged_check() const { return logged_check_; }
   const SamplingSurvey& sampling() const { return sampling_; }
+  /// What reading found doubtful but not wrong (a recording's fractional counts, huge currents).
+  const std::vector<std::string>& warnings() const { return warnings_; }
   bool has_tracking_error() const { return error_ >= 0; }
   long size() const { return samples_; }  // samples in the window
   double t_from() const { return t_from_; }  // [s], first and last sample in the window
@@ -177,6 +179,8 @@ class IdentificationLog {
   std::vector<long> segment_starts_{0};       // first row of each segment between gaps
   SamplingSurvey sampling_;
   std::string time_name_ = "t";               // the time column as messages name it
+  std::vector<std::string> warnings_;
+  const RecordingRows* recording_ = nullptr;  // while a recording is read: its rows' checks
   std::vector<std::string> shown_names_;      // a recording's columns as messages name them
   double t_from_ = 0, t_to_ = 0;
   double settled_rad_ = 0;  // largest tracking error over the last half of the samples

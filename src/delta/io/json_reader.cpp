@@ -9,13 +9,6 @@
 
 namespace delta {
 
-std::string format_number(double x, int precision) {
-  std::ostringstream out;
-  out.precision(precision);
-  out << x;
-  return out.str();
-}
-
 std::string describe_json_value(const nlohmann::json& value) {
   std::string text = value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   if (text.size() > 60) text = text.substr(0, 57) + "...";

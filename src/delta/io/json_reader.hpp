@@ -11,6 +11,8 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "delta/number_text.hpp"
+
 namespace delta {
 
 /// Closed or open interval a number must fall in.
@@ -31,8 +33,6 @@ struct Range {
 /// Three numbers as a JSON array (summaries and reports).
 inline nlohmann::json vector_json(const Eigen::Vector3d& v) { return {v[0], v[1], v[2]}; }
 
-/// A number as messages print it (`precision` significant digits).
-std::string format_number(double x, int precision = 10);
 /// A JSON value as messages print it (compact, cut at 60 characters, invalid UTF-8 replaced).
 std::string describe_json_value(const nlohmann::json& value);
 /// "a string", "a number", ... for "expected X, got Y" messages.

@@ -6,9 +6,13 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <fstream>
 #include <sstream>
+#include <mutex>
 #include <system_error>
+
+#include "delta/io/interrupt.hpp"
 
 namespace delta {
 
@@ -89,6 +93,57 @@ int start_threads(std::vector<std::thread>& threads, int count, const std::funct
     }
   }
   return count;
+}
+
+void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)>& body, const ParallelOptions& options) {
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr first_error;
+  std::mutex error_mutex;
+  const auto stopped = [&] {
+    if (failed.load()) return true;
+    return options.stop ? options.stop() : interrupt_flag().load() != 0;
+  };
+  // A worker: takes items until none is left or the taking stops; an exception is kept, not let go.
+  const auto work = [&] {
+    try {
+      for (std::size_t i = next++; i < n && !stopped(); i = next++) body(i);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(error_mutex);
+      if (!first_error) first_error = std::current_exception();
+      failed = true;
+    }
+  };
+  const int threads_wanted = worker_count(jobs, n);
+  std::vector<std::thread> threads;
+  std::atomic<int> running{0};
+  std::atomic<bool> finished{false};
+  if (options.monitor) {
+    running = threads_wanted;
+    const int started = start_threads(threads, threads_wanted, [&](int) {
+      work();
+      if (--running == 0) finished = true;
+    });
+    if (started == 0) {
+      running = 0;
+      work();  // no worker: the caller works, then the monitor sees the end
+      finished = true;
+    } else if (running.fetch_sub(threads_wanted - started) == threads_wanted - started) {
+      finished = true;  // the started ones ended before the count was corrected
+    }
+    try {
+      options.monitor(finished);
+    } catch (...) {  // the workers stop taking items; they end before the exception leaves
+      failed = true;
+      for (std::thread& thread : threads) thread.join();
+      throw;
+    }
+  } else {
+    start_threads(threads, threads_wanted - 1, [&](int) { work(); });
+    work();
+  }
+  for (std::thread& thread : threads) thread.join();
+  if (first_error) std::rethrow_exception(first_error);
 }
 
 }  // namespace delta

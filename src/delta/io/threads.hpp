@@ -1,6 +1,8 @@
 #pragma once
-// Worker threads for the parallel commands (sweep, workspace): how many, and starting them so that
-// a refused thread (a memory or process limit) is a message, not std::terminate.
+// Worker threads for the parallel commands (sweep, transparency, workspace, excite): how many, and
+// one parallel_for that every pool goes through, so that a refused thread (a memory or process
+// limit) is a message and a worker's exception reaches the caller, never std::terminate.
+#include <atomic>
 #include <cstddef>
 #include <functional>
 #include <optional>
@@ -33,5 +35,23 @@ int worker_count(int requested, std::size_t work_items);
 /// system refuses ends the starting: the ones started keep running (the work must be shared
 /// dynamically, not by t), and a line on stderr says how many run and why. Returns how many started.
 int start_threads(std::vector<std::thread>& threads, int count, const std::function<void(int)>& body);
+
+/// How parallel_for shares its items and when it stops taking them.
+struct ParallelOptions {
+  /// Asked before each item is taken; true stops the taking (the items under way finish).
+  /// Empty: stop when SIGINT/SIGTERM arrived (interrupt_flag() != 0); the caller says what was not done.
+  std::function<bool()> stop;
+  /// When set, the calling thread runs monitor(finished) instead of taking items (a progress
+  /// line, a file written now and then) and must return soon after `finished` becomes true: every
+  /// worker has ended (the items are done, taking stopped, or one threw). When no worker thread
+  /// can be started, the caller takes the items itself and then calls monitor with finished true.
+  std::function<void(const std::atomic<bool>& finished)> monitor;
+};
+
+/// Runs body(i) for i in [0, n) on worker_count(jobs, n) threads, the caller's among them unless
+/// options.monitor is set (then on that many workers beside it). Items are taken in order as threads
+/// become free. The first exception a body throws stops the taking of items; parallel_for waits for
+/// every thread to end and rethrows that exception in the caller (later ones are dropped).
+void parallel_for(std::size_t n, int jobs, const std::function<void(std::size_t)>& body, const ParallelOptions& options = {});
 
 }  // namespace delta

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "delta/errors.hpp"
+#include "delta/number_text.hpp"
 #include "delta/loop/plant_stepper.hpp"
 #include "delta/sim/transmission.hpp"
 #include "delta/io/interrupt.hpp"
@@ -437,10 +438,60 @@ std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryC
     problems.push_back(error.what());
     return problems;
   }
+  if (problems.empty()) {
+    try {
+      run_cost(scenario);
+    } catch (const InputError& error) {
+      problems.push_back(error.what());
+    }
+  }
   if (check == TrajectoryCheck::none) return problems;
   // The first time it fails; later ones follow from it.
   if (const auto problem = trajectory_problem(scenario, 0, ticks, progress)) problems.push_back(*problem);
   return problems;
+}
+
+namespace {
+
+// Measured on the 2-core machine (docs/performance.md): data/paper.json, 5000 ticks in 0.0103 s;
+// data/cable.json, 5000 ticks of 23 substeps in 0.138 s, and of 1082 substeps (stiffness 3e7) in 4.52 s.
+constexpr double kTickSeconds = 2e-6;
+constexpr double kCableTickSeconds = 6e-6;
+constexpr double kCableSubstepSeconds = 0.9e-6;
+
+std::string duration_words(double seconds) {
+  if (seconds < 120) return format_measurement(seconds) + " s";
+  if (seconds < 7200) return format_measurement(seconds / 60) + " min";
+  if (seconds < 2 * 86400) return format_measurement(seconds / 3600) + " h";
+  return format_measurement(seconds / 86400) + " days";
+}
+
+}  // namespace
+
+RunCost run_cost(const Scenario& scenario) {
+  RunCost cost;
+  cost.ticks = tick_count(scenario);
+  const Plant& plant = scenario.plant;
+  if (plant.transmission && !plant.mujoco) {
+    const ChainState chain = evaluate_chain(plant.model.geometry, scenario.initial.theta);
+    cost.substeps = transmission_substeps(plant, chain, scenario.controller.period_s);  // refuses past the bound
+  }
+  const double per_tick = plant.transmission && !plant.mujoco ? kCableTickSeconds + cost.substeps * kCableSubstepSeconds : kTickSeconds;
+  cost.expected_wall_s = static_cast<double>(cost.ticks + 1) * per_tick;
+  return cost;
+}
+
+std::optional<std::string> run_cost_warning(const Scenario& scenario) {
+  try {
+    const RunCost cost = run_cost(scenario);
+    if (cost.substeps <= kWarnCableSubsteps) return std::nullopt;
+    const double fastest_hz = transmission_frequencies_hz(scenario.plant, evaluate_chain(scenario.plant.model.geometry, scenario.initial.theta))[2];
+    return scenario.plant.transmission->stiffness_key + ": the cable's fastest mode, " + format_measurement(fastest_hz) + " Hz, needs " +
+           format_measurement(cost.substeps) + " RK4 substeps a tick (real cables: tens); expected wall time about " +
+           duration_words(cost.expected_wall_s) + " for " + format_measurement(static_cast<double>(cost.ticks)) + " ticks";
+  } catch (const std::exception&) {  // the problems are scenario_problems' to report
+    return std::nullopt;
+  }
 }
 
 void check_scenario(const Scenario& scenario) {

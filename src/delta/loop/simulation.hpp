@@ -212,10 +212,30 @@ enum class TrajectoryCheck {
 };
 
 /// What keeps a scenario from running: the duration (tick_count), the initial pose if it is
-/// unreachable or singular, and (every_tick) the first control tick at which the desired motion
+/// unreachable or singular, a cable too stiff to integrate (run_cost), and (every_tick) the first control tick at which the desired motion
 /// is (naming the time and the point). `progress`, if set, gets the fraction of ticks checked.
 std::vector<std::string> scenario_problems(const Scenario& scenario, TrajectoryCheck check = TrajectoryCheck::every_tick,
                                            const std::function<void(double)>& progress = {});
+
+/// What a run costs, known before it starts.
+struct RunCost {
+  long ticks = 0;            // control ticks
+  double substeps = 1;       // the cable's RK4 substeps a tick (1 without a cable)
+  double expected_wall_s = 0;  // on one core of the 2-core machine the figures were measured on
+};
+
+/// Cable substeps a tick past which a run is warned of, with its expected wall time: a 32 kHz
+/// mode at 1 ms, some 45 times a real capstan's.
+inline constexpr double kWarnCableSubsteps = 1000;
+
+/// The cost of the scenario's run: ticks × (the tick's own work + substeps × an RK4 substep of the
+/// cable plant), from measurements (docs/performance.md). InputError as tick_count, or when the
+/// cable would need more than kMaxCableSubsteps a tick (transmission_substeps).
+RunCost run_cost(const Scenario& scenario);
+
+/// "plant.transmission.stiffness: 3000 RK4 substeps a tick ... expected wall time 2 h" past
+/// kWarnCableSubsteps, else nothing.
+std::optional<std::string> run_cost_warning(const Scenario& scenario);
 
 /// Throws InputError (InputProblems for several) if scenario_problems finds any.
 void check_scenario(const Scenario& scenario);

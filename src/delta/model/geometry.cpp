@@ -5,13 +5,14 @@
 #include <string>
 
 #include "delta/errors.hpp"
+#include "delta/number_text.hpp"
 
 namespace delta {
 
 namespace {
 void require_positive(double value, const char* name) {
   if (!(value > 0.0) || !std::isfinite(value)) {
-    throw InputError(std::string("geometry.") + name + " = " + std::to_string(value) +
+    throw InputError(std::string("geometry.") + name + " = " + shortest_text(value) +
                      ": must be a finite number > 0");
   }
 }
@@ -24,8 +25,8 @@ Geometry make_geometry(const GeometryParameters& parameters) {
   require_positive(parameters.rod_length, "rod_length");
   require_positive(parameters.rod_spacing, "rod_spacing");
   if (!(parameters.platform_radius < parameters.base_radius)) {
-    throw InputError("geometry.platform_radius = " + std::to_string(parameters.platform_radius) +
-                     ": must be < geometry.base_radius = " + std::to_string(parameters.base_radius));
+    throw InputError("geometry.platform_radius = " + shortest_text(parameters.platform_radius) +
+                     ": must be < geometry.base_radius = " + shortest_text(parameters.base_radius));
   }
   Geometry geometry;
   geometry.base_radius = parameters.base_radius;

@@ -10,6 +10,7 @@
 
 #include "delta/cpu_dispatch.hpp"
 #include "delta/errors.hpp"
+#include "delta/number_text.hpp"
 
 namespace delta {
 
@@ -52,7 +53,7 @@ struct PoseStatus {
   if (status.parallel_measure < kParallelSingularityTolerance) {
     throw KinematicError(KinematicError::Kind::parallel_singularity,
                          "parallel singularity (rods nearly coplanar, |det A|/L^3 = " +
-                             std::to_string(status.parallel_measure) + ") at theta = " + format_vector(theta, "rad") +
+                             format_measurement(status.parallel_measure) + ") at theta = " + format_vector(theta, "rad") +
                              ", P = " + format_vector(position, "m"));
   }
   throw KinematicError(KinematicError::Kind::serial_singularity,

@@ -399,7 +399,8 @@ std::vector<fs::path> render_figures(const std::vector<Figure>& figures, const I
     for (const std::string& line : messages) reason += "; " + line;
     throw RunError("gnuplot failed (" + gnuplot.string() + ", " + reason + "); no figure was written");
   }
-  for (const std::string& line : messages) std::fprintf(stderr, "delta-sim: gnuplot: %s\n", line.c_str());
+  // What gnuplot says of a script that worked (an autoscaled range it widened) is not the user's
+  // business: it is shown only when gnuplot fails (above).
   std::vector<NamedContent> images;
   for (std::size_t i = 0; i < figures.size(); ++i) {
     const fs::path image = scratch.path() / scratch_name(i);
@@ -449,6 +450,16 @@ std::string fitted_tics(const char* which, double low, double high, const std::s
   const std::string step = which[0] == 'x' ? "step_x(" + gnuplot_number(span, "%.10g") + ", " + fraction + ", " + std::to_string(chars) + ")"
                                            : "step_y(" + gnuplot_number(span, "%.10g") + ", " + fraction + ")";
   return std::string("set ") + which + "tics " + step + "\n";
+}
+
+std::string fitted_axis(const char* which, double low, double high, const std::string& fraction, double floor, int chars) {
+  const std::string range = std::string("set ") + which + "range ";
+  if (!std::isfinite(low) || !std::isfinite(high)) return range + "[*:*]\n" + fitted_tics(which, low, high, fraction, chars);
+  if (high - low >= floor) return range + "[*:*]\n" + fitted_tics(which, low, high, fraction, chars);
+  const double middle = 0.5 * (low + high);
+  const double from = middle - floor, to = middle + floor;
+  return range + "[" + gnuplot_number(from, "%.10g") + ":" + gnuplot_number(to, "%.10g") + "]\n" +
+         fitted_tics(which, from, to, fraction, chars);
 }
 
 int text_key_rows(std::size_t entries, std::size_t per_row) {

@@ -101,6 +101,12 @@ std::string panels_top();
 /// height (which "y") or width ("x", labels of `chars` characters): no more tics than fit.
 std::string fitted_tics(const char* which, double low, double high, const std::string& fraction, int chars = 5);
 
+/// The range and tics of an axis whose values span [low, high]: autoscaled, unless they span less
+/// than `floor` (a channel that does not move: its round-off, or one value): then the range is
+/// the values' middle ± floor, so that the figure shows it still and gnuplot has no empty range
+/// to warn of. A range set before for another panel is undone either way.
+std::string fitted_axis(const char* which, double low, double high, const std::string& fraction, double floor, int chars = 5);
+
 /// A key drawn as coloured words in rows of up to three across the whole image, its first row's
 /// centre at `top` (a gnuplot expression of the screen height): one key for the panels of a
 /// multiplot, whatever a panel's width. Entries are {text (a gnuplot string), colour (series_colour)};

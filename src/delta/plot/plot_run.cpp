@@ -66,6 +66,10 @@ std::string run_blocks(const std::vector<RunLog>& runs, std::string& note) {
   return script;
 }
 
+// A channel spanning less than this, in the units it is drawn in (mm, deg, N*m, N, mJ), does not
+// move: it is drawn on ± this span (fitted_axis), not on its round-off.
+constexpr double kStillSpan = 1e-3;
+
 // The smallest and largest finite value of a run-block column over the runs (times `scale`).
 // From time `from_t` on, when given.
 std::pair<double, double> range_of(const std::vector<RunLog>& runs, const std::vector<int>& columns, double scale = 1,
@@ -93,7 +97,7 @@ std::string time_tics(const std::vector<RunLog>& runs, const std::string& width 
 std::string value_tics(const std::vector<RunLog>& runs, const std::vector<int>& columns, const std::string& height,
                        double scale = 1, double from_t = -INFINITY) {
   const auto [low, high] = range_of(runs, columns, scale, from_t);
-  return fitted_tics("y", low, high, height);
+  return fitted_axis("y", low, high, height, kStillSpan);
 }
 
 // True when some run goes past the (first run's) settle time: there is a settled window to show.
@@ -351,7 +355,7 @@ Figure contact_figure(const std::vector<RunLog>& runs) {
         }
       }
     }
-    s += fitted_tics("y", std::min(low, 0.0), high, "PH");
+    s += fitted_axis("y", std::min(low, 0.0), high, "PH", kStillSpan);
     s += p == 1 ? "set key top right nobox samplen 1.5 font NOTE\n" : "unset key\n";
     s += "plot ";
     for (std::size_t k = 0; k < shown.size(); ++k) {

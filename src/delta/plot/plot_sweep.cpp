@@ -214,6 +214,21 @@ SweepTable sweep_table(const CsvRecords& results, const std::string& metric, dou
     if (outcome == Outcome::ok && !value) ++table.undefined;
   }
   if (results.rows.empty()) throw InputError(results.source + ": no runs (expected one row per run after the header)");
+  if (table.ok > 0 && table.undefined == table.ok) {  // nothing to draw: say which metric has values
+    std::string with_values;
+    for (std::size_t c = static_cast<std::size_t>(first_metric); c < results.header.size(); ++c) {
+      if (results.header[c] == "error" || results.header[c] == "config_hash") continue;
+      const bool any = std::any_of(results.rows.begin(), results.rows.end(), [&](const std::vector<std::string>& row) {
+        return row[1] == "ok" && parse_number(row[c]).has_value();
+      });
+      if (any) with_values += (with_values.empty() ? "" : ", ") + results.header[c];
+    }
+    const std::string& name = results.header[static_cast<std::size_t>(column)];
+    throw InputError(results.source + ": --metric " + name + " is empty in every run" +
+                     (name.rfind("settled_", 0) == 0 ? " (each run is shorter than its metrics.settle_time)" : "") +
+                     (with_values.empty() ? std::string("; no metric has values") : "; metrics with values: " + with_values + " (e.g. --metric " +
+                                                                                           with_values.substr(0, with_values.find(',')) + ")"));
+  }
   return table;
 }
 

@@ -13,6 +13,7 @@
 #include <boost/numeric/odeint.hpp>
 
 #include "delta/errors.hpp"
+#include "delta/number_text.hpp"
 
 namespace delta {
 
@@ -57,7 +58,7 @@ Eigen::Vector3d forward_dynamics(const Plant& plant, const ChainState& chain,
   const double determinant = m0.dot(c12);
   if (!(determinant > 0.0)) {
     throw RunError("the plant's mass matrix is not positive definite (det = " +
-                   std::to_string(determinant) + ")");
+                   format_measurement(determinant) + ")");
   }
   return Eigen::Vector3d(c12.dot(net), c20.dot(net), c01.dot(net)) / determinant;
 }
@@ -120,7 +121,7 @@ void advance_adaptive(Attempt&& attempt, double period_s, double& step_s) {
     } else {
       dt = trial;
       if (++rejections > kMaxRejections || !(trial > 1e-14 * period_s)) {
-        throw RunError("integrator: step size collapsed to " + std::to_string(trial) +
+        throw RunError("integrator: step size collapsed to " + format_measurement(trial) +
                        " s (stiff or diverging dynamics)");
       }
     }

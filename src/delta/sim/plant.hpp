@@ -47,6 +47,8 @@ struct Transmission {
   /// slipping on the pinion or going slack, 2 R T₀ tanh(μ π wraps) [N·m] with R the sector's
   /// radius (geometry.disk_radius) and T₀ the pretension; infinite when no pretension is given.
   double grip_torque_Nm = std::numeric_limits<double>::infinity();
+  /// Where the stiffness came from, as messages name it.
+  std::string stiffness_key = "plant.transmission.stiffness";
 };
 
 enum class EncoderSide {

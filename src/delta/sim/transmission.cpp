@@ -8,6 +8,7 @@
 #include <Eigen/Eigenvalues>
 
 #include "delta/errors.hpp"
+#include "delta/number_text.hpp"
 #include "delta/model/kinematics.hpp"
 
 namespace delta {
@@ -35,12 +36,20 @@ Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState
   return hz;
 }
 
-int transmission_substeps(const Plant& plant, const ChainState& chain, double period_s) {
+double transmission_substeps_needed(const Plant& plant, const ChainState& chain, double period_s) {
   const double fastest = 2 * std::numbers::pi * transmission_frequencies_hz(plant, chain)[2];  // [rad/s]
-  const double needed = std::ceil(fastest * period_s / kStepPerRadian);
-  if (!(needed < 1e7)) {
-    throw InputError("plant.transmission: its fastest mode (" + std::to_string(fastest / (2 * std::numbers::pi)) +
-                     " Hz) needs more than 10^7 RK4 substeps a control period; lower plant.transmission.stiffness");
+  return std::ceil(fastest * period_s / kStepPerRadian);
+}
+
+int transmission_substeps(const Plant& plant, const ChainState& chain, double period_s) {
+  const double needed = transmission_substeps_needed(plant, chain, period_s);
+  if (!(needed <= kMaxCableSubsteps)) {
+    const double fastest_hz = transmission_frequencies_hz(plant, chain)[2];
+    const double highest_hz = kMaxCableSubsteps * kStepPerRadian / (2 * std::numbers::pi * period_s);
+    throw InputError(plant.transmission->stiffness_key + ": the cable's fastest mode, " + format_measurement(fastest_hz) + " Hz, needs " +
+                     format_measurement(needed) + " RK4 substeps a " + format_measurement(period_s) + " s control period; at most " +
+                     format_measurement(kMaxCableSubsteps) + " (a mode up to " + format_measurement(highest_hz) +
+                     " Hz; real cables are near 1 kHz): is the stiffness's unit or exponent a slip?");
   }
   return std::max(plant.integrator.substeps, static_cast<int>(needed));
 }

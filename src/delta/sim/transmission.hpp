@@ -25,9 +25,19 @@ namespace delta {
 /// increasing order: the transmission's modes (the three others are the free mechanism's, 0).
 Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState& chain);
 
+/// Most RK4 substeps a control period the cable may need: a 318 kHz mode at a 1 ms period, far
+/// above any real cable (the paper's capstan is near 700 Hz: 22 substeps). Past it a run would take
+/// hours for seconds simulated: the stiffness is a slip (a unit, an exponent), refused before the run.
+inline constexpr double kMaxCableSubsteps = 1e4;
+
+/// The substeps the cable's fastest mode at `chain` needs a control period (ω_max h <= 0.2),
+/// unbounded and unrounded up (for messages and cost estimates).
+double transmission_substeps_needed(const Plant& plant, const ChainState& chain, double period_s);
+
 /// RK4 substeps per control period for the transmission: ω_max h <= 0.2 with ω_max the
 /// fastest mode at `chain` (RK4's phase error is then below 2e-5 rad a step), and at least
-/// plant.integrator.substeps.
+/// plant.integrator.substeps. InputError past kMaxCableSubsteps, naming the stiffness's key, the
+/// mode's frequency and the substeps it would need.
 int transmission_substeps(const Plant& plant, const ChainState& chain, double period_s);
 
 /// The plant with its transmission, stepped by fixed-step RK4 (transmission_substeps).
