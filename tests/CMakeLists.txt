@@ -29,6 +29,7 @@ add_executable(delta_sim_tests
   simulation_test.cpp
   shortest_double_test.cpp
   sweep_test.cpp
+  threads_test.cpp
 )
 target_link_libraries(delta_sim_tests PRIVATE delta_sim GTest::gtest_main delta_warnings)
 if(DELTA_MUJOCO_FOUND)

@@ -158,5 +158,37 @@ TEST(Hardening, MessagesAreReadableAtAGlance) {
   EXPECT_EQ(long_run.out.find("e+0"), std::string::npos) << long_run.out;
 }
 
+TEST(Hardening, SlipsOfUnitAreWarnedOfBeforeTheRun) {
+  const fs::path dir = scratch("hardening_plausible");
+  const std::string cable = (kSourceDir / "data/cable.json").string();
+  // A free length in mm written as m, a hand's mass in g written as kg: warned of, named, with the value meant.
+  const Result slips = run("validate " + cable + " --set plant.transmission.cable.free_length=40 --set plant.hand.mass=100", dir);
+  EXPECT_NE(slips.err.find("plant.transmission.cable.free_length = 40 m is far outside a haptic device's range (up to 2 m); "
+                           "millimetres written as metres? then write 0.04"),
+            std::string::npos)
+      << slips.err;
+  EXPECT_NE(slips.err.find("plant.hand.mass = 100 kg is far outside"), std::string::npos) << slips.err;
+  // A stiff cable that can still be run: warned of with the time it will take, before it starts.
+  const Result stiff = run("validate " + cable + " --set plant.transmission.cable=null --set plant.transmission.stiffness=3e7", dir);
+  EXPECT_EQ(stiff.exit_code, 0) << stiff.err;
+  EXPECT_NE(stiff.err.find("plant.transmission.stiffness: the cable's fastest mode, 3.442e+04 Hz, needs 1082 RK4 substeps a tick"),
+            std::string::npos)
+      << stiff.err;
+  EXPECT_NE(stiff.err.find("expected wall time about"), std::string::npos) << stiff.err;
+  EXPECT_EQ(run("validate " + cable, dir).err, "") << "the shipped cable (23 substeps) is not warned of";
+}
+
+TEST(Hardening, PlotKeepsGnuplotsChatterToItselfWhenItWorks) {
+  // data/impedance.json's y and z never move: gnuplot would warn of empty ranges; the figures give
+  // such channels a range of their own, and what gnuplot says of a script that worked is not shown.
+  const fs::path dir = scratch("hardening_gnuplot_chatter");
+  ASSERT_EQ(run("run " + (kSourceDir / "data/impedance.json").string() + " --set duration=1 -q --out " + (dir / "run").string(), dir)
+                .exit_code, 0);
+  const Result plot = run("plot " + (dir / "run").string() + " -q --out " + (dir / "figures").string(), dir);
+  EXPECT_EQ(plot.exit_code, 0) << plot.err;
+  EXPECT_EQ(plot.err, "");
+  EXPECT_TRUE(fs::exists(dir / "figures/fig9-contact.png"));
+}
+
 }  // namespace
 }  // namespace delta

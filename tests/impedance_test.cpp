@@ -156,7 +156,9 @@ TEST(Impedance, AnIdentifyReportOfTheDeviceIsItsCompensationModel) {
     }
     return std::string("no error");
   };
-  EXPECT_NE(refusal((kSourceDir / "data/wall.json").string()).find("expected an identify report"), std::string::npos);
+  EXPECT_NE(refusal((kSourceDir / "data/wall.json").string()).find("wall.json: is a config (delta-sim run CONFIG), not an identify report"),
+            std::string::npos)
+      << refusal((kSourceDir / "data/wall.json").string());
   const std::string other = (dir / "other.json").string();
   {
     nlohmann::json document = nlohmann::json::parse(slurp(report));

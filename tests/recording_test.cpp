@@ -4,7 +4,9 @@
 // as a clock's ticks and gaps (docs/identification.md, "Identifying your own device").
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <fstream>
 #include <numbers>
 #include <random>
@@ -353,6 +355,80 @@ TEST(Recording, StampsOffTheClockAndGapsTooLongToFitAreRefusedNamingTheLine) {
   r = test::run("identify " + (dir / "holes.csv").string() + " --recording " + (dir / "typo.json").string() + config, dir);
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("typo.json: time.unit"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace delta
+
+namespace delta {
+namespace {
+
+// The shipped example recording, its rows rewritten by `edit` (fields of one row, from the
+// first data row 0), and its map with `map_edit` applied: the identify report's m_e and exit.
+struct Edited {
+  test::Result result;
+  double m_e = 0;
+};
+Edited identify_edited(const std::string& name, const std::function<void(long, std::vector<std::string>&)>& edit,
+                       const std::function<void(Json&)>& map_edit = {}) {
+  const fs::path dir = test::scratch("recording_" + name);
+  std::ifstream in(test::kSourceDir / "data/device-recording.csv");
+  std::ofstream out(dir / "rec.csv");
+  std::string line;
+  std::getline(in, line);
+  out << line << "\n";
+  for (long row = 0; std::getline(in, line); ++row) {
+    std::vector<std::string> fields;
+    for (std::stringstream s(line); std::getline(s, line, ',');) fields.push_back(line);
+    edit(row, fields);
+    for (std::size_t c = 0; c < fields.size(); ++c) out << (c ? "," : "") << fields[c];
+    out << "\n";
+  }
+  out.close();
+  Json map = Json::parse(test::slurp(test::kSourceDir / "data/device-recording.map.json"));
+  map.erase("$schema");
+  if (map_edit) map_edit(map);
+  test::write(dir, "map.json", map.dump(1));
+  Edited edited;
+  edited.result = test::run("identify " + (dir / "rec.csv").string() + " --recording " + (dir / "map.json").string() + " --config " +
+                                (test::kSourceDir / "data/identify-lumped-0.60.json").string() + " -q --out " + (dir / "r.json").string(),
+                            dir);
+  if (edited.result.exit_code == 0) edited.m_e = Json::parse(test::slurp(dir / "r.json"))["parameters"]["m_e"]["value"];
+  return edited;
+}
+
+TEST(RecordingChecks, AWrappingCounterIsUnwrappedOnlyWhenTheMapSaysSo) {
+  // Encoder a read by a 16-bit counter that starts near its top and wraps within the first rows.
+  const Edited plain = identify_edited("plain", [](long, std::vector<std::string>&) {});
+  ASSERT_EQ(plain.result.exit_code, 0) << plain.result.err;
+  const auto wrap = [](long, std::vector<std::string>& fields) {
+    fields[1] = std::to_string((std::stol(fields[1]) + 64036) % 65536);  // 1200 + 64036 = 65236: wraps 300 counts on
+  };
+  const Edited undeclared = identify_edited("undeclared", wrap);
+  EXPECT_EQ(undeclared.result.exit_code, 2);
+  EXPECT_NE(undeclared.result.err.find("a counter that wraps (theta.counter_bits, e.g. 16)"), std::string::npos) << undeclared.result.err;
+  const Edited declared = identify_edited("declared", wrap, [](Json& map) {
+    map["theta"]["counter_bits"] = 16;
+    map["theta"]["zero_counts"][0] = 65236;
+  });
+  ASSERT_EQ(declared.result.exit_code, 0) << declared.result.err;
+  EXPECT_NEAR(declared.m_e, plain.m_e, 1e-12 * plain.m_e) << "unwrapped, the counts are the same angles";
+}
+
+TEST(RecordingChecks, FractionalCountsAndHugeCurrentsAreWarnedOfOnce) {
+  const Edited fraction = identify_edited("fraction", [](long row, std::vector<std::string>& fields) {
+    if (row >= 4 && row < 8) fields[2] += ".5";
+  });
+  ASSERT_EQ(fraction.result.exit_code, 0) << fraction.result.err;
+  EXPECT_NE(fraction.result.err.find("rec.csv:6: enc_b = -3398.5: encoder counts are whole numbers"), std::string::npos)
+      << fraction.result.err;
+  EXPECT_EQ(std::count(fraction.result.err.begin(), fraction.result.err.end(), '\n'), 1) << fraction.result.err;
+  const Edited current = identify_edited("current", [](long row, std::vector<std::string>& fields) {
+    if (row == 10) fields[4] = "1e6";
+  });
+  ASSERT_EQ(current.result.exit_code, 0) << current.result.err;
+  EXPECT_NE(current.result.err.find("rec.csv:12: cur_a = 1e+06 A: no haptic device's motor draws more than 100 A"), std::string::npos)
+      << current.result.err;
 }
 
 }  // namespace

@@ -285,7 +285,32 @@ TEST(SweepResultsOnly, ShardsMergedEqualTheUnshardedSweep) {
   EXPECT_EQ(refused.ok, 8u);
   EXPECT_EQ(refused.refused_count, 1u);
   ASSERT_EQ(refused.refused.size(), 1u);
-  EXPECT_NE(refused.refused[0].find("run-0002: its values or config_hash are not its point's"), std::string::npos) << refused.refused[0];
+  EXPECT_NE(refused.refused[0].find("run-0002: its swept values are not its point's"), std::string::npos) << refused.refused[0];
+  // Every row's config_hash is checked against its point's, rebuilt streaming: an edited hash
+  // (an "ok" row claimed for a point whose run was never made) is not merged.
+  std::string edited = text;
+  const std::size_t row = edited.find("\nrun-0001,");
+  ASSERT_NE(row, std::string::npos);
+  const std::size_t hash_at = edited.rfind(',', edited.find('\n', row + 1)) + 1;
+  edited.replace(hash_at, 16, "0123456789abcdef");
+  write(shards[1], "results.csv", edited);
+  const MergeOutcome forged = merge_sweeps(shards, dir / "merged2", LockWait::fail);
+  EXPECT_EQ(forged.ok, 8u);
+  EXPECT_EQ(forged.other, 1u);
+  ASSERT_EQ(forged.refused.size(), 1u);
+  EXPECT_NE(forged.refused[0].find("run-0001: its config_hash 0123456789abcdef is not its point's"), std::string::npos)
+      << forged.refused[0];
+  // A shard whose header lost a column is named, with its header and the column it lacks.
+  std::string header_lost = text;
+  const std::size_t column = header_lost.find(",rms_m");
+  ASSERT_NE(column, std::string::npos);
+  header_lost.erase(column, 6);
+  write(shards[1], "results.csv", header_lost);
+  const MergeOutcome headless = merge_sweeps(shards, dir / "merged2", LockWait::fail);
+  EXPECT_EQ(headless.other, 3u);
+  ASSERT_GE(headless.refused.size(), 1u);
+  EXPECT_NE(headless.refused[0].find("shard-1/results.csv: its header lacks the column rms_m (header: run,status,"), std::string::npos)
+      << headless.refused[0];
   write(shards[1], "results.csv", text);
   // Shards that ran with other input files, or another delta-sim, are refused whole.
   const std::string manifest = slurp(shards[2] / "sweep-manifest.json");

@@ -347,7 +347,7 @@ std::string describe_point(const SweepDefinition& sweep, const std::vector<Json>
 namespace {
 
 // What scenario_problems reads: the geometry, the initial pose, the duration and the control
-// period (the ticks), the trajectory (and the files it reads, by content). Points that agree on
+// period (the ticks), the trajectory (and the files it reads, by content), the cable's cost. Points that agree on
 // these (a sweep of gains or masses) have the same problems, so the trajectory, checked at every
 // tick, is checked once for them.
 std::string scenario_check_key(const LoadedConfig& config) {
@@ -361,6 +361,12 @@ std::string scenario_check_key(const LoadedConfig& config) {
   for (const fs::path& file : config.input_files) {
     const FileDigest digest = digest_file(file);
     text += "\n" + file.string() + " " + std::to_string(digest.bytes) + " " + crc32_text(digest.crc32);
+  }
+  // The cable's cost reads the masses and the stiffness too: its verdict (cheap) is part of the key.
+  try {
+    text += "\ncost=" + format_measurement(run_cost(config.scenario).substeps);
+  } catch (const std::exception& error) {
+    text += "\ncost=" + std::string(error.what());
   }
   return text;
 }
