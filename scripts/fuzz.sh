@@ -3,7 +3,7 @@
 # SECONDS (default 600), all at once, from the committed seed corpus in tests/fuzz/corpus/.
 # New inputs go to build/fuzz/corpus-*/, crashes to build/fuzz/artifacts/. Prints the number
 # of executions of each; exits non-zero if a harness found a crash or a sanitizer report.
-#   bash scripts/fuzz.sh [SECONDS] [config|csv|numbers|writers]
+#   bash scripts/fuzz.sh [SECONDS] [config|csv|numbers|writers|recording]
 set -uo pipefail
 cd "$(dirname "$0")/.."
 seconds=${1:-600}
@@ -11,7 +11,7 @@ only=${2:-}
 cmake --preset fuzz >/dev/null && cmake --build build/fuzz -j2 >/dev/null || exit 2
 mkdir -p build/fuzz/artifacts
 pids=()
-for name in config csv numbers writers; do
+for name in config csv numbers writers recording; do
   [[ -n "$only" && "$only" != "$name" ]] && continue
   mkdir -p "build/fuzz/corpus-$name"
   UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \

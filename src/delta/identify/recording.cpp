@@ -85,7 +85,9 @@ const std::array<double, 7>& RecordingRows::convert(const double* values, long r
     const double dt = row_[0] - previous_[0];
     for (std::size_t i = 0; i < 3; ++i) {
       const double step = row_[1 + i] - previous_[1 + i];
-      if (dt > 0 && std::abs(step) > kMaxRecordedJointSpeed * dt) {
+      // An angle beyond any physical value is the reader's to name (its plausible bound, 1e3 rad).
+      const bool physical = std::abs(row_[1 + i]) <= 1e3 && std::abs(previous_[1 + i]) <= 1e3;
+      if (physical && dt > 0 && std::abs(step) > kMaxRecordedJointSpeed * dt) {
         const std::string& column = columns_[first_theta + i];
         const double raw_step = values[first_theta + i] - raw_before_[i];  // in the file's own unit
         std::string message = source_ + ":" + std::to_string(line) + ": " + column + " steps by " + format_measurement(step) + " rad";
