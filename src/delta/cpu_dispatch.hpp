@@ -8,6 +8,9 @@
 // A cloned function must not throw. GCC 12 takes a call to it from its own file as one that cannot
 // throw, so an exception through it ends in std::terminate. The cloned cores report failures
 // (kinematics.cpp: PoseStatus; PlantKernel: false) and plain wrappers throw.
+//
+// DELTA_NO_CPU_CLONES turns the clones off: ThreadSanitizer's build (preset tsan) needs it, since
+// the loader runs a clone's resolver before the sanitizer's runtime is up.
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__) && !defined(DELTA_NO_CPU_CLONES)
 #define DELTA_CLONED __attribute__((target_clones("arch=x86-64-v3", "default")))
 #else

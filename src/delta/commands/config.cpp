@@ -628,9 +628,9 @@ ReportModel read_report_model(const std::filesystem::path& file, const DynamicMo
   const nlohmann::json report = read_json_file(file);
   if (!(report.is_object() && report.contains("rod_split") && report.contains("models"))) {
     const std::string kind = delta_sim_file_kind(report);
-    throw InputError(source + ": is " + (kind.empty() ? std::string("not an identify report") : kind) +
-                     ", not an identify report (controller.compensation.model takes \"lumped\", \"rigid\" or the path of a "
-                     "report that delta-sim identify --out wrote)");
+    throw InputError(source + ": is " + (kind.empty() ? std::string("a JSON document of another kind") : kind) +
+                     ", not an identify report (expected an identify report, as delta-sim identify --out writes it; "
+                     "controller.compensation.model takes \"lumped\", \"rigid\" or such a report's path)");
   }
   std::vector<std::string> problems = schema_problems(report, SchemaId::identify_report);
   if (!problems.empty()) {

@@ -235,6 +235,13 @@ Eigen::Vector3d signs(JsonReader& part, const std::string& where) {
 
 }  // namespace
 
+// What a recording's device can have: an encoder of 1 to 2^32 counts a turn, a reduction of
+// 1:1000 to 10000:1, a motor's K_t of 1 uN*m/A to 1000 N*m/A. Outside, a value is a slip (an
+// exponent, a unit) that would make every angle the same or every torque zero.
+constexpr double kMaxCountsPerRev = 4294967296.0;
+const Range kPlausibleRatio = Range::closed(1e-3, 1e4);
+const Range kPlausibleTorqueConstant = Range::closed(1e-6, 1e3);
+
 // One column is one quantity: a column named twice (two joints' angles, an angle and a torque,
 // the time and an angle) is a slip in the map, which the fit would take silently.
 void require_distinct_columns(const RecordingMap& map) {
@@ -286,8 +293,8 @@ RecordingMap read_recording_map(const std::filesystem::path& file) {
     map.theta_unit = unit == "deg" ? RecordingMap::AngleUnit::deg : unit == "counts" ? RecordingMap::AngleUnit::counts : RecordingMap::AngleUnit::rad;
     map.theta_sign = signs(theta, "theta");
     if (map.theta_unit == RecordingMap::AngleUnit::counts) {
-      map.counts_per_rev = theta.required_number("counts_per_rev", Range::positive());
-      map.theta_ratio = theta.vector3("ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
+      map.counts_per_rev = theta.required_number("counts_per_rev", Range::closed(1, kMaxCountsPerRev));
+      map.theta_ratio = theta.vector3("ratio", Eigen::Vector3d::Ones(), kPlausibleRatio, true);
       map.zero_counts = theta.vector3("zero_counts", Eigen::Vector3d::Zero(), Range::any(), true);
       map.counter_bits = static_cast<int>(theta.integer("counter_bits", 0, Range::closed(8, 63)));
     }
@@ -303,11 +310,11 @@ RecordingMap read_recording_map(const std::filesystem::path& file) {
                                        : RecordingMap::TorqueUnit::newton_metre;
     map.torque_sign = signs(torque, "torque");
     if (map.torque_unit == RecordingMap::TorqueUnit::ampere) {
-      map.torque_constant = torque.vector3("torque_constant", Eigen::Vector3d::Zero(), Range::positive(), true);
+      map.torque_constant = torque.vector3("torque_constant", Eigen::Vector3d::Zero(), kPlausibleTorqueConstant, true);
       if (!(map.torque_constant.array() > 0).all()) {
         throw InputError(map.source + ": torque.torque_constant: missing (K_t [N*m/A] of each motor: unit A needs it)");
       }
-      map.torque_ratio = torque.vector3("ratio", Eigen::Vector3d::Ones(), Range::positive(), true);
+      map.torque_ratio = torque.vector3("ratio", Eigen::Vector3d::Ones(), kPlausibleRatio, true);
       map.efficiency = torque.vector3("efficiency", Eigen::Vector3d::Ones(), {0, 1, true, false}, true);
     }
     map.torque_offset_Nm = torque.vector3("offset_Nm", Eigen::Vector3d::Zero(), Range::any(), true);
