@@ -666,7 +666,8 @@ ReportModel read_report_model(const std::filesystem::path& file, const DynamicMo
     }
   }
   const nlohmann::json& p = report["parameters"];
-  // identify never writes a negative mass, inertia or friction, nor an interval that is not finite:
+  // identify bounds every base parameter at 0 (masses, inertias, gravity moments, frictions) and
+  // never writes an interval that is not finite:
   // a report that says so was edited or damaged, and a compensation built on it would push the hand.
   auto value = [&](const char* key, bool non_negative) {
     const nlohmann::json& entry = p[key];
@@ -678,7 +679,7 @@ ReportModel read_report_model(const std::filesystem::path& file, const DynamicMo
     }
     const double x = entry["value"].get<double>();
     if (non_negative && x < 0) {
-      throw InputError(source + ": parameters." + key + ".value = " + shortest_text(x) + ": a mass, an inertia or a friction is >= 0, "
+      throw InputError(source + ": parameters." + key + ".value = " + shortest_text(x) + ": a mass, an inertia, a gravity moment or a friction is >= 0, "
                        "and identify never writes a negative one: an edited or damaged report");
     }
     if (entry.contains("std") && !(entry["std"].is_number() && std::isfinite(entry["std"].get<double>()) && entry["std"].get<double>() >= 0)) {
@@ -693,8 +694,8 @@ ReportModel read_report_model(const std::filesystem::path& file, const DynamicMo
   out.model.parameters.end_effector_mass = value("m_e", true);
   out.model.parameters.end_effector_mass_gravity = value("m_e_grav", true);
   out.model.parameters.arm_inertia = value("I_arm", true);
-  out.model.parameters.arm_gravity_moment = value("g_arm", false);
-  out.model.parameters.disk_gravity_moment = value("g_disk", false);
+  out.model.parameters.arm_gravity_moment = value("g_arm", true);
+  out.model.parameters.disk_gravity_moment = value("g_disk", true);
   out.has_friction = report.value("friction", false);
   if (out.has_friction) {
     for (int j = 0; j < 3; ++j) {

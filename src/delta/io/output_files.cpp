@@ -53,7 +53,9 @@ std::string holder_description() {
   gethostname(host, sizeof host - 1);
   const std::time_t now = std::time(nullptr);
   char when[32];
-  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&now));
+  std::tm utc{};
+  gmtime_r(&now, &utc);  // not std::gmtime: its one static result is shared by a sweep's workers (a race ThreadSanitizer found)
+  std::strftime(when, sizeof when, "%Y-%m-%dT%H:%M:%SZ", &utc);
   return "pid " + std::to_string(getpid()) + " on " + host + ", since " + when + ": " + command;
 }
 
