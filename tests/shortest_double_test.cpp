@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "delta/io/crc32.hpp"
+#include "delta/number_text.hpp"
 
 namespace delta {
 namespace {
@@ -126,6 +127,25 @@ TEST(Crc32, IsZlibsOverEveryLengthAndAlignment) {
   }
   EXPECT_EQ(failures, 0);
   EXPECT_EQ(crc32_update(0, "123456789", 9), 0xCBF43926u);  // the standard check value
+}
+
+TEST(NumberText, MessagesEchoInputsExactlyAndMeasurementsToFourDigits) {
+  // A value the user gave reads back as itself, in the fewest characters.
+  EXPECT_EQ(shortest_text(0.1), "0.1");
+  EXPECT_EQ(shortest_text(1e300), "1e+300");
+  EXPECT_EQ(shortest_text(-0.03), "-0.03");
+  EXPECT_EQ(shortest_text(1e6), "1e+06");
+  EXPECT_EQ(std::stod(shortest_text(0.18695262778297334)), 0.18695262778297334);
+  // A computed value: four significant digits, never a 154-digit fixed-point number.
+  EXPECT_EQ(format_measurement(695.2470237215317), "695.2");
+  EXPECT_EQ(format_measurement(5.3329e150), "5.333e+150");
+  EXPECT_EQ(format_measurement(6243836), "6.244e+06");
+  EXPECT_EQ(format_measurement(0.000992), "0.000992");
+  for (const double x : {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
+    EXPECT_EQ(format_measurement(x), std::isnan(x) ? "nan" : "inf");
+    EXPECT_EQ(shortest_text(-x), std::isnan(x) ? "nan" : "-inf");
+  }
+  EXPECT_EQ(format_number(1.0 / 3.0), "0.3333333333");
 }
 
 }  // namespace

@@ -470,7 +470,9 @@ SubtreeValidator::SubtreeValidator(SchemaId id, const Json& base, const std::vec
     found.emplace_back(prefix, node);
   }
   // A subtree inside another is validated with it.
-  for (const auto& [path, node] : found) {
+  for (const auto& entry : found) {
+    const auto& path = entry.first;  // not a structured binding: clang 14 cannot capture one in a lambda
+    const auto& node = entry.second;
     const bool inside = std::any_of(found.begin(), found.end(), [&](const auto& other) {
       return other.first.size() < path.size() && std::equal(other.first.begin(), other.first.end(), path.begin());
     });

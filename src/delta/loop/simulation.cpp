@@ -519,7 +519,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   std::unique_ptr<CableStepper> cable;  // the native plant with its cable
   if (plant.transmission) {
     if (!plant.mujoco) cable = std::make_unique<CableStepper>(plant, state, period);
-    outcome.transmission.emplace();
+    outcome.transmission = RunOutcome::Transmission{};  // not emplace(): clang 14 takes a nested struct with member initialisers as not default-constructible
     outcome.transmission->substeps = cable ? cable->substeps() : static_cast<int>(std::lround(period / plant.mujoco->settings.timestep_s));
     outcome.transmission->natural_frequencies_hz =
         transmission_frequencies_hz(plant, evaluate_chain(geometry, scenario.initial.theta));
@@ -544,7 +544,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   outcome.contact.present = contact_columns;
   ContactTracker contact(scenario, outcome.contact);
   ControllerState controller_state;
-  if (scenario.controller.passivity) outcome.passivity.emplace();
+  if (scenario.controller.passivity) outcome.passivity = RunOutcome::Passivity{};
   const bool force_sensor = scenario.sensors.handle_force && plant.hand;
   Eigen::Vector3d previous_tau = Eigen::Vector3d::Zero();  // the torque held over the last period (0 before the first)
   LogRow row;
