@@ -6,14 +6,16 @@
 #  2. `--merge` of SHARDS results-only shards of that design, POINTS points in all: the shards are
 #     run for real first, with the runs shortened to 20 ms of simulated time (a row is a row: the
 #     merge reads rows, not runs), then merged; wall time, peak memory and bytes.
-#   scripts/bench_sweep_scale.sh [DELTA_SIM] [POINTS] [SHARDS]
-#   (defaults: build/release/apps/delta-sim, 1000000, 100)
+#   scripts/bench_sweep_scale.sh [DELTA_SIM] [POINTS] [SHARDS] [PREVIOUS_DELTA_SIM]
+#   (defaults: build/release/apps/delta-sim, 1000000, 100; with PREVIOUS_DELTA_SIM, another build
+#   merges the same shards too, the two alternating three times, for a side-by-side ratio)
 # About 6 minutes on a 2-core machine at the defaults (most of it running the shards). Needs GNU time.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 delta_sim="$(realpath "${1:-$root/build/release/apps/delta-sim}")"
 points="${2:-1000000}"
 shards="${3:-100}"
+previous="${4:+$(realpath "$4")}"
 work="$(mktemp -d)"
 trap 'kill "$(jobs -p)" 2>/dev/null || true; rm -rf "$work"' EXIT
 echo "machine: $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg) before the benchmark"
@@ -57,3 +59,13 @@ rows=$(($(wc -l < "$work/merged/results.csv") - 1))
 ok=$(grep -c ',ok,' "$work/merged/results.csv" || true)
 bytes=$(wc -c < "$work/merged/results.csv")
 echo "merge of $shards shards, $rows rows ($ok ok): $wall s, $((kb / 1024)) MB peak, results.csv $((bytes / 1000000)) MB ($((bytes / rows)) bytes a row)"
+if [ -n "$previous" ]; then  # the same shards merged by both builds, alternating
+  for round in 1 2 3; do
+    for build in "$delta_sim" "$previous"; do
+      rm -rf "$work/merged"
+      /usr/bin/time -f "%e %M" -o "$work/merge" "$build" sweep --merge "$work"/shard-* --quiet --out "$work/merged" || true
+      read -r wall kb < "$work/merge"
+      echo "merge, round $round, $([ "$build" = "$delta_sim" ] && echo this build || echo the previous): $wall s, $((kb / 1024)) MB peak"
+    done
+  done
+fi
