@@ -6,6 +6,9 @@
 
 #include <cmath>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -107,6 +110,28 @@ TEST(Hardening, AParallelSingularityCrossedBetweenTicksStopsTheRunAtTheLastRegul
     EXPECT_LT(fastest, 20.0) << substeps << ": the log holds non-physical motion";  // 15 rad/s at most before
     const nlohmann::json summary = nlohmann::json::parse(slurp(out / "summary.json"));
     EXPECT_NEAR(summary["simulated_time"].get<double>(), 0.341, 1e-9);
+  }
+}
+
+// A plant that starts at rest moves as t^n (n >= 3) over its first tick, which the trapezoid rule
+// of the between-ticks check misses by (n - 2)/(2n) of the distance at any period: that first
+// tick is judged by |det A| alone. Before, `run data/impedance.json --set controller.period=0.01`
+// stopped at t = 0 as "a parallel singularity (|det A|/L^3 = 0.937 here ...)", a pose far from one.
+TEST(Hardening, ARestStartIsNotTakenForASingularityAtAnyPeriodOnAnyPlant) {
+  const fs::path dir = scratch("hardening_rest_start");
+  const std::string impedance = (kSourceDir / "data/impedance.json").string();
+  const std::string cable = (kSourceDir / "data/cable.json").string();
+  const std::vector<std::pair<std::string, std::string>> plants{
+      {"rigid", impedance + " --set plant.model=rigid"},
+      {"lumped", impedance + " --set plant.model=lumped"},
+      {"cable", cable}};
+  for (const auto& [name, config] : plants) {
+    for (const char* period : {"0.001", "0.005", "0.01"}) {
+      const Result r = run("run " + config + " -q --set duration=0.1 --set metrics.settle_time=0.05 --set controller.period=" + period +
+                               " --out " + (dir / (name + "-" + period)).string(),
+                           dir);
+      EXPECT_EQ(r.err.find("parallel singularity"), std::string::npos) << name << " at " << period << " s: " << r.err;
+    }
   }
 }
 

@@ -15,6 +15,9 @@
 #include "delta/commands/config.hpp"
 #include "delta/errors.hpp"
 #include "delta/loop/simulation.hpp"
+#include "delta/model/dynamics.hpp"
+#include "delta/model/kinematics.hpp"
+#include "delta/sim/controller.hpp"
 #include "test_support.hpp"
 
 namespace delta {
@@ -226,6 +229,39 @@ TEST(Impedance, InertiaCompensationLowersTheFeltMass) {
   bool ok = true;
   felt_mass({std::string("controller.model=") + exact, R"(controller.compensation={"inertia": true, "acceleration_cutoff_hz": 15})"}, &ok);
   EXPECT_FALSE(ok);
+}
+
+}  // namespace
+}  // namespace delta
+
+namespace delta {
+namespace {
+
+// The impedance controller's torque law at rest, free space, against its theory: with gravity
+// compensation the torque is G(θ) of the compensation's model, exactly once whatever else is
+// compensated (inertia compensation's bias term holds G too, and must not add it again); without,
+// it is 0. A torque law that added gravity twice drove a still handle into the torque limit.
+TEST(Impedance, AtRestTheTorqueIsGravityWithGravityCompensationAndZeroWithout) {
+  for (const bool gravity : {true, false}) {
+    for (const bool inertia : {true, false}) {
+      const std::string compensation = std::string(R"(controller.compensation={"gravity": )") + (gravity ? "true" : "false") +
+                                       R"(, "inertia": )" + (inertia ? "true" : "false") + R"(, "friction": false})";
+      const LoadedConfig config = impedance({compensation, "controller.environment={}"});
+      const Scenario& s = config.scenario;
+      const ChainState at_rest = evaluate_chain(s.plant.model.geometry, s.initial.theta, Eigen::Vector3d::Zero());
+      const DesiredMotion desired = s.trajectory->at(s.plant.model.geometry, 0.0);
+      ControllerState state;
+      Eigen::Vector3d torque = Eigen::Vector3d::Zero();
+      for (int tick = 0; tick < 3; ++tick) torque = control_torque(s.controller, tick * s.controller.period_s, at_rest, desired, state);
+      const DynamicModel& model = s.controller.compensation.model ? *s.controller.compensation.model : s.controller.model;
+      const Eigen::Vector3d expected = gravity ? gravity_torque(model, at_rest) : Eigen::Vector3d::Zero();
+      EXPECT_LT((torque - expected).norm(), 1e-12 * std::max(1.0, expected.norm()))
+          << "gravity " << gravity << ", inertia " << inertia << ": " << torque.transpose() << " vs " << expected.transpose();
+      if (gravity) {
+        EXPECT_GT(expected.norm(), 0.1) << "the shipped device's gravity torque at rest is not small";
+      }
+    }
+  }
 }
 
 }  // namespace

@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <functional>
 #include <fstream>
 #include <numbers>
@@ -16,6 +18,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_support.hpp"
+#include "delta/identify/recording.hpp"
 #include "delta/plot/plot.hpp"
 
 namespace delta {
@@ -429,6 +432,44 @@ TEST(RecordingChecks, FractionalCountsAndHugeCurrentsAreWarnedOfOnce) {
   ASSERT_EQ(current.result.exit_code, 0) << current.result.err;
   EXPECT_NE(current.result.err.find("rec.csv:12: cur_a = 1e+06 A: no haptic device's motor draws more than 100 A"), std::string::npos)
       << current.result.err;
+}
+
+}  // namespace
+}  // namespace delta
+
+namespace delta {
+namespace {
+
+TEST(RecordingChecks, ASignAndAnOffsetGiveSignTimesValueMinusOffset) {
+  // docs/formats.md: tau = sign * value - offset. 1 N*m recorded on joint 1, sign -1, offset 0.1
+  // N*m: -1.1 N*m; joint 2 in mN*m would be the map's unit for all three, so here N*m, sign +1.
+  RecordingMap map;
+  map.time_column = "t";
+  map.theta_columns = {"a", "b", "c"};
+  map.torque_columns = {"x", "y", "z"};
+  map.torque_sign = Eigen::Vector3d(-1, 1, 1);
+  map.torque_offset_Nm = Eigen::Vector3d(0.1, 0, -0.2);
+  const double values[7] = {0.5, 0.1, 0.2, 0.3, 1.0, 2.0, 3.0};
+  const std::array<double, 7> row = recording_row(map, values, 0);
+  EXPECT_DOUBLE_EQ(row[4], -1.1);
+  EXPECT_DOUBLE_EQ(row[5], 2.0);
+  EXPECT_DOUBLE_EQ(row[6], 3.2);
+  EXPECT_DOUBLE_EQ(row[0], 0.5);  // s
+}
+
+TEST(RecordingChecks, StampsInMicrosecondsGiveTheReportOfTheSameStampsInMilliseconds) {
+  const Edited ms = identify_edited("stamps_ms", [](long, std::vector<std::string>&) {});
+  ASSERT_EQ(ms.result.exit_code, 0) << ms.result.err;
+  const Edited us = identify_edited(
+      "stamps_us",
+      [](long, std::vector<std::string>& fields) {
+        char text[64];
+        std::snprintf(text, sizeof text, "%.0f", std::round(std::stod(fields[0]) * 1000));  // the same instants in us
+        fields[0] = text;
+      },
+      [](Json& map) { map["time"]["unit"] = "us"; });
+  ASSERT_EQ(us.result.exit_code, 0) << us.result.err;
+  EXPECT_NEAR(us.m_e, ms.m_e, 1e-9 * ms.m_e);
 }
 
 }  // namespace

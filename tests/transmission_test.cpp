@@ -98,6 +98,33 @@ TEST(Transmission, FreeVibrationIsTheTwoMassOscillatorsAndTheLinearisedModels) {
   EXPECT_NEAR(state[0], state[2], 1e-12);
 }
 
+TEST(Transmission, TheHandOnTheHandleBelongsToTheArmsSideOfTheCable) {
+  // The hand's mass m_h moves with the platform: in the linearised modes it adds m_h Jᵀ J to the
+  // arms' mass matrix. At the symmetric pose the symmetric mode is the two-mass oscillator with
+  // arm inertia 1ᵀ (M + m_h Jᵀ J) 1 / 3 (as above), which a model without the hand misses.
+  const double k = 12500, rotor = 8e-4, hand = 0.1;
+  const Plant plant = plant_with({"gravity=0", "plant.transmission.stiffness=12500",
+                                  R"(plant.hand={"mass": 0.1, "stiffness": 200, "damping": 2})"});
+  const Eigen::Vector3d theta = Eigen::Vector3d::Constant(0.35);
+  const ChainState chain = evaluate_chain(plant.model.geometry, theta);
+  const Eigen::Matrix3d arms = mass_matrix(plant.model, chain) + hand * chain.jacobian.transpose() * chain.jacobian;
+  const double arm = Eigen::Vector3d::Ones().dot(arms * Eigen::Vector3d::Ones()) / 3;
+  const double two_mass_hz = std::sqrt(k * (1 / arm + 1 / rotor)) / (2 * std::numbers::pi);
+  const Eigen::Vector3d modes = transmission_frequencies_hz(plant, chain);
+  EXPECT_NEAR((modes.array() - two_mass_hz).abs().minCoeff() / two_mass_hz, 0, 1e-9) << modes.transpose() << " vs " << two_mass_hz;
+  // data/wall-cable.json at its start, against the audit's independent derivation of its modes
+  // (669.44 Hz, twice, and 682.61 Hz with the hand; 680.62 and 692.57 Hz without it).
+  const fs::path dir = test::scratch("transmission_hand_modes");
+  const test::Result r = test::run("run " + (test::kSourceDir / "data/wall-cable.json").string() +
+                                       " --set duration=0.01 --set metrics.settle_time=0.005 -q --out " + (dir / "run").string(),
+                                   dir);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Json modes_hz = Json::parse(test::slurp(dir / "run/summary.json"))["transmission"]["natural_frequencies_hz"];
+  EXPECT_NEAR(modes_hz[0].get<double>(), 669.44, 0.01);
+  EXPECT_NEAR(modes_hz[1].get<double>(), 669.44, 0.01);
+  EXPECT_NEAR(modes_hz[2].get<double>(), 682.61, 0.01);
+}
+
 // Kinetic and potential energy of the arms and rotors, and the cable's spring [J].
 double total_energy(const Plant& plant, const PlantState& state, const CableStepper& stepper) {
   const Eigen::Vector3d theta(state[0], state[1], state[2]), dtheta(state[3], state[4], state[5]);

@@ -91,9 +91,9 @@ TEST(Transparency, AMasslessFrictionlessDeviceIsFeltAsTheSampledSpring) {
 TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
   // Joint friction f_c sign(θ̇) against a handle moving along n at speed v takes the power
   // f_c Σ|θ̇_j| = f_c ‖J⁻¹ n‖₁ v: the hand feels f = f_c ‖J⁻¹ n‖₁ if the handle keeps to n.
-  // Without compensation, within 2 %, with a stiff grip (10⁵ N/m) that keeps it there and a
-  // sharp friction law (tanh over 0.001 rad/s). The shipped hand (200 N/m) lets the friction push
-  // the handle off n, onto a path with 5-20 % less friction (docs/haptics.md "Transparency").
+  // Without compensation, within 3 %, with a stiff grip (10⁵ N/m) and a sharp friction law (tanh
+  // over 0.001 rad/s): ‖J⁻¹ n‖₁ is the rest pose's, and it changes along the ±10 mm stroke, whose
+  // fast part the fit (over sliding samples) weighs. The shipped grip and law: the next test.
   const LoadedConfig config = device({R"(controller.compensation={"friction": false})", "plant.hand.stiffness=1e5",
                                       "plant.hand.damping=40", "plant.actuator.coulomb_velocity=0.001"});
   TransparencyRequest request;
@@ -107,8 +107,36 @@ TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
   const Eigen::Matrix3d j = jacobian(config.scenario.plant.model.geometry, config.scenario.initial.theta);
   for (const AxisTransparency& axis : outcome.compensated) {
     const double expected = coulomb * j.inverse().operator*(axis.direction).lpNorm<1>();
-    EXPECT_NEAR(axis.free_space.friction_N / expected, 1.0, 0.02) << axis.direction.transpose() << ": " << axis.free_space.friction_N << " N";
+    EXPECT_NEAR(axis.free_space.friction_N / expected, 1.0, 0.03) << axis.direction.transpose() << ": " << axis.free_space.friction_N << " N";
   }
+}
+
+TEST(Transparency, TheShippedGripFeelsTheJointsCoulombFrictionWhileTheHandleSlides) {
+  // data/impedance.json as shipped (its 200 N/m grip, its friction law's 0.01 rad/s smoothing),
+  // without friction compensation. Along each axis the handle keeps to the line (by symmetry along
+  // x; within microns along y and z), so the friction felt while it slides is f_c ‖J⁻¹ n‖₁ (0.5045
+  // N along x). Near each reversal the soft grip holds it still, where the friction is static and
+  // lower: a fit over the whole motion read 0.412 N along x (18 % low), and 15 % and 20 % low
+  // along y and z. The fit is over sliding samples; the energy lost per metre of path, less the
+  // fitted damping's share, checks it.
+  const LoadedConfig config = load_config(kImpedanceConfig, {R"(controller.compensation={"gravity": true, "friction": false})"});
+  TransparencyRequest request;
+  request.frequencies = 1;
+  request.low_hz = request.high_hz = 10;
+  request.compare = false;
+  const TransparencyOutcome outcome = measure_transparency(config, request);
+  ASSERT_TRUE(outcome.ok());
+  const double coulomb = config.scenario.plant.actuator.coulomb_friction[0];
+  ASSERT_GT(coulomb, 0);
+  const Eigen::Matrix3d j = jacobian(config.scenario.plant.model.geometry, config.scenario.initial.theta);
+  for (const AxisTransparency& axis : outcome.compensated) {
+    const double expected = coulomb * (j.inverse() * axis.direction).lpNorm<1>();
+    EXPECT_NEAR(axis.free_space.friction_N / expected, 1.0, 0.03) << axis.direction.transpose() << ": " << axis.free_space.friction_N
+                                                                  << " N against " << expected << " N";
+    EXPECT_NEAR(axis.free_space.friction_from_energy_N / axis.free_space.friction_N, 1.0, 0.05)
+        << axis.direction.transpose() << ": by energy " << axis.free_space.friction_from_energy_N << " N";
+  }
+  EXPECT_NEAR(outcome.compensated[0].free_space.friction_N, 0.5045, 0.015);
 }
 
 // The issue's targets at 10 kHz (about 30 s under ASan, so that pass leaves it out: its code

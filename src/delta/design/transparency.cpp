@@ -160,28 +160,54 @@ ImpedancePoint impedance_point(const ProbeResult& result, const Probe& probe, co
   return point;
 }
 
-// Least squares of F = m a + b v + f sign(v) + k x + c over the free-space runs' windows. Every
-// column and F first go through the same centred moving average of kSmoothing_s: the model is
-// linear in its parameters, so the filtered columns obey it too, while what the hand cannot feel
-// (a compensation's sensor noise shaking the handle at hundreds of hertz, which F_h − m_h a shows
-// as the hand's own mass) is averaged out.
+// Least squares of F = m a + b v + f sign(v) + k x + c over the free-space runs' windows, on the
+// samples where the handle slides. Every column and F first go through the same centred moving
+// average of kSmoothing_s: the model is linear in its parameters, so the filtered columns obey it
+// too, while what the hand cannot feel (a compensation's sensor noise shaking the handle at
+// hundreds of hertz, which F_h − m_h a shows as the hand's own mass) is averaged out.
 constexpr double kSmoothing_s = 0.01;
 
+// A sample slides when every joint that moves along the direction turns faster than this many
+// times the Coulomb law's smoothing velocity ω_s (f_c tanh(θ̇/ω_s) is then f_c within 1e-4): a
+// soft grip holds the handle still near each reversal (17–20 % of the time with 200 N/m), where
+// the friction is static and below f_c, and a fit over those samples reads f low and b high.
+constexpr double kSlidingFactor = 5;
+
 FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const Eigen::Vector3d& pose,
-                            const Eigen::Vector3d& direction, double hand_mass, double tick) {
+                            const Eigen::Vector3d& direction, double hand_mass, double tick, const Geometry& geometry,
+                            const Eigen::Vector3d& coulomb_friction, double coulomb_velocity) {
   FeltDynamics felt;
   using Row = Eigen::Matrix<double, 6, 1>;  // a, v, sign v, x, 1, F
   for (const ProbeResult* run : runs) {
     if (!run->ok) {
       felt.mass_kg = felt.friction_N = felt.damping_Ns_per_m = felt.stiffness_N_per_m = felt.offset_N = felt.residual_rms_N = kNotMeasured;
+      felt.friction_from_energy_N = kNotMeasured;
       return felt;
     }
   }
+  // The joints whose friction can stick: those with Coulomb friction that move along the
+  // direction (J⁻¹ n at the pose above 1e-3 of its largest). Without any, every sample slides.
+  const Eigen::Vector3d lever = jacobian(geometry, inverse_kinematics(geometry, pose)).inverse() * direction;
+  const double largest = lever.cwiseAbs().maxCoeff();
+  const auto sliding = [&](const Eigen::Vector3d& before, const Eigen::Vector3d& after) {
+    Eigen::Vector3d theta_before, theta_after;
+    if (solve_inverse_kinematics(geometry, before, theta_before) >= 0 || solve_inverse_kinematics(geometry, after, theta_after) >= 0) {
+      return false;
+    }
+    const Eigen::Vector3d rate = (theta_after - theta_before) / (2 * tick);
+    for (int j = 0; j < 3; ++j) {
+      const bool sticks = coulomb_friction[j] > 0 && std::abs(lever[j]) > 1e-3 * largest;
+      if (sticks && !(std::abs(rate[j]) > kSlidingFactor * coulomb_velocity)) return false;
+    }
+    return true;
+  };
   std::vector<Row> rows;
+  double work = 0, path = 0, speed_squares = 0;  // over whole periods: ∮ F dx, ∮ |dx|, ∮ v² dt
   const auto half = static_cast<std::size_t>(std::lround(0.5 * kSmoothing_s / tick));
   for (const ProbeResult* run : runs) {
     const std::vector<Sample>& w = run->window;
     std::vector<Row> raw;
+    std::vector<char> slides;
     for (std::size_t k = 1; k + 1 < w.size(); ++k) {
       const double before = direction.dot(w[k - 1].position - pose), here = direction.dot(w[k].position - pose),
                    after = direction.dot(w[k + 1].position - pose);
@@ -189,14 +215,21 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
       Row row;
       row << a, v, (v > 0) - (v < 0), here, 1.0, direction.dot(w[k].hand_force) - hand_mass * a;
       raw.push_back(row);
+      slides.push_back(sliding(w[k - 1].position, w[k + 1].position) ? 1 : 0);
+      work += row[5] * v * tick;
+      path += std::abs(v) * tick;
+      speed_squares += v * v * tick;
     }
     if (raw.size() <= 2 * half) continue;
     Row sum = Row::Zero();
-    for (std::size_t k = 0; k < 2 * half + 1; ++k) sum += raw[k];
+    long sliding_in_window = 0;
+    for (std::size_t k = 0; k < 2 * half + 1; ++k) sum += raw[k], sliding_in_window += slides[k];
     for (std::size_t k = half;; ++k) {
-      rows.push_back(sum / static_cast<double>(2 * half + 1));
+      // Kept only where the whole averaging window slides.
+      if (sliding_in_window == static_cast<long>(2 * half + 1)) rows.push_back(sum / static_cast<double>(2 * half + 1));
       if (k + half + 1 >= raw.size()) break;
       sum += raw[k + half + 1] - raw[k - half];
+      sliding_in_window += slides[k + half + 1] - slides[k - half];
     }
   }
   Eigen::Matrix<double, 5, 5> normal = Eigen::Matrix<double, 5, 5>::Zero();
@@ -206,6 +239,11 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
     right += row.head<5>() * row[5];
   }
   felt.samples = static_cast<long>(rows.size());
+  if (felt.samples < 10) {  // the handle never slid: no friction to say
+    felt.mass_kg = felt.friction_N = felt.damping_Ns_per_m = felt.stiffness_N_per_m = felt.offset_N = felt.residual_rms_N = kNotMeasured;
+    felt.friction_from_energy_N = kNotMeasured;
+    return felt;
+  }
   const Eigen::Matrix<double, 5, 1> solution = normal.ldlt().solve(right);
   double squares = 0;
   for (const Row& row : rows) squares += std::pow(row[5] - row.head<5>().dot(solution), 2);
@@ -215,6 +253,9 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
   felt.stiffness_N_per_m = solution[3];
   felt.offset_N = solution[4];
   felt.residual_rms_N = std::sqrt(squares / static_cast<double>(std::max<long>(felt.samples, 1)));
+  // The check: the energy the hand puts in over whole periods, per metre of path, less the fitted
+  // viscous share b ∮v² dt / ∮|v| dt: the Coulomb friction by energy, which sticking cannot bias.
+  felt.friction_from_energy_N = path > 0 ? (work - felt.damping_Ns_per_m * speed_squares) / path : kNotMeasured;
   return felt;
 }
 
@@ -382,7 +423,8 @@ AxisTransparency axis_transparency(const LoadedConfig& config, const Eigen::Vect
                                                                           : std::max(axis.max_error_deg_to_10hz, std::abs(point.error_deg()));
     }
   }
-  axis.free_space = fit_free_space(free_runs, pose, direction, base.plant.hand->mass_kg, base.controller.period_s);
+  axis.free_space = fit_free_space(free_runs, pose, direction, base.plant.hand->mass_kg, base.controller.period_s,
+                                   base.plant.model.geometry, base.plant.actuator.coulomb_friction, base.plant.actuator.coulomb_velocity);
   return axis;
 }
 
@@ -394,7 +436,7 @@ nlohmann::json transparency_summary(const LoadedConfig& config, const Transparen
   auto number = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json(nullptr); };
   auto per_axis = [&](const std::vector<AxisTransparency>& axes) {
     nlohmann::json j;
-    for (const char* key : {"felt_mass_kg", "felt_friction_N", "felt_damping_Ns_per_m", "felt_stiffness_N_per_m",
+    for (const char* key : {"felt_mass_kg", "felt_friction_N", "felt_friction_from_energy_N", "felt_damping_Ns_per_m", "felt_stiffness_N_per_m",
                             "max_error_db_to_10hz", "max_error_deg_to_10hz"}) {
       j[key] = nlohmann::json::array();
     }
@@ -402,6 +444,7 @@ nlohmann::json transparency_summary(const LoadedConfig& config, const Transparen
     for (const AxisTransparency& axis : axes) {
       j["felt_mass_kg"].push_back(number(axis.free_space.mass_kg));
       j["felt_friction_N"].push_back(number(axis.free_space.friction_N));
+      j["felt_friction_from_energy_N"].push_back(number(axis.free_space.friction_from_energy_N));
       j["felt_damping_Ns_per_m"].push_back(number(axis.free_space.damping_Ns_per_m));
       j["felt_stiffness_N_per_m"].push_back(number(axis.free_space.stiffness_N_per_m));
       j["max_error_db_to_10hz"].push_back(number(axis.max_error_db_to_10hz));

@@ -38,6 +38,9 @@ struct TransparencyRequest {
 /// The fit of the felt force in free space along one direction (NaN: the runs failed).
 struct FeltDynamics {
   double mass_kg = 0, friction_N = 0, damping_Ns_per_m = 0, stiffness_N_per_m = 0, offset_N = 0;
+  /// The check of friction_N by energy: what the hand loses per metre of path over whole periods,
+  /// less the fitted damping's share [N]. The fit is over sliding samples only; this is over all.
+  double friction_from_energy_N = 0;
   double residual_rms_N = 0;
   long samples = 0;
 };

@@ -241,10 +241,11 @@ constexpr double kMujocoCableStep = 0.5;
 
 class SingularityWatch {
  public:
-  // `compliant`: a plant whose arms start moving behind a transmission (sim/transmission.hpp),
-  // so that over the first tick the platform's path is not the trapezoid rule's (it starts as t³
-  // or slower); there a first-tick crossing needs a pose already near singular.
-  explicit SingularityWatch(bool compliant = false) : compliant_(compliant) {}
+  // A platform that starts at rest does not follow the trapezoid rule over its first tick: under a
+  // smoothly rising force it moves as tⁿ (n >= 3; behind a cable n >= 5), which the rule misses by
+  // (n − 2)/(2n) of the distance, above kAssemblyJump at any period. So a first tick from rest is
+  // judged by |det A| alone: it can cross only from a pose already near singular. The rule follows
+  // the motion, on every plant.
   // Tick k's true chain: the last tick's |det A|/L³ if the platform crossed since it, else -1.
   double crossed(long k, const ChainState& truth, double period) {
     double crossing = -1;
@@ -254,7 +255,8 @@ class SingularityWatch {
       const double travelled = 0.5 * period * (previous_velocity_.norm() + truth.velocity.norm()) + 1e-9;
       const double extrapolated = 2 * previous_measure_ - measure_before_;  // linear, from the two last ticks
       const bool turned = k > 1 && extrapolated < 0 && truth.parallel_measure > previous_measure_;
-      const bool could_cross = k == 1 ? !compliant_ || previous_measure_ < kNearSingular
+      const bool from_rest = k == 1 && previous_velocity_.isZero(0.0);
+      const bool could_cross = k == 1 ? !from_rest || previous_measure_ < kNearSingular
                                       : previous_measure_ < kNearSingular ||
                                             previous_measure_ < kCrossingReach * std::abs(previous_measure_ - measure_before_);
       if (could_cross && (jump > kAssemblyJump * travelled || (turned && jump > 0.1 * kAssemblyJump * travelled))) {
@@ -278,7 +280,6 @@ class SingularityWatch {
   static constexpr double kNearSingular = 0.02;
   Eigen::Vector3d previous_position_ = Eigen::Vector3d::Zero(), previous_velocity_ = Eigen::Vector3d::Zero();  // W
   double previous_measure_ = 0, measure_before_ = 0;  // |det A|/L³ at the last two ticks
-  bool compliant_ = false;
 };
 
 bool finite(const PlantState& state) {
@@ -485,8 +486,8 @@ std::optional<std::string> run_cost_warning(const Scenario& scenario) {
   try {
     const RunCost cost = run_cost(scenario);
     if (cost.substeps <= kWarnCableSubsteps) return std::nullopt;
-    const double fastest_hz = transmission_frequencies_hz(scenario.plant, evaluate_chain(scenario.plant.model.geometry, scenario.initial.theta))[2];
-    return scenario.plant.transmission->stiffness_key + ": the cable's fastest mode, " + format_measurement(fastest_hz) + " Hz, needs " +
+    const ChainState chain = evaluate_chain(scenario.plant.model.geometry, scenario.initial.theta);
+    return transmission_substeps_reason(scenario.plant, chain, scenario.controller.period_s) + " needs " +
            format_measurement(cost.substeps) + " RK4 substeps a tick (real cables: tens); expected wall time about " +
            duration_words(cost.expected_wall_s) + " for " + format_measurement(static_cast<double>(cost.ticks)) + " ticks";
   } catch (const std::exception&) {  // the problems are scenario_problems' to report
@@ -537,7 +538,7 @@ RunOutcome simulate(const Scenario& scenario, LogSink* sink,
   PlantStepper* const integrator = cable ? cable.get() : mujoco ? mujoco.get() : &native;
   const bool motor_side = scenario.sensors.encoder_side == EncoderSide::motor;
   Eigen::Vector3d previous_sensed = scenario.initial.theta;
-  SingularityWatch singularity(plant.transmission.has_value());
+  SingularityWatch singularity;
   bool first_tick = true;
   double sum_squares = 0, settled_sum_squares = 0;
   const bool contact_columns = logs_contact(scenario);

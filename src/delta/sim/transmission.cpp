@@ -36,20 +36,59 @@ Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState
   return hz;
 }
 
+namespace {
+
+// The fastest decay rate the cable's damping gives [1/s]: the largest λ of C v = λ M v (C the
+// damping's 6×6 matrix, M the mass matrix of transmission_frequencies_hz). A damping so large
+// that it dominates makes a mode that decays at this rate, which RK4 follows only with λ h <= 1.
+double damping_rate(const Plant& plant, const ChainState& chain) {
+  using Matrix6 = Eigen::Matrix<double, 6, 6>;
+  Matrix6 mass = Matrix6::Zero(), damping = Matrix6::Zero();
+  Eigen::Matrix3d joint = mass_matrix(plant.model, chain);
+  if (plant.hand) joint += plant.hand->mass_kg * chain.jacobian.transpose() * chain.jacobian;
+  mass.topLeftCorner<3, 3>() = joint;
+  mass.bottomRightCorner<3, 3>() = plant.actuator.rotor_inertia.asDiagonal();
+  const Eigen::Matrix3d c = plant.transmission->damping.asDiagonal();
+  damping << c, -c, -c, c;
+  const Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6> modes(damping, mass, Eigen::EigenvaluesOnly);
+  return std::max(0.0, modes.eigenvalues()[5]);
+}
+
+constexpr double kDecayPerStep = 1.0;  // λ h at most this
+
+}  // namespace
+
 double transmission_substeps_needed(const Plant& plant, const ChainState& chain, double period_s) {
   const double fastest = 2 * std::numbers::pi * transmission_frequencies_hz(plant, chain)[2];  // [rad/s]
-  return std::ceil(fastest * period_s / kStepPerRadian);
+  return std::max(std::ceil(fastest * period_s / kStepPerRadian), std::ceil(damping_rate(plant, chain) * period_s / kDecayPerStep));
+}
+
+std::string transmission_substeps_reason(const Plant& plant, const ChainState& chain, double period_s) {
+  const double fastest_hz = transmission_frequencies_hz(plant, chain)[2];
+  const double by_stiffness = std::ceil(2 * std::numbers::pi * fastest_hz * period_s / kStepPerRadian);
+  if (by_stiffness >= transmission_substeps_needed(plant, chain, period_s)) {
+    return plant.transmission->stiffness_key + ": the cable's fastest mode, " + format_measurement(fastest_hz) + " Hz,";
+  }
+  return "plant.transmission.damping: the cable's damping, a decay at " + format_measurement(damping_rate(plant, chain)) + " 1/s,";
 }
 
 int transmission_substeps(const Plant& plant, const ChainState& chain, double period_s) {
   const double needed = transmission_substeps_needed(plant, chain, period_s);
   if (!(needed <= kMaxCableSubsteps)) {
     const double fastest_hz = transmission_frequencies_hz(plant, chain)[2];
-    const double highest_hz = kMaxCableSubsteps * kStepPerRadian / (2 * std::numbers::pi * period_s);
-    throw InputError(plant.transmission->stiffness_key + ": the cable's fastest mode, " + format_measurement(fastest_hz) + " Hz, needs " +
-                     format_measurement(needed) + " RK4 substeps a " + format_measurement(period_s) + " s control period; at most " +
-                     format_measurement(kMaxCableSubsteps) + " (a mode up to " + format_measurement(highest_hz) +
-                     " Hz; real cables are near 1 kHz): is the stiffness's unit or exponent a slip?");
+    const double by_stiffness = std::ceil(2 * std::numbers::pi * fastest_hz * period_s / kStepPerRadian);
+    if (!(by_stiffness <= kMaxCableSubsteps)) {
+      const double highest_hz = kMaxCableSubsteps * kStepPerRadian / (2 * std::numbers::pi * period_s);
+      throw InputError(plant.transmission->stiffness_key + ": the cable's fastest mode, " + format_measurement(fastest_hz) + " Hz, needs " +
+                       format_measurement(by_stiffness) + " RK4 substeps a " + format_measurement(period_s) + " s control period; at most " +
+                       format_measurement(kMaxCableSubsteps) + " (a mode up to " + format_measurement(highest_hz) +
+                       " Hz; real cables are near 1 kHz): is the stiffness's unit or exponent a slip?");
+    }
+    throw InputError("plant.transmission.damping: the cable's damping makes a mode that decays at " +
+                     format_measurement(damping_rate(plant, chain)) + " 1/s, which needs " + format_measurement(needed) +
+                     " RK4 substeps a " + format_measurement(period_s) + " s control period; at most " +
+                     format_measurement(kMaxCableSubsteps) + " (a rate up to " + format_measurement(kMaxCableSubsteps * kDecayPerStep / period_s) +
+                     " 1/s; a real cable's damping ratio is a few per cent): is the damping's unit or exponent a slip?");
   }
   return std::max(plant.integrator.substeps, static_cast<int>(needed));
 }

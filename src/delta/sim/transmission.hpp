@@ -14,6 +14,8 @@
 #include <array>
 #include <limits>
 
+#include <string>
+
 #include <Eigen/Core>
 
 #include "delta/sim/plant.hpp"
@@ -30,14 +32,20 @@ Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState
 /// hours for seconds simulated: the stiffness is a slip (a unit, an exponent), refused before the run.
 inline constexpr double kMaxCableSubsteps = 1e4;
 
-/// The substeps the cable's fastest mode at `chain` needs a control period (ω_max h <= 0.2),
-/// unbounded and unrounded up (for messages and cost estimates).
+/// The substeps the cable needs a control period at `chain`: its fastest mode's (ω_max h <= 0.2)
+/// or its damping's fastest decay's (λ h <= 1), whichever is more, rounded up and unbounded (for
+/// messages and cost estimates).
 double transmission_substeps_needed(const Plant& plant, const ChainState& chain, double period_s);
+
+/// What sets transmission_substeps_needed, for a message: "KEY: the cable's fastest mode, 3.442e+04
+/// Hz," or "plant.transmission.damping: the cable's damping, a decay at 2e+05 1/s,".
+std::string transmission_substeps_reason(const Plant& plant, const ChainState& chain, double period_s);
 
 /// RK4 substeps per control period for the transmission: ω_max h <= 0.2 with ω_max the
 /// fastest mode at `chain` (RK4's phase error is then below 2e-5 rad a step), and at least
-/// plant.integrator.substeps. InputError past kMaxCableSubsteps, naming the stiffness's key, the
-/// mode's frequency and the substeps it would need.
+/// plant.integrator.substeps, and enough for the damping's decay. InputError past kMaxCableSubsteps,
+/// naming the stiffness's key (or the damping's), the mode's frequency (or decay rate) and the
+/// substeps it would need.
 int transmission_substeps(const Plant& plant, const ChainState& chain, double period_s);
 
 /// The plant with its transmission, stepped by fixed-step RK4 (transmission_substeps).
