@@ -104,6 +104,11 @@ int transparency_command(TransparencyCliOptions& cli) {
                   pair(c.free_space.friction_N, u ? u->free_space.friction_N : 0).c_str(),
                   cell(outcome.apparent_mass_kg[a]).c_str(), error.c_str());
       if (c.saturated || (u && u->saturated)) std::printf("  %-10s a motor reached its torque limit: the numbers are not linear\n", "");
+      for (const delta::AxisTransparency* each : {&c, u}) {
+        if (each && !each->free_space_note.empty()) {
+          std::printf("  %-10s %s%s\n", "", each == u ? "without compensation: " : "", each->free_space_note.c_str());
+        }
+      }
     }
     std::printf("  wrote %s and %s\n", delta::visible_text(outcome.csv_file.string()).c_str(),
                 delta::visible_text(outcome.summary_file.string()).c_str());

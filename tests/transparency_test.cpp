@@ -139,6 +139,26 @@ TEST(Transparency, TheShippedGripFeelsTheJointsCoulombFrictionWhileTheHandleSlid
   EXPECT_NEAR(outcome.compensated[0].free_space.friction_N, 0.5045, 0.015);
 }
 
+TEST(Transparency, ASaturatedFreeSpaceMotionGivesNoFeltMass) {
+  // data/impedance.json with inertia compensation at 1 kHz and its 100 Hz acceleration estimate:
+  // the loop is unstable and the free-space motions along x reach the torque limit. A fit of such
+  // a run read −0.016 kg as a "felt mass"; now nothing is reported, with the reason.
+  TransparencyRequest request;
+  request.frequencies = 1;
+  request.low_hz = request.high_hz = 10;
+  request.compare = false;
+  request.directions = {Eigen::Vector3d::UnitX()};
+  const TransparencyOutcome outcome = measure_transparency(device({"controller.compensation.inertia=true"}), request);
+  ASSERT_EQ(outcome.compensated.size(), 1u);
+  const AxisTransparency& x = outcome.compensated[0];
+  EXPECT_TRUE(x.saturated);
+  EXPECT_TRUE(std::isnan(x.free_space.mass_kg)) << x.free_space.mass_kg;
+  EXPECT_TRUE(std::isnan(x.free_space.friction_N)) << x.free_space.friction_N;
+  EXPECT_NE(x.free_space_note.find("a motor reached its torque limit in the free-space motions"), std::string::npos) << x.free_space_note;
+  EXPECT_TRUE(outcome.summary["felt_mass_kg"][0].is_null());
+  EXPECT_EQ(outcome.summary["free_space_note"][0].get<std::string>(), x.free_space_note);
+}
+
 // The targets at 10 kHz (about 30 s under ASan, so that pass leaves it out: its code
 // paths are the Transparency.* tests there; scripts/setup.sh).
 TEST(TransparencyTargets, FrictionAndInertiaCompensationTakeTheDeviceAway) {

@@ -399,6 +399,7 @@ AxisTransparency axis_transparency(const LoadedConfig& config, const Eigen::Vect
   axis.direction = direction;
   axis.max_error_db_to_10hz = axis.max_error_deg_to_10hz = kNotMeasured;
   std::vector<const ProbeResult*> free_runs;
+  bool free_saturated = false;
   for (std::size_t i = 0; i < probes.size(); ++i) {
     const Probe& p = probes[i];
     if (p.axis != axis_index || p.compensated != compensated) continue;
@@ -412,6 +413,7 @@ AxisTransparency axis_transparency(const LoadedConfig& config, const Eigen::Vect
     }
     if (p.kind != ProbeKind::sine) {
       free_runs.push_back(&r);
+      free_saturated = free_saturated || r.saturated;
       continue;
     }
     axis.points.push_back(impedance_point(r, p, pose, direction, base.plant.hand->mass_kg, base.controller.environment));
@@ -425,6 +427,16 @@ AxisTransparency axis_transparency(const LoadedConfig& config, const Eigen::Vect
   }
   axis.free_space = fit_free_space(free_runs, pose, direction, base.plant.hand->mass_kg, base.controller.period_s,
                                    base.plant.model.geometry, base.plant.actuator.coulomb_friction, base.plant.actuator.coulomb_velocity);
+  if (free_saturated) {
+    // A motor at its limit: the loop did not stay linear (an unstable compensation's growing
+    // oscillation, or a motion too strong), and a fit of it is no felt mass: none is reported.
+    FeltDynamics& f = axis.free_space;
+    f.mass_kg = f.friction_N = f.friction_from_energy_N = f.damping_Ns_per_m = f.stiffness_N_per_m = f.offset_N = kNotMeasured;
+    axis.free_space_note = "a motor reached its torque limit in the free-space motions: the loop was not linear (unstable, or "
+                           "driven too hard), so no felt mass or friction is reported";
+  } else if (std::isnan(axis.free_space.friction_N) && axis.free_space.samples < 10 && axis.failures.empty()) {
+    axis.free_space_note = "the handle never slid in the free-space motions: no felt mass or friction";
+  }
   return axis;
 }
 
@@ -441,6 +453,7 @@ nlohmann::json transparency_summary(const LoadedConfig& config, const Transparen
       j[key] = nlohmann::json::array();
     }
     j["saturated"] = false;
+    j["free_space_note"] = nlohmann::json::array();
     for (const AxisTransparency& axis : axes) {
       j["felt_mass_kg"].push_back(number(axis.free_space.mass_kg));
       j["felt_friction_N"].push_back(number(axis.free_space.friction_N));
@@ -450,6 +463,7 @@ nlohmann::json transparency_summary(const LoadedConfig& config, const Transparen
       j["max_error_db_to_10hz"].push_back(number(axis.max_error_db_to_10hz));
       j["max_error_deg_to_10hz"].push_back(number(axis.max_error_deg_to_10hz));
       j["saturated"] = j["saturated"].get<bool>() || axis.saturated;
+      j["free_space_note"].push_back(axis.free_space_note.empty() ? nlohmann::json(nullptr) : nlohmann::json(axis.free_space_note));
     }
     return j;
   };

@@ -61,6 +61,7 @@ struct AxisTransparency {
   std::vector<ImpedancePoint> points;
   double max_error_db_to_10hz = 0, max_error_deg_to_10hz = 0;  // the largest |error| at f <= 10 Hz (NaN: none)
   bool saturated = false;  // a motor reached its torque limit in one of the runs
+  std::string free_space_note;  // why free_space holds no numbers (a motor at its limit), or ""
   std::vector<std::string> failures;  // runs that failed: which and why
 };
 
