@@ -104,6 +104,13 @@ int transparency_command(TransparencyCliOptions& cli) {
                   pair(c.free_space.friction_N, u ? u->free_space.friction_N : 0).c_str(),
                   cell(outcome.apparent_mass_kg[a]).c_str(), error.c_str());
       if (c.saturated || (u && u->saturated)) std::printf("  %-10s a motor reached its torque limit: the numbers are not linear\n", "");
+      if (a < outcome.apparent_mass_stroke.size() && outcome.apparent_mass_stroke[a].variation() > delta::kStrokeMassVariation) {
+        const delta::StrokeMass& m = outcome.apparent_mass_stroke[a];
+        std::printf("  %-10s the apparent mass runs from %s to %s kg over the +-%s mm stroke (+-%s %% of its mean, %s kg): the felt mass is\n"
+                    "  %-10s a fit of one constant mass to it, and the change shows as felt stiffness; a shorter --free-amplitude holds it\n",
+                    "", cell(m.least_kg).c_str(), cell(m.largest_kg).c_str(), cell(1e3 * cli.request.free_space_amplitude_m, 3).c_str(),
+                    cell(100 * m.variation(), 3).c_str(), cell(m.mean_kg).c_str(), "");
+      }
       for (const delta::AxisTransparency* each : {&c, u}) {
         if (each && !each->free_space_note.empty()) {
           std::printf("  %-10s %s%s\n", "", each == u ? "without compensation: " : "", each->free_space_note.c_str());

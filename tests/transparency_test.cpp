@@ -88,6 +88,24 @@ TEST(Transparency, AMasslessFrictionlessDeviceIsFeltAsTheSampledSpring) {
   }
 }
 
+// A measurement whose frequency test is one 10 Hz sine: the free-space fit is what is tested.
+TransparencyOutcome free_space_only(const LoadedConfig& config) {
+  TransparencyRequest request;
+  request.frequencies = 1;
+  request.low_hz = request.high_hz = 10;
+  request.compare = false;
+  return measure_transparency(config, request);
+}
+
+// The joints' Coulomb friction felt by a handle held on the line n at the rest pose: the power
+// f_c Σ|θ̇_j| = f_c ‖J⁻¹ n‖₁ v over the speed v [N].
+double line_friction(const LoadedConfig& config, const Eigen::Vector3d& direction) {
+  const double coulomb = config.scenario.plant.actuator.coulomb_friction[0];
+  EXPECT_GT(coulomb, 0);
+  const Eigen::Matrix3d j = jacobian(config.scenario.plant.model.geometry, config.scenario.initial.theta);
+  return coulomb * (j.inverse() * direction).lpNorm<1>();
+}
+
 TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
   // Joint friction f_c sign(θ̇) against a handle moving along n at speed v takes the power
   // f_c Σ|θ̇_j| = f_c ‖J⁻¹ n‖₁ v: the hand feels f = f_c ‖J⁻¹ n‖₁ if the handle keeps to n.
@@ -96,17 +114,11 @@ TEST(Transparency, AKnownCoulombFrictionIsFeltAsItsPowerBalancesForce) {
   // fast part the fit (over sliding samples) weighs. The shipped grip and law: the next test.
   const LoadedConfig config = device({R"(controller.compensation={"friction": false})", "plant.hand.stiffness=1e5",
                                       "plant.hand.damping=40", "plant.actuator.coulomb_velocity=0.001"});
-  TransparencyRequest request;
-  request.frequencies = 1;
-  request.low_hz = request.high_hz = 10;  // the free-space fit is what is tested
-  request.compare = false;
-  const TransparencyOutcome outcome = measure_transparency(config, request);
+  const TransparencyOutcome outcome = free_space_only(config);
   ASSERT_TRUE(outcome.ok());
-  const double coulomb = config.scenario.plant.actuator.coulomb_friction[0];
-  ASSERT_GT(coulomb, 0);
-  const Eigen::Matrix3d j = jacobian(config.scenario.plant.model.geometry, config.scenario.initial.theta);
-  for (const AxisTransparency& axis : outcome.compensated) {
-    const double expected = coulomb * j.inverse().operator*(axis.direction).lpNorm<1>();
+  for (std::size_t a = 0; a < outcome.compensated.size(); ++a) {
+    const AxisTransparency& axis = outcome.compensated[a];
+    const double expected = line_friction(config, axis.direction);
     EXPECT_NEAR(axis.free_space.friction_N / expected, 1.0, 0.03) << axis.direction.transpose() << ": " << axis.free_space.friction_N << " N";
   }
 }
@@ -120,17 +132,10 @@ TEST(Transparency, TheShippedGripFeelsTheJointsCoulombFrictionWhileTheHandleSlid
   // along y and z. The fit is over sliding samples; the energy lost per metre of path, less the
   // fitted damping's share, checks it.
   const LoadedConfig config = load_config(kImpedanceConfig, {R"(controller.compensation={"gravity": true, "friction": false})"});
-  TransparencyRequest request;
-  request.frequencies = 1;
-  request.low_hz = request.high_hz = 10;
-  request.compare = false;
-  const TransparencyOutcome outcome = measure_transparency(config, request);
+  const TransparencyOutcome outcome = free_space_only(config);
   ASSERT_TRUE(outcome.ok());
-  const double coulomb = config.scenario.plant.actuator.coulomb_friction[0];
-  ASSERT_GT(coulomb, 0);
-  const Eigen::Matrix3d j = jacobian(config.scenario.plant.model.geometry, config.scenario.initial.theta);
   for (const AxisTransparency& axis : outcome.compensated) {
-    const double expected = coulomb * (j.inverse() * axis.direction).lpNorm<1>();
+    const double expected = line_friction(config, axis.direction);
     EXPECT_NEAR(axis.free_space.friction_N / expected, 1.0, 0.03) << axis.direction.transpose() << ": " << axis.free_space.friction_N
                                                                   << " N against " << expected << " N";
     EXPECT_NEAR(axis.free_space.friction_from_energy_N / axis.free_space.friction_N, 1.0, 0.05)
@@ -157,6 +162,30 @@ TEST(Transparency, ASaturatedFreeSpaceMotionGivesNoFeltMass) {
   EXPECT_NE(x.free_space_note.find("a motor reached its torque limit in the free-space motions"), std::string::npos) << x.free_space_note;
   EXPECT_TRUE(outcome.summary["felt_mass_kg"][0].is_null());
   EXPECT_EQ(outcome.summary["free_space_note"][0].get<std::string>(), x.free_space_note);
+}
+
+TEST(Transparency, TheApparentMassOverTheStrokeSaysWhenAFeltMassIsNoSingleNumber) {
+  // A device of a lab's own (base 0.15, platform 0.05, arm 0.10, rods 0.30 m, platform 0.3 kg):
+  // along x its apparent mass changes by ±28 % over the ±10 mm free-space stroke, so one fitted
+  // mass has no single right answer, and the summary says by how much. The shipped device: ±4.3 %
+  // along x, under the ±5 % that is warned of.
+  TransparencyRequest request;
+  request.frequencies = 1;
+  request.low_hz = request.high_hz = 10;
+  request.compare = false;
+  const TransparencyOutcome own = measure_transparency(
+      device({"geometry.base_radius=0.15", "geometry.platform_radius=0.05", "geometry.disk_radius=0.10", "geometry.rod_length=0.30",
+              "plant.masses.platform=0.3"}),
+      request);
+  ASSERT_EQ(own.apparent_mass_stroke.size(), 3u);
+  const StrokeMass& x = own.apparent_mass_stroke[0];
+  EXPECT_GT(x.variation(), 0.2);
+  EXPECT_LE(x.least_kg, own.apparent_mass_kg[0]);
+  EXPECT_GE(x.largest_kg, own.apparent_mass_kg[0]);
+  // The summary states it.
+  EXPECT_NEAR(own.summary["apparent_mass_stroke_kg"][0]["variation"].get<double>(), x.variation(), 1e-12);
+  const TransparencyOutcome shipped = measure_transparency(device(), request);
+  for (const StrokeMass& m : shipped.apparent_mass_stroke) EXPECT_LT(m.variation(), kStrokeMassVariation);
 }
 
 // The issue's targets at 10 kHz (about 30 s under ASan, so that pass leaves it out: its code

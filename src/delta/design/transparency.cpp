@@ -273,6 +273,34 @@ double apparent_mass(const Plant& plant, const Eigen::Vector3d& theta, const Eig
   return 1.0 / lever.dot(m.ldlt().solve(lever));
 }
 
+// The apparent mass along the free-space motions' stroke, pose ± amplitude·n: its least, largest
+// and mean over a sine's positions (equal steps of phase), from 65 poses.
+StrokeMass stroke_apparent_mass(const Plant& plant, const Eigen::Vector3d& pose, const Eigen::Vector3d& direction, double amplitude_m) {
+  StrokeMass stroke;
+  stroke.least_kg = std::numeric_limits<double>::infinity();
+  stroke.largest_kg = -stroke.least_kg;
+  constexpr int kPoses = 64;
+  double sum = 0;
+  int counted = 0;
+  for (int k = 0; k < kPoses; ++k) {
+    const Eigen::Vector3d p = pose + amplitude_m * std::sin(kTwoPi * k / kPoses) * direction;
+    Eigen::Vector3d theta;
+    if (solve_inverse_kinematics(plant.model.geometry, p, theta) >= 0) continue;
+    double m = kNotMeasured;
+    try {
+      m = apparent_mass(plant, theta, direction);
+    } catch (const KinematicError&) {
+      continue;
+    }
+    stroke.least_kg = std::min(stroke.least_kg, m);
+    stroke.largest_kg = std::max(stroke.largest_kg, m);
+    sum += m;
+    ++counted;
+  }
+  stroke.mean_kg = counted > 0 ? sum / counted : kNotMeasured;
+  return stroke;
+}
+
 void check_request(const TransparencyRequest& request) {
   auto positive = [](double value, const char* what) {
     if (!(value > 0) || !std::isfinite(value)) throw InputError(std::string("transparency: ") + what + " = " + format_number(value) + ": expected a positive number");
@@ -489,6 +517,13 @@ nlohmann::json transparency_summary(const LoadedConfig& config, const Transparen
                   {"free_space_hz", {request.slow_hz, request.fast_hz}}};
   s["apparent_mass_kg"] = nlohmann::json::array();
   for (double m : outcome.apparent_mass_kg) s["apparent_mass_kg"].push_back(number(m));
+  // How much the apparent mass changes over the free-space stroke: a felt mass is one number only
+  // where it does not (docs/haptics.md).
+  s["apparent_mass_stroke_kg"] = nlohmann::json::array();
+  for (const StrokeMass& m : outcome.apparent_mass_stroke) {
+    s["apparent_mass_stroke_kg"].push_back({{"least", number(m.least_kg)}, {"largest", number(m.largest_kg)}, {"mean", number(m.mean_kg)},
+                                            {"variation", number(m.variation())}});
+  }
   s.update(per_axis(outcome.compensated));
   if (request.compare) s["uncompensated"] = per_axis(outcome.uncompensated);
   s["runs"] = outcome.runs;
@@ -613,7 +648,10 @@ TransparencyOutcome measure_transparency(const LoadedConfig& config, const Trans
                                        outcome.runs, outcome.failed_runs));
     }
   }
-  for (const Eigen::Vector3d& d : directions) outcome.apparent_mass_kg.push_back(apparent_mass(base.plant, base.initial.theta, d));
+  for (const Eigen::Vector3d& d : directions) {
+    outcome.apparent_mass_kg.push_back(apparent_mass(base.plant, base.initial.theta, d));
+    outcome.apparent_mass_stroke.push_back(stroke_apparent_mass(base.plant, outcome.pose, d, request.free_space_amplitude_m));
+  }
   outcome.summary = transparency_summary(config, request, outcome, directions);
   outcome.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   outcome.summary["threads"] = jobs;

@@ -65,9 +65,21 @@ struct AxisTransparency {
   std::vector<std::string> failures;  // runs that failed: which and why
 };
 
+/// The apparent mass 1/(nᵀ J M⁻¹ Jᵀ n) over a free-space stroke, pose ± amplitude along n [kg].
+struct StrokeMass {
+  double least_kg = 0, largest_kg = 0, mean_kg = 0;
+  /// ± (largest − least) / (2 mean): past kStrokeMassVariation a felt mass is no single number.
+  double variation() const { return (largest_kg - least_kg) / (2 * mean_kg); }
+};
+
+/// A variation of the apparent mass over the stroke (±) past which transparency warns that the felt
+/// mass (a fit of one constant mass) has no single right answer: ±5 %.
+inline constexpr double kStrokeMassVariation = 0.05;
+
 struct TransparencyOutcome {
   Eigen::Vector3d pose = Eigen::Vector3d::Zero();   // the handle's position at rest [m]
   std::vector<double> apparent_mass_kg;             // per direction: 1 / (nᵀ J M⁻¹ Jᵀ n), the linearised device
+  std::vector<StrokeMass> apparent_mass_stroke;     // per direction: the same over the free-space stroke
   std::vector<AxisTransparency> compensated;        // as configured
   std::vector<AxisTransparency> uncompensated;      // without friction and inertia compensation (if compare)
   nlohmann::json summary;

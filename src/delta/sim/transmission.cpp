@@ -20,38 +20,39 @@ constexpr double kStepPerRadian = 0.2;
 
 }  // namespace
 
-Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState& chain) {
-  if (!plant.transmission) throw InputError("transmission_frequencies_hz: the plant has no transmission");
+namespace {
+
+// The generalized eigenvalues of (C, M), ascending: M the 6×6 mass matrix of the arms (with the
+// hand's m_h Jᵀ J) and the rotors, C = [c, −c; −c, c] the cable's coupling by `per_joint` (its
+// stiffness: ω² [1/s²]; its damping: decay rates [1/s]).
+Eigen::Matrix<double, 6, 1> coupling_eigenvalues(const Plant& plant, const ChainState& chain, const Eigen::Vector3d& per_joint) {
   using Matrix6 = Eigen::Matrix<double, 6, 6>;
-  Matrix6 mass = Matrix6::Zero(), stiffness = Matrix6::Zero();
+  Matrix6 mass = Matrix6::Zero(), coupling = Matrix6::Zero();
   Eigen::Matrix3d joint = mass_matrix(plant.model, chain);
   if (plant.hand) joint += plant.hand->mass_kg * chain.jacobian.transpose() * chain.jacobian;
   mass.topLeftCorner<3, 3>() = joint;
   mass.bottomRightCorner<3, 3>() = plant.actuator.rotor_inertia.asDiagonal();
-  const Eigen::Matrix3d k = plant.transmission->stiffness.asDiagonal();
-  stiffness << k, -k, -k, k;
-  const Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6> modes(stiffness, mass, Eigen::EigenvaluesOnly);
+  const Eigen::Matrix3d c = per_joint.asDiagonal();
+  coupling << c, -c, -c, c;
+  return Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6>(coupling, mass, Eigen::EigenvaluesOnly).eigenvalues();
+}
+
+}  // namespace
+
+Eigen::Vector3d transmission_frequencies_hz(const Plant& plant, const ChainState& chain) {
+  if (!plant.transmission) throw InputError("transmission_frequencies_hz: the plant has no transmission");
+  const Eigen::Matrix<double, 6, 1> squares = coupling_eigenvalues(plant, chain, plant.transmission->stiffness);
   Eigen::Vector3d hz;
-  for (int i = 0; i < 3; ++i) hz[i] = std::sqrt(std::max(0.0, modes.eigenvalues()[3 + i])) / (2 * std::numbers::pi);
+  for (int i = 0; i < 3; ++i) hz[i] = std::sqrt(std::max(0.0, squares[3 + i])) / (2 * std::numbers::pi);
   return hz;
 }
 
 namespace {
 
-// The fastest decay rate the cable's damping gives [1/s]: the largest λ of C v = λ M v (C the
-// damping's 6×6 matrix, M the mass matrix of transmission_frequencies_hz). A damping so large
-// that it dominates makes a mode that decays at this rate, which RK4 follows only with λ h <= 1.
+// The fastest decay rate the cable's damping gives [1/s]: the largest λ of C v = λ M v. A damping
+// so large that it dominates makes a mode that decays at this rate, which RK4 follows only with λ h <= 1.
 double damping_rate(const Plant& plant, const ChainState& chain) {
-  using Matrix6 = Eigen::Matrix<double, 6, 6>;
-  Matrix6 mass = Matrix6::Zero(), damping = Matrix6::Zero();
-  Eigen::Matrix3d joint = mass_matrix(plant.model, chain);
-  if (plant.hand) joint += plant.hand->mass_kg * chain.jacobian.transpose() * chain.jacobian;
-  mass.topLeftCorner<3, 3>() = joint;
-  mass.bottomRightCorner<3, 3>() = plant.actuator.rotor_inertia.asDiagonal();
-  const Eigen::Matrix3d c = plant.transmission->damping.asDiagonal();
-  damping << c, -c, -c, c;
-  const Eigen::GeneralizedSelfAdjointEigenSolver<Matrix6> modes(damping, mass, Eigen::EigenvaluesOnly);
-  return std::max(0.0, modes.eigenvalues()[5]);
+  return std::max(0.0, coupling_eigenvalues(plant, chain, plant.transmission->damping)[5]);
 }
 
 constexpr double kDecayPerStep = 1.0;  // λ h at most this
