@@ -82,7 +82,7 @@ int identify_command(IdentifyCliOptions& cli) {
   if (!cli.config.empty()) inputs.emplace_back(cli.config, "the --config");
   delta::refuse_output_that_is_an_input(file, inputs);
   const delta::IdentifyOutcome outcome = delta::run_identification(request);
-  for (const std::string& warning : outcome.warnings) std::fprintf(stderr, "delta-sim identify: warning: %s\n", warning.c_str());
+  for (const std::string& warning : outcome.warnings) std::fprintf(stderr, "delta-sim identify: warning: %s\n", delta::visible_text(warning).c_str());
   const std::string report = outcome.report.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
   delta::install_interrupt_handlers();  // from here a signal waits: the report is written whole
   if (file == "-") {  // the report on stdout, the summary on stderr

@@ -12,6 +12,7 @@
 #include "delta/design/transparency.hpp"
 #include "delta/commands/sweep_command.hpp"
 #include "delta/errors.hpp"
+#include "delta/io/escape.hpp"
 #include "delta/io/interrupt.hpp"
 
 namespace cli {
@@ -54,7 +55,7 @@ int sweep_command(const SweepCliOptions& cli) {
                   folders.size(), merged.points, merged.ok, merged.failed, merged.other,
                   merged.results_file.string().c_str());
     }
-    for (const std::string& line : merged.refused) std::fprintf(stderr, "delta-sim sweep --merge: not merged: %s\n", line.c_str());
+    for (const std::string& line : merged.refused) std::fprintf(stderr, "delta-sim sweep --merge: not merged: %s\n", delta::visible_text(line).c_str());
     if (merged.refused_count > merged.refused.size()) {
       std::fprintf(stderr, "delta-sim sweep --merge: ... and %zu more run folders not merged\n", merged.refused_count - merged.refused.size());
     }

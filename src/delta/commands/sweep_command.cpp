@@ -361,6 +361,17 @@ std::string point_hash(const SweepDefinition& sweep, const LoadedConfig& config)
   return Fnv1a().add(config_hash(config)).add(sweep.transparency.dump()).hex();
 }
 
+// What keeps a transparency sweep's point from being measured (a probe out of reach, a band past
+// Nyquist), each line naming the point as the check does: "SWEEP run-K [values]: ...".
+std::vector<std::string> measurement_problems(const SweepDefinition& sweep, const LoadedConfig& config, const std::vector<Json>& values,
+                                              const PointMeasurement& measure) {
+  if (sweep.transparency.is_null() || !measure.problems) return {};
+  std::vector<std::string> problems = measure.problems(config, sweep.transparency);
+  const std::string where = config.source + " [" + describe_point(sweep, values) + "]: ";
+  for (std::string& line : problems) line = where + line;
+  return problems;
+}
+
 // The points of a shard: i = first, first + step, ... below total, numbered k = 0, 1, ...
 struct ShardPoints {
   std::size_t first = 0, step = 1, count = 0, total = 0;
@@ -452,11 +463,7 @@ void check_each(const SweepDefinition& sweep, const SweepPoints& points, const S
         } else if (!sweep.transparency.is_null()) {
           point_hash(sweep, config);  // it refuses a point transparency cannot measure
         }
-        if (!sweep.transparency.is_null() && measure.problems) {  // a probe out of reach, a band past Nyquist
-          problems[b] = measure.problems(config, sweep.transparency);
-          const std::string where = config.source + " [" + describe_point(sweep, points[i]) + "]: ";
-          for (std::string& line : problems[b]) line = where + line;
-        }
+        problems[b] = measurement_problems(sweep, config, points[i], measure);
       } catch (const InputProblems& error) {
         problems[b] = error.problems();
       } catch (const Interrupted&) {
@@ -853,12 +860,9 @@ PointOutcome run_sweep_point(const SweepDefinition& sweep, std::size_t index, co
   PointOutcome outcome{run_name(index, points.size()), "", out};
   if (!sweep.transparency.is_null()) {
     if (!measure) throw std::logic_error("sweep --point: a transparency sweep needs a measurement");
-    if (measure.problems) {
-      std::vector<std::string> problems = measure.problems(config, sweep.transparency);
-      for (std::string& line : problems) line = config.source + ": " + line;
-      if (problems.size() == 1) throw InputError(problems.front());
-      if (!problems.empty()) throw InputProblems(problems);
-    }
+    const std::vector<std::string> problems = measurement_problems(sweep, config, points[index], measure);
+    if (problems.size() == 1) throw InputError(problems.front());
+    if (!problems.empty()) throw InputProblems(problems);
     outcome.status = measure.write(config, sweep.transparency, out, point_hash(sweep, config)).value("status", "failed");
     return outcome;
   }

@@ -9,6 +9,7 @@
 #include <memory>
 #include <mutex>
 #include <numbers>
+#include <optional>
 #include <thread>
 
 #include <Eigen/Cholesky>
@@ -189,12 +190,10 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
   // direction (J⁻¹ n at the pose above 1e-3 of its largest). Without any, every sample slides.
   const Eigen::Vector3d lever = jacobian(geometry, inverse_kinematics(geometry, pose)).inverse() * direction;
   const double largest = lever.cwiseAbs().maxCoeff();
-  const auto sliding = [&](const Eigen::Vector3d& before, const Eigen::Vector3d& after) {
-    Eigen::Vector3d theta_before, theta_after;
-    if (solve_inverse_kinematics(geometry, before, theta_before) >= 0 || solve_inverse_kinematics(geometry, after, theta_after) >= 0) {
-      return false;
-    }
-    const Eigen::Vector3d rate = (theta_after - theta_before) / (2 * tick);
+  // Sample k slides from the joint angles of its neighbours (nullopt: out of reach, not sliding).
+  const auto sliding = [&](const std::optional<Eigen::Vector3d>& before, const std::optional<Eigen::Vector3d>& after) {
+    if (!before || !after) return false;
+    const Eigen::Vector3d rate = (*after - *before) / (2 * tick);
     for (int j = 0; j < 3; ++j) {
       const bool sticks = coulomb_friction[j] > 0 && std::abs(lever[j]) > 1e-3 * largest;
       if (sticks && !(std::abs(rate[j]) > kSlidingFactor * coulomb_velocity)) return false;
@@ -206,6 +205,11 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
   const auto half = static_cast<std::size_t>(std::lround(0.5 * kSmoothing_s / tick));
   for (const ProbeResult* run : runs) {
     const std::vector<Sample>& w = run->window;
+    std::vector<std::optional<Eigen::Vector3d>> angles(w.size());  // each sample's joint angles, once
+    for (std::size_t k = 0; k < w.size(); ++k) {
+      Eigen::Vector3d theta;
+      if (solve_inverse_kinematics(geometry, w[k].position, theta) < 0) angles[k] = theta;
+    }
     std::vector<Row> raw;
     std::vector<char> slides;
     for (std::size_t k = 1; k + 1 < w.size(); ++k) {
@@ -215,7 +219,7 @@ FeltDynamics fit_free_space(const std::vector<const ProbeResult*>& runs, const E
       Row row;
       row << a, v, (v > 0) - (v < 0), here, 1.0, direction.dot(w[k].hand_force) - hand_mass * a;
       raw.push_back(row);
-      slides.push_back(sliding(w[k - 1].position, w[k + 1].position) ? 1 : 0);
+      slides.push_back(sliding(angles[k - 1], angles[k + 1]) ? 1 : 0);
       work += row[5] * v * tick;
       path += std::abs(v) * tick;
       speed_squares += v * v * tick;
@@ -630,10 +634,12 @@ void check_transparency(const LoadedConfig& config, const TransparencyRequest& r
   if (!problems.empty()) throw InputProblems(problems);
 }
 
-TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
-                                         const std::function<void(double)>& progress) {
+namespace {
+
+// measure_transparency for a request already checked (check_transparency).
+TransparencyOutcome measure_checked(const LoadedConfig& config, const TransparencyRequest& request,
+                                    const std::function<void(double)>& progress) {
   const auto start = std::chrono::steady_clock::now();
-  check_transparency(config, request);
   const Scenario& base = config.scenario;
   TransparencyOutcome outcome;
   outcome.pose = forward_kinematics(base.plant.model.geometry, base.initial.theta);
@@ -657,6 +663,14 @@ TransparencyOutcome measure_transparency(const LoadedConfig& config, const Trans
   outcome.summary["threads"] = jobs;
   outcome.summary["wall_time_s"] = outcome.wall_time_s;
   return outcome;
+}
+
+}  // namespace
+
+TransparencyOutcome measure_transparency(const LoadedConfig& config, const TransparencyRequest& request,
+                                         const std::function<void(double)>& progress) {
+  check_transparency(config, request);
+  return measure_checked(config, request, progress);
 }
 
 const std::vector<std::string>& transparency_columns() {
@@ -689,7 +703,7 @@ TransparencyOutcome write_transparency(const LoadedConfig& config, const Transpa
   check_transparency(config, request);  // bad input writes nothing
   // The folder before the work: one that cannot be written fails now, not after the runs.
   StagedFolder folder(out, LockWait::fail, {"transparency.csv", "transparency-summary.json"});
-  TransparencyOutcome outcome = measure_transparency(config, request, progress);
+  TransparencyOutcome outcome = measure_checked(config, request, progress);
   outcome.summary.update(extra);
   outcome.csv_file = out / "transparency.csv";  // as the user named the folder
   outcome.summary_file = out / "transparency-summary.json";

@@ -61,10 +61,8 @@ const std::array<double, 7>& RecordingRows::convert(const double* values, long r
       if (row == 0) {
         unwrapped_previous_[i] = v;
       } else {
-        const double step = std::remainder(v - raw_previous_[i], range);  // in [-range/2, range/2]
-        unwrapped_previous_[i] += step;
+        unwrapped_previous_[i] += std::remainder(v - raw_before_[i], range);  // the step, in [-range/2, range/2]
       }
-      raw_previous_[i] = v;
       v = unwrapped_previous_[i];
     }
   }

@@ -81,8 +81,8 @@ class RecordingRows {
   std::string source_;
   std::vector<std::string> columns_;
   std::array<double, 7> row_{}, previous_{};
-  std::array<double, 3> raw_previous_{}, unwrapped_previous_{};  // the counter's last reading, and unwrapped
-  std::array<double, 3> raw_before_{};                           // the angle columns of the row before, as read
+  std::array<double, 3> raw_before_{};          // the angle columns of the row before, as read
+  std::array<double, 3> unwrapped_previous_{};  // the same, a counter's unwrapped
   std::vector<double> scratch_;
   bool warned_fraction_ = false, warned_current_ = false;
   std::vector<std::string> warnings_;

@@ -458,8 +458,10 @@ std::string fitted_axis(const char* which, double low, double high, const std::s
   if (high - low >= floor) return range + "[*:*]\n" + fitted_tics(which, low, high, fraction, chars);
   const double middle = 0.5 * (low + high);
   const double from = middle - floor, to = middle + floor;
-  return range + "[" + gnuplot_number(from, "%.10g") + ":" + gnuplot_number(to, "%.10g") + "]\n" +
-         fitted_tics(which, from, to, fraction, chars);
+  // One tic, at the value: a still channel reads as such, and its label is as narrow as the value
+  // (tics at ±floor would widen the margin past its axis label).
+  return range + "[" + gnuplot_number(from, "%.10g") + ":" + gnuplot_number(to, "%.10g") + "]\n" + "set " + which + "tics (" +
+         gnuplot_number(middle + 0.0, "%.4g") + ")\n";
 }
 
 int text_key_rows(std::size_t entries, std::size_t per_row) {

@@ -103,8 +103,8 @@ std::string fitted_tics(const char* which, double low, double high, const std::s
 
 /// The range and tics of an axis whose values span [low, high]: autoscaled, unless they span less
 /// than `floor` (a channel that does not move: its round-off, or one value): then the range is
-/// the values' middle ± floor, so that the figure shows it still and gnuplot has no empty range
-/// to warn of. A range set before for another panel is undone either way.
+/// the values' middle ± floor with one tic at the middle, so that the figure shows it still and
+/// gnuplot has no empty range to warn of. A range set before for another panel is undone either way.
 std::string fitted_axis(const char* which, double low, double high, const std::string& fraction, double floor, int chars = 5);
 
 /// A key drawn as coloured words in rows of up to three across the whole image, its first row's
